@@ -1,0 +1,18 @@
+"""meshmap: indoor 3D scans to 2D occupancy maps, aligned to floor plans.
+
+Coordinate conventions, used throughout the package:
+
+* Images and grids are indexed ``[row, col]`` with row 0 at the top.
+* Points in pixels are ``(x, y) = (col, row)``, origin at the centre of the
+  top-left pixel.
+* Metric map coordinates follow ROS ``map_server``: ``origin`` is the metric
+  position of the lower-left corner of the lower-left pixel, x to the right,
+  y up. ``OccupancyMap.pixel_to_world`` / ``world_to_pixel`` convert.
+* Heights (z) are metres above the detected floor.
+"""
+
+from meshmap.errors import MeshmapError
+from meshmap.occupancy import OccupancyMap
+
+__all__ = ["MeshmapError", "OccupancyMap"]
+__version__ = "0.1.0"

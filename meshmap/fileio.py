@@ -1,0 +1,92 @@
+"""Atomic output: every file is written beside its target and renamed into place."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+import cv2
+import numpy as np
+
+from meshmap.errors import MeshmapError
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    On any exception the temporary file is removed, so no half-written output
+    is ever left behind.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def atomic_group() -> Iterator[list[tuple[Path, Path]]]:
+    """Commit several files together: collect ``(tmp, final)`` pairs, rename all at the end.
+
+    Use :func:`stage` to add a file; if anything fails before the block ends
+    every staged temporary is removed and no final path is touched.
+    """
+    staged: list[tuple[Path, Path]] = []
+    try:
+        yield staged
+        for tmp, final in staged:
+            os.replace(tmp, final)
+    finally:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+
+
+def stage(staged: list[tuple[Path, Path]], path: str | Path) -> Path:
+    """Reserve a temporary file for ``path`` inside an :func:`atomic_group`."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    staged.append((Path(tmp), path))
+    return Path(tmp)
+
+
+def write_image(path: Path, image: np.ndarray) -> None:
+    """Write an image with OpenCV, raising if the encoder refuses it."""
+    if not cv2.imwrite(str(path), image):
+        raise MeshmapError(path, "could not write image")
+
+
+def read_image(path: str | Path, flags: int = cv2.IMREAD_UNCHANGED) -> np.ndarray:
+    """Read an image, with a one-line error for a missing or unreadable file."""
+    path = Path(path)
+    if not path.is_file():
+        raise MeshmapError(path, "no such file")
+    image = cv2.imread(str(path), flags)
+    if image is None or image.size == 0:
+        raise MeshmapError(path, "not a readable image")
+    return image
+
+
+def write_json(path: Path, data: object) -> None:
+    path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def read_json(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise MeshmapError(path, "no such file")
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise MeshmapError(path, f"not valid JSON ({exc})") from None

@@ -1,0 +1,194 @@
+"""Occupancy maps: a trinary grid with its resolution and origin, read and written as ROS maps.
+
+The grid holds the values ROS ``map_saver`` writes: 0 = occupied, 254 = free,
+205 = unknown. Reading accepts any grey, RGB(A) or ROS map image and classifies
+it with the ROS trinary rule, so both 205 and 127 read as unknown.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+
+from meshmap.errors import MeshmapError
+from meshmap.fileio import atomic_group, read_image, stage, write_image
+
+OCCUPIED, FREE, UNKNOWN = 0, 254, 205
+OCCUPIED_THRESH, FREE_THRESH = 0.65, 0.196  # ROS map_server defaults
+IMAGE_SUFFIXES = {".png", ".pgm", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"}
+
+
+@dataclass
+class OccupancyMap:
+    """A 2D occupancy grid in metres.
+
+    Parameters
+    ----------
+    grid : (H, W) uint8
+        0 = occupied, 254 = free, 205 = unknown, indexed ``[row, col]``.
+    resolution : float
+        Metres per pixel.
+    origin : (3,) float
+        ROS origin ``(x, y, yaw)``: metric pose of the lower-left corner of
+        the lower-left pixel.
+    mesh_to_map : (4, 4) float or None
+        For maps made from a mesh: takes mesh coordinates (metres) to the map
+        frame (x, y as ``origin``; z = height above the floor).
+    """
+
+    grid: np.ndarray
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mesh_to_map: np.ndarray | None = None
+    path: Path | None = field(default=None, compare=False)
+
+    @classmethod
+    def from_masks(cls, occupied: np.ndarray, free: np.ndarray, resolution: float, **kw) -> "OccupancyMap":
+        """Build a map from boolean masks; occupied wins where both are set."""
+        grid = np.full(occupied.shape, UNKNOWN, np.uint8)
+        grid[free] = FREE
+        grid[occupied] = OCCUPIED
+        return cls(grid, float(resolution), **kw)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.grid.shape
+
+    @property
+    def occupied(self) -> np.ndarray:
+        return self.grid == OCCUPIED
+
+    @property
+    def free(self) -> np.ndarray:
+        return self.grid == FREE
+
+    @property
+    def unknown(self) -> np.ndarray:
+        return self.grid == UNKNOWN
+
+    def metres_to_pixels(self, metres: float) -> float:
+        """The one place a length in metres becomes a length in pixels."""
+        return metres / self.resolution
+
+    def pixel_to_world(self, xy: np.ndarray) -> np.ndarray:
+        """Pixel points ``(x, y) = (col, row)`` to metric map coordinates."""
+        xy = np.asarray(xy, float)
+        h = self.shape[0]
+        local = np.stack([(xy[..., 0] + 0.5) * self.resolution, (h - 0.5 - xy[..., 1]) * self.resolution], -1)
+        return _rotate(local, self.origin[2]) + np.asarray(self.origin[:2])
+
+    def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
+        """Metric map coordinates to pixel points ``(x, y) = (col, row)``."""
+        local = _rotate(np.asarray(xy, float) - np.asarray(self.origin[:2]), -self.origin[2])
+        h = self.shape[0]
+        return np.stack([local[..., 0] / self.resolution - 0.5, h - 0.5 - local[..., 1] / self.resolution], -1)
+
+    # ------------------------------------------------------------------ I/O
+    @classmethod
+    def load(cls, path: str | Path, resolution: float | None = None) -> "OccupancyMap":
+        """Read a ROS map YAML or a bare image.
+
+        A bare image needs ``resolution`` (metres per pixel); its origin is
+        taken as (0, 0, 0).
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise MeshmapError(path, "no such file")
+        if path.suffix.lower() in {".yaml", ".yml"}:
+            return _load_yaml(path, resolution)
+        if resolution is None:
+            raise MeshmapError(path, "a bare map image needs --resolution (metres per pixel)")
+        if resolution <= 0:
+            raise MeshmapError(path, f"resolution must be positive, got {resolution}")
+        grid = classify(read_image(path), path=path)
+        return cls(grid, float(resolution), path=path)
+
+    def save(self, path: str | Path) -> tuple[Path, Path]:
+        """Write the image (PGM if ``path`` ends in .pgm, else PNG) and ``<stem>.yaml``.
+
+        Both files appear together or not at all. Returns (image, yaml) paths.
+        """
+        path = Path(path)
+        if path.suffix.lower() not in {".png", ".pgm"}:
+            path = path.with_suffix(".png")
+        yaml_path = path.with_suffix(".yaml")
+        with atomic_group() as staged:
+            write_image(stage(staged, path), self.grid)
+            stage(staged, yaml_path).write_text(yaml.safe_dump(self.metadata(path.name), sort_keys=False))
+        return path, yaml_path
+
+    def metadata(self, image_name: str) -> dict:
+        meta = {
+            "image": image_name,
+            "resolution": float(self.resolution),
+            "origin": [float(v) for v in self.origin],
+            "negate": 0,
+            "occupied_thresh": OCCUPIED_THRESH,
+            "free_thresh": FREE_THRESH,
+            "mode": "trinary",
+        }
+        if self.mesh_to_map is not None:
+            meta["mesh_to_map"] = [[float(v) for v in row] for row in self.mesh_to_map]
+        return meta
+
+    def preview(self) -> np.ndarray:
+        """A BGR picture of the map: black walls, white free, grey unknown."""
+        return cv2.cvtColor(self.grid, cv2.COLOR_GRAY2BGR)
+
+
+def classify(image: np.ndarray, negate: bool = False, occupied_thresh: float = OCCUPIED_THRESH,
+             free_thresh: float = FREE_THRESH, path: Path | None = None) -> np.ndarray:
+    """Apply the ROS trinary rule to a grey or colour image; returns a 0/254/205 grid."""
+    if image.ndim == 3:
+        alpha = image[..., 3] if image.shape[2] == 4 else None
+        grey = cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2GRAY)
+    elif image.ndim == 2:
+        alpha, grey = None, image
+    else:
+        raise MeshmapError(path, f"unsupported image shape {image.shape}")
+    if grey.dtype != np.uint8:
+        grey = (grey.astype(float) * 255.0 / max(float(np.iinfo(grey.dtype).max), 1.0)).astype(np.uint8)
+    occ = grey.astype(np.float32) / 255.0
+    occ = occ if negate else 1.0 - occ
+    grid = np.full(grey.shape, UNKNOWN, np.uint8)
+    grid[occ > occupied_thresh] = OCCUPIED
+    grid[occ < free_thresh] = FREE
+    if alpha is not None:
+        grid[alpha == 0] = UNKNOWN
+    return grid
+
+
+def _load_yaml(path: Path, resolution: float | None) -> OccupancyMap:
+    try:
+        meta = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise MeshmapError(path, f"not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(meta, dict) or "image" not in meta or "resolution" not in meta:
+        raise MeshmapError(path, "not a ROS map YAML (needs 'image' and 'resolution')")
+    image_path = (path.parent / str(meta["image"])).resolve()
+    try:
+        res = float(resolution if resolution is not None else meta["resolution"])
+        origin = tuple(float(v) for v in meta.get("origin", (0, 0, 0)))
+        if len(origin) != 3:
+            raise ValueError("origin must be [x, y, yaw]")
+        grid = classify(read_image(image_path), negate=bool(int(meta.get("negate", 0))),
+                        occupied_thresh=float(meta.get("occupied_thresh", OCCUPIED_THRESH)),
+                        free_thresh=float(meta.get("free_thresh", FREE_THRESH)), path=image_path)
+        m2m = meta.get("mesh_to_map")
+        m2m = None if m2m is None else np.asarray(m2m, float).reshape(4, 4)
+    except (TypeError, ValueError) as exc:
+        raise MeshmapError(path, f"bad map metadata ({exc})") from None
+    if res <= 0:
+        raise MeshmapError(path, f"resolution must be positive, got {res}")
+    return OccupancyMap(grid, res, origin, m2m, path=path)
+
+
+def _rotate(xy: np.ndarray, yaw: float) -> np.ndarray:
+    if yaw == 0.0:
+        return xy
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]], -1)
