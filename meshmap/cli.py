@@ -47,8 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resolution", type=float, default=0.05, help="metres per cell (default 0.05)")
     p.add_argument("--heights", type=float, nargs="+", metavar="H",
                    help="slice heights in metres above the floor (default: derived from floor and ceiling)")
-    p.add_argument("--up", choices=["auto", "x", "y", "z"], default="auto",
-                   help="up axis of the mesh (default: detect; the sign and tilt are always detected)")
+    p.add_argument("--up", choices=["auto", "x", "y", "z", "-x", "-y", "-z"], default="auto",
+                   help="coordinate axis closest to up (default auto: +Y or +Z, as scanning apps "
+                   "export; the tilt is always detected)")
     p.add_argument("--preview", action="store_true", help="also write <OUT stem>_preview.png")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_convert)

@@ -112,13 +112,17 @@ class OccupancyMap:
 
         Both files appear together or not at all. Returns (image, yaml) paths.
         """
+        with atomic_group() as staged:
+            return self.save_staged(staged, path)
+
+    def save_staged(self, staged: list, path: str | Path) -> tuple[Path, Path]:
+        """Stage the image and YAML in an :func:`~meshmap.fileio.atomic_group` of the caller's."""
         path = Path(path)
         if path.suffix.lower() not in {".png", ".pgm"}:
             path = path.with_suffix(".png")
         yaml_path = path.with_suffix(".yaml")
-        with atomic_group() as staged:
-            write_image(stage(staged, path), self.grid)
-            stage(staged, yaml_path).write_text(yaml.safe_dump(self.metadata(path.name), sort_keys=False))
+        write_image(stage(staged, path), self.grid)
+        stage(staged, yaml_path).write_text(yaml.safe_dump(self.metadata(path.name), sort_keys=False))
         return path, yaml_path
 
     def metadata(self, image_name: str) -> dict:

@@ -1,0 +1,220 @@
+"""Mesh to 2D occupancy map: gravity, slices, viewpoints, ray casting, vote, write.
+
+The paper (sec. IV, data collection) made its maps from Tango meshes by hand,
+choosing ray-casting spots interactively. This pipeline is automatic:
+
+1. gravity: up axis, tilt, floor and ceiling from the mesh (:mod:`meshmap.gravity`);
+2. slices at several heights between clutter and ceiling; a cell is occupied
+   where most slices cut the mesh (:mod:`meshmap.slicing`);
+3. viewpoints along the medial axis of the scanned floor (:mod:`meshmap.viewpoints`);
+4. free space: horizontal rays from every viewpoint at every slice height,
+   free up to the first surface hit within range (:mod:`meshmap.raycast`);
+   rays that hit nothing prove nothing, so space the scan never saw stays unknown;
+5. write the map as PNG/PGM + ROS YAML with ``mesh_to_map``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import cv2
+import numpy as np
+
+from meshmap.errors import MeshmapError
+from meshmap.fileio import atomic_group, stage, write_image
+from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
+from meshmap.mesh_io import load_mesh
+from meshmap.occupancy import UNKNOWN, OccupancyMap
+from meshmap.raycast import RayCaster
+from meshmap.slicing import rasterise_segments, rasterise_triangles, slice_segments, vote
+from meshmap.viewpoints import medial_axis_viewpoints, scanned_floor
+
+
+@dataclass(frozen=True)
+class ConvertConfig:
+    resolution: float = 0.05  # m per cell
+    heights: tuple[float, ...] | None = None  # m above floor; None: derived from floor and ceiling
+    up: str = "auto"  # "auto" | "x" | "y" | "z"
+    n_heights: int = 5  # slices when heights are derived
+    clutter_top: float = 1.1  # m, tables, counters and sofas stay below the lowest slice
+    lamp_clearance: float = 0.7  # m below the ceiling, hanging lamps stay above the highest slice
+    lintel_height: float = 1.95  # m, highest slice stays below door lintels
+    default_ceiling: float = 2.6  # m, assumed where no ceiling was scanned
+    vote_fraction: float = 0.5  # occupied where at least this share of slices cut
+    floor_close: float = 0.15  # m, gaps in the scanned floor closed before finding viewpoints
+    min_floor_area: float = 1.0  # m^2, smaller floor islands are strays
+    clearance: float = 0.3  # m, viewpoints at least this far from walls and floor edges
+    spacing: float = 1.0  # m between viewpoints
+    n_rays: int = 720  # azimuths per viewpoint and height
+    max_range: float = 8.0  # m, hits farther than this are not trusted (phone depth sensors see ~4 m)
+    margin: float = 0.5  # m of map around the scanned floor
+    gravity: GravityConfig = field(default_factory=GravityConfig)
+
+
+@dataclass
+class ConvertResult:
+    map: OccupancyMap
+    gravity: Gravity
+    heights: tuple[float, ...]
+    viewpoints: np.ndarray  # (N, 2) pixels (x, y)
+    n_faces: int
+    seconds: dict[str, float]
+
+    def summary(self) -> list[str]:
+        up = ", ".join(f"{v:+.3f}" for v in self.gravity.up)
+        ceiling = "not scanned" if self.gravity.ceiling is None else f"{self.gravity.ceiling:.2f} m above floor"
+        occ, free = int(self.map.occupied.sum()), int(self.map.free.sum())
+        area = self.map.resolution ** 2
+        return [
+            f"mesh: {self.n_faces} faces; up = ({up}); ceiling {ceiling}",
+            f"slices at {', '.join(f'{h:.2f}' for h in self.heights)} m; {len(self.viewpoints)} viewpoints",
+            f"map: {self.map.shape[1]} x {self.map.shape[0]} cells at {self.map.resolution} m; "
+            f"{occ * area:.1f} m^2 occupied, {free * area:.1f} m^2 free",
+            f"time: {sum(self.seconds.values()):.1f} s ("
+            + ", ".join(f"{k} {v:.1f}" for k, v in self.seconds.items()) + ")",
+        ]
+
+
+def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = ConvertConfig(),
+            progress: Callable[[str], None] | None = None, path=None) -> ConvertResult:
+    """Convert a triangle mesh (metres) to an occupancy map."""
+    step = progress or (lambda _: None)
+    clock = _Clock()
+    step("gravity")
+    gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path)
+    level = vertices @ gravity.rotation.T
+    level[:, 2] -= gravity.floor
+    heights = cfg.heights or slice_heights(gravity.ceiling, cfg)
+    frame = _map_frame(level, faces, heights, cfg, gravity)
+    clock.lap("gravity")
+
+    step("slices")
+    slices = np.stack([rasterise_segments(slice_segments(level, faces, h), frame.world_to_pixel, frame.shape)
+                       for h in heights])
+    occupied = vote(slices, cfg.vote_fraction)
+    clock.lap("slices")
+
+    step("viewpoints")
+    floor = scanned_floor(_floor_cells(level, faces, frame, cfg),
+                          round(frame.metres_to_pixels(cfg.floor_close)),
+                          round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
+    if not floor.any():
+        raise MeshmapError(path, "no floor found at the detected floor height")
+    walkable = floor & ~_dilate(slices.any(axis=0), round(frame.metres_to_pixels(cfg.clearance)))
+    viewpoints = medial_axis_viewpoints(walkable if walkable.any() else floor,
+                                        frame.metres_to_pixels(cfg.clearance), frame.metres_to_pixels(cfg.spacing))
+    clock.lap("viewpoints")
+
+    step("ray casting")
+    seen = free_space(RayCaster(level, faces), frame, viewpoints, heights, cfg)
+    clock.lap("rays")
+
+    frame.grid = OccupancyMap.from_masks(occupied, seen | floor, cfg.resolution).grid
+    frame.mesh_to_map = gravity.mesh_to_level
+    return ConvertResult(frame, gravity, tuple(heights), viewpoints, len(faces), clock.seconds)
+
+
+def slice_heights(ceiling: float | None, cfg: ConvertConfig = ConvertConfig()) -> tuple[float, ...]:
+    """Slice heights between clutter and ceiling, below lintels and lamps."""
+    top = min((ceiling or cfg.default_ceiling) - cfg.lamp_clearance, cfg.lintel_height)
+    top = max(top, cfg.clutter_top + 0.2)
+    return tuple(float(h) for h in np.linspace(cfg.clutter_top, top, cfg.n_heights))
+
+
+def free_space(caster: RayCaster, frame: OccupancyMap, viewpoints: np.ndarray, heights, cfg: ConvertConfig) -> np.ndarray:
+    """Cells seen from the viewpoints: the union of visibility polygons at every height.
+
+    Each polygon joins the first hits of horizontal rays around one viewpoint,
+    pulled back by half a cell so the hit surface's own cell is not freed.
+    A ray with no hit within ``max_range`` contributes its viewpoint only.
+    """
+    azimuth = np.linspace(0.0, 2.0 * np.pi, cfg.n_rays, endpoint=False)
+    directions = np.stack([np.cos(azimuth), np.sin(azimuth), np.zeros_like(azimuth)], axis=1)
+    centres = frame.pixel_to_world(viewpoints)
+    n_vp, n_h = len(centres), len(heights)
+    origins = np.concatenate([np.repeat(centres, cfg.n_rays, axis=0), np.zeros((n_vp * cfg.n_rays, 1))], axis=1)
+    origins = np.tile(origins, (n_h, 1))
+    origins[:, 2] = np.repeat(np.asarray(heights, float), n_vp * cfg.n_rays)
+    dirs = np.tile(directions, (n_vp * n_h, 1))
+    dist = caster.distances(origins, dirs)
+    dist = np.where(dist <= cfg.max_range, np.maximum(dist - 0.5 * cfg.resolution, 0.0), 0.0)
+    ends = origins[:, :2] + dist[:, None] * dirs[:, :2]
+    polygons = np.rint(frame.world_to_pixel(ends) * 16).astype(np.int32).reshape(-1, cfg.n_rays, 1, 2)
+    canvas = np.zeros(frame.shape, np.uint8)
+    for polygon in polygons:  # one call per polygon: fillPoly XORs overlapping polygons of one call
+        cv2.fillPoly(canvas, [polygon], 1, lineType=cv2.LINE_8, shift=4)
+    return canvas.astype(bool)
+
+
+def convert_file(mesh_path: str | Path, out: str | Path, cfg: ConvertConfig = ConvertConfig(),
+                 preview: bool = False, progress: bool = True) -> ConvertResult:
+    """Read a mesh file, convert it, and write OUT (+ .yaml, + _preview.png) atomically."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    if out.suffix.lower() not in {".png", ".pgm"}:
+        raise MeshmapError(out, "output must end in .png or .pgm")
+    stages = ["load", "gravity", "slices", "viewpoints", "ray casting", "write"]
+    with tqdm(total=len(stages), disable=not progress, leave=False, unit="step") as bar:
+        def step(name: str) -> None:
+            bar.set_description(name)
+            bar.n = stages.index(name)
+            bar.refresh()
+
+        step("load")
+        mesh = load_mesh(mesh_path)
+        result = convert(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), cfg, step, path=mesh_path)
+        step("write")
+        with atomic_group() as staged:
+            result.map.save_staged(staged, out)
+            if preview:
+                write_image(stage(staged, out.with_name(out.stem + "_preview.png")), preview_image(result))
+    return result
+
+
+def preview_image(result: ConvertResult) -> np.ndarray:
+    """The map with the viewpoints (the pseudo trajectory) drawn in red."""
+    image = result.map.preview()
+    image[result.map.grid == UNKNOWN] = (230, 220, 200)
+    for x, y in np.rint(result.viewpoints).astype(int):
+        cv2.circle(image, (int(x), int(y)), 2, (0, 0, 220), -1)
+    return image
+
+
+def _map_frame(level, faces, heights, cfg: ConvertConfig, gravity: Gravity) -> OccupancyMap:
+    """An all-unknown map covering the scanned floor plus a margin."""
+    floor_v = level[np.abs(level[:, 2]) < 0.1]
+    band = level[(level[:, 2] > -0.1) & (level[:, 2] < max(heights) + 0.1)]
+    lo = np.maximum(floor_v[:, :2].min(axis=0) - 1.0, band[:, :2].min(axis=0)) - cfg.margin
+    hi = np.minimum(floor_v[:, :2].max(axis=0) + 1.0, band[:, :2].max(axis=0)) + cfg.margin
+    w, h = np.ceil((hi - lo) / cfg.resolution).astype(int)
+    return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
+
+
+def _floor_cells(level, faces, frame: OccupancyMap, cfg: ConvertConfig) -> np.ndarray:
+    tri = level[faces]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    up = normal[:, 2] > np.cos(np.radians(cfg.gravity.horizontal_deg)) * np.linalg.norm(normal, axis=1)
+    low = np.abs(tri[:, :, 2]).max(axis=1) < 0.1
+    return rasterise_triangles(tri[up & low][:, :, :2], frame.world_to_pixel, frame.shape)
+
+
+def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:
+    if radius <= 0:
+        return mask
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
+
+
+class _Clock:
+    def __init__(self):
+        self.seconds: dict[str, float] = {}
+        self._t = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.seconds[name] = now - self._t
+        self._t = now

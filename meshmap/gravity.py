@@ -1,0 +1,202 @@
+"""Gravity: the up axis, the floor and the ceiling, from the mesh alone.
+
+Indoor scans are dominated by large horizontal planes: the floor, facing up,
+and (where scanned) the ceiling, facing down. The up axis is the coordinate
+axis along which the largest single plane lies (phone and tablet exports put
+up along +Y, as OBJ and glTF do, or +Z); its tilt comes from a plane fit to
+the floor, the lowest large upward-facing plane. Walls then give the yaw that
+makes them axis-aligned in the map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from meshmap.errors import MeshmapError
+
+AXES = {"x": 0, "y": 1, "z": 2}
+AUTO_AXES = ("y", "z")  # what scanning apps export; x only when asked for
+
+
+@dataclass(frozen=True)
+class GravityConfig:
+    horizontal_deg: float = 15.0  # a face within this angle of up counts as horizontal
+    plane_bin: float = 0.05  # m, height bin when looking for the largest plane
+    min_floor_area: float = 2.0  # m^2, smaller than this is not a floor
+    min_ceiling_area: float = 1.0  # m^2
+    min_ceiling_height: float = 1.8  # m above the floor
+
+
+@dataclass(frozen=True)
+class Gravity:
+    """Where gravity points in a mesh.
+
+    Attributes
+    ----------
+    rotation : (3, 3) float
+        Takes mesh coordinates to a levelled frame with +z up and walls along x and y.
+    up : (3,) float
+        Unit up vector in mesh coordinates (``rotation[2]``).
+    floor : float
+        Floor height in the levelled frame (metres along ``up``).
+    ceiling : float or None
+        Ceiling height above the floor, None where no ceiling was scanned.
+    """
+
+    rotation: np.ndarray
+    floor: float
+    ceiling: float | None
+
+    @property
+    def up(self) -> np.ndarray:
+        return self.rotation[2]
+
+    @property
+    def mesh_to_level(self) -> np.ndarray:
+        """4x4 matrix: mesh coordinates to levelled coordinates with z = height above floor."""
+        m = np.eye(4)
+        m[:3, :3] = self.rotation
+        m[2, 3] = -self.floor
+        return m
+
+
+def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
+                     cfg: GravityConfig = GravityConfig(), path=None) -> Gravity:
+    """Detect up axis (with its tilt and sign), floor height, ceiling height and wall yaw.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float
+    faces : (F, 3) int
+    up : {"auto", "x", "y", "z", "-x", "-y", "-z"}
+        The coordinate axis closest to up; "auto" chooses between +Y and +Z.
+        The tilt is always detected.
+    """
+    tri = vertices[faces]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    keep = area > 1e-12
+    tri, area = tri[keep], area[keep]
+    normals = cross[keep] / (2.0 * area[:, None])
+    centroids = tri.mean(axis=1)
+    cos_h = np.cos(np.radians(cfg.horizontal_deg))
+
+    sign = -1.0 if up.startswith("-") else 1.0
+    candidates = [up.lstrip("-")] if up.lstrip("-") in AXES else AUTO_AXES
+    best = None
+    for name in candidates:
+        direction = _refine_direction(normals, area, np.eye(3)[AXES[name]], cos_h)
+        plane_area = _largest_plane(normals, area, centroids, direction, cos_h, cfg.plane_bin)
+        if best is None or plane_area > best[1]:
+            best = (direction, plane_area)
+    direction, plane_area = best
+    if plane_area < cfg.min_floor_area:
+        raise MeshmapError(path, f"no floor found (largest horizontal plane is {plane_area:.2f} m^2)")
+    up_vec = sign * direction
+
+    floor_mask, floor = _floor_faces(normals, area, centroids, up_vec, cos_h, cfg)
+    if area[floor_mask].sum() < cfg.min_floor_area:
+        raise MeshmapError(path, "no floor found (no large upward-facing plane below the scan)")
+    up_vec = _fit_plane_normal(tri[floor_mask].reshape(-1, 3), up_vec)
+    floor = float(np.median(centroids[floor_mask] @ up_vec))
+
+    ceiling = _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg)
+    rotation = _levelling_rotation(up_vec, normals, area)
+    return Gravity(rotation, floor, ceiling)
+
+
+def _refine_direction(normals, area, direction, cos_h, iterations: int = 3) -> np.ndarray:
+    """Area-weighted mean of the (sign-folded) normals of faces near ``direction``."""
+    for _ in range(iterations):
+        dots = normals @ direction
+        near = np.abs(dots) > cos_h
+        if not near.any():
+            return direction
+        folded = normals[near] * np.sign(dots[near])[:, None]
+        mean = (folded * area[near, None]).sum(axis=0)
+        direction = mean / np.linalg.norm(mean)
+    return direction
+
+
+def _largest_plane(normals, area, centroids, direction, cos_h, bin_size) -> float:
+    """Area of the horizontal plane (either facing) with most area along ``direction``."""
+    dots = normals @ direction
+    best = 0.0
+    for facing in (dots > cos_h, dots < -cos_h):
+        if facing.any():
+            best = max(best, float(_plane_histogram(centroids[facing] @ direction, area[facing], bin_size)[0].max()))
+    return best
+
+
+def _plane_histogram(heights, area, bin_size):
+    """Area per height bin, each bin summed with the next (a plane may straddle two)."""
+    lo = heights.min()
+    bins = np.floor((heights - lo) / bin_size).astype(np.int64)
+    hist = np.bincount(bins, weights=area)
+    return hist + np.concatenate([hist[1:], [0.0]]), lo
+
+
+def _floor_faces(normals, area, centroids, up_vec, cos_h, cfg):
+    """Faces of the floor: the lowest large upward plane."""
+    facing = normals @ up_vec > cos_h
+    if area[facing].sum() < cfg.min_floor_area:
+        return facing, 0.0
+    h = centroids @ up_vec
+    pair, lo = _plane_histogram(h[facing], area[facing], cfg.plane_bin)
+    # the lowest plane holding a good share of the upward area; tabletops sit higher
+    big = np.flatnonzero(pair >= max(cfg.min_floor_area, 0.3 * pair.max()))
+    i = int(big[0]) if big.size else int(np.argmax(pair))
+    floor = lo + (i + 1) * cfg.plane_bin
+    mask = facing & (np.abs(h - floor) < 2 * cfg.plane_bin)
+    return mask, floor
+
+
+def _fit_plane_normal(points: np.ndarray, up_vec: np.ndarray) -> np.ndarray:
+    """Least-squares plane normal through the floor points, oriented like ``up_vec``.
+
+    A trimmed refit drops points off the plane (rugs, floor clutter).
+    """
+    for _ in range(2):
+        centre = points.mean(axis=0)
+        _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+        n = vt[2] * np.sign(vt[2] @ up_vec)
+        r = np.abs((points - centre) @ n)
+        points = points[r <= np.quantile(r, 0.9)]
+    return n / np.linalg.norm(n)
+
+
+def _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg) -> float | None:
+    facing = normals @ up_vec < -cos_h
+    if not facing.any():
+        return None
+    h = centroids[facing] @ up_vec - floor
+    above = h > cfg.min_ceiling_height
+    if area[facing][above].sum() < cfg.min_ceiling_area:
+        return None
+    h, a = h[above], area[facing][above]
+    pair, lo = _plane_histogram(h, a, cfg.plane_bin)
+    i = int(np.argmax(pair))
+    if pair[i] < cfg.min_ceiling_area:
+        return None
+    return float(np.median(h[np.abs(h - (lo + (i + 1) * cfg.plane_bin)) < cfg.plane_bin]))
+
+
+def _levelling_rotation(up_vec, normals, area) -> np.ndarray:
+    """Rotation taking ``up_vec`` to +z, with the dominant wall direction along +x."""
+    z = up_vec / np.linalg.norm(up_vec)
+    helper = np.eye(3)[int(np.argmin(np.abs(z)))]
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    basis = np.stack([x, y, z])
+    n = normals @ basis.T
+    wall = np.abs(n[:, 2]) < 0.2
+    if wall.any():
+        # walls meet at right angles: the angle of sum(a * exp(4i theta)) / 4 is their yaw
+        theta = np.arctan2(n[wall, 1], n[wall, 0])
+        yaw = np.angle(np.sum(area[wall] * np.exp(4j * theta))) / 4.0
+        c, s = np.cos(yaw), np.sin(yaw)
+        basis = np.stack([c * x + s * y, -s * x + c * y, z])
+    return basis

@@ -1,0 +1,104 @@
+"""Bad input to convert: one line naming the file and the problem, non-zero exit, nothing written."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from meshmap.cli import main
+
+
+def _run(tmp_path, capsys, mesh_path):
+    out = tmp_path / "out" / "map.png"
+    code = main(["convert", str(mesh_path), "-o", str(out), "-q"])
+    err = capsys.readouterr().err.strip()
+    assert code != 0
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert str(mesh_path) in err
+    leftovers = list(out.parent.iterdir()) if out.parent.exists() else []
+    assert leftovers == []
+    return err
+
+
+def _box_room(path):
+    room = trimesh.creation.box((4.0, 3.0, 2.5))
+    room.apply_translation((0, 0, 1.25))
+    room.invert()  # normals inward, as a scan from inside
+    room = room.subdivide_to_size(0.5)
+    room.export(path)
+    return path
+
+
+def test_missing_file(tmp_path, capsys):
+    assert "no such file" in _run(tmp_path, capsys, tmp_path / "nope.ply")
+
+
+def test_png_named_ply(tmp_path, capsys):
+    import cv2
+
+    path = tmp_path / "scan.ply"
+    cv2.imwrite(str(tmp_path / "x.png"), np.zeros((8, 8), np.uint8))
+    (tmp_path / "x.png").rename(path)
+    assert "not a readable PLY" in _run(tmp_path, capsys, path)
+
+
+@pytest.mark.parametrize("encoding", ["binary", "ascii"])
+def test_truncated_ply(tmp_path, capsys, encoding):
+    full = _box_room(tmp_path / "full.ply")
+    if encoding == "ascii":
+        trimesh.load(full, process=False).export(full, encoding="ascii")
+    data = full.read_bytes()
+    path = tmp_path / "cut.ply"
+    path.write_bytes(data[: int(len(data) * 0.7)])
+    _run(tmp_path, capsys, path)
+
+
+def test_empty_mesh(tmp_path, capsys):
+    path = tmp_path / "empty.ply"
+    path.write_text("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                    "property float z\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n")
+    assert "no faces" in _run(tmp_path, capsys, path)
+
+
+def test_nan_vertices(tmp_path, capsys):
+    mesh = trimesh.load(_box_room(tmp_path / "room.ply"), process=False)
+    mesh.vertices[3] = np.nan
+    path = tmp_path / "nan.ply"
+    mesh.export(path)
+    assert "NaN" in _run(tmp_path, capsys, path)
+
+
+def test_mesh_without_floor(tmp_path, capsys):
+    # the upper half of a room, as tablets that run out of memory leave it: walls and ceiling only
+    room = trimesh.creation.box((4.0, 3.0, 1.2))
+    room.apply_translation((0, 0, 1.9))
+    room.invert()
+    room.update_faces(room.triangles_center[:, 2] > 1.4)  # drop the floor
+    path = tmp_path / "upper_half.ply"
+    room.subdivide_to_size(0.5).export(path)
+    assert "no floor" in _run(tmp_path, capsys, path)
+
+
+def test_point_cloud(tmp_path, capsys):
+    path = tmp_path / "cloud.ply"
+    trimesh.PointCloud(np.random.default_rng(0).random((100, 3))).export(path)
+    assert "point cloud" in _run(tmp_path, capsys, path)
+
+
+def test_unsupported_extension(tmp_path, capsys):
+    path = tmp_path / "scan.xyz"
+    path.write_text("1 2 3\n")
+    assert "unsupported" in _run(tmp_path, capsys, path)
+
+
+def test_good_mesh_writes_map_and_yaml(tmp_path, capsys):
+    import yaml
+
+    path = _box_room(tmp_path / "room.ply")
+    out = tmp_path / "out" / "map.pgm"
+    assert main(["convert", str(path), "-o", str(out), "-q", "--preview"]) == 0
+    meta = yaml.safe_load(out.with_suffix(".yaml").read_text())
+    assert meta["image"] == "map.pgm" and meta["resolution"] == 0.05 and meta["mode"] == "trinary"
+    assert np.asarray(meta["mesh_to_map"]).shape == (4, 4)
+    assert sorted(p.name for p in out.parent.iterdir()) == ["map.pgm", "map.yaml", "map_preview.png"]
