@@ -23,6 +23,30 @@ def _convert(args: argparse.Namespace) -> None:
         print(line)
 
 
+def _segment(args: argparse.Namespace) -> None:
+    from meshmap.transfer.pipeline import segment_file
+    from meshmap.transfer.segment import SegmentConfig
+
+    cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
+    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels)
+    for line in result.warnings:
+        print(f"meshmap segment: warning: {line}", file=sys.stderr)
+    for line in result.summary():
+        print(line)
+
+
+def _transfer(args: argparse.Namespace) -> None:
+    from meshmap.transfer.pipeline import transfer_file
+    from meshmap.transfer.segment import SegmentConfig
+    from meshmap.transfer.transfer import TransferConfig
+
+    cfg = TransferConfig(segment=SegmentConfig(min_area=args.min_area, max_area=args.max_area))
+    result = transfer_file(args.alignment, args.rooms, args.sensor_map, args.output, args.resolution,
+                           force=args.force, cfg=cfg)
+    for line in result.summary():
+        print(line)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="meshmap",
@@ -53,6 +77,51 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preview", action="store_true", help="also write <OUT stem>_preview.png")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_convert)
+
+    p = sub.add_parser(
+        "segment",
+        help="occupancy map or layout -> room label image (+ ROOMS.json, preview)",
+        description="Segment a map's free space into rooms (Bormann et al., ICRA 2016: morphological or "
+        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill). Writes OUT "
+        "(16-bit PNG, 0 = no room), OUT's .json (per room: id, name, area_m2, centroid [x, y] px, colour) "
+        "and OUT_preview.png, all or nothing.",
+    )
+    p.add_argument("map", help="map: ROS map YAML, or an image with --resolution")
+    p.add_argument("-o", "--output", required=True, help="output label image (.png)")
+    p.add_argument("--resolution", type=float, help="metres per pixel of a bare map image")
+    p.add_argument("--method", choices=["morphological", "distance"], default="morphological",
+                   help="segmentation method (default morphological)")
+    p.add_argument("--min-area", type=float, metavar="M2",
+                   help="smallest room in m^2 (default 0.8 morphological, 0.35 distance)")
+    p.add_argument("--max-area", type=float, metavar="M2",
+                   help="largest room in m^2 (default 30 morphological, 163 distance)")
+    p.add_argument("--names", metavar="NAMES",
+                   help='room names: JSON {"Kitchen": [x, y]} in pixels or {"Kitchen": {"xy": [x, y], '
+                   '"units": "m"}} in metres, or the layout SVG (its <text> labels)')
+    p.add_argument("--labels", metavar="IMAGE",
+                   help="use your own room label image (16/8-bit grey or palette PNG, 0 = no room, same size as "
+                   "the map) instead of segmenting; its ids are kept")
+    p.set_defaults(func=_segment)
+
+    p = sub.add_parser(
+        "transfer",
+        help="layout rooms -> aligned sensor map rooms (paper, sec. IV-C)",
+        description="Transfer a layout's room segmentation to an aligned sensor map: transition points between "
+        "layout rooms (on the skeleton of the layout's free space) are mapped into the sensor map through the "
+        "inverse alignment, the sensor map is padded with black disks there (radius: the sensor map's "
+        "distance to the nearest wall), segmented morphologically, and each region takes the layout room "
+        "most of its cells map to. Writes OUT, OUT's .json and OUT_preview.png like 'segment', with the "
+        "layout's room ids and names.",
+    )
+    p.add_argument("alignment", help="ALIGNMENT.json from 'meshmap align' (sensor map -> layout)")
+    p.add_argument("--rooms", required=True, help="the layout's room label image (from 'meshmap segment')")
+    p.add_argument("sensor_map", help="sensor map: ROS map YAML, or an image with --resolution")
+    p.add_argument("-o", "--output", required=True, help="output label image (.png)")
+    p.add_argument("--resolution", type=float, help="metres per pixel of a bare sensor map image")
+    p.add_argument("--min-area", type=float, metavar="M2", help="smallest region in m^2 (default 0.8)")
+    p.add_argument("--max-area", type=float, metavar="M2", help="largest region in m^2 (default 30)")
+    p.add_argument("--force", action="store_true", help="transfer even through an alignment its verdict rejected")
+    p.set_defaults(func=_transfer)
     return parser
 
 

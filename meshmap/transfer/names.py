@@ -1,0 +1,209 @@
+"""Room names: points in the layout that name the room they fall in.
+
+Names come from a JSON file or from the ``<text>`` labels of an SVG layout:
+
+* ``{"Kitchen": [x, y]}``: a point in pixels, ``(x, y) = (col, row)``;
+* ``{"Kitchen": {"xy": [x, y], "units": "m"}}``: a point in metric map
+  coordinates, converted with the map's origin and resolution
+  (``"units": "px"`` is the same as the bare list);
+* an SVG: every ``<text>`` element's anchor ``(x, y)`` (or its first
+  ``<tspan>``'s), through the ``transform`` of the element and all its
+  ancestors (``matrix``, ``translate``, ``scale``, ``rotate``, ``skewX``,
+  ``skewY``) and the root ``viewBox``, scaled to the raster's size.
+
+:func:`name_rooms` assigns them to the rooms of a label image; a name outside
+every room, or a second name for a room, is a warning, not an error.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from meshmap.errors import MeshmapError
+from meshmap.fileio import read_json
+
+Points = dict[str, tuple[float, float]]
+
+
+def read_names(path: str | Path, shape: tuple[int, int] | None = None,
+               world_to_pixel: Callable[[np.ndarray], np.ndarray] | None = None) -> Points:
+    """Read room names from NAMES.json or an SVG layout; points in pixels.
+
+    Parameters
+    ----------
+    path : path
+        ``.json`` (see module docstring) or ``.svg``.
+    shape : (H, W), optional
+        Size of the raster the SVG was rendered to (scales the viewBox).
+    world_to_pixel : callable, optional
+        Metric map coordinates to pixels (``OccupancyMap.world_to_pixel``);
+        needed for points given in metres.
+    """
+    path = Path(path)
+    if path.suffix.lower() == ".svg":
+        if not path.is_file():
+            raise MeshmapError(path, "no such file")
+        return svg_labels(path.read_text(errors="replace"), shape, source=path)
+    return parse_names(read_json(path), world_to_pixel, source=path)
+
+
+def parse_names(data: object, world_to_pixel: Callable[[np.ndarray], np.ndarray] | None = None,
+                source: str | Path | None = None) -> Points:
+    """Validate a names mapping and convert every point to pixels."""
+    if not isinstance(data, dict):
+        raise MeshmapError(source, 'names must be a JSON object {"Name": [x, y], ...}')
+    out: Points = {}
+    for name, value in data.items():
+        units = "px"
+        if isinstance(value, dict):
+            units = str(value.get("units", "px")).lower()
+            value = value.get("xy")
+        try:
+            xy = np.asarray(value, float).reshape(2)
+        except (TypeError, ValueError):
+            raise MeshmapError(source, f"room {name!r}: expected [x, y] or {{\"xy\": [x, y], \"units\": \"m\"}}, "
+                               f"got {value!r}") from None
+        if not np.all(np.isfinite(xy)):
+            raise MeshmapError(source, f"room {name!r}: point {value!r} is not finite")
+        if units in {"m", "metre", "metres", "meter", "meters"}:
+            if world_to_pixel is None:
+                raise MeshmapError(source, f"room {name!r}: a point in metres needs the map's origin and resolution")
+            xy = np.asarray(world_to_pixel(xy), float).reshape(2)
+        elif units not in {"px", "pixel", "pixels"}:
+            raise MeshmapError(source, f"room {name!r}: units must be 'px' or 'm', got {units!r}")
+        out[str(name)] = (float(xy[0]), float(xy[1]))
+    return out
+
+
+def svg_labels(svg: str, shape: tuple[int, int] | None = None, source: str | Path | None = None) -> Points:
+    """The ``<text>`` labels of an SVG and their anchor points in raster pixels.
+
+    Parameters
+    ----------
+    svg : str
+        The SVG document.
+    shape : (H, W), optional
+        Raster size; user units are scaled from the viewBox to it (without,
+        the viewBox's offset is removed and its scale taken from ``width`` /
+        ``height`` when they are plain numbers or px).
+    """
+    try:
+        root = ET.fromstring(svg)
+    except ET.ParseError as exc:
+        raise MeshmapError(source, f"not a valid SVG ({exc})") from None
+    to_raster = _viewbox_matrix(root, shape)
+    out: Points = {}
+
+    def walk(elem: ET.Element, ctm: np.ndarray) -> None:
+        ctm = ctm @ parse_transform(elem.get("transform", ""))
+        if _local(elem.tag) == "text":
+            name = " ".join("".join(elem.itertext()).split())
+            xy = _anchor(elem)
+            if name and xy is not None:
+                p = ctm @ np.array([xy[0], xy[1], 1.0])
+                out.setdefault(name, (float(p[0]) - 0.5, float(p[1]) - 0.5))  # pixel centres at +0.5
+            return
+        for child in elem:
+            walk(child, ctm)
+
+    walk(root, to_raster)
+    return out
+
+
+def parse_transform(text: str) -> np.ndarray:
+    """An SVG ``transform`` attribute as a 3x3 matrix (user -> parent units)."""
+    m = np.eye(3)
+    for op, args in re.findall(r"(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^)]*)\)", text or ""):
+        v = [float(a) for a in re.split(r"[\s,]+", args.strip()) if a]
+        t = np.eye(3)
+        if op == "matrix" and len(v) == 6:
+            t[:2] = [[v[0], v[2], v[4]], [v[1], v[3], v[5]]]
+        elif op == "translate" and v:
+            t[:2, 2] = [v[0], v[1] if len(v) > 1 else 0.0]
+        elif op == "scale" and v:
+            t[0, 0], t[1, 1] = v[0], v[1] if len(v) > 1 else v[0]
+        elif op == "rotate" and v:
+            a = np.radians(v[0])
+            r = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+            if len(v) == 3:
+                c = np.array([[1, 0, v[1]], [0, 1, v[2]], [0, 0, 1]])
+                r = c @ r @ np.linalg.inv(c)
+            t = r
+        elif op == "skewX" and v:
+            t[0, 1] = np.tan(np.radians(v[0]))
+        elif op == "skewY" and v:
+            t[1, 0] = np.tan(np.radians(v[0]))
+        m = m @ t
+    return m
+
+
+def name_rooms(labels: np.ndarray, points: Points) -> tuple[dict[int, str], list[str]]:
+    """Name each room after the point that falls in it.
+
+    Returns
+    -------
+    names : dict
+        Room id -> name.
+    warnings : list of str
+        One line per name outside every room (or outside the image) and per
+        room given more than one name (the first is kept).
+    """
+    names: dict[int, str] = {}
+    warnings: list[str] = []
+    h, w = labels.shape
+    for name, (x, y) in points.items():
+        col, row = int(round(x)), int(round(y))
+        room = int(labels[row, col]) if 0 <= row < h and 0 <= col < w else 0
+        if room == 0:
+            warnings.append(f"name {name!r} at ({x:.1f}, {y:.1f}) px is outside every room; ignored")
+        elif room in names:
+            warnings.append(f"room {room} is named both {names[room]!r} and {name!r}; keeping {names[room]!r}")
+        else:
+            names[room] = name
+    return names, warnings
+
+
+# --------------------------------------------------------------------------- internals
+def _local(tag: str) -> str:
+    return tag.rsplit("}", 1)[-1]
+
+
+def _first_number(text: str | None) -> float | None:
+    if not text:
+        return None
+    m = re.match(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)", text)
+    return float(m.group(1)) if m else None
+
+
+def _anchor(text_elem: ET.Element) -> tuple[float, float] | None:
+    x, y = _first_number(text_elem.get("x")), _first_number(text_elem.get("y"))
+    if x is None or y is None:
+        for child in text_elem:
+            if _local(child.tag) == "tspan":
+                cx, cy = _first_number(child.get("x")), _first_number(child.get("y"))
+                x, y = (cx if x is None else x), (cy if y is None else y)
+                break
+    if x is None and y is None:
+        return None
+    return (x or 0.0, y or 0.0)
+
+
+def _viewbox_matrix(root: ET.Element, shape: tuple[int, int] | None) -> np.ndarray:
+    vb = [float(v) for v in re.split(r"[\s,]+", root.get("viewBox", "").strip()) if v]
+    width, height = _first_number(root.get("width")), _first_number(root.get("height"))
+    if len(vb) != 4 or vb[2] <= 0 or vb[3] <= 0:
+        if shape is None or width is None or height is None:
+            return np.eye(3)
+        vb = [0.0, 0.0, width, height]
+    if shape is not None:
+        sx, sy = shape[1] / vb[2], shape[0] / vb[3]
+    elif width is not None and height is not None:
+        sx, sy = width / vb[2], height / vb[3]
+    else:
+        sx = sy = 1.0
+    return np.array([[sx, 0, -vb[0] * sx], [0, sy, -vb[1] * sy], [0, 0, 1.0]])
