@@ -10,6 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from meshmap.align.commands import add_commands as add_align_commands
 from meshmap.errors import MeshmapError
 
 
@@ -122,6 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-area", type=float, metavar="M2", help="largest region in m^2 (default 30)")
     p.add_argument("--force", action="store_true", help="transfer even through an alignment its verdict rejected")
     p.set_defaults(func=_transfer)
+
+    add_align_commands(sub)  # align, map-points (meshmap/align/commands.py)
     return parser
 
 

@@ -1,0 +1,220 @@
+"""Benchmark ``meshmap align`` on the Halmstad maps (E5 office, HIH apartment), paper Table I style.
+
+    python benchmarks/halmstad.py [--data ../shared/data/halmstad] [--cross] [--only E5_0]
+
+Every sensor map is aligned to its building's layout by the whole command
+(``meshmap align``, timed as a subprocess) and scored with the hand-annotated keypoints
+(see the data's CONVENTIONS.md): per-map RMS keypoint error in metres (0.02 m/px
+layout), success when under 1 m, and sensor-to-sensor pairs through the layout.
+Annotation mistakes are found from the annotations alone (residual of a robustly
+fitted similarity over max(1 m, 3 x median)) and left out of every row alike.
+``--cross`` also aligns every sensor map to the other building's layout and reports
+the ROC AUC of the verdict's fitness and the threshold that separates best.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from meshmap.align import Alignment, align  # noqa: E402
+from meshmap.align.similarity import Similarity  # noqa: E402
+from meshmap.occupancy import OccupancyMap  # noqa: E402
+
+RES = 0.02  # m per px, layouts (and sensor maps, nominally)
+SUCCESS = 1.0  # m
+ENVS = {"E5": 14, "HIH": 4}
+
+
+@dataclass
+class MapResult:
+    name: str
+    env: str
+    alignment: Alignment
+    seconds: float
+    src: np.ndarray  # associated sensor keypoints (px), outliers dropped
+    dst: np.ndarray  # their layout keypoints (px)
+    reference: Similarity  # the best similarity fitted to the annotations
+    errors: dict = field(default_factory=dict)  # row -> per-keypoint errors (m)
+
+    def mapper(self, row: str):
+        return {"rigid reference": self.reference, "global stage": Similarity(self.alignment.similarity),
+                "nonrigid stage": self.alignment.forward}[row]
+
+
+ROWS = ("rigid reference", "global stage", "nonrigid stage")
+
+
+def keypoints(data: Path, name: str, height: int) -> np.ndarray:
+    k = np.load(data / "annotations" / f"keypoints_{name}.npy", allow_pickle=True).astype(float)
+    return np.c_[k[:, 0], height - 1 - k[:, 1]]  # origin lower-left -> top-left
+
+
+def associations(data: Path, a: str, b: str) -> np.ndarray:
+    rows = np.load(data / "annotations" / f"association_{a}_{b}.npy", allow_pickle=True)
+    return np.array([r for r in rows if r[0] is not None and r[1] is not None], int).reshape(-1, 2)
+
+
+def robust_similarity(src: np.ndarray, dst: np.ndarray) -> tuple[Similarity, np.ndarray]:
+    """Similarity fitted to annotated pairs with mistakes trimmed; returns it and the inlier mask."""
+    keep = np.ones(len(src), bool)
+    for _ in range(5):
+        sim = Similarity.fit(src[keep], dst[keep])
+        r = np.linalg.norm(sim(src) - dst, axis=1) * RES
+        keep = r < max(SUCCESS, 3 * np.median(r))
+    return sim, keep
+
+
+def rms(e: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(e)))) if len(e) else float("nan")
+
+
+def run_command(sensor: Path, layout: Path, out: Path) -> float:
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "meshmap.cli", "align", str(sensor), str(layout), "-o", str(out),
+                           "--src-resolution", str(RES), "--dst-resolution", str(RES)],
+                          capture_output=True, text=True, cwd=REPO)
+    if proc.returncode:
+        raise SystemExit(f"meshmap align {sensor.name} failed: {proc.stderr.strip()}")
+    return time.perf_counter() - t
+
+
+def align_all(data: Path, only: str, tmp: Path) -> list[MapResult]:
+    results = []
+    for env, n in ENVS.items():
+        layout_path = data / "maps" / env / "layout" / f"{env}_layout.png"
+        layout_h = OccupancyMap.load(layout_path, RES).shape[0]
+        kl = keypoints(data, f"{env}_layout", layout_h)
+        for i in range(1, n + 1):
+            name = f"{env}_{i:02d}"
+            if only not in name:
+                continue
+            sensor_path = data / "maps" / env / "pseudo_occupancy" / f"{name}.png"
+            seconds = run_command(sensor_path, layout_path, tmp / f"{name}.json")
+            A = Alignment.load(tmp / f"{name}.json")
+            ks = keypoints(data, name, A.src_shape[0])
+            a = associations(data, name, f"{env}_layout")
+            ref, keep = robust_similarity(ks[a[:, 0]], kl[a[:, 1]])
+            r = MapResult(name, env, A, seconds, ks[a[keep, 0]], kl[a[keep, 1]], ref)
+            for row in ROWS:
+                r.errors[row] = np.linalg.norm(r.mapper(row)(r.src) - r.dst, axis=1) * RES
+            results.append(r)
+            print(f"  {name}: {rms(r.errors['global stage']):.3f} m -> {rms(r.errors['nonrigid stage']):.3f} m "
+                  f"(reference {rms(r.errors['rigid reference']):.3f}), {seconds:.2f} s, "
+                  f"{'accepted' if A.accepted else 'REJECTED'}", flush=True)
+    return results
+
+
+def pair_errors(data: Path, results: list[MapResult], row: str) -> list[np.ndarray]:
+    """Sensor-to-sensor pairs: both maps' associated keypoints mapped into the layout and compared there."""
+    by_name = {r.name: r for r in results}
+    out = []
+    for a in results:
+        for b in results:
+            if a is b or a.env != b.env:
+                continue
+            path = data / "annotations" / f"association_{a.name}_{b.name}.npy"
+            if not path.is_file():
+                continue
+            assoc = associations(data, a.name, b.name)
+            ka = keypoints(data, a.name, a.alignment.src_shape[0])[assoc[:, 0]]
+            kb = keypoints(data, b.name, b.alignment.src_shape[0])[assoc[:, 1]]
+            # annotation mistakes: pairs far apart under both maps' annotation-fitted similarities
+            ref = np.linalg.norm(a.reference(ka) - b.reference(kb), axis=1) * RES
+            keep = ref < max(SUCCESS, 3 * np.median(ref))
+            pa, pb = by_name[a.name].mapper(row)(ka[keep]), by_name[b.name].mapper(row)(kb[keep])
+            out.append(np.linalg.norm(pa - pb, axis=1) * RES)
+    return out
+
+
+def print_table(data: Path, results: list[MapResult]) -> None:
+    print("\nPer map: RMS keypoint error (m); fitness forward / reverse; verdict; seconds (whole command)")
+    print(f"{'map':8s} {'keypts':>6s} {'reference':>9s} {'global':>8s} {'nonrigid':>8s} {'fwd':>6s} {'rev':>6s} "
+          f"{'verdict':>8s} {'s':>6s}")
+    for r in results:
+        print(f"{r.name:8s} {len(r.src):6d} {rms(r.errors['rigid reference']):9.3f} {rms(r.errors['global stage']):8.3f} "
+              f"{rms(r.errors['nonrigid stage']):8.3f} {r.alignment.fitness_forward:6.3f} "
+              f"{r.alignment.fitness_reverse:6.3f} {'accept' if r.alignment.accepted else 'reject':>8s} {r.seconds:6.2f}")
+    print("\nTable I style (sensor-to-layout per map; sensor-to-sensor pairs through the layout)")
+    head = (f"{'method':16s} {'home %':>7s} {'office %':>8s} {'total %':>8s} {'RMS all':>8s} {'median':>7s} "
+            f"{'pairs %':>8s} {'pair RMS':>8s} {'s median':>8s} {'s mean':>7s}")
+    print(head)
+    for row in ROWS:
+        per = {r.name: rms(r.errors[row]) for r in results}
+        ok = {k: v < SUCCESS for k, v in per.items()}
+        home = [ok[r.name] for r in results if r.env == "HIH"]
+        office = [ok[r.name] for r in results if r.env == "E5"]
+        pairs = pair_errors(data, results, row)
+        pair_ok = [rms(e) < SUCCESS for e in pairs]
+        if row == "rigid reference":
+            secs = ["-", "-"]
+        else:
+            s = [r.alignment.timings["global"] if row == "global stage" else r.seconds for r in results]
+            secs = [f"{np.median(s):.2f}", f"{np.mean(s):.2f}"]
+        print(f"{row:16s} {_pct(home):>7s} {_pct(office):>8s} {_pct(home + office):>8s} "
+              f"{rms(np.concatenate([r.errors[row] for r in results])):8.3f} {np.median(list(per.values())):7.3f} "
+              f"{_pct(pair_ok):>8s} {rms(np.concatenate(pairs)) if pairs else float('nan'):8.3f} "
+              f"{secs[0]:>8s} {secs[1]:>7s}")
+    print("(global-stage seconds: the global search inside the command; nonrigid: the whole command)")
+
+
+def cross_check(data: Path, results: list[MapResult]) -> None:
+    """Fig. 7b: every sensor map also against the other building's layout; ROC AUC of the verdict's score."""
+    layouts = {env: OccupancyMap.load(data / "maps" / env / "layout" / f"{env}_layout.png", RES) for env in ENVS}
+    pos = [0.5 * (r.alignment.fitness_forward + r.alignment.fitness_reverse) for r in results
+           if rms(r.errors["nonrigid stage"]) < SUCCESS]
+    neg = [0.5 * (r.alignment.fitness_forward + r.alignment.fitness_reverse) for r in results
+           if rms(r.errors["nonrigid stage"]) >= SUCCESS]
+    print("\nCross-building alignments (sensor map -> the other building's layout)")
+    for r in results:
+        other = next(e for e in ENVS if e != r.env)
+        sensor = OccupancyMap.load(data / "maps" / r.env / "pseudo_occupancy" / f"{r.name}.png", RES)
+        A = align(sensor, layouts[other])
+        neg.append(0.5 * (A.fitness_forward + A.fitness_reverse))
+        print(f"  {r.name} -> {other}: forward {A.fitness_forward:.3f} reverse {A.fitness_reverse:.3f} "
+              f"{'accepted' if A.accepted else 'rejected'}", flush=True)
+    pos, neg = np.array(pos), np.array(neg)
+    auc = (np.mean(pos[:, None] > neg[None, :]) + 0.5 * np.mean(pos[:, None] == neg[None, :])) if len(pos) and len(neg) else float("nan")
+    cuts = np.sort(np.r_[pos, neg])
+    balanced = [(np.mean(pos > c) + np.mean(neg <= c)) / 2 for c in cuts]
+    best = int(np.argmax(balanced))
+    gap = (neg.max(), pos.min())
+    print(f"score = (forward + reverse) / 2: right {len(pos)} (min {pos.min():.3f}), wrong {len(neg)} "
+          f"(max {neg.max():.3f}); ROC AUC {auc:.3f}; best threshold {cuts[best]:.3f} "
+          f"(balanced accuracy {balanced[best]:.3f}); midpoint of the gap {np.mean(gap):.3f}")
+
+
+def _pct(flags: list[bool]) -> str:
+    return f"{100 * np.mean(flags):.1f}" if flags else "-"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=REPO / ".." / "shared" / "data" / "halmstad")
+    parser.add_argument("--only", default="", help="only maps whose name contains this")
+    parser.add_argument("--cross", action="store_true", help="also align to the other building (ROC AUC of the verdict)")
+    args = parser.parse_args()
+    if not (args.data / "maps").is_dir():
+        raise SystemExit(f"no Halmstad data at {args.data}")
+    print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
+    with tempfile.TemporaryDirectory() as tmp:
+        results = align_all(args.data, args.only, Path(tmp))
+    print_table(args.data, results)
+    if args.cross:
+        cross_check(args.data, results)
+    print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")
+
+
+if __name__ == "__main__":
+    main()

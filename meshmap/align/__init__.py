@@ -1,0 +1,106 @@
+"""Align a partial, noisy, possibly bent sensor map to a building layout (paper, sec. III).
+
+Points are (x, y) = (col, row) pixels as everywhere in meshmap; the alignment maps
+sensor (source) pixels to layout (destination) pixels. Lengths in the configuration
+are metres of the layout and become pixels through ``layout.metres_to_pixels``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict
+
+import numpy as np
+
+from meshmap.align.alignment import Alignment
+from meshmap.align.config import AlignConfig, OptimizeConfig, PointsConfig, SearchConfig, VerdictConfig
+from meshmap.align.control_points import control_points
+from meshmap.align.fitness import fitness_map, gradient_map
+from meshmap.align.global_search import Hypothesis, global_search
+from meshmap.align.optimize import coherency_weights, coherent_ascent
+from meshmap.align.similarity import Similarity
+from meshmap.align.verdict import verdict
+from meshmap.align.warp import PiecewiseAffine
+from meshmap.errors import MeshmapError
+from meshmap.occupancy import OccupancyMap
+
+__all__ = ["align", "Alignment", "AlignConfig", "SearchConfig", "PointsConfig", "OptimizeConfig", "VerdictConfig"]
+
+MIN_OCCUPIED_CELLS = 50
+MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
+
+
+def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Alignment:
+    """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it."""
+    _check_alignable(sensor, "sensor map")
+    _check_alignable(layout, "layout")
+    clock = _Clock()
+    px = layout.metres_to_pixels
+    cells = np.argwhere(sensor.occupied)[:, ::-1].astype(float)
+    hypotheses = global_search(cells, layout.occupied, sensor.resolution / layout.resolution,  # no initial guess
+                               layout.resolution, cfg.search)
+    clock("global")
+    M_f = fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f))  # Gaussian of the distance transform
+    M_g = gradient_map(M_f)
+    X = control_points(sensor.occupied, sensor.metres_to_pixels(cfg.points.min_distance), cfg.points)  # GFTT
+    contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
+    results = [_nonrigid_and_verdict(h, X, M_g, sensor, layout, cfg) for h in contenders]
+    best = max(results, key=lambda r: r.fitness_forward + r.fitness_reverse)
+    clock("nonrigid_and_verdict")
+    best.timings = clock.laps
+    best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score} for h in hypotheses]
+    best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
+                          "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
+    best.parameters = asdict(cfg)
+    return best
+
+
+def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+                          layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
+    """From one global hypothesis: the coherent ascent of its control points, the warp, the verdict."""
+    px, opt = layout.metres_to_pixels, cfg.optimize
+    S = h.similarity
+    Y = S(X)
+    X_opt = Y
+    if cfg.nonrigid and len(X):
+        W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent
+        X_opt = coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
+                                max_iteration=opt.max_iteration).X
+    warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, sensor.shape, layout.shape), sigma=px(opt.sigma_n))
+    alignment = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape)
+    v = verdict(sensor.occupied, ~sensor.unknown, layout.occupied, alignment.forward, alignment.inverse,
+                sigma_layout=px(cfg.verdict.sigma), sigma_sensor=px(cfg.verdict.sigma) / S.scale, cfg=cfg.verdict)
+    alignment.fitness_forward, alignment.fitness_reverse, alignment.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
+    return alignment
+
+
+def _box(S: Similarity, src_shape: tuple[int, int], dst_shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Both images in destination px, grown on every side by their largest side: where the warp is exact."""
+    h, w = src_shape
+    corners = np.vstack([S(np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5]])),
+                         [[-0.5, -0.5], [dst_shape[1] - 0.5, dst_shape[0] - 0.5]]])
+    lo, hi = corners.min(0), corners.max(0)
+    margin = (hi - lo).max()
+    return lo - margin, hi + margin
+
+
+def _check_alignable(m: OccupancyMap, what: str) -> None:
+    n = int(m.occupied.sum())
+    if n == 0:
+        raise MeshmapError(m.path, f"the {what} has no occupied cells")
+    yx = np.argwhere(m.occupied)
+    extent = float(np.hypot(*(yx.max(0) - yx.min(0)))) * m.resolution
+    if n < MIN_OCCUPIED_CELLS or extent < MIN_EXTENT:
+        raise MeshmapError(m.path, f"the {what} is too small to align ({n} occupied cells spanning {extent:.2f} m; "
+                                   f"needs {MIN_OCCUPIED_CELLS} cells over {MIN_EXTENT} m)")
+
+
+class _Clock:
+    def __init__(self):
+        self.laps: dict[str, float] = {}
+        self._t = time.perf_counter()
+
+    def __call__(self, name: str) -> None:
+        now = time.perf_counter()
+        self.laps[name] = round(now - self._t, 4)
+        self._t = now

@@ -1,0 +1,115 @@
+"""``meshmap align`` and ``meshmap map-points``: the command-line edge of the alignment stage."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+from pathlib import Path
+
+from meshmap.errors import MeshmapError
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "align",
+        help="align a sensor map to a building layout (similarity + nonrigid warp) -> ALIGNMENT.json",
+        description="Align a partial, noisy, possibly bent SENSOR occupancy map (ROS YAML or image) to a "
+        "LAYOUT (ROS YAML, image, SVG or DXF): a global similarity found without an initial guess "
+        "(correlative search over rotations, scales and all translations), then the paper's coherent "
+        "gradient ascent of Good-Features-to-Track control points on the layout's fitness map, giving a "
+        "piece-wise affine warp. Prints forward/reverse fitness and the verdict; writes ALIGNMENT.json.",
+    )
+    p.add_argument("sensor", help="sensor map: ROS map YAML or image")
+    p.add_argument("layout", help="layout: ROS map YAML, image, .svg or .dxf")
+    p.add_argument("-o", "--output", required=True, help="ALIGNMENT.json to write")
+    p.add_argument("--overlay", help="also write an overlay PNG (layout grey, warped sensor map, motion arrows)")
+    p.add_argument("--scale-range", type=float, nargs=2, metavar=("LO", "HI"), default=(0.5, 2.0),
+                   help="sensor-to-layout scale searched, relative to the resolutions' ratio (default 0.5 2)")
+    p.add_argument("--src-resolution", type=float, help="metres per pixel of a bare sensor image (or override)")
+    p.add_argument("--dst-resolution", type=float,
+                   help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
+    p.add_argument("--svg-unit", type=float, default=0.02, help="metres per SVG user unit (default 0.02)")
+    p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
+    p.set_defaults(func=_align)
+
+    p = sub.add_parser(
+        "map-points",
+        help="map x,y points through an ALIGNMENT.json (sensor px -> layout px, or back with --inverse)",
+        description="Read rows 'x,y' (pixels: x = column, y = row, origin at the centre of the top-left "
+        "pixel) and write them mapped from sensor to layout pixels, or from layout to sensor pixels "
+        "with --inverse. A first row that is not numeric is taken as a header and copied.",
+    )
+    p.add_argument("alignment", help="ALIGNMENT.json from 'meshmap align'")
+    p.add_argument("points", help="input CSV of x,y rows")
+    p.add_argument("-o", "--output", help="output CSV (default: stdout)")
+    p.add_argument("--inverse", action="store_true", help="layout pixels -> sensor pixels")
+    p.set_defaults(func=_map_points)
+
+
+def _align(args: argparse.Namespace) -> None:
+    import dataclasses
+
+    from meshmap.align import AlignConfig, align
+    from meshmap.align.layouts import load_layout
+    from meshmap.align.overlay import write_overlay
+    from meshmap.occupancy import OccupancyMap
+
+    lo, hi = args.scale_range
+    if not 0 < lo < hi:
+        raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
+    sensor = OccupancyMap.load(args.sensor, args.src_resolution)
+    layout = load_layout(args.layout, args.dst_resolution, svg_unit=args.svg_unit)
+    base = AlignConfig()
+    cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
+                              nonrigid=not args.no_nonrigid)
+    alignment = align(sensor, layout, cfg)
+    if args.overlay:
+        write_overlay(args.overlay, sensor, layout, alignment)
+    alignment.save(args.output)
+    print(json.dumps(alignment.summary()))
+
+
+def _map_points(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    from meshmap.align.alignment import Alignment
+    from meshmap.fileio import atomic_path
+
+    alignment = Alignment.load(args.alignment)
+    header, xy = _read_points(Path(args.points))
+    out_xy = alignment.inverse(xy) if args.inverse else alignment.forward(xy)
+    text = io.StringIO()
+    writer = csv.writer(text, lineterminator="\n")
+    if header:
+        writer.writerow(header)
+    writer.writerows([f"{x:.6f}", f"{y:.6f}"] for x, y in np.asarray(out_xy).reshape(-1, 2))
+    if args.output:
+        with atomic_path(args.output) as tmp:
+            tmp.write_text(text.getvalue())
+    else:
+        print(text.getvalue(), end="")
+
+
+def _read_points(path: Path):
+    import numpy as np
+
+    if not path.is_file():
+        raise MeshmapError(path, "no such file")
+    rows = [r for r in csv.reader(path.read_text().splitlines()) if r and any(c.strip() for c in r)]
+    header = None
+    if rows and not _numeric(rows[0]):
+        header, rows = rows[0], rows[1:]
+    for n, row in enumerate(rows, start=2 if header else 1):
+        if len(row) < 2 or not _numeric(row[:2]):
+            raise MeshmapError(path, f"line {n}: expected 'x,y' numbers, got {','.join(row)!r}")
+    return header, np.array([[float(r[0]), float(r[1])] for r in rows], float).reshape(-1, 2)
+
+
+def _numeric(cells: list[str]) -> bool:
+    try:
+        [float(c) for c in cells[:2]]
+    except ValueError:
+        return False
+    return len(cells) >= 2

@@ -1,0 +1,63 @@
+"""Parameters of the alignment, in metres of the layout unless said otherwise (paper, sec. III-IV)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """Global stage: correlative search over rotations x scales x all translations."""
+
+    scale_range: tuple[float, float] = (0.5, 2.0)  # relative to the resolutions' ratio
+    coarse_cell: float = 0.32  # m, cell of the exhaustive FFT level
+    sigma: float = 1.0  # m, fitness neighbourhood of the search (the paper's sigma_f)
+    angle_step: float = 2.0  # degrees, around each dominant-orientation hypothesis
+    angle_span: float = 4.0  # degrees searched either side of each hypothesis
+    scale_step: float = 0.05  # relative step between scales (log-spaced)
+    max_orientations: int = 4  # rotation hypotheses from the orientation spectra (mod 180 deg)
+    hypotheses: int = 16  # best coarse hypotheses refined at full resolution
+    refine_sigmas: tuple[float, ...] = (0.5, 0.25)  # m, coarse-to-fine similarity refinement
+    distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
+    ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
+    keep: int = 3  # hypotheses handed to the nonrigid stage where the map is ambiguous
+    max_points: int = 4000  # occupied sensor cells used by the refinement
+
+
+@dataclass(frozen=True)
+class PointsConfig:
+    """Control points X: Good Features to Track on the sensor map's occupied cells."""
+
+    max_points: int = 600  # K
+    min_distance: float = 0.4  # m (layout metres at the nominal scale)
+    quality: float = 0.01  # cv2.goodFeaturesToTrack qualityLevel
+    block_size: int = 5  # px
+
+
+@dataclass(frozen=True)
+class OptimizeConfig:
+    """Nonrigid stage: coherent gradient ascent on the layout's fitness map (Alg. 1)."""
+
+    sigma_f: float = 1.0  # m, fitness neighbourhood sigma_f
+    sigma_n: float = 8.0  # m, coherency neighbourhood sigma_n
+    step: float = 1.0  # m^2, gradient-ascent step: motion = step * grad M_f (grad in 1/m)
+    min_motion: float = 1e-3  # m, min_motion
+    max_iteration: int = 10_000  # max_iteration
+
+
+@dataclass(frozen=True)
+class VerdictConfig:
+    """Sec. IV-A: forward and reverse fitness with a strict sigma, and the acceptance rule."""
+
+    sigma: float = 0.1  # m
+    threshold: float = 0.5  # accept when the mean of forward and reverse fitness exceeds this
+    max_points: int = 20_000  # occupied cells sampled for each fitness
+
+
+@dataclass(frozen=True)
+class AlignConfig:
+    search: SearchConfig = field(default_factory=SearchConfig)
+    points: PointsConfig = field(default_factory=PointsConfig)
+    optimize: OptimizeConfig = field(default_factory=OptimizeConfig)
+    verdict: VerdictConfig = field(default_factory=VerdictConfig)
+    nonrigid: bool = True  # False: the global similarity only

@@ -1,0 +1,34 @@
+"""The layout's interpretation (paper, Fig. 5): M_o -> M_d = DT(M_o) -> M_f -> M_g."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def fitness_map(occupied: np.ndarray, sigma: float) -> np.ndarray:
+    """M_f = exp(-d^2 / 2 sigma^2), d the distance (px) to the nearest occupied cell; sigma in px."""
+    free = np.where(occupied, 0, 255).astype(np.uint8)
+    d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return np.exp(-(d * d) / np.float32(2.0 * sigma * sigma)).astype(np.float32)
+
+
+def gradient_map(M_f: np.ndarray) -> np.ndarray:
+    """M_g = (dM_f/dx, dM_f/dy) per pixel (central differences), shape (H, W, 2)."""
+    gy, gx = np.gradient(M_f)
+    return np.dstack([gx, gy]).astype(np.float32)
+
+
+def sample(field: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Bilinear sub-pixel values of a (H, W) or (H, W, C) float32 field at points (x, y); 0 outside.
+
+    Returns (N,) or (N, C).
+    """
+    xy = np.asarray(xy, np.float32).reshape(-1, 1, 2)
+    out = cv2.remap(field, xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    return out.reshape(len(xy), *field.shape[2:]).astype(float)
+
+
+def mean_fitness(M_f: np.ndarray, xy: np.ndarray) -> float:
+    """fitness := mean(M_f(x, y)) over the points (sec. IV-A)."""
+    return float(sample(M_f, xy).mean()) if len(xy) else 0.0

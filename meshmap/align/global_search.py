@@ -1,0 +1,174 @@
+"""Global stage: a similarity from the sensor map to the layout without a starting guess.
+
+Rotation hypotheses come from the maps' wall-orientation spectra (the circular
+cross-correlation of their gradient-orientation histograms, mod 180 deg, each peak
+taken both ways round); around each, a correlative search over angles x log-spaced
+scales finds the best translation of every candidate by one FFT over all
+translations on a coarse fitness map of the layout. The best hypotheses are refined
+at full resolution by a similarity-constrained gradient ascent on finer fitness maps
+and ranked by their fitness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy import fft, ndimage
+
+from meshmap.align.config import SearchConfig
+from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
+from meshmap.align.similarity import Similarity
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    similarity: Similarity
+    score: float  # mean fitness of the sensor's occupied cells at the finest refinement sigma
+
+
+def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, nominal_scale: float,
+                  res: float, cfg: SearchConfig) -> list[Hypothesis]:
+    """Best similarity hypotheses, best first, taking sensor pixels ``sensor_xy`` (N, 2) to layout pixels.
+
+    ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
+    ``res`` the layout's metres per pixel.
+    """
+    pts = _subsample(sensor_xy, cfg.max_points)
+    same = _Duplicates(pts, tolerance=cfg.distinct / res)
+    coarse = same.drop(_coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg))[: cfg.hypotheses]
+    hyps = coarse
+    for level, sigma in enumerate(cfg.refine_sigmas):
+        M_f = fitness_map(layout_occupied, sigma / res)
+        M_g, step = gradient_map(M_f), (sigma / res) ** 2
+        hyps = [_refine(h.similarity, pts, M_f, M_g, step) for h in hyps]
+        hyps = same.drop(hyps)[: cfg.keep]
+    return hyps
+
+
+def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
+    """Histogram of wall orientations (mod 180 deg) weighted by gradient magnitude, unit sum."""
+    img = cv2.GaussianBlur(occupied.astype(np.float32), (0, 0), 1.5)
+    gx = cv2.Sobel(img, cv2.CV_32F, 1, 0)
+    gy = cv2.Sobel(img, cv2.CV_32F, 0, 1)
+    mag = np.hypot(gx, gy)
+    keep = mag > 0.05 * mag.max()
+    theta = np.mod(np.arctan2(gy[keep], gx[keep]), np.pi)
+    hist = np.bincount((theta / np.pi * bins).astype(int) % bins, weights=mag[keep], minlength=bins)
+    hist = ndimage.gaussian_filter1d(hist, 1.0, mode="wrap")
+    return hist / max(hist.sum(), 1e-12)
+
+
+def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray, count: int) -> np.ndarray:
+    """Angles (radians) that bring the sensor's wall orientations onto the layout's, both ways round."""
+    hs, hl = orientation_spectrum(sensor_occupied), orientation_spectrum(layout_occupied)
+    bins = len(hs)
+    corr = np.real(np.fft.ifft(np.conj(np.fft.fft(hs)) * np.fft.fft(hl)))  # corr[k] = sum hs[i] hl[i + k]
+    peaks = np.flatnonzero((corr >= np.roll(corr, 1)) & (corr > np.roll(corr, -1)) & (corr >= 0.5 * corr.max()))
+    peaks = peaks[np.argsort(-corr[peaks])][:count]
+    angles = peaks * np.pi / bins
+    return np.concatenate([angles, angles + np.pi])
+
+
+def _coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg: SearchConfig) -> list[Hypothesis]:
+    factor = cfg.coarse_cell / res  # layout px per coarse cell
+    h, w = layout_occupied.shape
+    small = cv2.resize(layout_occupied.astype(np.float32), (max(1, round(w / factor)), max(1, round(h / factor))),
+                       interpolation=cv2.INTER_AREA) > 0
+    M_f = fitness_map(small, cfg.sigma / cfg.coarse_cell)
+    sensor_occupied = _rasterise(sensor_xy)
+    base = rotation_hypotheses(sensor_occupied, layout_occupied, cfg.max_orientations)
+    offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
+    angles = (base[:, None] + offsets[None, :]).ravel()
+    lo, hi = cfg.scale_range
+    scales = nominal_scale * np.exp(np.arange(np.log(lo), np.log(hi) + 1e-9, np.log1p(cfg.scale_step)))
+    pts = _unique_cells(sensor_xy, nominal_scale / factor)
+    found = []
+    for scale in scales:
+        found += _correlate(pts, angles, scale / factor, M_f, factor)
+    return found
+
+
+def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray, factor: float) -> list[Hypothesis]:
+    """For each angle, the translation maximising the mean coarse fitness of the sensor's cells (one FFT each)."""
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    x = scale * (c * pts[:, 0] - s * pts[:, 1])
+    y = scale * (s * pts[:, 0] + c * pts[:, 1])
+    x0, y0 = x.min(1, keepdims=True), y.min(1, keepdims=True)
+    ix, iy = np.rint(x - x0).astype(int), np.rint(y - y0).astype(int)
+    th, tw = iy.max() + 1, ix.max() + 1
+    H, W = M_f.shape
+    shape = (fft.next_fast_len(H + th), fft.next_fast_len(W + tw, real=True))
+    templates = np.zeros((len(angles), th, tw), np.float32)
+    templates[np.arange(len(angles))[:, None], iy, ix] = 1.0
+    counts = templates.reshape(len(angles), -1).sum(1)
+    F_l = fft.rfft2(M_f, shape)
+    corr = fft.irfft2(np.conj(fft.rfft2(templates, shape, workers=2)) * F_l, shape, workers=2)
+    out = []
+    for k, angle in enumerate(angles):
+        flat = int(np.argmax(corr[k]))
+        dy, dx = np.unravel_index(flat, shape)
+        dy = dy - shape[0] if dy > shape[0] - th else dy
+        dx = dx - shape[1] if dx > shape[1] - tw else dx
+        # coarse cell (ix + dx, iy + dy) <- sensor point; coarse cell centre k is layout px (k + 0.5) * factor - 0.5
+        sim = Similarity.from_params(scale * factor, angle,
+                                     (dx - x0[k, 0] + 0.5) * factor - 0.5, (dy - y0[k, 0] + 0.5) * factor - 0.5)
+        out.append(Hypothesis(sim, float(corr[k].flat[flat] / counts[k])))
+    return out
+
+
+def _refine(sim: Similarity, pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray, step: float) -> Hypothesis:
+    sim = similarity_ascent(sim, pts, M_f, M_g, step)
+    return Hypothesis(sim, mean_fitness(M_f, sim(pts)))
+
+
+def similarity_ascent(sim: Similarity, pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray, step: float,
+                      min_motion: float = 0.05, max_iteration: int = 200) -> Similarity:
+    """Gradient ascent of the mean fitness with every point's motion constrained to one similarity."""
+    for _ in range(max_iteration):
+        y = sim(pts)
+        new = Similarity.fit(pts, y + step * sample(M_g, y))
+        if np.abs(new(pts) - y).max() < min_motion:
+            return new
+        sim = new
+    return sim
+
+
+class _Duplicates:
+    """Hypotheses are the same when they place the sensor's points within ``tolerance`` px of each other."""
+
+    def __init__(self, pts: np.ndarray, tolerance: float):
+        mu, sd = pts.mean(0), pts.std(0)
+        self.probe = mu + np.array([[0, 0], [sd[0], 0], [-sd[0], 0], [0, sd[1]], [0, -sd[1]]])
+        self.tolerance = tolerance
+
+    def drop(self, hyps: list[Hypothesis]) -> list[Hypothesis]:
+        """Best first, each hypothesis kept only if it differs from every better one."""
+        kept, placed = [], []
+        for h in sorted(hyps, key=lambda h: -h.score):
+            p = h.similarity(self.probe)
+            if all(np.abs(p - q).max() > self.tolerance for q in placed):
+                kept.append(h)
+                placed.append(p)
+        return kept
+
+
+def _subsample(xy: np.ndarray, n: int) -> np.ndarray:
+    if len(xy) <= n:
+        return xy
+    return xy[np.random.default_rng(0).choice(len(xy), n, replace=False)]
+
+
+def _unique_cells(xy: np.ndarray, cell: float) -> np.ndarray:
+    """One point per occupied cell of size ``1/cell`` source px (its centre), to weigh walls, not clutter."""
+    cells = np.unique(np.floor(xy * cell).astype(int), axis=0)
+    return (cells + 0.5) / cell
+
+
+def _rasterise(xy: np.ndarray) -> np.ndarray:
+    ij = np.rint(xy).astype(int)
+    ij -= ij.min(0)
+    out = np.zeros((ij[:, 1].max() + 1, ij[:, 0].max() + 1), bool)
+    out[ij[:, 1], ij[:, 0]] = True
+    return out

@@ -1,0 +1,27 @@
+"""Layouts as occupancy maps: ROS YAML or images as they are, SVG and DXF drawings rasterised."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from meshmap.errors import MeshmapError
+from meshmap.occupancy import OccupancyMap
+
+DEFAULT_RESOLUTION = 0.02  # m per pixel for rasterised drawings
+
+
+def load_layout(path: str | Path, resolution: float | None = None, svg_unit: float = 0.02) -> OccupancyMap:
+    """Read a layout; ``resolution`` is needed for bare images and sets the raster of drawings."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".svg":
+        from meshmap.align.svg import rasterise_svg
+
+        return rasterise_svg(path, resolution or DEFAULT_RESOLUTION, unit=svg_unit)
+    if suffix == ".dxf":
+        from meshmap.align.dxf import rasterise_dxf
+
+        return rasterise_dxf(path, resolution or DEFAULT_RESOLUTION)
+    if not path.is_file():
+        raise MeshmapError(path, "no such file")
+    return OccupancyMap.load(path, resolution)

@@ -1,0 +1,54 @@
+"""Similarity transforms (rotation, uniform scale, translation) of pixel points (x, y)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Similarity:
+    """``matrix`` (3x3) takes homogeneous source pixels to destination pixels."""
+
+    matrix: np.ndarray
+
+    @classmethod
+    def from_params(cls, scale: float, angle: float, tx: float = 0.0, ty: float = 0.0) -> "Similarity":
+        """``angle`` in radians, counter-clockwise in (x, y) = (col, row) coordinates."""
+        c, s = scale * np.cos(angle), scale * np.sin(angle)
+        return cls(np.array([[c, -s, tx], [s, c, ty], [0.0, 0.0, 1.0]]))
+
+    @classmethod
+    def fit(cls, src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> "Similarity":
+        """Least-squares similarity taking ``src`` onto ``dst`` (Umeyama), optionally weighted."""
+        w = np.ones(len(src)) if weights is None else np.asarray(weights, float)
+        w = w / w.sum()
+        mu_s, mu_d = w @ src, w @ dst
+        a, b = src - mu_s, dst - mu_d
+        var = w @ (a * a).sum(1)
+        # complex form: dst ~ z * src with z = scale * exp(i angle)
+        za, zb = a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]
+        z = (w * np.conj(za) * zb).sum() / var
+        m = np.array([[z.real, -z.imag], [z.imag, z.real]])
+        t = mu_d - m @ mu_s
+        return cls(np.block([[m, t[:, None]], [np.zeros((1, 2)), np.ones((1, 1))]]))
+
+    @property
+    def scale(self) -> float:
+        return float(np.hypot(self.matrix[0, 0], self.matrix[1, 0]))
+
+    @property
+    def angle(self) -> float:
+        return float(np.arctan2(self.matrix[1, 0], self.matrix[0, 0]))
+
+    def __call__(self, xy: np.ndarray) -> np.ndarray:
+        xy = np.asarray(xy, float)
+        return xy @ self.matrix[:2, :2].T + self.matrix[:2, 2]
+
+    def inverse(self) -> "Similarity":
+        return Similarity(np.linalg.inv(self.matrix))
+
+    def then(self, other: "Similarity") -> "Similarity":
+        """``other`` applied after ``self``."""
+        return Similarity(other.matrix @ self.matrix)
