@@ -14,7 +14,8 @@ from meshmap.synth import ScanConfig, apartment_plan, generate_scan
 
 HERE = Path(__file__).resolve().parent
 PLAN_SEED, SCAN_SEED = 7, 11
-APARTMENT = ScanConfig(seed=SCAN_SEED, scanned_rooms=("hall", "living room", "kitchen", "bedroom 1"), face_size=0.09, up="y", tilt_deg=1.5, bend_deg=3.0, scale_drift=0.02)
+APARTMENT = ScanConfig(seed=SCAN_SEED, scanned_rooms=("hall", "living room", "kitchen", "bedroom 1"), face_size=0.09,
+                       up="y", tilt_deg=1.5, bend_deg=3.0, scale_drift=0.02)
 
 
 def main(out: Path = HERE / "apartment") -> int:

@@ -156,7 +156,9 @@ def boxes(lo: np.ndarray, hi: np.ndarray, bottom: bool = False) -> Quads:
     x0, y0, z0 = lo.T
     x1, y1, z1 = hi.T
     zero = np.zeros(n)
-    dx, dy, dz = np.stack([x1 - x0, zero, zero], 1), np.stack([zero, y1 - y0, zero], 1), np.stack([zero, zero, z1 - z0], 1)
+    dx = np.stack([x1 - x0, zero, zero], 1)
+    dy = np.stack([zero, y1 - y0, zero], 1)
+    dz = np.stack([zero, zero, z1 - z0], 1)
     parts = [
         Quads(np.stack([x0, y0, z1], 1), dx, dy),  # top, +z
         Quads(np.stack([x0, y0, z0], 1), dx, dz),  # -y

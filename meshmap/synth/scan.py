@@ -354,30 +354,66 @@ def generate_scan(plan: FloorPlan, cfg: ScanConfig | None = None) -> SyntheticSc
     """
     cfg = cfg if cfg is not None else ScanConfig()
     rng = np.random.default_rng(cfg.seed)
-    res, shape = plan.resolution, plan.shape
     ceiling = float(cfg.ceiling_height if cfg.ceiling_height is not None else rng.uniform(2.5, 3.0))
-    door_h = min(cfg.door_height, ceiling - 0.1)
     scanned_ids = choose_rooms(plan, cfg, rng)
     scanned = np.isin(plan.rooms, scanned_ids)
-    _, door_lab = cv2.connectedComponents(plan.doors.astype(np.uint8), connectivity=8)
-    seen_doors = np.unique(door_lab[cv2.dilate(scanned.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2) > 0])
-    doors = np.isin(door_lab, seen_doors[seen_doors > 0])
-    visible = scanned | doors
-
+    doors = _doors_of(plan, scanned)
     furniture = place_furniture(plan, scanned_ids, rng) if cfg.furniture else []
-    under = np.zeros(shape, bool)
+    parts = _surfaces(plan, scanned, doors, furniture, ceiling, cfg, rng)
+    parts.append((_lamps(plan, scanned_ids, ceiling, cfg, rng), CLUTTER))
+
+    quads = Quads.concat([q for q, _ in parts])
+    quad_kind = np.concatenate([np.full(len(q), k, np.int8) for q, k in parts])
+    verts, faces, vq, fq = quads.mesh(cfg.face_size)
+    kind, face_kind, normals = quad_kind[vq], quad_kind[fq], quads.normals[vq]
+    probe = _room_probe(verts, vq, quads, plan.resolution)
+
+    faces, keep_v, keep_f = _holes(verts, faces, cfg, rng)
+    verts, normals, kind, probe = verts[keep_v], normals[keep_v], kind[keep_v], probe[keep_v]
+    face_kind = face_kind[keep_f]
+
+    sv, sf, sn = _strays(plan, scanned | doors, ceiling, cfg, rng)
+    faces = np.concatenate([faces, sf + len(verts)])
+    verts, normals, probe = (np.concatenate(p) for p in ((verts, sv), (normals, sn), (probe, sv[:, :2])))
+    kind = np.concatenate([kind, np.full(len(sv), CLUTTER, np.int8)])
+    face_kind = np.concatenate([face_kind, np.full(len(sf), CLUTTER, np.int8)])
+
+    room = _lookup(plan.rooms, probe, plan.resolution)
+    true_xy, true_z = _local_to_layout(verts[:, :2], plan.origin), verts[:, 2].copy()
+    noise = rng.normal(0.0, cfg.noise, (len(verts), 3)) if cfg.noise > 0 else np.zeros((len(verts), 3))
+    pose = _pose(plan, cfg, rng)
+    mesh_v = pose.apply(true_xy + noise[:, :2], true_z + noise[:, 2])
+    layout_normals = np.column_stack([_local_to_layout(normals[:, :2], (0.0, 0.0, plan.origin[2])), normals[:, 2]])
+    mesh = trimesh.Trimesh(mesh_v, faces, vertex_colors=_colours(kind, room, layout_normals, rng), process=False)
+    return SyntheticScan(mesh, true_xy, true_z, kind, face_kind, room, pose.up, scanned, scanned_ids, pose,
+                         ceiling, cfg)
+
+
+def _doors_of(plan: FloorPlan, scanned: np.ndarray) -> np.ndarray:
+    """Cells of the door openings that touch a scanned room."""
+    _, label = cv2.connectedComponents(plan.doors.astype(np.uint8), connectivity=8)
+    near = cv2.dilate(scanned.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2) > 0
+    seen = np.unique(label[near & plan.doors])
+    return np.isin(label, seen[seen > 0])
+
+
+def _surfaces(plan: FloorPlan, scanned: np.ndarray, doors: np.ndarray, furniture: list, ceiling: float,
+              cfg: ScanConfig, rng: np.random.Generator) -> list[tuple[Quads, int]]:
+    """Everything seen from the scanned rooms, as (quads, kind): walls, lintels, floor, ceiling, furniture."""
+    res, shape = plan.resolution, plan.shape
+    door_h = min(cfg.door_height, ceiling - 0.1)
+    visible = scanned | doors
+    under = np.zeros(shape, bool)  # no floor is seen under furniture
     for r0, r1, c0, c1, _, _ in furniture:
         under[r0:r1, c0:c1] = True
-
-    # The ceiling covers cfg.ceiling_fraction of the scanned area in smooth blobs.
-    field_ = cv2.GaussianBlur(rng.standard_normal(shape).astype(np.float32), (0, 0), cfg.ceiling_blob / res)
+    # The ceiling covers cfg.ceiling_fraction of the visible area in smooth blobs.
+    blobs = cv2.GaussianBlur(rng.standard_normal(shape).astype(np.float32), (0, 0), cfg.ceiling_blob / res)
     has_ceiling = np.zeros(shape, bool)
     if cfg.ceiling_fraction >= 1:
-        has_ceiling = visible.copy()
+        has_ceiling = visible
     elif cfg.ceiling_fraction > 0 and visible.any():
-        has_ceiling = visible & (field_ >= np.quantile(field_[visible], 1 - cfg.ceiling_fraction))
-
-    parts: list[tuple[Quads, int]] = [
+        has_ceiling = visible & (blobs >= np.quantile(blobs[visible], 1 - cfg.ceiling_fraction))
+    parts = [
         (boundary_quads(plan.walls, scanned, res, 0.0, ceiling), WALL),
         (boundary_quads(plan.walls, doors, res, 0.0, door_h), WALL),  # door jambs
         (boundary_quads(doors, scanned, res, door_h, ceiling), WALL),  # lintel fronts
@@ -386,45 +422,21 @@ def generate_scan(plan: FloorPlan, cfg: ScanConfig | None = None) -> SyntheticSc
         (horizontal_quads(rectangles(has_ceiling), shape, res, ceiling, up=False), CEILING),
     ]
     h = shape[0]
-    for r0, r1, c0, c1, height, kind in furniture:
-        lo = np.array([[c0 * res, (h - r1) * res, 0.0]])
-        hi = np.array([[c1 * res, (h - r0) * res, height]])
+    for r0, r1, c0, c1, height, kind in furniture:  # boxes without bottoms
+        lo, hi = np.array([[c0 * res, (h - r1) * res, 0.0]]), np.array([[c1 * res, (h - r0) * res, height]])
         parts.append((boxes(lo, hi), kind))
-    parts.append((_lamps(plan, scanned_ids, ceiling, cfg, rng), CLUTTER))
+    return parts
 
-    quads = Quads.concat([q for q, _ in parts])
-    quad_kind = np.concatenate([np.full(len(q), k, np.int8) for q, k in parts])
-    verts, faces, vq, fq = quads.mesh(cfg.face_size)
-    kind, face_kind = quad_kind[vq], quad_kind[fq]
-    normals = quads.normals[vq]
-    # Room probe: nudge each vertex into the cell its face looks into / towards its quad's centre.
+
+def _room_probe(verts: np.ndarray, vq: np.ndarray, quads: Quads, res: float) -> np.ndarray:
+    """Points a quarter cell from each vertex, into the cell its face looks into and towards its quad's centre.
+
+    Vertices on cell edges (walls, rectangle borders) then fall in the cell they belong to.
+    """
     centre = (quads.o + (quads.u + quads.v) / 2)[vq, :2]
     to_centre = centre - verts[:, :2]
     to_centre /= np.maximum(np.linalg.norm(to_centre, axis=1, keepdims=True), 1e-12)
-    probe = verts[:, :2] + 0.25 * res * (to_centre + normals[:, :2])
-
-    faces, keep_v, keep_f = _holes(verts, faces, cfg, rng)
-    verts, normals, kind, probe = verts[keep_v], normals[keep_v], kind[keep_v], probe[keep_v]
-    face_kind = face_kind[keep_f]
-
-    sv, sf, sn = _strays(plan, visible, ceiling, cfg, rng)
-    faces = np.concatenate([faces, sf + len(verts)])
-    verts, normals, probe = np.concatenate([verts, sv]), np.concatenate([normals, sn]), np.concatenate([probe, sv[:, :2]])
-    kind = np.concatenate([kind, np.full(len(sv), CLUTTER, np.int8)])
-    face_kind = np.concatenate([face_kind, np.full(len(sf), CLUTTER, np.int8)])
-
-    room = _lookup(plan.rooms, probe, res)
-    true_xy = _local_to_layout(verts[:, :2], plan.origin)
-    true_z = verts[:, 2].copy()
-    normals_xy = _local_to_layout(normals[:, :2], (0.0, 0.0, plan.origin[2]))
-    noise = rng.normal(0.0, cfg.noise, (len(verts), 3)) if cfg.noise > 0 else np.zeros((len(verts), 3))
-
-    pose = _pose(plan, cfg, rng)
-    mesh_v = pose.apply(true_xy + noise[:, :2], true_z + noise[:, 2])
-    colours = _colours(kind, room, np.column_stack([normals_xy, normals[:, 2]]), rng)
-    mesh = trimesh.Trimesh(mesh_v, faces, vertex_colors=colours, process=False)
-    return SyntheticScan(mesh, true_xy, true_z, kind, face_kind, room, pose.up, scanned, scanned_ids, pose,
-                         ceiling, cfg)
+    return verts[:, :2] + 0.25 * res * (to_centre + quads.normals[vq, :2])
 
 
 def _lamps(plan: FloorPlan, rooms: Sequence[int], ceiling: float, cfg: ScanConfig,
@@ -490,13 +502,13 @@ def _strays(plan: FloorPlan, visible: np.ndarray, ceiling: float, cfg: ScanConfi
     outside = (building == 0) & (dist > 0.3) & (dist < 2.0)
     verts, faces = [], []
     for i in range(cfg.strays):
-        pool = outside if (i % 5 in (1, 3) and outside.any()) else visible
-        rows, cols = np.nonzero(pool)
+        out = i % 5 in (1, 3) and outside.any()  # two in five float outside the walls
+        rows, cols = np.nonzero(outside if out else visible)
         if len(rows) == 0:
             continue
         j = int(rng.integers(len(rows)))
         centre = np.array([(cols[j] + rng.random()) * res, (h - rows[j] - rng.random()) * res,
-                           rng.uniform(0.3, ceiling - 0.3) if pool is visible else rng.uniform(0.2, 2.2)])
+                           rng.uniform(0.2, 2.2) if out else rng.uniform(0.3, ceiling - 0.3)])
         n = int(rng.integers(3, 13))
         faces.append(np.arange(3 * n).reshape(n, 3) + sum(len(v) for v in verts))
         verts.append(centre + rng.normal(0.0, 0.07, (3 * n, 3)))
