@@ -118,6 +118,17 @@ def test_wall_vertices_lie_on_wall_cell_boundaries(apartment, scan):
     assert solid[r, c].all()
 
 
+def test_true_xy_is_in_the_layout_frame_even_for_a_rotated_map_origin(apartment):
+    layout = apartment.layout_map()
+    plan = plan_from_layout(OccupancyMap(layout.grid, layout.resolution, (3.0, -2.0, 0.3)))
+    s = generate_scan(plan, ScanConfig(seed=1, face_size=0.3, scanned_rooms="all"))
+    px = plan.layout_map().world_to_pixel(s.true_xy[s.kind == WALL]) + 0.5  # cell corners at integers
+    assert np.minimum(*np.abs(px - np.round(px)).T).max() < 1e-6
+    faces = s.mesh.faces[s.face_kind == FLOOR]
+    r, c = cells(plan, s.true_xy[faces].mean(axis=1))
+    assert plan.inside[r, c].all()
+
+
 def test_wall_vertices_face_scanned_rooms_only(scan):
     rooms = set(np.unique(scan.room[scan.kind == WALL])) - {0}
     assert rooms == set(scan.scanned_rooms)
