@@ -9,7 +9,9 @@ choosing ray-casting spots interactively. This pipeline is automatic:
 3. viewpoints along the medial axis of the scanned floor (:mod:`meshmap.viewpoints`);
 4. free space: horizontal rays from every viewpoint at every slice height,
    free up to the first surface hit within range (:mod:`meshmap.raycast`);
-   rays that hit nothing prove nothing, so space the scan never saw stays unknown;
+   rays that hit nothing prove nothing, so space the scan never saw stays unknown,
+   and free space stays over what the scan saw from above (floor, furniture tops),
+   so rays through doorways and holes do not free rooms the scan never entered;
 5. write the map as PNG/PGM + ROS YAML with ``mesh_to_map``.
 """
 
@@ -50,6 +52,7 @@ class ConvertConfig:
     spacing: float = 1.0  # m between viewpoints
     n_rays: int = 720  # azimuths per viewpoint and height
     max_range: float = 8.0  # m, hits farther than this are not trusted (phone depth sensors see ~4 m)
+    support_reach: float = 0.3  # m, free space reaches this far beyond surfaces seen from above
     margin: float = 0.5  # m of map around the scanned floor
     gravity: GravityConfig = field(default_factory=GravityConfig)
 
@@ -98,7 +101,7 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     clock.lap("slices")
 
     step("viewpoints")
-    floor = scanned_floor(_floor_cells(level, faces, frame, cfg),
+    floor = scanned_floor(_upward_cells(level, faces, frame, cfg, 0.1),
                           round(frame.metres_to_pixels(cfg.floor_close)),
                           round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
     if not floor.any():
@@ -109,7 +112,9 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     clock.lap("viewpoints")
 
     step("ray casting")
-    seen = free_space(RayCaster(level, faces), frame, viewpoints, heights, cfg)
+    seen = free_space(RayCaster(level, faces), _face_normals(level, faces), frame, viewpoints, heights, occupied, cfg)
+    seen &= _dilate(floor | _upward_cells(level, faces, frame, cfg, cfg.clutter_top),
+                    round(frame.metres_to_pixels(cfg.support_reach)))
     clock.lap("rays")
 
     frame.grid = OccupancyMap.from_masks(occupied, seen | floor, cfg.resolution).grid
@@ -124,12 +129,20 @@ def slice_heights(ceiling: float | None, cfg: ConvertConfig = ConvertConfig()) -
     return tuple(float(h) for h in np.linspace(cfg.clutter_top, top, cfg.n_heights))
 
 
-def free_space(caster: RayCaster, frame: OccupancyMap, viewpoints: np.ndarray, heights, cfg: ConvertConfig) -> np.ndarray:
+def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, viewpoints: np.ndarray, heights,
+               occupied: np.ndarray, cfg: ConvertConfig) -> np.ndarray:
     """Cells seen from the viewpoints: the union of visibility polygons at every height.
 
     Each polygon joins the first hits of horizontal rays around one viewpoint,
     pulled back by half a cell so the hit surface's own cell is not freed.
-    A ray with no hit within ``max_range`` contributes its viewpoint only.
+    A ray counts only if it ends within ``max_range`` on the front of a face
+    next to an ``occupied`` cell and crosses no occupied cell before it.
+    Scanned surfaces face the space they were seen from, so a ray that meets
+    the back of a face, or slips through a hole in a wall, has left the
+    scanned space; one that hits nothing or only a stray fragment proves
+    nothing either. Such rays contribute their viewpoint only.
+    Which side is the front is decided by the majority of confirmed hits, so
+    meshes with inverted winding work too.
     """
     azimuth = np.linspace(0.0, 2.0 * np.pi, cfg.n_rays, endpoint=False)
     directions = np.stack([np.cos(azimuth), np.sin(azimuth), np.zeros_like(azimuth)], axis=1)
@@ -139,8 +152,18 @@ def free_space(caster: RayCaster, frame: OccupancyMap, viewpoints: np.ndarray, h
     origins = np.tile(origins, (n_h, 1))
     origins[:, 2] = np.repeat(np.asarray(heights, float), n_vp * cfg.n_rays)
     dirs = np.tile(directions, (n_vp * n_h, 1))
-    dist = caster.distances(origins, dirs)
-    dist = np.where(dist <= cfg.max_range, np.maximum(dist - 0.5 * cfg.resolution, 0.0), 0.0)
+    dist, face = caster.first_hits(origins, dirs)
+    hit = np.rint(frame.world_to_pixel(origins[:, :2] + np.where(np.isfinite(dist), dist, 0.0)[:, None] * dirs[:, :2]))
+    col = np.clip(hit[:, 0].astype(np.int64), 0, frame.shape[1] - 1)
+    row = np.clip(hit[:, 1].astype(np.int64), 0, frame.shape[0] - 1)
+    confirmed = (dist <= cfg.max_range) & _dilate(occupied, 1)[row, col]
+    facing = np.einsum("ij,ij->i", normals[face], dirs) < 0
+    if (facing & confirmed).sum() < (~facing & confirmed).sum():
+        facing = ~facing
+    confirmed &= facing
+    wall = np.tile(_first_occupied(occupied, frame, centres, directions, cfg.max_range).ravel(), n_h)
+    confirmed &= wall >= dist - 1.5 * cfg.resolution  # no wall crossed on the way, e.g. through a hole
+    dist = np.where(confirmed, np.maximum(dist - 0.5 * cfg.resolution, 0.0), 0.0)
     ends = origins[:, :2] + dist[:, None] * dirs[:, :2]
     polygons = np.rint(frame.world_to_pixel(ends) * 16).astype(np.int32).reshape(-1, cfg.n_rays, 1, 2)
     canvas = np.zeros(frame.shape, np.uint8)
@@ -194,12 +217,39 @@ def _map_frame(level, faces, heights, cfg: ConvertConfig, gravity: Gravity) -> O
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 
-def _floor_cells(level, faces, frame: OccupancyMap, cfg: ConvertConfig) -> np.ndarray:
+def _upward_cells(level, faces, frame: OccupancyMap, cfg: ConvertConfig, top: float) -> np.ndarray:
+    """Cells under upward-facing horizontal faces between the floor and height ``top``."""
     tri = level[faces]
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     up = normal[:, 2] > np.cos(np.radians(cfg.gravity.horizontal_deg)) * np.linalg.norm(normal, axis=1)
-    low = np.abs(tri[:, :, 2]).max(axis=1) < 0.1
+    low = (tri[:, :, 2].min(axis=1) > -0.1) & (tri[:, :, 2].max(axis=1) < top)
     return rasterise_triangles(tri[up & low][:, :, :2], frame.world_to_pixel, frame.shape)
+
+
+def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarray, directions: np.ndarray,
+                    max_range: float) -> np.ndarray:
+    """Distance from each centre along each 2D direction to the first occupied cell (inf if none).
+
+    Returns (n_centres, n_directions), marched every half cell.
+    """
+    t = np.arange(1, int(2 * frame.metres_to_pixels(max_range)) + 2, dtype=np.float32) * 0.5  # pixels
+    step = np.stack([directions[:, 0], -directions[:, 1]], 1).astype(np.float32)  # rows grow downwards
+    padded = np.pad(occupied, 1)  # out-of-map samples land on the empty border
+    limit = np.array([occupied.shape[1] + 1, occupied.shape[0] + 1])
+    out = np.full((len(centres), len(directions)), np.inf)
+    for i, c in enumerate(frame.world_to_pixel(centres)):
+        cols = np.clip(np.rint(c[0] + 1 + step[:, :1] * t), 0, limit[0]).astype(np.intp)
+        rows = np.clip(np.rint(c[1] + 1 + step[:, 1:] * t), 0, limit[1]).astype(np.intp)
+        hit = padded[rows, cols]
+        first = hit.argmax(axis=1)
+        out[i] = np.where(hit[np.arange(len(first)), first], t[first] * frame.resolution, np.inf)
+    return out
+
+
+def _face_normals(vertices, faces) -> np.ndarray:
+    tri = vertices[faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
 def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:

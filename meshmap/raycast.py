@@ -19,9 +19,14 @@ class RayCaster:
         self._scene = rtcore_scene.EmbreeScene()
         TriangleMesh(self._scene, vertices[faces].astype(np.float32))
 
-    def distances(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
-        """Distance to the first surface along each unit direction; ``inf`` where nothing is hit."""
+    def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance to, and index of, the first face along each unit direction.
+
+        Returns ``(distance, face)``; ``inf`` and -1 where nothing is hit.
+        """
         out = self._scene.run(origins.astype(np.float32), directions.astype(np.float32), output=1)
+        missed = out["geomID"] < 0
         dist = out["tfar"].astype(np.float64)
-        dist[out["geomID"] < 0] = np.inf
-        return dist
+        face = out["primID"].astype(np.int64)
+        dist[missed], face[missed] = np.inf, -1
+        return dist, face
