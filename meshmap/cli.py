@@ -48,6 +48,44 @@ def _transfer(args: argparse.Namespace) -> None:
         print(line)
 
 
+def _label(args: argparse.Namespace) -> None:
+    from meshmap.label import label_file
+
+    out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
+    outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
+                         per_room=args.per_room, intermediate=args.intermediate, force=args.force,
+                         progress=not args.quiet)
+    for warning in outcome.warnings:
+        print(f"meshmap label: warning: {warning}", file=sys.stderr)
+    for line in outcome.lines():
+        print(line)
+
+
+def _demo(args: argparse.Namespace) -> None:
+    from meshmap.label import label_file
+
+    samples = Path(args.samples) if args.samples else _find_samples()
+    scan = samples / "apartment"
+    out = Path(args.output) / "apartment_labeled.ply"
+    print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
+    outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
+                         intermediate=True, per_room=True, progress=not args.quiet)
+    for line in outcome.lines():
+        print(line)
+    print(f"look at {out.with_name(out.stem + '_overlay.png')} (sensor map on the layout), "
+          f"{out.with_name(out.stem + '_preview.png')} (every vertex in its room's colour), "
+          f"and open {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
+
+
+def _find_samples() -> Path:
+    """The bundled samples: beside the package in a checkout, else ./samples."""
+    for candidate in (Path(__file__).resolve().parents[1] / "samples", Path.cwd() / "samples"):
+        if (candidate / "apartment" / "scan.ply").is_file():
+            return candidate
+    raise MeshmapError(Path.cwd() / "samples", "bundled samples not found; run from the meshmap checkout or "
+                       "pass --samples DIR")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="meshmap",
@@ -123,6 +161,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-area", type=float, metavar="M2", help="largest region in m^2 (default 30)")
     p.add_argument("--force", action="store_true", help="transfer even through an alignment its verdict rejected")
     p.set_defaults(func=_transfer)
+
+    p = sub.add_parser(
+        "label",
+        help="label every mesh vertex with its room from a floor plan -> labelled PLY",
+        description="The whole chain: convert MESH to an occupancy map, align it to LAYOUT (similarity + the "
+        "paper's coherent piece-wise affine warp), segment the layout into rooms unless --rooms is given, "
+        "then take each vertex through mesh_to_map and the warp to its layout room. Writes OUT.ply (the "
+        "input's vertices and faces in the same order and number, plus per-vertex room_id (int32, 0 = none), "
+        "layout_x, layout_y (float32, layout pixels) and colours by room), OUT.json (legend, alignment "
+        "summary, fitness and verdict) and OUT_preview.png. Refuses a rejected alignment unless --force.",
+    )
+    p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
+    p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
+    p.add_argument("--layout-resolution", type=float, help="metres per pixel of a bare layout image (or of the SVG/DXF raster)")
+    p.add_argument("--rooms", help="your own room label image on the layout's grid (uint16 or indexed PNG, 0 = no room)")
+    p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": "m"})')
+    p.add_argument("-o", "--output", help="labelled PLY to write; default ./<mesh stem>_labeled.ply")
+    p.add_argument("--per-room", action="store_true", help="also write OUT_rooms/ID_NAME.ply, one mesh per room")
+    p.add_argument("--intermediate", action="store_true",
+                   help="also write the sensor map, the alignment, its overlay and the layout's rooms")
+    p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_label)
+
+    p = sub.add_parser(
+        "demo",
+        help="label the bundled sample scan into ./meshmap-demo/ and say where to look",
+        description="Run 'meshmap label' on samples/apartment (a synthetic Tango-style scan with its floor "
+        "plan and room names) and write everything, intermediate maps included, into OUTPUT.",
+    )
+    p.add_argument("-o", "--output", default="meshmap-demo", help="output directory (default ./meshmap-demo)")
+    p.add_argument("--samples", help="samples directory (default: the checkout's samples/)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_demo)
 
     add_align_commands(sub)  # align, map-points (meshmap/align/commands.py)
     return parser

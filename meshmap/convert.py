@@ -181,7 +181,7 @@ def convert_file(mesh_path: str | Path, out: str | Path, cfg: ConvertConfig = Co
     if out.suffix.lower() not in {".png", ".pgm"}:
         raise MeshmapError(out, "output must end in .png or .pgm")
     stages = ["load", "gravity", "slices", "viewpoints", "ray casting", "write"]
-    with tqdm(total=len(stages), disable=not progress, leave=False, unit="step") as bar:
+    with tqdm(total=len(stages), disable=None if progress else True, leave=False, unit="step") as bar:
         def step(name: str) -> None:
             bar.set_description(name)
             bar.n = stages.index(name)

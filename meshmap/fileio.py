@@ -22,11 +22,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     On any exception the temporary file is removed, so no half-written output
     is ever left behind.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp)
+    tmp = _reserve(Path(path))
     try:
         yield tmp
         os.replace(tmp, path)
@@ -54,10 +50,19 @@ def atomic_group() -> Iterator[list[tuple[Path, Path]]]:
 def stage(staged: list[tuple[Path, Path]], path: str | Path) -> Path:
     """Reserve a temporary file for ``path`` inside an :func:`atomic_group`."""
     path = Path(path)
+    tmp = _reserve(path)
+    staged.append((tmp, path))
+    return tmp
+
+
+def _reserve(path: Path) -> Path:
+    """An empty temporary file beside ``path``, with the permissions a plain open() would give."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
-    staged.append((Path(tmp), path))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
     return Path(tmp)
 
 

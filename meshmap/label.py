@@ -1,0 +1,264 @@
+"""Label every vertex of a scan with its room: convert, align, segment the layout, look up.
+
+The paper (sec. IV-C, Fig. 1) segments the clean layout rather than the noisy
+scan and carries the result over through the alignment. Here it goes all the
+way to the mesh: each vertex -> sensor map (``mesh_to_map``) -> layout
+(forward warp of the alignment) -> the layout room under it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+from meshmap.align import AlignConfig, Alignment, align
+from meshmap.convert import ConvertConfig, ConvertResult, convert
+from meshmap.errors import MeshmapError
+from meshmap.occupancy import OccupancyMap
+from meshmap.transfer.rooms import room_colour
+from meshmap.transfer.segment import SegmentConfig, segment_rooms
+
+UNLABELLED_COLOUR = (160, 160, 160)
+
+
+@dataclass(frozen=True)
+class LabelConfig:
+    convert: ConvertConfig = field(default_factory=ConvertConfig)
+    align: AlignConfig = field(default_factory=AlignConfig)
+    segment: SegmentConfig = field(default_factory=SegmentConfig)
+    wall_probe: float = 0.2  # m, a wall vertex is looked up this far in front of its surface
+    wall_reach: float = 0.5  # m, a point on a wall (or just beyond) takes the nearest room this close
+
+
+@dataclass
+class Labelling:
+    """Per-vertex rooms of a mesh and how they were found."""
+
+    room_id: np.ndarray  # (V,) int32, 0 = none
+    layout_xy: np.ndarray  # (V, 2) layout pixels (x, y)
+    rooms: np.ndarray  # (H, W) layout room labels used
+    converted: ConvertResult
+    alignment: Alignment
+
+
+def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap, rooms: np.ndarray | None = None,
+                   cfg: LabelConfig = LabelConfig(), force: bool = False,
+                   progress: Callable[[str], None] | None = None, path=None) -> Labelling:
+    """Room id of every vertex (paper, sec. IV-C and Fig. 1, carried on to the mesh).
+
+    Parameters
+    ----------
+    layout : OccupancyMap
+        The floor plan as a map (walls occupied, inside free).
+    rooms : (H, W) int, optional
+        Room labels on the layout's grid (0 = no room); segmented from the
+        layout when not given.
+    force : bool
+        Label even when the alignment's verdict is "rejected".
+    """
+    step = progress or (lambda _: None)
+    step("convert")
+    converted = convert(vertices, faces, cfg.convert, path=path)                         # sensor map + mesh_to_map
+    step("align")
+    alignment = align(converted.map, layout, cfg.align)                                  # similarity + coherent warp
+    if not alignment.accepted and not force:
+        raise MeshmapError(path, "alignment to the layout was rejected (forward fitness "
+                           f"{alignment.fitness_forward:.2f}, reverse {alignment.fitness_reverse:.2f}): the scan may "
+                           "not belong to this layout; use --force to label anyway")
+    step("rooms")
+    if rooms is None:
+        rooms = segment_rooms(layout.free, layout.resolution, cfg.segment)               # segment the layout
+    layout_xy = alignment.forward(mesh_to_pixels(converted.map, vertices))               # vertex -> map -> layout
+    probes = alignment.forward(mesh_to_pixels(converted.map, wall_probes(vertices, faces, converted.gravity.up,
+                                                                          cfg.wall_probe)))
+    room_id = room_at(rooms, probes, layout.metres_to_pixels(cfg.wall_reach))            # layout room in front
+    return Labelling(room_id, layout_xy, rooms, converted, alignment)
+
+
+def wall_probes(vertices: np.ndarray, faces: np.ndarray, up: np.ndarray, distance: float) -> np.ndarray:
+    """Where to look up each vertex's room: ``distance`` in front of wall-like surfaces, else the vertex.
+
+    A wall belongs to the room it faces, and a thin wall's two faces belong to
+    two rooms: looking a little in front of the surface keeps the lookup on
+    the right side even when the alignment is a few centimetres off. Scanned
+    surfaces face the space they were seen from; the floor's normals tell
+    whether this mesh's winding says so too.
+    """
+    tri = vertices[faces]
+    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # area-weighted
+    normals = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(normals, faces[:, k], face_n)
+    if (face_n @ up).clip(min=0).sum() < (-face_n @ up).clip(min=0).sum():
+        normals = -normals  # inverted winding: floor faces point down
+    horizontal = normals - np.outer(normals @ up, up)
+    length = np.linalg.norm(horizontal, axis=1)
+    wall = length > 0.8 * np.linalg.norm(normals, axis=1)
+    probes = vertices.copy()
+    probes[wall] += distance * horizontal[wall] / length[wall, None]
+    return probes
+
+
+def mesh_to_pixels(sensor: OccupancyMap, vertices: np.ndarray) -> np.ndarray:
+    """Mesh vertices (metres) to sensor-map pixels (x, y) through the map's ``mesh_to_map``."""
+    m = sensor.mesh_to_map
+    return sensor.world_to_pixel(vertices @ m[:2, :3].T + m[:2, 3])
+
+
+def room_at(rooms: np.ndarray, xy: np.ndarray, reach_px: float) -> np.ndarray:
+    """Room id at pixel points; on walls and doors, the nearest room within ``reach_px``.
+
+    Wall surfaces lie on wall cells, which belong to no room; they take the
+    room they bound. Points farther than ``reach_px`` from every room get 0.
+    """
+    distance, (near_r, near_c) = ndimage.distance_transform_edt(rooms == 0, return_indices=True)
+    filled = np.where(distance <= reach_px, rooms[near_r, near_c], 0).astype(np.int32)
+    ij = np.rint(xy).astype(np.int64)
+    inside = (ij[:, 0] >= 0) & (ij[:, 0] < rooms.shape[1]) & (ij[:, 1] >= 0) & (ij[:, 1] < rooms.shape[0])
+    out = np.zeros(len(xy), np.int32)
+    out[inside] = filled[ij[inside, 1], ij[inside, 0]]
+    return out
+
+
+def vertex_colours(room_id: np.ndarray) -> np.ndarray:
+    """(V, 4) uint8 RGBA: each room in its colour (as in every room picture), no room grey."""
+    ids = np.unique(room_id)
+    lut = np.zeros((int(ids.max()) + 1, 4), np.uint8)
+    lut[:] = (*UNLABELLED_COLOUR, 255)
+    for i in ids[ids > 0]:
+        lut[i] = (*room_colour(int(i)), 255)
+    return lut[room_id]
+
+
+def labelled_preview(layout: OccupancyMap, labelling: Labelling) -> np.ndarray:
+    """Top view of the labelled mesh over the layout: every vertex a dot in its room's colour (BGR)."""
+    image = cv2.cvtColor(np.where(layout.occupied, 0, np.where(layout.free, 250, 215)).astype(np.uint8),
+                         cv2.COLOR_GRAY2BGR)
+    rgba = vertex_colours(labelling.room_id)
+    ij = np.rint(labelling.layout_xy).astype(np.int64)
+    ok = (ij[:, 0] >= 0) & (ij[:, 0] < image.shape[1]) & (ij[:, 1] >= 0) & (ij[:, 1] < image.shape[0])
+    image[ij[ok, 1], ij[ok, 0]] = rgba[ok, 2::-1]
+    return image
+
+
+@dataclass
+class LabelOutcome:
+    """What ``meshmap label`` wrote and what it has to say."""
+
+    paths: list[Path]
+    legend: list[dict]
+    summary: dict
+    warnings: list[str]
+
+    def lines(self) -> list[str]:
+        total = sum(r["vertices"] for r in self.legend) + self.summary["unlabelled_vertices"]
+        rows = [f"  {r['id']:>4}  {r['name'] or '-':<20} {r['vertices']:>8} vertices ({100 * r['vertices'] / total:.1f} %)"
+                for r in self.legend]
+        a = self.summary["alignment"]
+        return [f"alignment {'accepted' if a['accepted'] else 'REJECTED (forced)'}: forward fitness "
+                f"{a['fitness_forward']:.3f}, reverse {a['fitness_reverse']:.3f}, scale {a['scale']:.3f}, "
+                f"rotation {a['rotation_deg']:.1f} deg",
+                f"{len(self.legend)} rooms; {self.summary['unlabelled_vertices']} of {total} vertices in no room",
+                *rows, *(f"wrote {p}" for p in self.paths)]
+
+
+def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, layout_resolution: float | None = None,
+               rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
+               intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
+               progress: bool = True) -> LabelOutcome:
+    """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png atomically.
+
+    ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
+    alignment (OUT_alignment.json), its overlay and the layout's rooms;
+    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room.
+    """
+    import time
+
+    from tqdm import tqdm
+
+    from meshmap.align.layouts import load_layout
+    from meshmap.align.overlay import render_overlay
+    from meshmap.fileio import atomic_group, stage, write_image, write_json
+    from meshmap.mesh_io import load_mesh
+    from meshmap.ply import write_labelled_ply
+    from meshmap.transfer.names import name_rooms, read_names
+    from meshmap.transfer.rooms import load_rooms_image, preview, read_room_names, room_table
+
+    out = Path(out)
+    if out.suffix.lower() != ".ply":
+        raise MeshmapError(out, "output must end in .ply")
+    t0 = time.perf_counter()
+    stages = ["load", "convert", "align", "rooms", "write"]
+    with tqdm(total=len(stages), disable=None if progress else True, leave=False, unit="step") as bar:
+        def step(name: str) -> None:
+            bar.set_description(name)
+            bar.n = stages.index(name)
+            bar.refresh()
+
+        step("load")
+        layout = load_layout(layout_path, layout_resolution)
+        rooms = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
+        mesh = load_mesh(mesh_path)
+        vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
+        labelling = label_vertices(vertices, faces, layout, rooms, cfg, force, step, path=mesh_path)
+
+        names = read_room_names(rooms_path) if rooms_path is not None else {}
+        warnings: list[str] = []
+        if names_path is None and Path(layout_path).suffix.lower() == ".svg":
+            names_path = layout_path  # the drawing's own text labels
+        if names_path is not None:
+            given, warnings = name_rooms(labelling.rooms, read_names(names_path, layout.shape, layout.world_to_pixel))
+            names.update(given)
+        table = room_table(labelling.rooms, layout.resolution, names)
+        counts = np.bincount(labelling.room_id, minlength=int(labelling.rooms.max()) + 1)
+        legend = [{"id": r["id"], "name": r["name"], "colour": r["colour"], "vertices": int(counts[r["id"]])}
+                  for r in table if counts[r["id"]] > 0]
+        summary = {
+            "mesh": str(mesh_path), "layout": str(layout_path), "vertices": len(vertices), "faces": len(faces),
+            "legend": legend, "unlabelled_vertices": int(counts[0]),
+            "alignment": labelling.alignment.summary(),
+            "verdict": "accepted" if labelling.alignment.accepted else "rejected", "forced": bool(force),
+            "convert": {"up": labelling.converted.gravity.up.round(5).tolist(), "heights": labelling.converted.heights,
+                        "ceiling": labelling.converted.gravity.ceiling},
+            "seconds": round(time.perf_counter() - t0, 2),
+        }
+
+        step("write")
+        colours = vertex_colours(labelling.room_id)
+        written: list[Path] = []
+        with atomic_group() as staged:
+            write_labelled_ply(stage(staged, out), vertices, faces, colours, labelling.room_id, labelling.layout_xy,
+                               comment=f"meshmap label: room_id 0 = no room; layout_x/y in pixels of {layout_path}")
+            write_json(stage(staged, out.with_suffix(".json")), summary)
+            write_image(stage(staged, out.with_name(out.stem + "_preview.png")), labelled_preview(layout, labelling))
+            if intermediate:
+                labelling.converted.map.save_staged(staged, out.with_name(out.stem + "_map.png"))
+                write_json(stage(staged, out.with_name(out.stem + "_alignment.json")), labelling.alignment.to_json())
+                write_image(stage(staged, out.with_name(out.stem + "_overlay.png")),
+                            render_overlay(labelling.converted.map, layout, labelling.alignment))
+                write_image(stage(staged, out.with_name(out.stem + "_layout_rooms.png")),
+                            preview(labelling.rooms, layout.grid, table))
+            if per_room:
+                for room in legend:
+                    sub = _room_faces(faces, labelling.room_id, room["id"])
+                    keep, remap = np.unique(sub, return_inverse=True)
+                    name = _slug(room["name"] or f"room_{room['id']}")
+                    write_labelled_ply(stage(staged, out.with_name(out.stem + "_rooms") / f"{room['id']:03d}_{name}.ply"),
+                                       vertices[keep], remap.reshape(-1, 3), colours[keep], labelling.room_id[keep],
+                                       labelling.layout_xy[keep])
+            written = [final for _, final in staged]
+    return LabelOutcome(written, legend, summary, warnings)
+
+
+def _room_faces(faces: np.ndarray, room_id: np.ndarray, room: int) -> np.ndarray:
+    """Faces whose vertices are mostly in ``room``."""
+    return faces[(room_id[faces] == room).sum(axis=1) >= 2]
+
+
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in name.lower()).strip("_") or "room"

@@ -1,0 +1,111 @@
+"""label: every vertex's room against the scan generator's ground truth; the label command end to end."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from meshmap.cli import main
+from meshmap.label import label_vertices
+from meshmap.synth import ScanConfig, apartment_plan, generate_scan, office_plan
+
+CASES = {
+    "apartment +Y": (apartment_plan, 21, ScanConfig(seed=21, up="y", tilt_deg=1.5)),
+    "office +Z": (office_plan, 22, ScanConfig(seed=22, up="z", tilt_deg=1.0)),
+    "office +Y": (office_plan, 23, ScanConfig(seed=23, up="y", tilt_deg=2.0)),
+}
+BORDER = 0.15  # m: vertices this close to another room are not scored (issue #4)
+
+
+def assessable(plan, scan):
+    """Vertices with a true room and no other room within BORDER of their true position."""
+    layout = plan.layout_map()
+    ij = np.rint(layout.world_to_pixel(scan.true_xy)).astype(int)
+    ij[:, 0] = np.clip(ij[:, 0], 0, plan.shape[1] - 1)
+    ij[:, 1] = np.clip(ij[:, 1], 0, plan.shape[0] - 1)
+    other = np.full(len(ij), np.inf)
+    for room in plan.names:
+        distance = ndimage.distance_transform_edt(plan.rooms != room) * plan.resolution
+        d = distance[ij[:, 1], ij[:, 0]]
+        other = np.where(scan.room != room, np.minimum(other, d), other)
+    return (scan.room > 0) & (other > BORDER)
+
+
+def vertex_accuracy(plan, scan, room_id):
+    keep = assessable(plan, scan)
+    return float((room_id[keep] == scan.room[keep]).mean()), int(keep.sum())
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_vertex_rooms_match_ground_truth(name):
+    make_plan, plan_seed, cfg = CASES[name]
+    plan = make_plan(plan_seed)
+    scan = generate_scan(plan, cfg)
+    labelling = label_vertices(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces), plan.layout_map(),
+                               plan.rooms)
+    assert labelling.alignment.accepted
+    accuracy, n = vertex_accuracy(plan, scan, labelling.room_id)
+    assert n > 0.5 * len(scan.room)
+    assert accuracy >= 0.97
+
+
+def test_label_command_keeps_vertices_and_faces_in_order(tmp_path):
+    import trimesh
+
+    plan = apartment_plan(31)
+    scan = generate_scan(plan, ScanConfig(seed=31, up="y"))
+    scan.save(tmp_path / "scan")
+    plan.save(tmp_path / "plan")
+    out = tmp_path / "out" / "labeled.ply"
+    code = main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(tmp_path / "plan" / "layout.yaml"),
+                 "--rooms", str(tmp_path / "plan" / "rooms.png"), "--names", str(tmp_path / "plan" / "names.json"),
+                 "-o", str(out), "-q", "--per-room"])
+    assert code == 0
+    original = trimesh.load(tmp_path / "scan" / "scan.ply", process=False)
+    labelled = trimesh.load(out, process=False)
+    assert np.allclose(labelled.vertices, original.vertices, atol=1e-5)
+    assert np.array_equal(labelled.faces, original.faces)
+    ply = labelled.metadata["_ply_raw"]["vertex"]["data"]
+    assert ply["room_id"].dtype == np.int32 and ply["layout_x"].dtype == np.float32
+    accuracy, _ = vertex_accuracy(plan, scan, ply["room_id"])
+    assert accuracy >= 0.97
+    legend = json.loads(out.with_suffix(".json").read_text())
+    assert legend["verdict"] == "accepted"
+    assert {r["name"] for r in legend["legend"]} <= set(plan.names.values())
+    assert sum(r["vertices"] for r in legend["legend"]) + legend["unlabelled_vertices"] == len(original.vertices)
+    assert len(list((tmp_path / "out" / "labeled_rooms").glob("*.ply"))) == len(legend["legend"])
+
+
+def test_rejected_alignment_is_refused_unless_forced(tmp_path, capsys):
+    apartment, office = apartment_plan(41), office_plan(42)
+    scan = generate_scan(apartment, ScanConfig(seed=41, up="z"))
+    scan.save(tmp_path / "scan")
+    office.save(tmp_path / "office")  # the wrong building
+    out = tmp_path / "out" / "labeled.ply"
+    args = ["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(tmp_path / "office" / "layout.yaml"),
+            "-o", str(out), "-q"]
+    assert main(args) != 0
+    err = capsys.readouterr().err
+    assert "rejected" in err and "--force" in err and len(err.strip().splitlines()) == 1
+    assert not out.parent.exists() or not any(out.parent.iterdir())
+    assert main(args + ["--force"]) == 0
+    assert json.loads(out.with_suffix(".json").read_text())["verdict"] == "rejected"
+
+
+def test_rooms_image_of_wrong_size_is_an_error(tmp_path, capsys):
+    import cv2
+
+    plan = apartment_plan(51)
+    plan.save(tmp_path / "plan")
+    scan = generate_scan(plan, ScanConfig(seed=51))
+    scan.save(tmp_path / "scan")
+    cv2.imwrite(str(tmp_path / "small.png"), np.ones((10, 10), np.uint16))
+    out = tmp_path / "out" / "labeled.ply"
+    code = main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(tmp_path / "plan" / "layout.yaml"),
+                 "--rooms", str(tmp_path / "small.png"), "-o", str(out), "-q"])
+    assert code != 0
+    assert "small.png" in capsys.readouterr().err
+    assert not out.parent.exists()
