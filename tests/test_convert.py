@@ -105,3 +105,18 @@ def test_no_free_space_outside_scanned_rooms(case):
     free, inside = _lookup(result.map.free, px)
     assert inside.sum() > 1000
     assert free[inside].mean() < 0.01
+
+
+@pytest.mark.parametrize("fmt", ["ply", "obj", "glb", "off", "stl"])
+def test_every_mesh_format_gives_the_same_map(tmp_path, fmt):
+    from meshmap.cli import main
+    from meshmap.occupancy import OccupancyMap
+
+    scan = generate_scan(apartment_plan(8), ScanConfig(seed=8, up="y", tilt_deg=1.0, face_size=0.3))
+    reference = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
+    path = tmp_path / f"scan.{fmt}"
+    scan.mesh.export(path)
+    assert main(["convert", str(path), "-o", str(tmp_path / "map.png"), "-q"]) == 0
+    converted = OccupancyMap.load(tmp_path / "map.yaml")
+    assert converted.shape == reference.shape
+    assert (converted.grid != reference.grid).mean() < 0.002  # STL stores float32 vertices
