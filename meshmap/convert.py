@@ -17,7 +17,6 @@ choosing ray-casting spots interactively. This pipeline is automatic:
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -32,6 +31,7 @@ from meshmap.mesh_io import load_mesh
 from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.raycast import RayCaster
 from meshmap.slicing import rasterise_segments, rasterise_triangles, slice_segments, vote
+from meshmap.progress import Clock, stage_bar
 from meshmap.viewpoints import medial_axis_viewpoints, scanned_floor
 
 
@@ -85,20 +85,20 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
             progress: Callable[[str], None] | None = None, path=None) -> ConvertResult:
     """Convert a triangle mesh (metres) to an occupancy map."""
     step = progress or (lambda _: None)
-    clock = _Clock()
+    clock = Clock()
     step("gravity")
     gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path)
     level = vertices @ gravity.rotation.T
     level[:, 2] -= gravity.floor
     heights = cfg.heights or slice_heights(gravity.ceiling, cfg)
     frame = _map_frame(level, faces, heights, cfg, gravity)
-    clock.lap("gravity")
+    clock("gravity")
 
     step("slices")
     slices = np.stack([rasterise_segments(slice_segments(level, faces, h), frame.world_to_pixel, frame.shape)
                        for h in heights])
     occupied = vote(slices, cfg.vote_fraction)
-    clock.lap("slices")
+    clock("slices")
 
     step("viewpoints")
     floor = scanned_floor(_upward_cells(level, faces, frame, cfg, 0.1),
@@ -109,17 +109,17 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     walkable = floor & ~_dilate(slices.any(axis=0), round(frame.metres_to_pixels(cfg.clearance)))
     viewpoints = medial_axis_viewpoints(walkable if walkable.any() else floor,
                                         frame.metres_to_pixels(cfg.clearance), frame.metres_to_pixels(cfg.spacing))
-    clock.lap("viewpoints")
+    clock("viewpoints")
 
     step("ray casting")
     seen = free_space(RayCaster(level, faces), _face_normals(level, faces), frame, viewpoints, heights, occupied, cfg)
     seen &= _dilate(floor | _upward_cells(level, faces, frame, cfg, cfg.clutter_top),
                     round(frame.metres_to_pixels(cfg.support_reach)))
-    clock.lap("rays")
+    clock("rays")
 
     frame.grid = OccupancyMap.from_masks(occupied, seen | floor, cfg.resolution).grid
     frame.mesh_to_map = gravity.mesh_to_level
-    return ConvertResult(frame, gravity, tuple(heights), viewpoints, len(faces), clock.seconds)
+    return ConvertResult(frame, gravity, tuple(heights), viewpoints, len(faces), clock.laps)
 
 
 def slice_heights(ceiling: float | None, cfg: ConvertConfig = ConvertConfig()) -> tuple[float, ...]:
@@ -175,18 +175,10 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
 def convert_file(mesh_path: str | Path, out: str | Path, cfg: ConvertConfig = ConvertConfig(),
                  preview: bool = False, progress: bool = True) -> ConvertResult:
     """Read a mesh file, convert it, and write OUT (+ .yaml, + _preview.png) atomically."""
-    from tqdm import tqdm
-
     out = Path(out)
     if out.suffix.lower() not in {".png", ".pgm"}:
         raise MeshmapError(out, "output must end in .png or .pgm")
-    stages = ["load", "gravity", "slices", "viewpoints", "ray casting", "write"]
-    with tqdm(total=len(stages), disable=None if progress else True, leave=False, unit="step") as bar:
-        def step(name: str) -> None:
-            bar.set_description(name)
-            bar.n = stages.index(name)
-            bar.refresh()
-
+    with stage_bar(["load", "gravity", "slices", "viewpoints", "ray casting", "write"], progress) as step:
         step("load")
         mesh = load_mesh(mesh_path)
         result = convert(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), cfg, step, path=mesh_path)
@@ -257,14 +249,3 @@ def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:
         return mask
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
     return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
-
-
-class _Clock:
-    def __init__(self):
-        self.seconds: dict[str, float] = {}
-        self._t = time.perf_counter()
-
-    def lap(self, name: str) -> None:
-        now = time.perf_counter()
-        self.seconds[name] = now - self._t
-        self._t = now

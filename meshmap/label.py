@@ -179,13 +179,12 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     """
     import time
 
-    from tqdm import tqdm
-
     from meshmap.align.layouts import load_layout
     from meshmap.align.overlay import render_overlay
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.mesh_io import load_mesh
     from meshmap.ply import write_labelled_ply
+    from meshmap.progress import stage_bar
     from meshmap.transfer.names import name_rooms, read_names
     from meshmap.transfer.rooms import load_rooms_image, preview, read_room_names, room_table
 
@@ -193,13 +192,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     if out.suffix.lower() != ".ply":
         raise MeshmapError(out, "output must end in .ply")
     t0 = time.perf_counter()
-    stages = ["load", "convert", "align", "rooms", "write"]
-    with tqdm(total=len(stages), disable=None if progress else True, leave=False, unit="step") as bar:
-        def step(name: str) -> None:
-            bar.set_description(name)
-            bar.n = stages.index(name)
-            bar.refresh()
-
+    with stage_bar(["load", "convert", "align", "rooms", "write"], progress) as step:
         step("load")
         layout = load_layout(layout_path, layout_resolution)
         rooms = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
