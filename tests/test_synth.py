@@ -250,3 +250,20 @@ def test_save_and_load_round_trip(scan, tmp_path):
         assert np.array_equal(getattr(back, name), getattr(scan, name))
     pts = np.array([[2.0, 3.0], [10.0, 7.5]])
     assert np.allclose(back.layout_to_mesh(pts, 1.0), scan.layout_to_mesh(pts, 1.0))
+
+
+def test_no_furniture_side_faces_a_wall():
+    """The backs of wardrobes and shelves against walls are never scanned, so never generated."""
+    from meshmap.synth import FURNITURE, TALL_FURNITURE
+
+    plan = office_plan(3)
+    scan = generate_scan(plan, ScanConfig(seed=3, noise=0.0, bend_deg=0.0, scale_drift=0.0, tilt_deg=0.0,
+                                          yaw_deg=0.0, translation=(0.0, 0.0, 0.0), hole_fraction=0.0))
+    mesh = scan.mesh
+    furniture = np.isin(scan.face_kind, [FURNITURE, TALL_FURNITURE]) & (np.abs(mesh.face_normals[:, 2]) < 0.5)
+    layout = plan.layout_map()
+    centre = mesh.triangles_center[furniture]
+    front = centre[:, :2] + 0.5 * plan.resolution * mesh.face_normals[furniture, :2]
+    ij = np.floor(layout.world_to_pixel(front) + 0.5).astype(int)
+    assert furniture.any()
+    assert not plan.walls[ij[:, 1], ij[:, 0]].any()

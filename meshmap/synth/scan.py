@@ -424,8 +424,17 @@ def _surfaces(plan: FloorPlan, scanned: np.ndarray, doors: np.ndarray, furniture
     h = shape[0]
     for r0, r1, c0, c1, height, kind in furniture:  # boxes without bottoms
         lo, hi = np.array([[c0 * res, (h - r1) * res, 0.0]]), np.array([[c1 * res, (h - r0) * res, height]])
-        parts.append((boxes(lo, hi), kind))
+        parts.append((_unseen_sides_removed(boxes(lo, hi), plan.walls, res), kind))
     return parts
+
+
+def _unseen_sides_removed(box: Quads, walls: np.ndarray, res: float) -> Quads:
+    """Drop the sides of a box that stand against a wall: no scanner sees the back of a wardrobe."""
+    front = (box.o + (box.u + box.v) / 2)[:, :2] + 0.5 * res * box.normals[:, :2]
+    col = np.clip((front[:, 0] / res).astype(int), 0, walls.shape[1] - 1)
+    row = np.clip(walls.shape[0] - 1 - (front[:, 1] / res).astype(int), 0, walls.shape[0] - 1)
+    keep = ~walls[row, col]
+    return Quads(box.o[keep], box.u[keep], box.v[keep])
 
 
 def _room_probe(verts: np.ndarray, vq: np.ndarray, quads: Quads, res: float) -> np.ndarray:
