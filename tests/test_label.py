@@ -109,3 +109,21 @@ def test_rooms_image_of_wrong_size_is_an_error(tmp_path, capsys):
     assert code != 0
     assert "small.png" in capsys.readouterr().err
     assert not out.parent.exists()
+
+
+HALMSTAD = __import__("pathlib").Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "halmstad"
+
+
+@pytest.mark.skipif(not HALMSTAD.is_dir(), reason="../shared/data/halmstad is not here")
+def test_scan_of_a_real_layout_is_labelled():
+    """A synthetic scan of the real E5 office layout (0.02 m/px), labelled against that layout."""
+    from meshmap.occupancy import OccupancyMap
+    from meshmap.synth import plan_from_layout
+
+    layout = OccupancyMap.load(HALMSTAD / "maps" / "E5" / "layout" / "E5_layout.png", 0.02)
+    plan = plan_from_layout(layout)
+    scan = generate_scan(plan, ScanConfig(seed=2, up="y", face_size=0.25))
+    labelling = label_vertices(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces), layout, plan.rooms)
+    assert labelling.alignment.accepted
+    accuracy, _ = vertex_accuracy(plan, scan, labelling.room_id)
+    assert accuracy >= 0.97
