@@ -201,8 +201,9 @@ def preview_image(result: ConvertResult) -> np.ndarray:
 
 def _map_frame(level, faces, heights, cfg: ConvertConfig, gravity: Gravity) -> OccupancyMap:
     """An all-unknown map covering the scanned floor plus a margin."""
-    floor_v = level[np.abs(level[:, 2]) < 0.1]
     band = level[(level[:, 2] > -0.1) & (level[:, 2] < max(heights) + 0.1)]
+    floor_v = level[np.abs(level[:, 2]) < 0.1]
+    floor_v = floor_v if len(floor_v) else band
     lo = np.maximum(floor_v[:, :2].min(axis=0) - 1.0, band[:, :2].min(axis=0)) - cfg.margin
     hi = np.minimum(floor_v[:, :2].max(axis=0) + 1.0, band[:, :2].max(axis=0)) + cfg.margin
     w, h = np.ceil((hi - lo) / cfg.resolution).astype(int)
