@@ -6,8 +6,11 @@ Every sensor map is aligned to its building's layout by the whole command
 (``meshmap align``, timed as a subprocess) and scored with the hand-annotated keypoints
 (see the data's CONVENTIONS.md): per-map RMS keypoint error in metres (0.02 m/px
 layout), success when under 1 m, and sensor-to-sensor pairs through the layout.
-Annotation mistakes are found from the annotations alone (residual of a robustly
-fitted similarity over max(1 m, 3 x median)) and left out of every row alike.
+Annotation mistakes are found from the annotations alone and left out of every row
+alike: a keypoint pair is dropped when its residual under the similarity fitted to
+the map's annotations exceeds the 99th percentile of a Rayleigh distribution scaled to
+the residuals' median (2.58 x median), refitting until stable; sensor-to-sensor pairs
+use the same rule on their residuals under both maps' annotation-fitted similarities.
 ``--cross`` also aligns every sensor map to the other building's layout and reports
 the ROC AUC of the verdict's fitness and the threshold that separates best.
 """
@@ -33,6 +36,7 @@ from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
 
 RES = 0.02  # m per px, layouts (and sensor maps, nominally)
+RAYLEIGH_99 = np.sqrt(2 * np.log(100)) / np.sqrt(2 * np.log(2))  # 99th percentile / median = 2.58
 SUCCESS = 1.0  # m
 ENVS = {"E5": 14, "HIH": 4}
 
@@ -69,11 +73,19 @@ def associations(data: Path, a: str, b: str) -> np.ndarray:
 def robust_similarity(src: np.ndarray, dst: np.ndarray) -> tuple[Similarity, np.ndarray]:
     """Similarity fitted to annotated pairs with mistakes trimmed; returns it and the inlier mask."""
     keep = np.ones(len(src), bool)
-    for _ in range(5):
+    for _ in range(10):
         sim = Similarity.fit(src[keep], dst[keep])
-        r = np.linalg.norm(sim(src) - dst, axis=1) * RES
-        keep = r < max(SUCCESS, 3 * np.median(r))
+        r = np.linalg.norm(sim(src) - dst, axis=1)
+        new = inliers(r)
+        if np.array_equal(new, keep):
+            break
+        keep = new
     return sim, keep
+
+
+def inliers(residuals: np.ndarray) -> np.ndarray:
+    """Residuals within the Rayleigh 99th percentile implied by their median (robust 2D error scale)."""
+    return residuals <= RAYLEIGH_99 * np.median(residuals)
 
 
 def rms(e: np.ndarray) -> float:
@@ -132,7 +144,7 @@ def pair_errors(data: Path, results: list[MapResult], row: str) -> list[np.ndarr
             kb = keypoints(data, b.name, b.alignment.src_shape[0])[assoc[:, 1]]
             # annotation mistakes: pairs far apart under both maps' annotation-fitted similarities
             ref = np.linalg.norm(a.reference(ka) - b.reference(kb), axis=1) * RES
-            keep = ref < max(SUCCESS, 3 * np.median(ref))
+            keep = inliers(ref)
             pa, pb = by_name[a.name].mapper(row)(ka[keep]), by_name[b.name].mapper(row)(kb[keep])
             out.append(np.linalg.norm(pa - pb, axis=1) * RES)
     return out

@@ -15,9 +15,9 @@ import numpy as np
 from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig, PointsConfig, SearchConfig, VerdictConfig
 from meshmap.align.control_points import control_points
-from meshmap.align.fitness import fitness_map, gradient_map
+from meshmap.align.fitness import distance_map, fitness_map, gradient_map
 from meshmap.align.global_search import Hypothesis, global_search
-from meshmap.align.optimize import coherency_weights, coherent_ascent
+from meshmap.align.optimize import coherency_weights, coherent_ascent, with_counterpart
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import verdict
 from meshmap.align.warp import PiecewiseAffine
@@ -40,11 +40,12 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     hypotheses = global_search(cells, layout.occupied, sensor.resolution / layout.resolution,  # no initial guess
                                layout.resolution, cfg.search)
     clock("global")
-    M_f = fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f))  # Gaussian of the distance transform
-    M_g = gradient_map(M_f)
-    X = control_points(sensor.occupied, sensor.metres_to_pixels(cfg.points.min_distance), cfg.points)  # GFTT
+    M_d = distance_map(layout.occupied)
+    M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
+    X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),
+                       sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
     contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
-    results = [_nonrigid_and_verdict(h, X, M_g, sensor, layout, cfg) for h in contenders]
+    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, layout, cfg) for h in contenders]
     best = max(results, key=lambda r: r.fitness_forward + r.fitness_reverse)
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
@@ -55,7 +56,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     return best
 
 
-def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
                           layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the coherent ascent of its control points, the warp, the verdict."""
     px, opt = layout.metres_to_pixels, cfg.optimize
@@ -63,15 +64,25 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_g: np.ndarray, sensor:
     Y = S(X)
     X_opt = Y
     if cfg.nonrigid and len(X):
-        W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent
-        X_opt = coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
-                                max_iteration=opt.max_iteration).X
+        X_opt = _ascend(Y, M_g, layout, opt)
+        if opt.counterpart is not None:
+            keep = with_counterpart(X_opt, M_d, px(opt.counterpart))  # the rest would pull towards wrong walls
+            X, Y = X[keep], Y[keep]
+            X_opt = _ascend(Y, M_g, layout, opt)
     warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, sensor.shape, layout.shape), sigma=px(opt.sigma_n))
     alignment = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape)
     v = verdict(sensor.occupied, ~sensor.unknown, layout.occupied, alignment.forward, alignment.inverse,
                 sigma_layout=px(cfg.verdict.sigma), sigma_sensor=px(cfg.verdict.sigma) / S.scale, cfg=cfg.verdict)
     alignment.fitness_forward, alignment.fitness_reverse, alignment.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
     return alignment
+
+
+def _ascend(Y: np.ndarray, M_g: np.ndarray, layout: OccupancyMap, opt: OptimizeConfig) -> np.ndarray:
+    """Alg. 1 from positions Y (destination px), with the coherency weights of Y."""
+    px = layout.metres_to_pixels
+    W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent
+    return coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
+                           max_iteration=opt.max_iteration).X
 
 
 def _box(S: Similarity, src_shape: tuple[int, int], dst_shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:

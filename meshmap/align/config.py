@@ -29,7 +29,8 @@ class PointsConfig:
     """Control points X: Good Features to Track on the sensor map's occupied cells."""
 
     max_points: int = 600  # K
-    min_distance: float = 0.4  # m (layout metres at the nominal scale)
+    min_distance: float = 0.4  # m between control points (sensor metres)
+    band: float = 0.06  # m, occupied cells this close to free space are walls seen by the sensor
     quality: float = 0.01  # cv2.goodFeaturesToTrack qualityLevel
     block_size: int = 5  # px
 
@@ -42,6 +43,9 @@ class OptimizeConfig:
     sigma_n: float = 8.0  # m, coherency neighbourhood sigma_n
     step: float = 1.0  # m^2, gradient-ascent step: motion = step * grad M_f (grad in 1/m)
     min_motion: float = 1e-3  # m, min_motion
+    counterpart: float | None = 0.5  # m: control points still farther than this from every layout wall after a
+    # first ascent have no counterpart in the layout (furniture, glass, noise) and are dropped before the final
+    # ascent; None keeps them all
     max_iteration: int = 10_000  # max_iteration
 
 

@@ -6,10 +6,14 @@ import cv2
 import numpy as np
 
 
-def fitness_map(occupied: np.ndarray, sigma: float) -> np.ndarray:
-    """M_f = exp(-d^2 / 2 sigma^2), d the distance (px) to the nearest occupied cell; sigma in px."""
-    free = np.where(occupied, 0, 255).astype(np.uint8)
-    d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+def distance_map(occupied: np.ndarray) -> np.ndarray:
+    """M_d = DT(M_o): distance (px) of every cell to the nearest occupied cell."""
+    return cv2.distanceTransform(np.where(occupied, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+
+
+def fitness_map(occupied: np.ndarray, sigma: float, M_d: np.ndarray | None = None) -> np.ndarray:
+    """M_f = exp(-d^2 / 2 sigma^2) of M_d (computed from ``occupied`` unless given); sigma in px."""
+    d = distance_map(occupied) if M_d is None else M_d
     return np.exp(-(d * d) / np.float32(2.0 * sigma * sigma)).astype(np.float32)
 
 

@@ -36,3 +36,8 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
         if np.sqrt((dX * dX).sum(1).max(initial=0.0)) < min_motion:
             return Ascent(X, iteration, True)
     return Ascent(X, max_iteration, False)
+
+
+def with_counterpart(X: np.ndarray, M_d: np.ndarray, max_distance: float) -> np.ndarray:
+    """Mask of points within ``max_distance`` px of an occupied cell of the target (M_d sampled at X)."""
+    return sample(M_d, X) <= max_distance

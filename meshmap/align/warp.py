@@ -29,7 +29,7 @@ class PiecewiseAffine:
         T = self.tri.transform[:, :2, :]  # barycentric: lambda_{0,1} = T (p - r)
         d = self.displacements[self.tri.simplices]  # (S, 3, 2)
         D = np.stack([d[:, 0] - d[:, 2], d[:, 1] - d[:, 2]], -1)  # (S, 2, 2) columns d0 - d2, d1 - d2
-        self.jacobians = D @ T  # grad of the displacement per simplex
+        self.jacobians = np.einsum("sij,sjk->sik", D, T)  # grad of the displacement per simplex
 
     @classmethod
     def from_control_points(cls, src: np.ndarray, dst: np.ndarray, box: tuple[np.ndarray, np.ndarray],
@@ -82,5 +82,12 @@ class PiecewiseAffine:
             J = np.broadcast_to(np.eye(2), (len(p), 2, 2)).copy()
             inside = np.all(clipped == p, axis=1)
             J[inside] += self.jacobians[s[inside]]
-            p = p - np.linalg.solve(J, r[..., None])[..., 0]
+            p = p - _solve2(J, r)
         return p
+
+
+def _solve2(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Solve the stacked 2x2 systems J x = r in closed form."""
+    a, b, c, d = J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1]
+    det = a * d - b * c
+    return np.c_[d * r[:, 0] - b * r[:, 1], a * r[:, 1] - c * r[:, 0]] / det[:, None]
