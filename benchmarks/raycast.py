@@ -1,6 +1,6 @@
 """Embree through embreex vs Open3D's RaycastingScene on the converter's ray set.
 
-Builds a ~500k-face synthetic office scan, runs ``meshmap.convert.convert`` once
+Builds a synthetic office scan (~0.9M faces at the default face size), runs ``meshmap.convert.convert`` once
 to get its viewpoints, slice heights and gravity, levels the mesh as convert
 does and casts the same horizontal rays (viewpoints x heights x azimuths).
 For each backend: scene build time (incl. the BVH commit), cast time of all rays (best of --repeat,
