@@ -17,7 +17,7 @@ class RayCaster:
         except ImportError:
             raise MeshmapError(None, "ray casting needs Embree: pip install embreex") from None
         self._scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(self._scene, vertices[faces].astype(np.float32))
+        TriangleMesh(self._scene, vertices.astype(np.float32), faces.astype(np.int32))  # indexed: faster to build
 
     def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance to, and index of, the first face along each unit direction.
