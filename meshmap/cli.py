@@ -41,7 +41,7 @@ def _transfer(args: argparse.Namespace) -> None:
     from meshmap.transfer.segment import SegmentConfig
     from meshmap.transfer.transfer import TransferConfig
 
-    cfg = TransferConfig(segment=SegmentConfig(min_area=args.min_area, max_area=args.max_area))
+    cfg = TransferConfig(segment=SegmentConfig(min_area=args.min_area, max_area=args.max_area or 10.0))
     result = transfer_file(args.alignment, args.rooms, args.sensor_map, args.output, args.resolution,
                            force=args.force, cfg=cfg)
     for line in result.summary():
@@ -158,7 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output label image (.png)")
     p.add_argument("--resolution", type=float, help="metres per pixel of a bare sensor map image")
     p.add_argument("--min-area", type=float, metavar="M2", help="smallest region in m^2 (default 0.8)")
-    p.add_argument("--max-area", type=float, metavar="M2", help="largest region in m^2 (default 30)")
+    p.add_argument("--max-area", type=float, metavar="M2",
+                   help="largest region of the padded sensor map in m^2 (default 10; regions only carry votes)")
     p.add_argument("--force", action="store_true", help="transfer even through an alignment its verdict rejected")
     p.set_defaults(func=_transfer)
 

@@ -6,13 +6,16 @@ segmentation reaches every aligned sensor map this way::
     T   = transition_points(layout_rooms, layout_free)       # doorways on the layout's Voronoi graph
     T_s = to_sensor(T)                                        # through the inverse warp
     M_d = occupied_distance(sensor_occupied)                  # distance transform of the sensor map
-    F_p = pad(sensor_free, T_s, M_d)                          # black disks of radius M_d(T_s)
+    F_p = pad(sensor_free, T_s, max(M_d(T_s), reach))         # black disks of radius M_d(T_s)
     R   = segment_rooms(F_p)                                  # morphological segmentation, padded map
     L   = vote(R, layout_rooms, to_layout)                    # each region: its layout room by majority
 
 The padding enforces the layout's borders on the sensor map while the disk
 radii, read from the sensor map's own distance map, make it robust to noise
-and small alignment errors. All functions are pure; the alignment enters only
+and small alignment errors. One addition to the paper: where the mapped ends
+of a border line lie further from its transition point than ``M_d`` (an
+opening beside a wall's end, whose skeleton point is off-centre), the disk
+takes that reach as its radius, so the whole opening closes. All functions are pure; the alignment enters only
 as two callables on ``(N, 2)`` pixel points ``(x, y) = (col, row)``.
 """
 
@@ -35,9 +38,12 @@ _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1,
 class TransferConfig:
     """Parameters of the segmentation transfer, in metres of the sensor map."""
 
-    segment: SegmentConfig = field(default_factory=SegmentConfig)  # segmentation of the padded sensor map
-    pad_margin: float = 0.1      # m, added to M_d at a transition point so the disk reaches both door jambs
-    max_pad_radius: float = 1.0  # m, cap on a disk (M_d is large where the sensor map saw no wall)
+    # Segmentation of the padded sensor map. Its regions only carry votes, so over-segmenting is
+    # harmless (pieces of one room take the same layout id) and under-segmenting is not; a partial
+    # map's few connected rooms are small, so the upper room-area bound is 10 m^2, not 30.
+    segment: SegmentConfig = field(default_factory=lambda: SegmentConfig(max_area=10.0))
+    pad_margin: float = 0.1      # m, added to a disk's radius so it overlaps the walls it closes between
+    max_pad_radius: float = 1.5  # m, cap on a disk (M_d is large where the sensor map saw no wall)
     min_support: float = 1 / 3   # share of a region's cells that must land in layout rooms for it to be labelled
     vote_stride: int = 2         # cells, sampling step of the vote
 
@@ -48,6 +54,7 @@ class Transitions:
 
     xy: np.ndarray     # (N, 2) float, layout pixels (x, y)
     pairs: np.ndarray  # (N, 2) int, the two room ids each point separates (smaller first)
+    ends: np.ndarray   # (N, 2, 2) float, the two ends of each border line (x, y), layout pixels
 
 
 @dataclass
@@ -90,7 +97,8 @@ def transfer_rooms(layout_rooms: np.ndarray, layout_free: np.ndarray, sensor_fre
     T = transition_points(layout_rooms, layout_free)                                  # doorways
     T_s = np.asarray(to_sensor(T.xy), float).reshape(-1, 2) if len(T.xy) else np.zeros((0, 2))
     M_d = occupied_distance(sensor_occupied)                                           # sensor distance map
-    radii = pad_radii(M_d, T_s, cfg.pad_margin / resolution, cfg.max_pad_radius / resolution)
+    reach = border_reach(T, T_s, to_sensor)
+    radii = pad_radii(M_d, T_s, cfg.pad_margin / resolution, cfg.max_pad_radius / resolution, reach)
     padded = pad(sensor_free, T_s, radii)                                              # black disks
     regions = segment_rooms(padded, resolution, cfg.segment)                           # padded map
     regions = _label_leftovers(regions, padded)
@@ -100,7 +108,8 @@ def transfer_rooms(layout_rooms: np.ndarray, layout_free: np.ndarray, sensor_fre
         lut[region] = room
     rooms = lut[regions]
     outside = (regions > 0) & (rooms == 0)                  # regions that are not in any layout room
-    labels = wavefront_fill(rooms, sensor_free & ~outside)  # disk cells go to the rooms beside them
+    rooms = rooms + _disk_labels(sensor_free & ~padded, layout_rooms, to_layout)  # the layout's border in a disk
+    labels = wavefront_fill(rooms, sensor_free & ~outside)  # the rest of the disks: the rooms beside them
     return TransferResult(labels, regions, T, T_s, radii, room_of_region)
 
 
@@ -128,7 +137,7 @@ def transition_points(rooms: np.ndarray, free: np.ndarray) -> Transitions:
     rooms = np.asarray(rooms)
     free = np.asarray(free, bool) & (rooms > 0)
     if not free.any():
-        return Transitions(np.zeros((0, 2)), np.zeros((0, 2), int))
+        return Transitions(np.zeros((0, 2)), np.zeros((0, 2), int), np.zeros((0, 2, 2)))
     rows, cols = np.nonzero(free)
     r0, c0 = max(rows.min() - 1, 0), max(cols.min() - 1, 0)
     r1, c1 = rows.max() + 2, cols.max() + 2
@@ -145,9 +154,9 @@ def transition_points(rooms: np.ndarray, free: np.ndarray) -> Transitions:
         other[hit] = nb[hit]
     border = other > 0
     if not border.any():
-        return Transitions(np.zeros((0, 2)), np.zeros((0, 2), int))
+        return Transitions(np.zeros((0, 2)), np.zeros((0, 2), int), np.zeros((0, 2, 2)))
     lo, hi = np.minimum(lab, other), np.maximum(lab, other)
-    xy, pairs = [], []
+    xy, pairs, ends = [], [], []
     br, bc = np.nonzero(border)
     key = lo[br, bc] * (int(lab.max()) + 1) + hi[br, bc]
     for k in np.unique(key):
@@ -166,7 +175,11 @@ def transition_points(rooms: np.ndarray, free: np.ndarray) -> Transitions:
                 i = np.argmax(dist[rr, cc])
             xy.append((cc[i] + c0, rr[i] + r0))
             pairs.append((int(lo[rr[i], cc[i]]), int(hi[rr[i], cc[i]])))
-    return Transitions(np.asarray(xy, float), np.asarray(pairs, int))
+            br_, bc_ = np.nonzero(cells)                                # the border line's two ends
+            a = np.argmax((br_ - rr[i]) ** 2 + (bc_ - cc[i]) ** 2)
+            b = np.argmax((br_ - br_[a]) ** 2 + (bc_ - bc_[a]) ** 2)
+            ends.append(((bc_[a] + c0, br_[a] + r0), (bc_[b] + c0, br_[b] + r0)))
+    return Transitions(np.asarray(xy, float), np.asarray(pairs, int), np.asarray(ends, float).reshape(-1, 2, 2))
 
 
 def occupied_distance(occupied: np.ndarray) -> np.ndarray:
@@ -177,8 +190,24 @@ def occupied_distance(occupied: np.ndarray) -> np.ndarray:
     return cv2.distanceTransform((~occupied).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
 
 
-def pad_radii(M_d: np.ndarray, points: np.ndarray, margin: float, max_radius: float) -> np.ndarray:
-    """Disk radius at each point: ``M_d`` there plus ``margin``, at most ``max_radius`` (cells).
+def border_reach(T: Transitions, points: np.ndarray, to_sensor: PointMap) -> np.ndarray:
+    """How far each mapped transition point is from the mapped ends of its border line (sensor cells).
+
+    On a door in a straight wall this is the half-width of the door, the same as
+    ``M_d``; where a border runs from a wall's end to another wall at a slant it
+    is longer than ``M_d`` at the point, and a disk of this radius still closes
+    the whole opening.
+    """
+    if len(T.xy) == 0:
+        return np.zeros(0)
+    ends = np.asarray(to_sensor(T.ends.reshape(-1, 2)), float).reshape(-1, 2, 2)
+    return np.linalg.norm(ends - np.asarray(points, float)[:, None], axis=2).max(1)
+
+
+def pad_radii(M_d: np.ndarray, points: np.ndarray, margin: float, max_radius: float,
+              reach: np.ndarray | None = None) -> np.ndarray:
+    """Disk radius at each point: ``M_d`` there (the paper's radius), or the border's ``reach`` if
+    larger, plus ``margin``, at most ``max_radius`` (all in cells).
 
     Points outside the map get radius 0 (no disk).
     """
@@ -187,7 +216,8 @@ def pad_radii(M_d: np.ndarray, points: np.ndarray, margin: float, max_radius: fl
     for i, (x, y) in enumerate(np.asarray(points, float).reshape(-1, 2)):
         col, row = int(round(x)), int(round(y))
         if np.isfinite(x) and np.isfinite(y) and 0 <= row < h and 0 <= col < w:
-            radii[i] = min(float(M_d[row, col]) + margin, max_radius)
+            r = float(M_d[row, col]) if reach is None else max(float(M_d[row, col]), float(reach[i]))
+            radii[i] = min(r + margin, max_radius)
     return radii
 
 
@@ -245,6 +275,21 @@ def vote(regions: np.ndarray, layout_rooms: np.ndarray, to_layout: PointMap, str
             r = int(region_of[j])
             if support[r] >= min_support * total[r]:
                 out[r] = int(room_of[j])
+    return out
+
+
+def _disk_labels(disk_cells: np.ndarray, layout_rooms: np.ndarray, to_layout: PointMap) -> np.ndarray:
+    """Disk cells take the layout room they map to, so a border inside a disk follows the layout's."""
+    out = np.zeros(disk_cells.shape, np.int32)
+    rows, cols = np.nonzero(disk_cells)
+    if len(rows) == 0:
+        return out
+    xy = np.asarray(to_layout(np.stack([cols, rows], 1).astype(float)), float).reshape(-1, 2)
+    h, w = layout_rooms.shape
+    with np.errstate(invalid="ignore"):
+        lc, lr = np.round(xy[:, 0]), np.round(xy[:, 1])
+    ok = np.isfinite(lc) & np.isfinite(lr) & (lc >= 0) & (lc < w) & (lr >= 0) & (lr < h)
+    out[rows[ok], cols[ok]] = layout_rooms[lr[ok].astype(int), lc[ok].astype(int)]
     return out
 
 
