@@ -7,6 +7,7 @@ stderr and exit code 2; nothing is written unless the command succeeds.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -215,6 +216,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("meshmap: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into a reader that stopped, e.g. head
+        sys.stdout = open(os.devnull, "w")
+        return 0
     return 0
 
 

@@ -84,6 +84,10 @@ class ConvertResult:
 def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = ConvertConfig(),
             progress: Callable[[str], None] | None = None, path=None) -> ConvertResult:
     """Convert a triangle mesh (metres) to an occupancy map."""
+    if cfg.resolution <= 0:
+        raise MeshmapError(None, f"resolution must be positive, got {cfg.resolution} m")
+    if cfg.heights is not None and min(cfg.heights) <= 0:
+        raise MeshmapError(None, f"slice heights are metres above the floor and must be positive, got {cfg.heights}")
     step = progress or (lambda _: None)
     clock = Clock()
     step("gravity")

@@ -102,3 +102,12 @@ def test_good_mesh_writes_map_and_yaml(tmp_path, capsys):
     assert meta["image"] == "map.pgm" and meta["resolution"] == 0.05 and meta["mode"] == "trinary"
     assert np.asarray(meta["mesh_to_map"]).shape == (4, 4)
     assert sorted(p.name for p in out.parent.iterdir()) == ["map.pgm", "map.yaml", "map_preview.png"]
+
+
+@pytest.mark.parametrize("option", [["--resolution", "0"], ["--heights", "1.2", "-0.5"]])
+def test_impossible_options(tmp_path, capsys, option):
+    path = _box_room(tmp_path / "room.ply")
+    out = tmp_path / "out" / "map.png"
+    assert main(["convert", str(path), "-o", str(out), "-q", *option]) != 0
+    assert "must be positive" in capsys.readouterr().err
+    assert not out.parent.exists()
