@@ -13,7 +13,8 @@ import pytest
 from meshmap.cli import main
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN
 from meshmap.transfer.segment import segment_rooms
-from meshmap.transfer.transfer import occupied_distance, pad, pad_radii, transfer_rooms, transition_points
+from meshmap.transfer.transfer import (Transitions, border_reach, occupied_distance, pad, pad_radii, transfer_rooms,
+                                       transition_points)
 from test_segment import DOORS, RES, ROOMS, px, synthetic_layout
 
 THETA, SCALE, SHIFT, BEND = np.radians(8.0), 0.9, np.array([25.0, -15.0]), 4.0  # sensor px -> layout px
@@ -46,11 +47,11 @@ def to_sensor(xy):
     return sim_inv(bend(xy, -1.0))
 
 
-def sensor_from_layout(grid, truth):
+def sensor_from_layout(grid, truth, warp=to_layout):
     """The layout seen by a partial, cluttered scan: (sensor grid, ground-truth ids in the sensor frame)."""
     h, w = 420, 620
     rows, cols = np.mgrid[0:h, 0:w]
-    xy = to_layout(np.stack([cols.ravel(), rows.ravel()], 1)).astype(np.float32)
+    xy = warp(np.stack([cols.ravel(), rows.ravel()], 1)).astype(np.float32)
     mx, my = xy[:, 0].reshape(h, w), xy[:, 1].reshape(h, w)
     sensor = cv2.remap(grid, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN)
     gt = cv2.remap(truth, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
@@ -93,6 +94,28 @@ def test_disks_take_their_radius_from_the_sensor_distance_map():
     padded = pad(~occupied, np.array([[20.0, 25.0]]), radii[:1])
     n, _ = cv2.connectedComponents(padded[:, 11:30].astype(np.uint8), connectivity=8)
     assert n - 1 == 2                                         # the disk cuts the corridor in two
+
+
+def test_disk_reaching_the_border_ends_closes_an_opening_beside_a_wall_end():
+    # A 30-cell opening between a wall's end (x = 20, y <= 20) and a wall at y = 50; the doorway
+    # point sits 8 cells below the wall's end, so M_d there (8) would leave most of it open.
+    occupied = np.zeros((80, 100), bool)
+    occupied[:21, 20] = True
+    occupied[50, :] = True
+    free = ~occupied
+    free[:, 90:] = False
+    T = Transitions(np.array([[20.0, 28.0]]), np.array([[1, 2]]), np.array([[[20.0, 21.0], [20.0, 49.0]]]))
+    identity = lambda xy: np.asarray(xy, float)  # noqa: E731
+    M_d = occupied_distance(occupied)
+    paper = pad_radii(M_d, T.xy, margin=1.0, max_radius=100.0)
+    reach = pad_radii(M_d, T.xy, margin=1.0, max_radius=100.0, reach=border_reach(T, T.xy, identity))
+    assert paper[0] < 10 < 21 < reach[0]
+
+    def connected(radii):  # the room left of the wall's end and the room right of it
+        comp = cv2.connectedComponents(pad(free, T.xy, radii).astype(np.uint8))[1]
+        return comp[10, 5] == comp[10, 60]
+
+    assert connected(paper) and not connected(reach)
 
 
 def test_transferred_labels_match_ground_truth_on_partial_bent_sensor_map(scene):
@@ -199,3 +222,27 @@ def test_transfer_command_force_goes_through_a_rejected_alignment(files, capsys)
     assert main(_transfer_args(tmp_path, alignment(accepted=False), "--force")) == 0
     assert "rejected" in capsys.readouterr().out
     assert (tmp_path / "out" / "sensor_rooms.png").is_file()
+
+
+def test_transfer_command_reads_a_saved_meshmap_alignment(tmp_path, scene):
+    align = pytest.importorskip("meshmap.align")
+    from meshmap.align.warp import PiecewiseAffine
+
+    grid, _, layout_rooms, _, _ = scene
+    c, s = SCALE * np.cos(THETA), SCALE * np.sin(THETA)
+    S = np.array([[c, -s, SHIFT[0]], [s, c, SHIFT[1]], [0, 0, 1.0]])
+    nodes = np.array([[-500, -500], [1500, -500], [1500, 1500], [-500, 1500], [240, 150]], float)
+    warp = PiecewiseAffine(nodes, np.array([[0, 0], [0, 0], [0, 0], [0, 0], [2.0, -3.0]]))
+    A = align.Alignment(similarity=S, warp=warp, control_points=np.zeros((0, 2)), fitness_forward=0.8,
+                        fitness_reverse=0.8, accepted=True, src_shape=(420, 620), dst_shape=grid.shape)
+    A.save(tmp_path / "a.json")
+    sensor, gt = sensor_from_layout(*synthetic_layout(), warp=A.forward)
+    cv2.imwrite(str(tmp_path / "rooms.png"), layout_rooms)
+    cv2.imwrite(str(tmp_path / "sensor.png"), sensor)
+    assert main(["transfer", str(tmp_path / "a.json"), "--rooms", str(tmp_path / "rooms.png"),
+                 str(tmp_path / "sensor.png"), "--resolution", str(RES * SCALE), "-o", str(tmp_path / "out.png")]) == 0
+    labels = cv2.imread(str(tmp_path / "out.png"), cv2.IMREAD_UNCHANGED)
+    truth_of = {int(i): int(np.bincount(gt[labels == i]).argmax()) for i in np.unique(labels) if i}
+    pred = np.vectorize(lambda i: truth_of.get(int(i), 0))(labels)
+    scored = gt > 0
+    assert np.mean(pred[scored] == gt[scored]) >= 0.95

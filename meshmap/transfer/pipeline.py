@@ -72,6 +72,9 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     if tuple(sensor.shape) != tuple(alignment.src_shape):
         raise MeshmapError(sensor_path, f"sensor map is {sensor.shape[1]}x{sensor.shape[0]} px but the alignment "
                            f"was made for {alignment.src_shape[1]}x{alignment.src_shape[0]} px")
+    made_for = ((getattr(alignment, "inputs", None) or {}).get("sensor") or {}).get("path")
+    if made_for and Path(made_for).name != Path(sensor_path).name:
+        notes.append(f"warning: the alignment was made for {Path(made_for).name}, not {Path(sensor_path).name}")
     _check_output(out)
     layout_free = rooms > 0
     result = transfer_rooms(rooms, layout_free, sensor.free, sensor.occupied, sensor.resolution,

@@ -108,7 +108,8 @@ def transfer_rooms(layout_rooms: np.ndarray, layout_free: np.ndarray, sensor_fre
         lut[region] = room
     rooms = lut[regions]
     outside = (regions > 0) & (rooms == 0)                  # regions that are not in any layout room
-    rooms = rooms + _disk_labels(sensor_free & ~padded, layout_rooms, to_layout)  # the layout's border in a disk
+    seen = np.unique(lut[lut > 0])
+    rooms = rooms + _disk_labels(sensor_free & ~padded, layout_rooms, to_layout, seen)  # layout's border in a disk
     labels = wavefront_fill(rooms, sensor_free & ~outside)  # the rest of the disks: the rooms beside them
     return TransferResult(labels, regions, T, T_s, radii, room_of_region)
 
@@ -278,8 +279,13 @@ def vote(regions: np.ndarray, layout_rooms: np.ndarray, to_layout: PointMap, str
     return out
 
 
-def _disk_labels(disk_cells: np.ndarray, layout_rooms: np.ndarray, to_layout: PointMap) -> np.ndarray:
-    """Disk cells take the layout room they map to, so a border inside a disk follows the layout's."""
+def _disk_labels(disk_cells: np.ndarray, layout_rooms: np.ndarray, to_layout: PointMap,
+                 allowed: np.ndarray) -> np.ndarray:
+    """Disk cells take the layout room they map to, so a border inside a disk follows the layout's.
+
+    Only rooms some region voted for (``allowed``) count: a room seen only through its doorway
+    does not appear as a sliver inside the disk.
+    """
     out = np.zeros(disk_cells.shape, np.int32)
     rows, cols = np.nonzero(disk_cells)
     if len(rows) == 0:
@@ -289,7 +295,8 @@ def _disk_labels(disk_cells: np.ndarray, layout_rooms: np.ndarray, to_layout: Po
     with np.errstate(invalid="ignore"):
         lc, lr = np.round(xy[:, 0]), np.round(xy[:, 1])
     ok = np.isfinite(lc) & np.isfinite(lr) & (lc >= 0) & (lc < w) & (lr >= 0) & (lr < h)
-    out[rows[ok], cols[ok]] = layout_rooms[lr[ok].astype(int), lc[ok].astype(int)]
+    room = layout_rooms[lr[ok].astype(int), lc[ok].astype(int)]
+    out[rows[ok], cols[ok]] = np.where(np.isin(room, allowed), room, 0)
     return out
 
 
