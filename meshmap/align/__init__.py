@@ -67,12 +67,14 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
         X_opt = _ascend(Y, M_g, layout, opt)
         if opt.counterpart is not None:
             keep = with_counterpart(X_opt, M_d, px(opt.counterpart))  # the rest would pull towards wrong walls
-            X, Y = X[keep], Y[keep]
-            X_opt = _ascend(Y, M_g, layout, opt)
+            if not keep.all():
+                X, Y = X[keep], Y[keep]
+                X_opt = _ascend(Y, M_g, layout, opt)
     warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, sensor.shape, layout.shape), sigma=px(opt.sigma_n))
     alignment = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape)
     v = verdict(sensor.occupied, ~sensor.unknown, layout.occupied, alignment.forward, alignment.inverse,
-                sigma_layout=px(cfg.verdict.sigma), sigma_sensor=px(cfg.verdict.sigma) / S.scale, cfg=cfg.verdict)
+                sigma_layout=sensor.metres_to_pixels(cfg.verdict.sigma) * S.scale,
+                sigma_sensor=sensor.metres_to_pixels(cfg.verdict.sigma), cfg=cfg.verdict)
     alignment.fitness_forward, alignment.fitness_reverse, alignment.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
     return alignment
 

@@ -41,9 +41,9 @@ class OptimizeConfig:
 
     sigma_f: float = 1.0  # m, fitness neighbourhood sigma_f
     sigma_n: float = 8.0  # m, coherency neighbourhood sigma_n
-    step: float = 1.0  # m^2, gradient-ascent step: motion = step * grad M_f (grad in 1/m)
+    step: float = 1.5  # m^2, gradient-ascent step: motion = step * grad M_f (grad in 1/m); stable below 2 sigma_f^2
     min_motion: float = 1e-3  # m, min_motion
-    counterpart: float | None = 0.5  # m: control points still farther than this from every layout wall after a
+    counterpart: float | None = 0.3  # m: control points still farther than this from every layout wall after a
     # first ascent have no counterpart in the layout (furniture, glass, noise) and are dropped before the final
     # ascent; None keeps them all
     max_iteration: int = 10_000  # max_iteration
@@ -54,7 +54,7 @@ class VerdictConfig:
     """Sec. IV-A: forward and reverse fitness with a strict sigma, and the acceptance rule."""
 
     sigma: float = 0.1  # m
-    threshold: float = 0.5  # accept when the mean of forward and reverse fitness exceeds this
+    threshold: float = 0.54  # accept when (forward + reverse) / 2 exceeds this (Halmstad: right >= 0.554, wrong <= 0.522)
     max_points: int = 20_000  # occupied cells sampled for each fitness
 
 

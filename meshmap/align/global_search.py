@@ -39,10 +39,11 @@ def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, nominal_sc
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
     coarse = same.drop(_coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg))[: cfg.hypotheses]
     hyps = coarse
+    bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     for level, sigma in enumerate(cfg.refine_sigmas):
         M_f = fitness_map(layout_occupied, sigma / res)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
-        hyps = [_refine(h.similarity, pts, M_f, M_g, step) for h in hyps]
+        hyps = [_refine(h.similarity, pts, M_f, M_g, step, bounds) for h in hyps]
         hyps = same.drop(hyps)[: cfg.keep]
     return hyps
 
@@ -118,17 +119,20 @@ def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarra
     return out
 
 
-def _refine(sim: Similarity, pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray, step: float) -> Hypothesis:
-    sim = similarity_ascent(sim, pts, M_f, M_g, step)
+def _refine(sim: Similarity, pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray, step: float,
+            scale_bounds: tuple[float, float]) -> Hypothesis:
+    sim = similarity_ascent(sim, pts, M_g, step, scale_bounds)
     return Hypothesis(sim, mean_fitness(M_f, sim(pts)))
 
 
-def similarity_ascent(sim: Similarity, pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray, step: float,
-                      min_motion: float = 0.05, max_iteration: int = 200) -> Similarity:
-    """Gradient ascent of the mean fitness with every point's motion constrained to one similarity."""
+def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: float,
+                      scale_bounds: tuple[float, float], min_motion: float = 0.05,
+                      max_iteration: int = 200) -> Similarity:
+    """Gradient ascent of the mean fitness with every point's motion constrained to one similarity
+    whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness)."""
     for _ in range(max_iteration):
         y = sim(pts)
-        new = Similarity.fit(pts, y + step * sample(M_g, y))
+        new = Similarity.fit(pts, y + step * sample(M_g, y), scale_bounds=scale_bounds)
         if np.abs(new(pts) - y).max() < min_motion:
             return new
         sim = new

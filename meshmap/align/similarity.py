@@ -20,8 +20,10 @@ class Similarity:
         return cls(np.array([[c, -s, tx], [s, c, ty], [0.0, 0.0, 1.0]]))
 
     @classmethod
-    def fit(cls, src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> "Similarity":
-        """Least-squares similarity taking ``src`` onto ``dst`` (Umeyama), optionally weighted."""
+    def fit(cls, src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None,
+            scale_bounds: tuple[float, float] = (0.0, np.inf)) -> "Similarity":
+        """Least-squares similarity taking ``src`` onto ``dst`` (Umeyama), optionally weighted, its scale
+        clamped to ``scale_bounds``."""
         w = np.ones(len(src)) if weights is None else np.asarray(weights, float)
         w = w / w.sum()
         mu_s, mu_d = w @ src, w @ dst
@@ -30,6 +32,7 @@ class Similarity:
         # complex form: dst ~ z * src with z = scale * exp(i angle)
         za, zb = a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]
         z = (w * np.conj(za) * zb).sum() / var
+        z = z / abs(z) * np.clip(abs(z), *scale_bounds) if abs(z) > 0 else complex(scale_bounds[0], 0.0)
         m = np.array([[z.real, -z.imag], [z.imag, z.real]])
         t = mu_d - m @ mu_s
         return cls(np.block([[m, t[:, None]], [np.zeros((1, 2)), np.ones((1, 1))]]))

@@ -1,0 +1,115 @@
+"""The alignment stage against synthetic ground truth: known similarity, known bend, partial scans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align.similarity import Similarity
+from meshmap.errors import MeshmapError
+from test_align_synthetic import office_layout, pavilion_layout, scan
+
+
+def wall_points(s) -> np.ndarray:
+    return np.argwhere(s.sensor.occupied)[:, ::-1].astype(float)
+
+
+def errors(alignment_map, s) -> np.ndarray:
+    p = wall_points(s)
+    return np.linalg.norm(alignment_map(p) - s.truth(p), axis=1)
+
+
+@pytest.fixture(scope="module")
+def office():
+    return office_layout()
+
+
+@pytest.mark.parametrize("angle", [23.0, 112.0, 201.0, 290.0])  # one per rotation quadrant
+def test_partial_scan_is_recovered_within_two_cells_in_every_quadrant(office, angle):
+    s = scan(office, angle, scale=1.25, keep_x=(0.0, 0.75), clutter=15, seed=int(angle))
+    a = align(s.sensor, office)
+    e = errors(a.forward, s)
+    assert np.percentile(e, 95) < 2.0, np.percentile(e, [50, 95])
+    assert a.accepted
+
+
+def test_nonrigid_stage_beats_best_similarity_on_bent_map(office):
+    s = scan(office, 40.0, scale=0.9, bend=15.0, clutter=10)  # 0.75 m at the far ends
+    a = align(s.sensor, office)
+    p = wall_points(s)
+    best = Similarity.fit(p, s.truth(p))  # the best any similarity can do, fitted to the truth
+    e_warp, e_best = errors(a.forward, s), errors(best, s)
+    assert np.sqrt(np.mean(e_warp ** 2)) < 0.5 * np.sqrt(np.mean(e_best ** 2))
+
+
+def test_scale_is_searched_over_the_configured_range(office):
+    s = scan(office, 300.0, scale=1.8, keep_x=(0.3, 1.0))
+    a = align(s.sensor, office)
+    assert abs(Similarity(a.similarity).scale / 1.8 - 1) < 0.02
+    assert np.percentile(errors(a.forward, s), 95) < 2.0
+
+
+def test_map_of_another_building_is_rejected(office):
+    pavilion = pavilion_layout()
+    s = scan(pavilion, 10.0, scale=1.0, keep_x=(0.0, 0.7))
+    assert not align(s.sensor, office).accepted
+    assert align(s.sensor, pavilion).accepted
+
+
+def test_mapping_is_defined_everywhere_and_inverse_is_consistent(office):
+    s = scan(office, 75.0, scale=1.1, bend=5.0, keep_x=(0.0, 0.6))
+    a = align(s.sensor, office)
+    rng = np.random.default_rng(1)
+    near = rng.uniform(0, s.sensor.shape[0], (2000, 2))
+    far = rng.uniform(-5000, 5000, (500, 2))
+    for p in (near, far, a.control_points):
+        q = a.forward(p)
+        assert np.isfinite(q).all()
+        assert np.abs(a.inverse(q) - p).max() < 1e-3
+    # continuity: nearby points stay nearby, also across the hull and beyond the anchor box
+    line = np.c_[np.linspace(-3000, 3000, 20001), np.full(20001, 100.0)]
+    step = np.linalg.norm(np.diff(a.forward(line), axis=0), axis=1)
+    assert step.max() < 3 * Similarity(a.similarity).scale * 0.3
+
+
+def test_global_only_config_keeps_the_similarity(office):
+    s = scan(office, 150.0, scale=1.0, keep_x=(0.2, 1.0))
+    a = align(s.sensor, office, AlignConfig(nonrigid=False))
+    p = wall_points(s)
+    assert np.allclose(a.forward(p), Similarity(a.similarity)(p))
+
+
+def test_alignment_round_trips_through_json(office, tmp_path):
+    s = scan(office, 200.0, scale=1.1, bend=4.0)
+    a = align(s.sensor, office)
+    path = a.save(tmp_path / "a.json")
+    b = Alignment.load(path)
+    p = wall_points(s)
+    assert np.allclose(a.forward(p), b.forward(p)) and np.allclose(a.inverse(p), b.inverse(p))
+    assert (b.fitness_forward, b.fitness_reverse, b.accepted) == (a.fitness_forward, a.fitness_reverse, a.accepted)
+    assert b.src_shape == s.sensor.shape and b.dst_shape == office.shape
+    assert np.allclose(b.destinations, a.destinations)
+
+
+def test_alignment_of_another_format_version_is_refused(office, tmp_path):
+    import json
+
+    a = align(scan(office, 10.0, scale=1.0).sensor, office, AlignConfig(nonrigid=False))
+    data = a.to_json()
+    data["version"] = 99
+    (tmp_path / "v.json").write_text(json.dumps(data))
+    with pytest.raises(MeshmapError, match="version 99"):
+        Alignment.load(tmp_path / "v.json")
+
+
+def test_unalignable_maps_raise_one_line_errors(office):
+    empty = scan(office, 0.0, scale=1.0).sensor
+    empty.grid[empty.grid == 0] = 254
+    with pytest.raises(MeshmapError, match="no occupied cells"):
+        align(empty, office)
+    tiny = scan(office, 0.0, scale=1.0).sensor
+    tiny.grid[:] = 205
+    tiny.grid[5:8, 5:8] = 0
+    with pytest.raises(MeshmapError, match="too small"):
+        align(tiny, office)
