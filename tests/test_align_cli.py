@@ -1,0 +1,130 @@
+"""``meshmap align`` and ``meshmap map-points`` from the command line, including bad input:
+one line naming the problem, exit code != 0, nothing half written."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from meshmap.align import Alignment
+from meshmap.cli import main
+from test_align_synthetic import RES, office_layout, scan
+
+
+@pytest.fixture(scope="module")
+def maps(tmp_path_factory):
+    d = tmp_path_factory.mktemp("maps")
+    layout = office_layout()
+    s = scan(layout, 130.0, scale=1.2, bend=4.0, keep_x=(0.1, 0.8), clutter=5)
+    sensor_png, _ = s.sensor.save(d / "sensor.png")
+    layout_png, _ = layout.save(d / "layout.png")
+    return d, s, sensor_png, layout_png
+
+
+def _fails(capsys, argv, out_dir, *needles):
+    code = main(argv)
+    err = capsys.readouterr().err.strip()
+    assert code != 0
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    for needle in needles:
+        assert needle in err
+    assert [p.name for p in out_dir.iterdir()] == [] if out_dir.exists() else True
+    return err
+
+
+def test_align_writes_alignment_and_overlay_and_prints_summary(maps, tmp_path, capsys):
+    d, s, sensor_png, layout_png = maps
+    out, overlay = tmp_path / "a.json", tmp_path / "overlay.png"
+    assert main(["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out), "--overlay", str(overlay)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["accepted"] is True
+    data = json.loads(out.read_text())
+    assert data["format"] == "meshmap-alignment" and data["version"] == 1
+    assert np.asarray(data["similarity"]).shape == (3, 3)
+    assert len(data["control_points"]["source"]) == len(data["control_points"]["destination"]) > 10
+    assert np.asarray(data["warp"]["triangles"]).shape[1] == 3
+    assert data["inputs"]["sensor"]["resolution"] == RES and data["inputs"]["layout"]["shape"] == list(office_layout().shape)
+    assert {"global", "nonrigid_and_verdict"} <= set(data["timings"])
+    assert data["parameters"]["optimize"]["sigma_f"] == 1.0
+    import cv2
+
+    assert cv2.imread(str(overlay)).shape[:2] == office_layout().shape
+
+
+def test_map_points_forward_and_inverse(maps, tmp_path, capsys):
+    d, s, sensor_png, layout_png = maps
+    out = tmp_path / "a.json"
+    assert main(["align", str(sensor_png), str(layout_png), "--src-resolution", str(RES), "--dst-resolution", str(RES),
+                 "-o", str(out)]) == 0
+    capsys.readouterr()
+    p = np.argwhere(s.sensor.occupied)[::50, ::-1].astype(float)
+    csv_in = tmp_path / "in.csv"
+    csv_in.write_text("x,y\n" + "\n".join(f"{x},{y}" for x, y in p) + "\n")
+    assert main(["map-points", str(out), str(csv_in), "-o", str(tmp_path / "fwd.csv")]) == 0
+    q = np.loadtxt(tmp_path / "fwd.csv", delimiter=",", skiprows=1)
+    assert np.percentile(np.linalg.norm(q - s.truth(p), axis=1), 95) < 3.0  # a bent map: within three cells
+    assert np.allclose(q, Alignment.load(out).forward(p), atol=1e-5)
+    assert main(["map-points", str(out), str(tmp_path / "fwd.csv"), "--inverse"]) == 0
+    back = np.loadtxt(capsys.readouterr().out.splitlines()[1:], delimiter=",")
+    assert np.abs(back - p).max() < 1e-3
+
+
+def test_unreadable_image(maps, tmp_path, capsys):
+    d, *_ = maps
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not a png at all")
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["align", str(bad), str(d / "layout.yaml"), "--src-resolution", "0.05", "-o", str(out_dir / "a.json")],
+           out_dir, "bad.png", "not a readable image")
+
+
+def test_map_without_occupied_cells(maps, tmp_path, capsys):
+    d, s, *_ = maps
+    empty = s.sensor.grid.copy()
+    empty[empty == 0] = 254
+    from meshmap.occupancy import OccupancyMap
+
+    path, _ = OccupancyMap(empty, RES).save(tmp_path / "empty.png")
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["align", str(path.with_suffix(".yaml")), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"),
+                    "--overlay", str(out_dir / "o.png")], out_dir, "no occupied cells")
+
+
+def test_map_too_small_to_align(maps, tmp_path, capsys):
+    d, *_ = maps
+    from meshmap.occupancy import OccupancyMap
+
+    grid = np.full((12, 12), 254, np.uint8)
+    grid[3:6, 3:6] = 0
+    path, _ = OccupancyMap(grid, RES).save(tmp_path / "tiny.png")
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["align", str(path.with_suffix(".yaml")), str(d / "layout.yaml"), "-o", str(out_dir / "a.json")],
+           out_dir, "too small to align")
+
+
+def test_alignment_of_another_format_version(maps, tmp_path, capsys):
+    d, *_ = maps
+    out = tmp_path / "a.json"
+    assert main(["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out), "--no-nonrigid"]) == 0
+    capsys.readouterr()
+    data = json.loads(out.read_text())
+    data["version"] = 2
+    out.write_text(json.dumps(data))
+    (tmp_path / "in.csv").write_text("1,2\n")
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir,
+           "version 2")
+
+
+def test_bad_points_csv_and_bad_scale_range(maps, tmp_path, capsys):
+    d, *_ = maps
+    out = tmp_path / "a.json"
+    assert main(["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out), "--no-nonrigid"]) == 0
+    capsys.readouterr()
+    (tmp_path / "in.csv").write_text("x,y\n1,2\n3,oops\n")
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir, "line 3")
+    _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"),
+                    "--scale-range", "2", "1"], out_dir, "--scale-range")
