@@ -56,7 +56,10 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
                   resolution: float | None = None, force: bool = False,
                   cfg: TransferConfig = TransferConfig()) -> Outcome:
     """Transfer a layout's rooms to an aligned sensor map (paper, sec. IV-C) and write them like ``segment``."""
-    from meshmap.align import Alignment  # lazily: the alignment package is heavier than this command
+    try:
+        from meshmap.align import Alignment  # lazily: only this command needs the alignment package
+    except ImportError as exc:
+        raise MeshmapError(None, f"cannot read alignments: meshmap.align is not available ({exc})") from None
 
     alignment = Alignment.load(alignment_path)
     notes = []

@@ -1,22 +1,32 @@
 """Segmentation transfer from a layout to an aligned sensor map (paper, sec. IV-C).
 
 The layout is segmented once (clean map, :mod:`meshmap.transfer.segment`); its
-segmentation reaches every aligned sensor map this way::
+segmentation reaches every aligned sensor map this way (:func:`transfer_rooms`)::
 
-    T   = transition_points(layout_rooms, layout_free)       # doorways on the layout's Voronoi graph
-    T_s = to_sensor(T)                                        # through the inverse warp
-    M_d = occupied_distance(sensor_occupied)                  # distance transform of the sensor map
-    F_p = pad(sensor_free, T_s, max(M_d(T_s), reach))         # black disks of radius M_d(T_s)
-    R   = segment_rooms(F_p)                                  # morphological segmentation, padded map
-    L   = vote(R, layout_rooms, to_layout)                    # each region: its layout room by majority
+    T   = transition_points(layout_rooms, layout_free)   # doorways on the layout's Voronoi graph
+    T_s = to_sensor(T.xy)                                 # through the inverse warp
+    M_d = occupied_distance(sensor_occupied)              # distance transform of the sensor map
+    F_p = pad(sensor_free, T_s, radii(M_d, T_s))          # black disks of radius M_d at each point
+    R   = segment_rooms(F_p)                              # morphological segmentation, padded map
+    L   = vote(R, layout_rooms, to_layout)                # each region: its layout room by majority
 
 The padding enforces the layout's borders on the sensor map while the disk
 radii, read from the sensor map's own distance map, make it robust to noise
-and small alignment errors. One addition to the paper: where the mapped ends
-of a border line lie further from its transition point than ``M_d`` (an
-opening beside a wall's end, whose skeleton point is off-centre), the disk
-takes that reach as its radius, so the whole opening closes. All functions are pure; the alignment enters only
-as two callables on ``(N, 2)`` pixel points ``(x, y) = (col, row)``.
+and small alignment errors. Three additions to the paper, each measured on the
+Halmstad maps with ``benchmarks/consistency.py``:
+
+* a disk's radius is ``M_d`` or, where larger, the distance from the point to
+  the mapped ends of its border line (an opening beside a wall's end has an
+  off-centre skeleton point, and ``M_d`` alone leaves it half open);
+* the padded map is segmented with a small upper room area (10 m^2): its
+  regions only carry votes, so over-segmenting costs nothing, while a partial
+  map's few connected rooms are small enough to pass 30 m^2 as one region;
+* the disks' own cells take the layout room they map to (among rooms some
+  region voted for), so the border inside a disk is the layout's, not wherever
+  two wavefronts happen to meet.
+
+All functions are pure; the alignment enters only as two callables on
+``(N, 2)`` pixel points ``(x, y) = (col, row)``.
 """
 
 from __future__ import annotations
