@@ -31,6 +31,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dst-resolution", type=float,
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
     p.add_argument("--svg-unit", type=float, default=0.02, help="metres per SVG user unit (default 0.02)")
+    p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
     p.set_defaults(func=_align)
 
@@ -60,7 +61,7 @@ def _align(args: argparse.Namespace) -> None:
     if not 0 < lo < hi:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
-    layout = load_layout(args.layout, args.dst_resolution, svg_unit=args.svg_unit)
+    layout = load_layout(args.layout, args.dst_resolution, svg_unit=args.svg_unit, svg_flip_y=args.svg_flip_y)
     base = AlignConfig()
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)

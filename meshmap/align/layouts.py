@@ -10,14 +10,15 @@ from meshmap.occupancy import OccupancyMap
 DEFAULT_RESOLUTION = 0.02  # m per pixel for rasterised drawings
 
 
-def load_layout(path: str | Path, resolution: float | None = None, svg_unit: float = 0.02) -> OccupancyMap:
+def load_layout(path: str | Path, resolution: float | None = None, svg_unit: float = 0.02,
+                svg_flip_y: bool = False) -> OccupancyMap:
     """Read a layout; ``resolution`` is needed for bare images and sets the raster of drawings."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".svg":
         from meshmap.align.svg import rasterise_svg
 
-        return rasterise_svg(path, resolution or DEFAULT_RESOLUTION, unit=svg_unit)
+        return rasterise_svg(path, resolution or DEFAULT_RESOLUTION, unit=svg_unit, flip_y=svg_flip_y)
     if suffix == ".dxf":
         from meshmap.align.dxf import rasterise_dxf
 
