@@ -156,11 +156,13 @@ def test_svg_text_labels_follow_translate_and_matrix_transforms():
         <text transform="matrix(1 0 0 1 100 0)"><tspan x="5" y="6">Living room</tspan></text>
       </g>
       <text x="0" y="0" transform="rotate(90)">Hall</text>
+      <text transform="translate(40 60)">Bath</text>
     </svg>"""
     pts = svg_labels(svg, shape=(100, 200))                   # viewBox scale 0.5
     assert np.allclose(pts["Kitchen"], (20 - 0.5, 30 - 0.5))
     assert np.allclose(pts["Living room"], (57.5 - 0.5, 13 - 0.5))
     assert np.allclose(pts["Hall"], (-0.5, -0.5))
+    assert np.allclose(pts["Bath"], (20 - 0.5, 30 - 0.5))     # no x, y: SVG's default 0, 0
     assert np.allclose(parse_transform("translate(3) scale(2)") @ [1, 1, 1], [5, 2, 1])
 
 
@@ -217,7 +219,7 @@ def test_segment_command_keeps_a_users_own_room_ids(tmp_path, layout):
     assert set(np.unique(cv2.imread(str(out), cv2.IMREAD_UNCHANGED))) == set(np.unique(truth * 10))
 
 
-@pytest.mark.parametrize("case", ["missing_map", "no_resolution", "bad_names", "wrong_size_labels"])
+@pytest.mark.parametrize("case", ["missing_map", "no_resolution", "bad_names", "wrong_size_labels", "bad_bounds"])
 def test_segment_command_bad_input_fails_and_leaves_nothing(tmp_path, layout, capsys, case):
     grid, _ = layout
     src = _write_layout(tmp_path, grid)
@@ -229,9 +231,11 @@ def test_segment_command_bad_input_fails_and_leaves_nothing(tmp_path, layout, ca
     elif case == "bad_names":
         (tmp_path / "names.json").write_text("{not json")
         args += ["--names", str(tmp_path / "names.json")]
-    else:
+    elif case == "wrong_size_labels":
         cv2.imwrite(str(tmp_path / "mine.png"), np.ones((10, 10), np.uint16))
         args += ["--labels", str(tmp_path / "mine.png")]
+    else:
+        args += ["--min-area", "5", "--max-area", "2"]
     before = set(tmp_path.rglob("*"))
     out = tmp_path / "out" / "rooms.png"
     assert main(args + ["-o", str(out)]) == 2

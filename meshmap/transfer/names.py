@@ -104,7 +104,7 @@ def svg_labels(svg: str, shape: tuple[int, int] | None = None, source: str | Pat
         if _local(elem.tag) == "text":
             name = " ".join("".join(elem.itertext()).split())
             xy = _anchor(elem)
-            if name and xy is not None:
+            if name:
                 p = ctm @ np.array([xy[0], xy[1], 1.0])
                 out.setdefault(name, (float(p[0]) - 0.5, float(p[1]) - 0.5))  # pixel centres at +0.5
             return
@@ -180,7 +180,7 @@ def _first_number(text: str | None) -> float | None:
     return float(m.group(1)) if m else None
 
 
-def _anchor(text_elem: ET.Element) -> tuple[float, float] | None:
+def _anchor(text_elem: ET.Element) -> tuple[float, float]:
     x, y = _first_number(text_elem.get("x")), _first_number(text_elem.get("y"))
     if x is None or y is None:
         for child in text_elem:
@@ -188,9 +188,7 @@ def _anchor(text_elem: ET.Element) -> tuple[float, float] | None:
                 cx, cy = _first_number(child.get("x")), _first_number(child.get("y"))
                 x, y = (cx if x is None else x), (cy if y is None else y)
                 break
-    if x is None and y is None:
-        return None
-    return (x or 0.0, y or 0.0)
+    return (x or 0.0, y or 0.0)  # SVG: a missing x or y is 0
 
 
 def _viewbox_matrix(root: ET.Element, shape: tuple[int, int] | None) -> np.ndarray:

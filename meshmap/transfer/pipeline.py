@@ -33,6 +33,7 @@ def segment_file(map_path: str | Path, out: str | Path, resolution: float | None
                  cfg: SegmentConfig = SegmentConfig(), names: str | Path | None = None,
                  labels: str | Path | None = None) -> Outcome:
     """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png."""
+    _check_bounds(cfg)
     occ = OccupancyMap.load(map_path, resolution)
     _check_output(out)
     if labels is not None:
@@ -61,6 +62,7 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     except ImportError as exc:
         raise MeshmapError(None, f"cannot read alignments: meshmap.align is not available ({exc})") from None
 
+    _check_bounds(cfg.segment)
     alignment = Alignment.load(alignment_path)
     notes = []
     if not alignment.accepted:
@@ -96,3 +98,9 @@ def _check_output(out: str | Path) -> None:
     png, _, _ = rooms_paths(out)
     if png.is_dir():
         raise MeshmapError(out, "is a directory; give the output image's path")
+
+
+def _check_bounds(cfg: SegmentConfig) -> None:
+    lo, hi = cfg.bounds()
+    if not 0 <= lo < hi:
+        raise MeshmapError(None, f"room-area bounds must satisfy 0 <= --min-area < --max-area, got {lo} and {hi} m^2")
