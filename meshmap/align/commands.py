@@ -32,6 +32,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
     p.add_argument("--svg-unit", type=float, default=0.02, help="metres per SVG user unit (default 0.02)")
     p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
+    p.add_argument("--dxf-layers", metavar="REGEX",
+                   help="DXF wall layers (default: names containing wall/mur/wand, else every layer)")
+    p.add_argument("--dxf-unit", type=float, help="metres per DXF drawing unit (default: from $INSUNITS)")
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
     p.set_defaults(func=_align)
 
@@ -61,7 +64,8 @@ def _align(args: argparse.Namespace) -> None:
     if not 0 < lo < hi:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
-    layout = load_layout(args.layout, args.dst_resolution, svg_unit=args.svg_unit, svg_flip_y=args.svg_flip_y)
+    layout = load_layout(args.layout, args.dst_resolution, svg_unit=args.svg_unit, svg_flip_y=args.svg_flip_y,
+                         dxf_layers=args.dxf_layers, dxf_unit=args.dxf_unit)
     base = AlignConfig()
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)

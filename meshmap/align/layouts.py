@@ -11,7 +11,7 @@ DEFAULT_RESOLUTION = 0.02  # m per pixel for rasterised drawings
 
 
 def load_layout(path: str | Path, resolution: float | None = None, svg_unit: float = 0.02,
-                svg_flip_y: bool = False) -> OccupancyMap:
+                svg_flip_y: bool = False, dxf_layers: str | None = None, dxf_unit: float | None = None) -> OccupancyMap:
     """Read a layout; ``resolution`` is needed for bare images and sets the raster of drawings."""
     path = Path(path)
     suffix = path.suffix.lower()
@@ -22,7 +22,7 @@ def load_layout(path: str | Path, resolution: float | None = None, svg_unit: flo
     if suffix == ".dxf":
         from meshmap.align.dxf import rasterise_dxf
 
-        return rasterise_dxf(path, resolution or DEFAULT_RESOLUTION)
+        return rasterise_dxf(path, resolution or DEFAULT_RESOLUTION, layers=dxf_layers, unit=dxf_unit)
     if not path.is_file():
         raise MeshmapError(path, "no such file")
     return OccupancyMap.load(path, resolution)

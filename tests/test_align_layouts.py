@@ -1,0 +1,106 @@
+"""Layouts from drawings: SVG and DXF rasterised at a chosen resolution, then aligned to."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from meshmap.align import align
+from meshmap.align.layouts import load_layout
+from meshmap.cli import main
+from meshmap.errors import MeshmapError
+from test_align_synthetic import scan
+
+HALMSTAD = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "halmstad"
+
+SVG = """<svg xmlns="http://www.w3.org/2000/svg" width="1800" height="1500" viewBox="0 0 1800 1500">
+  <path d="M 0,0 H 1800 V 1500 H 0 Z M 100,100 V 1400 H 1700 V 100 Z" style="fill:#000;fill-opacity:0.5;stroke:none"/>
+  <g transform="translate(100,100)" style="fill:none;stroke:#000000;stroke-width:10">
+    <rect x="0" y="0" width="1600" height="1300"/>
+    <path d="m 600,0 v 200 m 0,110 v 990 M 600,650 h 500 m 120,0 h 380"/>
+    <line x1="1100" y1="0" x2="1100" y2="400"/>
+    <polyline points="0,900 300,900 300,1300"/>
+  </g>
+</svg>
+"""
+
+
+def test_svg_is_rasterised_at_the_chosen_resolution(tmp_path):
+    (tmp_path / "plan.svg").write_text(SVG)
+    m = load_layout(tmp_path / "plan.svg", 0.05, svg_unit=0.01)  # 1 unit = 1 cm: 18 m x 15 m
+    assert m.shape == (300, 360) and m.resolution == 0.05
+    assert m.occupied[20, 20:340].mean() > 0.95  # the top wall, at y = 100 units = row 20
+    assert m.occupied[20:60, 140].mean() > 0.9 and not m.occupied[70, 140]  # the wall at x = 700 with a door
+    assert m.unknown[5, 5] and m.free[150, 100]  # translucent grey outside, white inside
+
+
+def test_sensor_map_aligns_to_an_svg_layout(tmp_path):
+    (tmp_path / "plan.svg").write_text(SVG)
+    layout = load_layout(tmp_path / "plan.svg", 0.05, svg_unit=0.01)
+    s = scan(layout, 63.0, scale=1.1, keep_x=(0.0, 0.8), clutter=5)
+    a = align(s.sensor, layout)
+    p = np.argwhere(s.sensor.occupied)[:, ::-1].astype(float)
+    assert a.accepted and np.percentile(np.linalg.norm(a.forward(p) - s.truth(p), axis=1), 95) < 2.0
+
+
+def _dxf(path, units=4, layer="A-WALL"):
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = units  # 4 = millimetres
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (16000, 0), (16000, 13000), (0, 13000)], close=True, dxfattribs={"layer": layer})
+    msp.add_line((6000, 13000), (6000, 11000), dxfattribs={"layer": layer})
+    msp.add_line((6000, 9900), (6000, 0), dxfattribs={"layer": layer})
+    msp.add_line((6000, 6500), (11000, 6500), dxfattribs={"layer": layer})
+    msp.add_arc((13000, 3000), 2000, 90, 180, dxfattribs={"layer": layer})
+    block = doc.blocks.new("PILLAR")
+    block.add_lwpolyline([(0, 0), (400, 0), (400, 400), (0, 400)], close=True, dxfattribs={"layer": layer})
+    msp.add_blockref("PILLAR", (9000, 3000), dxfattribs={"layer": layer})
+    msp.add_line((1000, 1000), (5000, 5000), dxfattribs={"layer": "FURNITURE"})
+    doc.saveas(path)
+    return path
+
+
+def test_dxf_walls_are_rasterised_in_metres_from_the_header(tmp_path):
+    m = load_layout(_dxf(tmp_path / "plan.dxf"), 0.05)
+    assert m.shape == (300, 360)  # 16 m x 13 m plus 1 m margins
+    corner = m.world_to_pixel(np.array([[0.0, 0.0], [16.0, 13.0]]))
+    assert np.allclose(corner, [[19.5, 279.5], [339.5, 19.5]])
+    on_wall = np.round(m.world_to_pixel(np.array([[6.0, 3.0], [8.0, 6.5], [11.0, 3.0], [9.2, 3.0]]))).astype(int)
+    assert m.occupied[on_wall[:, 1], on_wall[:, 0]].all()  # line, line, arc's end, pillar from a block
+    furniture = np.round(m.world_to_pixel(np.array([[3.0, 3.0]]))).astype(int)[0]
+    assert not m.occupied[furniture[1], furniture[0]]  # not a wall layer
+
+
+def test_sensor_map_aligns_to_a_dxf_layout_from_the_command_line(tmp_path, capsys):
+    layout = load_layout(_dxf(tmp_path / "plan.dxf"), 0.05)
+    s = scan(layout, 250.0, scale=0.9, keep_x=(0.2, 1.0), clutter=5)
+    s.sensor.save(tmp_path / "sensor.png")
+    assert main(["align", str(tmp_path / "sensor.yaml"), str(tmp_path / "plan.dxf"), "--dst-resolution", "0.05",
+                 "-o", str(tmp_path / "a.json")]) == 0
+    assert '"accepted": true' in capsys.readouterr().out
+
+
+def test_dxf_without_units_or_walls_is_refused(tmp_path):
+    with pytest.raises(MeshmapError, match="no units"):
+        load_layout(_dxf(tmp_path / "a.dxf", units=0), 0.05)
+    with pytest.raises(MeshmapError, match="no wall lines"):
+        load_layout(_dxf(tmp_path / "b.dxf"), 0.05, dxf_layers="^NOPE$")
+    (tmp_path / "c.dxf").write_text("garbage")
+    with pytest.raises(MeshmapError, match="not a readable DXF"):
+        load_layout(tmp_path / "c.dxf", 0.05)
+
+
+@pytest.mark.skipif(not (HALMSTAD / "maps").is_dir(), reason="Halmstad data (../shared) not available")
+@pytest.mark.parametrize("env", ["E5", "HIH"])
+def test_halmstad_svg_rasterises_like_its_png(env):
+    from meshmap.occupancy import OccupancyMap
+
+    base = HALMSTAD / "maps" / env / "layout" / f"{env}_layout"
+    svg = load_layout(base.with_suffix(".svg"), 0.02, svg_unit=0.02, svg_flip_y=True)
+    png = OccupancyMap.load(base.with_suffix(".png"), 0.02)
+    assert svg.shape == png.shape
+    assert (svg.grid == png.grid).mean() > 0.99
+    assert (svg.occupied & png.occupied).sum() > 0.98 * png.occupied.sum()
