@@ -37,15 +37,16 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     clock = _Clock()
     px = layout.metres_to_pixels
     cells = np.argwhere(sensor.occupied)[:, ::-1].astype(float)
-    hypotheses = global_search(cells, layout.occupied, sensor.resolution / layout.resolution,  # no initial guess
+    M_d = distance_map(layout.occupied)  # DT of the layout's occupied cells
+    hypotheses = global_search(cells, layout.occupied, M_d, sensor.resolution / layout.resolution,  # no initial guess
                                layout.resolution, cfg.search)
     clock("global")
-    M_d = distance_map(layout.occupied)
     M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
     X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),
                        sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
     contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
-    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, layout, cfg) for h in contenders]
+    sensor_M_d = distance_map(sensor.occupied)  # for the reverse fitness
+    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
     best = max(results, key=lambda r: r.fitness_forward + r.fitness_reverse)
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
@@ -57,7 +58,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
 
 
 def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
-                          layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
+                          sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the coherent ascent of its control points, the warp, the verdict."""
     px, opt = layout.metres_to_pixels, cfg.optimize
     S = h.similarity
@@ -72,7 +73,7 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
                 X_opt = _ascend(Y, M_g, layout, opt)
     warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, sensor.shape, layout.shape), sigma=px(opt.sigma_n))
     alignment = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape)
-    v = verdict(sensor.occupied, ~sensor.unknown, layout.occupied, alignment.forward, alignment.inverse,
+    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, alignment.forward, alignment.inverse,
                 sigma_layout=sensor.metres_to_pixels(cfg.verdict.sigma) * S.scale,
                 sigma_sensor=sensor.metres_to_pixels(cfg.verdict.sigma), cfg=cfg.verdict)
     alignment.fitness_forward, alignment.fitness_reverse, alignment.accepted = v.fitness_forward, v.fitness_reverse, v.accepted

@@ -55,6 +55,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def _align(args: argparse.Namespace) -> None:
     import dataclasses
 
+    from threadpoolctl import threadpool_limits
+
     from meshmap.align import AlignConfig, align
     from meshmap.align.layouts import load_layout
     from meshmap.align.overlay import write_overlay
@@ -69,9 +71,10 @@ def _align(args: argparse.Namespace) -> None:
     base = AlignConfig()
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
-    alignment = align(sensor, layout, cfg)
-    if args.overlay:
-        write_overlay(args.overlay, sensor, layout, alignment)
+    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
+        alignment = align(sensor, layout, cfg)
+        if args.overlay:
+            write_overlay(args.overlay, sensor, layout, alignment)
     alignment.save(args.output)
     print(json.dumps(alignment.summary()))
 

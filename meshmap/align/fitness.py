@@ -6,6 +6,9 @@ import cv2
 import numpy as np
 
 
+FAR = 1e6  # px, the distance transform beyond the image
+
+
 def distance_map(occupied: np.ndarray) -> np.ndarray:
     """M_d = DT(M_o): distance (px) of every cell to the nearest occupied cell."""
     return cv2.distanceTransform(np.where(occupied, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
@@ -23,16 +26,22 @@ def gradient_map(M_f: np.ndarray) -> np.ndarray:
     return np.dstack([gx, gy]).astype(np.float32)
 
 
-def sample(field: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Bilinear sub-pixel values of a (H, W) or (H, W, C) float32 field at points (x, y); 0 outside.
-
-    Returns (N,) or (N, C).
-    """
+def sample(field: np.ndarray, xy: np.ndarray, outside: float = 0.0) -> np.ndarray:
+    """Bilinear sub-pixel values of a (H, W) or (H, W, C) float32 field at points (x, y), blending
+    towards ``outside`` beyond the image. Returns (N,) or (N, C)."""
     xy = np.asarray(xy, np.float32).reshape(-1, 1, 2)
-    out = cv2.remap(field, xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    out = cv2.remap(field, xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=outside)
     return out.reshape(len(xy), *field.shape[2:]).astype(float)
 
 
 def mean_fitness(M_f: np.ndarray, xy: np.ndarray) -> float:
     """fitness := mean(M_f(x, y)) over the points (sec. IV-A)."""
     return float(sample(M_f, xy).mean()) if len(xy) else 0.0
+
+
+def mean_fitness_from_distance(M_d: np.ndarray, xy: np.ndarray, sigma: float) -> float:
+    """The same fitness with M_f = exp(-d^2 / 2 sigma^2) evaluated at the points only (sigma in px)."""
+    if not len(xy):
+        return 0.0
+    d = sample(M_d, xy, outside=FAR)
+    return float(np.exp(-d * d / (2.0 * sigma * sigma)).mean())

@@ -28,10 +28,11 @@ class Hypothesis:
     score: float  # mean fitness of the sensor's occupied cells at the finest refinement sigma
 
 
-def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, nominal_scale: float,
-                  res: float, cfg: SearchConfig) -> list[Hypothesis]:
+def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, layout_distance: np.ndarray,
+                  nominal_scale: float, res: float, cfg: SearchConfig) -> list[Hypothesis]:
     """Best similarity hypotheses, best first, taking sensor pixels ``sensor_xy`` (N, 2) to layout pixels.
 
+    ``layout_distance`` is the layout's distance transform M_d (px).
     ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
     ``res`` the layout's metres per pixel.
     """
@@ -41,7 +42,7 @@ def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, nominal_sc
     hyps = coarse
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     for level, sigma in enumerate(cfg.refine_sigmas):
-        M_f = fitness_map(layout_occupied, sigma / res)
+        M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
         hyps = [_refine(h.similarity, pts, M_f, M_g, step, bounds) for h in hyps]
         hyps = same.drop(hyps)[: cfg.keep]

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshmap.align.fitness import sample
+from meshmap.align.fitness import FAR, sample
 
 
 def coherency_weights(X: np.ndarray, sigma: float) -> np.ndarray:
@@ -40,4 +40,4 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
 
 def with_counterpart(X: np.ndarray, M_d: np.ndarray, max_distance: float) -> np.ndarray:
     """Mask of points within ``max_distance`` px of an occupied cell of the target (M_d sampled at X)."""
-    return sample(M_d, X) <= max_distance
+    return sample(M_d, X, outside=FAR) <= max_distance

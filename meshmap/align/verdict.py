@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 
 from meshmap.align.config import VerdictConfig
-from meshmap.align.fitness import fitness_map, mean_fitness
+from meshmap.align.fitness import mean_fitness_from_distance
 
 
 @dataclass(frozen=True)
@@ -19,18 +19,20 @@ class Verdict:
     accepted: bool
 
 
-def verdict(sensor_occupied: np.ndarray, sensor_known: np.ndarray, layout_occupied: np.ndarray,
+def verdict(sensor_occupied: np.ndarray, sensor_known: np.ndarray, sensor_distance: np.ndarray,
+            layout_occupied: np.ndarray, layout_distance: np.ndarray,
             forward: Callable[[np.ndarray], np.ndarray], inverse: Callable[[np.ndarray], np.ndarray],
             sigma_layout: float, sigma_sensor: float, cfg: VerdictConfig) -> Verdict:
     """Forward: sensor cells into the layout's fitness map; reverse: layout cells into the sensor's.
 
-    Sigmas are in each map's own pixels. The reverse fitness counts only layout walls
-    that land where the sensor has seen something (free or occupied, grown by the
-    sigma), since a partial map cannot be blamed for what it never saw.
+    Fitness maps are Gaussians (sigma, in each map's own pixels) of the maps' distance
+    transforms. The reverse fitness counts only layout walls that land where the sensor
+    has seen something (free or occupied, grown by twice the sigma), since a partial map
+    cannot be blamed for what it never saw.
     """
     rng = np.random.default_rng(0)
     src = _cells(sensor_occupied, cfg.max_points, rng)
-    forward_fit = mean_fitness(fitness_map(layout_occupied, sigma_layout), forward(src))
+    forward_fit = mean_fitness_from_distance(layout_distance, forward(src), sigma_layout)
     dst = _cells(layout_occupied, cfg.max_points, rng)
     back = inverse(dst)
     grow = max(1, int(round(2 * sigma_sensor)))
@@ -39,7 +41,7 @@ def verdict(sensor_occupied: np.ndarray, sensor_known: np.ndarray, layout_occupi
     h, w = seen.shape
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
     ok[ok] = seen[ij[ok, 1], ij[ok, 0]]
-    reverse_fit = mean_fitness(fitness_map(sensor_occupied, sigma_sensor), back[ok])
+    reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
     return Verdict(forward_fit, reverse_fit, bool(0.5 * (forward_fit + reverse_fit) > cfg.threshold))
 
 
