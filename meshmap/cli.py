@@ -126,9 +126,11 @@ def build_parser() -> argparse.ArgumentParser:
         "(16-bit PNG, 0 = no room), OUT's .json (per room: id, name, area_m2, centroid [x, y] px, colour) "
         "and OUT_preview.png, all or nothing.",
     )
-    p.add_argument("map", help="map: ROS map YAML, or an image with --resolution")
+    p.add_argument("map", help="map: ROS map YAML, an image with --resolution, or an SVG/DXF layout "
+                   "(rasterised; an SVG's <text> labels name the rooms)")
     p.add_argument("-o", "--output", required=True, help="output label image (.png)")
-    p.add_argument("--resolution", type=float, help="metres per pixel of a bare map image")
+    p.add_argument("--resolution", type=float, help="metres per pixel of a bare map image (raster of a drawing: "
+                   "default 0.02)")
     p.add_argument("--method", choices=["morphological", "distance"], default="morphological",
                    help="segmentation method (default morphological)")
     p.add_argument("--min-area", type=float, metavar="M2",

@@ -252,3 +252,25 @@ def test_segment_command_warns_about_a_name_in_a_wall(tmp_path, layout, capsys):
     assert main(["segment", str(src), "--resolution", str(RES), "--names", str(tmp_path / "names.json"),
                  "-o", str(tmp_path / "rooms.png")]) == 0
     assert "warning" in capsys.readouterr().err and (tmp_path / "rooms.png").is_file()
+
+
+def test_segment_command_names_rooms_of_an_svg_layout_from_its_text_labels(tmp_path):
+    pytest.importorskip("meshmap.align.layouts")
+    # Two 6 x 5 m rooms side by side (1 unit = 0.02 m), a 0.8 m door between them.
+    svg = """<svg xmlns="http://www.w3.org/2000/svg" width="700" height="350" viewBox="0 0 700 350">
+      <g fill="none" stroke="#000" stroke-width="6">
+        <rect x="25" y="25" width="600" height="250"/>
+        <path d="M 325 25 V 130 M 325 170 V 275"/>
+      </g>
+      <g transform="translate(150 150)"><text x="0" y="0">Kitchen</text></g>
+      <text transform="matrix(1 0 0 1 450 150)">Bedroom</text>
+    </svg>"""
+    (tmp_path / "flat.svg").write_text(svg)
+    out = tmp_path / "rooms.png"
+    assert main(["segment", str(tmp_path / "flat.svg"), "-o", str(out)]) == 0
+    labels = cv2.imread(str(out), cv2.IMREAD_UNCHANGED)
+    table = json.loads((tmp_path / "rooms.json").read_text())["rooms"]
+    named = {r["name"]: r["id"] for r in table if r["name"]}
+    assert set(named) == {"Kitchen", "Bedroom"} and len(table) == 2
+    assert labels[150, 150] == named["Kitchen"] and labels[150, 450] == named["Bedroom"]
+    assert labels[5, 5] == 0 and labels[300, 680] == 0                 # the page around the flat

@@ -5,8 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
+import numpy as np
+
 from meshmap.errors import MeshmapError
-from meshmap.occupancy import OccupancyMap
+from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap
 from meshmap.transfer.names import name_rooms, read_names
 from meshmap.transfer.rooms import (load_rooms_image, preview, read_room_names, room_table, rooms_paths,
                                     save_rooms)
@@ -32,9 +35,16 @@ class Outcome:
 def segment_file(map_path: str | Path, out: str | Path, resolution: float | None = None,
                  cfg: SegmentConfig = SegmentConfig(), names: str | Path | None = None,
                  labels: str | Path | None = None) -> Outcome:
-    """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png."""
+    """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png.
+
+    An SVG or DXF layout is rasterised (``meshmap.align.layouts``; the blank page around the
+    building is taken as outside) and, unless ``names`` is given, an SVG's ``<text>`` labels
+    name the rooms.
+    """
     _check_bounds(cfg)
-    occ = OccupancyMap.load(map_path, resolution)
+    occ = _load_map(map_path, resolution)
+    if names is None and Path(map_path).suffix.lower() == ".svg":
+        names = map_path                                                   # an SVG layout's own <text> labels
     _check_output(out)
     if labels is not None:
         rooms = load_rooms_image(labels, occ.shape)                        # the user's ids are kept
@@ -92,6 +102,29 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     paths = save_rooms(out, result.labels, table, preview(result.labels, sensor.grid, table), meta)
     notes.append(f"{len(result.points)} transition points, {int((result.radii > 0).sum())} inside the sensor map")
     return Outcome(paths, table, [], notes)
+
+
+def _load_map(path: str | Path, resolution: float | None) -> OccupancyMap:
+    """A ROS map or image as it is; an SVG or DXF layout rasterised by meshmap.align (default 0.02 m/px)."""
+    if Path(path).suffix.lower() in {".svg", ".dxf"}:
+        try:
+            from meshmap.align.layouts import load_layout
+        except ImportError as exc:
+            raise MeshmapError(path, f"drawings are rasterised by meshmap.align, which is not available ({exc})") from None
+        occ = load_layout(path, resolution)
+        occ.grid = _page_is_outside(occ.grid)
+        return occ
+    return OccupancyMap.load(path, resolution)
+
+
+def _page_is_outside(grid: np.ndarray) -> np.ndarray:
+    """A drawing's blank page around the building is not a room: free space touching the edge -> unknown."""
+    free = (grid == FREE).astype(np.uint8)
+    _, comp = cv2.connectedComponents(free, connectivity=4)
+    edge = np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]))
+    out = grid.copy()
+    out[np.isin(comp, edge[edge > 0])] = UNKNOWN
+    return out
 
 
 def _check_output(out: str | Path) -> None:
