@@ -30,7 +30,10 @@ UNLABELLED_COLOUR = (160, 160, 160)
 class LabelConfig:
     convert: ConvertConfig = field(default_factory=ConvertConfig)
     align: AlignConfig = field(default_factory=AlignConfig)
-    segment: SegmentConfig = field(default_factory=SegmentConfig)
+    # The distance variant: Bormann's morphological rule records any connected free space under the upper
+    # area bound as one room, and a hall with the bedroom behind it is often under it (benchmarks/label.py
+    # --segment: 2 of 20 generated plans merged, none with the distance variant).
+    segment: SegmentConfig = field(default_factory=lambda: SegmentConfig(method="distance"))
     wall_probe: float = 0.2  # m, a wall vertex is looked up this far in front of its surface
     wall_reach: float = 0.5  # m, a point on a wall (or just beyond) takes the nearest room this close
 

@@ -127,3 +127,18 @@ def test_scan_of_a_real_layout_is_labelled():
     assert labelling.alignment.accepted
     accuracy, _ = vertex_accuracy(plan, scan, labelling.room_id)
     assert accuracy >= 0.97
+
+
+@pytest.mark.parametrize("seed", [100, 103])  # 100: morphological segmentation merges hall and bedroom 2
+def test_vertex_rooms_match_ground_truth_with_segmented_layout(seed):
+    plan = apartment_plan(seed)
+    scan = generate_scan(plan, ScanConfig(seed=seed, up="y"))
+    labelling = label_vertices(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces), plan.layout_map())
+    # name each segmented room after the true room it overlaps most
+    match = np.zeros(int(labelling.rooms.max()) + 1, np.int64)
+    for room in np.unique(labelling.rooms[labelling.rooms > 0]):
+        truth = plan.rooms[(labelling.rooms == room) & (plan.rooms > 0)]
+        match[room] = np.bincount(truth).argmax()
+    assert len(np.unique(match[1:])) == len(plan.names)  # one segment per room
+    accuracy, _ = vertex_accuracy(plan, scan, match[labelling.room_id])
+    assert accuracy >= 0.97
