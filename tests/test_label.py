@@ -142,3 +142,21 @@ def test_vertex_rooms_match_ground_truth_with_segmented_layout(seed):
     assert len(np.unique(match[1:])) == len(plan.names)  # one segment per room
     accuracy, _ = vertex_accuracy(plan, scan, match[labelling.room_id])
     assert accuracy >= 0.97
+
+
+def test_name_outside_every_room_warns_and_goes_on(tmp_path, capsys):
+    plan = apartment_plan(61)
+    plan.save(tmp_path / "plan")
+    scan = generate_scan(plan, ScanConfig(seed=61))
+    scan.save(tmp_path / "scan")
+    names = json.loads((tmp_path / "plan" / "names.json").read_text())
+    names["Nowhere"] = [0.0, 0.0]  # the corner of the image, outside the building
+    (tmp_path / "names.json").write_text(json.dumps(names))
+    out = tmp_path / "labeled.ply"
+    code = main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(tmp_path / "plan" / "layout.yaml"),
+                 "--rooms", str(tmp_path / "plan" / "rooms.png"), "--names", str(tmp_path / "names.json"),
+                 "-o", str(out), "-q"])
+    assert code == 0
+    assert "Nowhere" in capsys.readouterr().err
+    named = {r["name"] for r in json.loads(out.with_suffix(".json").read_text())["legend"]}
+    assert "Nowhere" not in named and named <= set(plan.names.values())
