@@ -16,12 +16,12 @@ class SearchConfig:
     angle_span: float = 4.0  # degrees searched either side of each hypothesis
     scale_step: float = 0.05  # relative step between scales (log-spaced)
     max_orientations: int = 4  # rotation hypotheses from the orientation spectra (mod 180 deg)
-    hypotheses: int = 16  # best coarse hypotheses refined at full resolution
+    hypotheses: int = 8  # best coarse hypotheses refined at full resolution (Halmstad: the right one ranks 0 or 1)
     refine_sigmas: tuple[float, ...] = (0.5, 0.25)  # m, coarse-to-fine similarity refinement
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # hypotheses handed to the nonrigid stage where the map is ambiguous
-    max_points: int = 4000  # occupied sensor cells used by the refinement
+    max_points: int = 2000  # occupied sensor cells used by the refinement
 
 
 @dataclass(frozen=True)

@@ -38,10 +38,9 @@ def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, layout_dis
     """
     pts = _subsample(sensor_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
-    coarse = same.drop(_coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg))[: cfg.hypotheses]
-    hyps = coarse
+    hyps = same.drop(_coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg))[: cfg.hypotheses]
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
-    for level, sigma in enumerate(cfg.refine_sigmas):
+    for sigma in cfg.refine_sigmas:
         M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
         hyps = [_refine(h.similarity, pts, M_f, M_g, step, bounds) for h in hyps]
