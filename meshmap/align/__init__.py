@@ -2,7 +2,8 @@
 
 Points are (x, y) = (col, row) pixels as everywhere in meshmap; the alignment maps
 sensor (source) pixels to layout (destination) pixels. Lengths in the configuration
-are metres of the layout and become pixels through ``layout.metres_to_pixels``.
+are metres (see :mod:`meshmap.align.config` for which map's) and become pixels
+through the maps' ``metres_to_pixels``, here and nowhere else.
 """
 
 from __future__ import annotations
@@ -59,25 +60,33 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
 
 def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
                           sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
-    """From one global hypothesis: the coherent ascent of its control points, the warp, the verdict."""
-    px, opt = layout.metres_to_pixels, cfg.optimize
+    """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
     S = h.similarity
+    X, warp = _nonrigid(S, X, M_d, M_g, sensor.shape, layout, cfg.optimize, cfg.nonrigid)
+    forward, inverse = (lambda p: warp.forward(S(p))), (lambda q: S.inverse()(warp.inverse(q)))
+    sigma = sensor.metres_to_pixels(cfg.verdict.sigma)  # the sensor's metres: shrinking a map must not loosen it
+    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, forward, inverse,
+                sigma_layout=sigma * S.scale, sigma_sensor=sigma, cfg=cfg.verdict)
+    return Alignment(S.matrix, warp, X, v.fitness_forward, v.fitness_reverse, v.accepted, sensor.shape, layout.shape)
+
+
+def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, src_shape: tuple[int, int],
+              layout: OccupancyMap, opt: OptimizeConfig, enabled: bool) -> tuple[np.ndarray, PiecewiseAffine]:
+    """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp.
+
+    Returns the control points kept (source px) and the warp (identity when ``enabled`` is False).
+    """
+    px = layout.metres_to_pixels
     Y = S(X)
     X_opt = Y
-    if cfg.nonrigid and len(X):
+    if enabled and len(X):
         X_opt = _ascend(Y, M_g, layout, opt)
         if opt.counterpart is not None:
             keep = with_counterpart(X_opt, M_d, px(opt.counterpart))  # the rest would pull towards wrong walls
             if not keep.all():
                 X, Y = X[keep], Y[keep]
                 X_opt = _ascend(Y, M_g, layout, opt)
-    warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, sensor.shape, layout.shape), sigma=px(opt.sigma_n))
-    alignment = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape)
-    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, alignment.forward, alignment.inverse,
-                sigma_layout=sensor.metres_to_pixels(cfg.verdict.sigma) * S.scale,
-                sigma_sensor=sensor.metres_to_pixels(cfg.verdict.sigma), cfg=cfg.verdict)
-    alignment.fitness_forward, alignment.fitness_reverse, alignment.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
-    return alignment
+    return X, PiecewiseAffine.from_control_points(Y, X_opt, _box(S, src_shape, layout.shape), sigma=px(opt.sigma_n))
 
 
 def _ascend(Y: np.ndarray, M_g: np.ndarray, layout: OccupancyMap, opt: OptimizeConfig) -> np.ndarray:

@@ -51,7 +51,3 @@ class Similarity:
 
     def inverse(self) -> "Similarity":
         return Similarity(np.linalg.inv(self.matrix))
-
-    def then(self, other: "Similarity") -> "Similarity":
-        """``other`` applied after ``self``."""
-        return Similarity(other.matrix @ self.matrix)
