@@ -50,6 +50,14 @@ def test_scale_is_searched_over_the_configured_range(office):
     assert np.percentile(errors(a.forward, s), 95) < 2.0
 
 
+def test_scale_is_relative_to_the_resolutions_ratio(office):
+    s = scan(office, 140.0, scale=2.2, keep_x=(0.0, 0.8))  # sensor cells 2.2 layout cells wide
+    s.sensor.resolution = 0.1  # nominal ratio 2, so the true scale is 1.1 of it
+    a = align(s.sensor, office)
+    assert abs(Similarity(a.similarity).scale / 2.2 - 1) < 0.02
+    assert np.percentile(errors(a.forward, s), 95) < 2.0
+
+
 def test_map_of_another_building_is_rejected(office):
     pavilion = pavilion_layout()
     s = scan(pavilion, 10.0, scale=1.0, keep_x=(0.0, 0.7))

@@ -59,7 +59,8 @@ def _align(args: argparse.Namespace) -> None:
 
     from meshmap.align import AlignConfig, align
     from meshmap.align.layouts import load_layout
-    from meshmap.align.overlay import write_overlay
+    from meshmap.align.overlay import render_overlay
+    from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.occupancy import OccupancyMap
 
     lo, hi = args.scale_range
@@ -73,9 +74,11 @@ def _align(args: argparse.Namespace) -> None:
                               nonrigid=not args.no_nonrigid)
     with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
         alignment = align(sensor, layout, cfg)
-        if args.overlay:
-            write_overlay(args.overlay, sensor, layout, alignment)
-    alignment.save(args.output)
+        picture = render_overlay(sensor, layout, alignment) if args.overlay else None
+    with atomic_group() as staged:  # both files or neither
+        write_json(stage(staged, args.output), alignment.to_json())
+        if picture is not None:
+            write_image(stage(staged, args.overlay), picture)
     print(json.dumps(alignment.summary()))
 
 

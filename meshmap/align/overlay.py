@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import cv2
 import numpy as np
 
 from meshmap.align.alignment import Alignment
 from meshmap.align.similarity import Similarity
-from meshmap.fileio import atomic_path, write_image
 from meshmap.occupancy import OccupancyMap
 
 OCCUPIED_BGR = (40, 40, 220)
@@ -34,10 +31,3 @@ def render_overlay(sensor: OccupancyMap, layout: OccupancyMap, alignment: Alignm
                         1, cv2.LINE_AA, tipLength=0.3)
         cv2.circle(canvas, (int(round(x1)), int(round(y1))), 2, ARROW_BGR, -1, cv2.LINE_AA)
     return canvas
-
-
-def write_overlay(path: str | Path, sensor: OccupancyMap, layout: OccupancyMap, alignment: Alignment) -> Path:
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        write_image(tmp, render_overlay(sensor, layout, alignment))
-    return path
