@@ -31,7 +31,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from meshmap.align import Alignment, align  # noqa: E402
+from meshmap.align import Alignment, VerdictConfig, align  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
 
@@ -184,27 +184,36 @@ def print_table(data: Path, results: list[MapResult]) -> None:
 def cross_check(data: Path, results: list[MapResult]) -> None:
     """Fig. 7b: every sensor map also against the other building's layout; ROC AUC of the verdict's score."""
     layouts = {env: OccupancyMap.load(data / "maps" / env / "layout" / f"{env}_layout.png", RES) for env in ENVS}
-    pos = [0.5 * (r.alignment.fitness_forward + r.alignment.fitness_reverse) for r in results
-           if rms(r.errors["nonrigid stage"]) < SUCCESS]
-    neg = [0.5 * (r.alignment.fitness_forward + r.alignment.fitness_reverse) for r in results
-           if rms(r.errors["nonrigid stage"]) >= SUCCESS]
+    rule = VerdictConfig()
+    right = [(r.alignment.fitness_forward, r.alignment.fitness_reverse) for r in results
+             if rms(r.errors["nonrigid stage"]) < SUCCESS]
+    wrong = [(r.alignment.fitness_forward, r.alignment.fitness_reverse) for r in results
+             if rms(r.errors["nonrigid stage"]) >= SUCCESS]
     print("\nCross-building alignments (sensor map -> the other building's layout)")
     for r in results:
         other = next(e for e in ENVS if e != r.env)
         sensor = OccupancyMap.load(data / "maps" / r.env / "pseudo_occupancy" / f"{r.name}.png", RES)
         A = align(sensor, layouts[other])
-        neg.append(0.5 * (A.fitness_forward + A.fitness_reverse))
+        wrong.append((A.fitness_forward, A.fitness_reverse))
         print(f"  {r.name} -> {other}: forward {A.fitness_forward:.3f} reverse {A.fitness_reverse:.3f} "
               f"{'accepted' if A.accepted else 'rejected'}", flush=True)
-    pos, neg = np.array(pos), np.array(neg)
-    auc = (np.mean(pos[:, None] > neg[None, :]) + 0.5 * np.mean(pos[:, None] == neg[None, :])) if len(pos) and len(neg) else float("nan")
+    pos, neg = (np.array([rule.score(f, r) for f, r in fits]) for fits in (right, wrong))
     cuts = np.sort(np.r_[pos, neg])
     balanced = [(np.mean(pos > c) + np.mean(neg <= c)) / 2 for c in cuts]
     best = int(np.argmax(balanced))
-    gap = (neg.max(), pos.min())
-    print(f"score = (forward + reverse) / 2: right {len(pos)} (min {pos.min():.3f}), wrong {len(neg)} "
-          f"(max {neg.max():.3f}); ROC AUC {auc:.3f}; best threshold {cuts[best]:.3f} "
-          f"(balanced accuracy {balanced[best]:.3f}); midpoint of the gap {np.mean(gap):.3f}")
+    print(f"score = {rule.forward_weight} forward + {1 - rule.forward_weight} reverse: right {len(pos)} "
+          f"(min {pos.min():.3f}), wrong {len(neg)} (max {neg.max():.3f}); ROC AUC {_auc(pos, neg):.3f}; "
+          f"best threshold {cuts[best]:.3f} (balanced accuracy {balanced[best]:.3f}); midpoint of the gap "
+          f"{(pos.min() + neg.max()) / 2:.3f}; configured threshold {rule.threshold}")
+    for w in (0.0, 0.25, 0.5, 0.75, 1.0):
+        p, n = (np.array([w * f + (1 - w) * r for f, r in fits]) for fits in (right, wrong))
+        print(f"  forward weight {w:.2f}: ROC AUC {_auc(p, n):.3f}, gap between classes {p.min() - n.max():+.3f}")
+
+
+def _auc(pos: np.ndarray, neg: np.ndarray) -> float:
+    if not (len(pos) and len(neg)):
+        return float("nan")
+    return float(np.mean(pos[:, None] > neg[None, :]) + 0.5 * np.mean(pos[:, None] == neg[None, :]))
 
 
 def _pct(flags: list[bool]) -> str:

@@ -48,7 +48,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
     sensor_M_d = distance_map(sensor.occupied)  # for the reverse fitness
     results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
-    best = max(results, key=lambda r: r.fitness_forward + r.fitness_reverse)
+    best = max(results, key=lambda r: cfg.verdict.score(r.fitness_forward, r.fitness_reverse))
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
     best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score} for h in hypotheses]

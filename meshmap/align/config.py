@@ -53,9 +53,13 @@ class OptimizeConfig:
 class VerdictConfig:
     """Sec. IV-A: forward and reverse fitness with a strict sigma, and the acceptance rule."""
 
-    sigma: float = 0.1  # m
-    threshold: float = 0.54  # accept when (forward + reverse) / 2 exceeds this (Halmstad: right >= 0.554, wrong <= 0.522)
+    sigma: float = 0.1  # m of the sensor map
+    forward_weight: float = 0.25  # score = w * forward + (1 - w) * reverse (Halmstad: reverse separates better)
+    threshold: float = 0.58  # accept when the score exceeds this (Halmstad --cross: right >= 0.617, wrong <= 0.545)
     max_points: int = 20_000  # occupied cells sampled for each fitness
+
+    def score(self, forward: float, reverse: float) -> float:
+        return self.forward_weight * forward + (1.0 - self.forward_weight) * reverse
 
 
 @dataclass(frozen=True)

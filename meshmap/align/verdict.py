@@ -42,7 +42,7 @@ def verdict(sensor_occupied: np.ndarray, sensor_known: np.ndarray, sensor_distan
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
     ok[ok] = seen[ij[ok, 1], ij[ok, 0]]
     reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
-    return Verdict(forward_fit, reverse_fit, bool(0.5 * (forward_fit + reverse_fit) > cfg.threshold))
+    return Verdict(forward_fit, reverse_fit, bool(cfg.score(forward_fit, reverse_fit) > cfg.threshold))
 
 
 def _cells(mask: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
