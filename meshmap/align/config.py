@@ -20,7 +20,7 @@ class SearchConfig:
     refine_sigmas: tuple[float, ...] = (0.5, 0.25)  # m, coarse-to-fine similarity refinement
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
-    keep: int = 3  # hypotheses handed to the nonrigid stage where the map is ambiguous
+    keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity
     max_points: int = 2000  # occupied sensor cells used by the refinement
 
 
