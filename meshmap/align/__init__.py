@@ -8,10 +8,10 @@ through the maps' ``metres_to_pixels``, here and nowhere else.
 
 from __future__ import annotations
 
-import time
 from dataclasses import asdict
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig, PointsConfig, SearchConfig, VerdictConfig
@@ -24,6 +24,7 @@ from meshmap.align.verdict import verdict
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
 from meshmap.occupancy import OccupancyMap
+from meshmap.progress import Clock
 
 __all__ = ["align", "Alignment", "AlignConfig", "SearchConfig", "PointsConfig", "OptimizeConfig", "VerdictConfig"]
 
@@ -35,7 +36,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it."""
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
-    clock = _Clock()
+    clock = Clock()
     px = layout.metres_to_pixels
     cells = np.argwhere(sensor.occupied)[:, ::-1].astype(float)
     M_d = distance_map(layout.occupied)  # DT of the layout's occupied cells
@@ -47,7 +48,8 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
                        sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
     contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
     sensor_M_d = distance_map(sensor.occupied)  # for the reverse fitness
-    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
+    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
+        results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
     best = max(results, key=lambda r: cfg.verdict.score(r.fitness_forward, r.fitness_reverse))
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
@@ -116,14 +118,3 @@ def _check_alignable(m: OccupancyMap, what: str) -> None:
     if n < MIN_OCCUPIED_CELLS or extent < MIN_EXTENT:
         raise MeshmapError(m.path, f"the {what} is too small to align ({n} occupied cells spanning {extent:.2f} m; "
                                    f"needs {MIN_OCCUPIED_CELLS} cells over {MIN_EXTENT} m)")
-
-
-class _Clock:
-    def __init__(self):
-        self.laps: dict[str, float] = {}
-        self._t = time.perf_counter()
-
-    def __call__(self, name: str) -> None:
-        now = time.perf_counter()
-        self.laps[name] = round(now - self._t, 4)
-        self._t = now

@@ -55,8 +55,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def _align(args: argparse.Namespace) -> None:
     import dataclasses
 
-    from threadpoolctl import threadpool_limits
-
     from meshmap.align import AlignConfig, align
     from meshmap.align.layouts import load_layout
     from meshmap.align.overlay import render_overlay
@@ -72,9 +70,8 @@ def _align(args: argparse.Namespace) -> None:
     base = AlignConfig()
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
-    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
-        alignment = align(sensor, layout, cfg)
-        picture = render_overlay(sensor, layout, alignment) if args.overlay else None
+    alignment = align(sensor, layout, cfg)
+    picture = render_overlay(sensor, layout, alignment) if args.overlay else None
     with atomic_group() as staged:  # both files or neither
         write_json(stage(staged, args.output), alignment.to_json())
         if picture is not None:
