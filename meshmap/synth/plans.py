@@ -122,6 +122,7 @@ class _Canvas:
     def __init__(self, width: float, height: float, resolution: float, margin: float = MARGIN):
         self.res = resolution
         self.margin = margin
+        self.width, self.height = width, height
         self.h = int(round((height + 2 * margin) / resolution))
         self.w = int(round((width + 2 * margin) / resolution))
         self.walls = np.zeros((self.h, self.w), bool)
@@ -142,6 +143,12 @@ class _Canvas:
             self.walls[self._rect(min(x0, x1) - t, y0 - t, max(x0, x1) + t, y0 + t)] = True
         else:
             self.walls[self._rect(x0 - t, min(y0, y1) - t, x0 + t, max(y0, y1) + t)] = True
+
+    def outline(self, thickness: float) -> None:
+        """The outer walls of the whole width x height rectangle."""
+        w, h = self.width, self.height
+        self.wall(0, 0, w, 0, thickness), self.wall(0, h, w, h, thickness)
+        self.wall(0, 0, 0, h, thickness), self.wall(w, 0, w, h, thickness)
 
     def door(self, x: float, y: float, horizontal: bool, width: float, thickness: float) -> None:
         """Cut an opening of ``width`` centred at ``(x, y)`` in a wall of ``thickness``."""
@@ -201,8 +208,7 @@ def office_plan(seed: int = 0, resolution: float = 0.05, width: float = 20.0, de
     snap = lambda v: _snap(v, resolution)  # noqa: E731
     outer, inner = 0.25, snap(rng.choice([0.10, 0.15]))
     cv = _Canvas(width, depth, resolution)
-    cv.wall(0, 0, width, 0, outer), cv.wall(0, depth, width, depth, outer)
-    cv.wall(0, 0, 0, depth, outer), cv.wall(width, 0, width, depth, outer)
+    cv.outline(outer)
     corridor = rng.uniform(1.8, 2.4)
     y_lo = snap(depth / 2 - corridor / 2 + rng.uniform(-0.5, 0.5))
     y_hi = snap(y_lo + corridor)
@@ -251,8 +257,7 @@ def apartment_plan(seed: int = 0, resolution: float = 0.05, width: float = 12.0,
     snap = lambda v: _snap(v, resolution)  # noqa: E731
     outer, inner = 0.25, snap(rng.choice([0.10, 0.15]))
     cv = _Canvas(width, depth, resolution)
-    cv.wall(0, 0, width, 0, outer), cv.wall(0, depth, width, depth, outer)
-    cv.wall(0, 0, 0, depth, outer), cv.wall(width, 0, width, depth, outer)
+    cv.outline(outer)
     a = snap(width * rng.uniform(0.33, 0.4))  # bedrooms | hall
     h = snap(a + rng.uniform(1.4, 1.8))  # hall | living + kitchen
     b2 = snap(depth * rng.uniform(0.36, 0.42))  # bedroom 2 | bathroom
