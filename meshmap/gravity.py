@@ -25,8 +25,8 @@ class GravityConfig:
     horizontal_deg: float = 15.0  # a face within this angle of up counts as horizontal
     plane_bin: float = 0.05  # m, height bin when looking for the largest plane
     min_floor_area: float = 2.0  # m^2, smaller than this is not a floor
-    min_ceiling_area: float = 1.0  # m^2
-    min_ceiling_height: float = 1.8  # m above the floor
+    min_ceiling_fraction: float = 0.05  # of the floor area; door lintels' undersides stay below it
+    min_ceiling_height: float = 2.15  # m above the floor, above door lintels
 
 
 @dataclass(frozen=True)
@@ -102,7 +102,8 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
     up_vec = _fit_plane_normal(tri[floor_mask].reshape(-1, 3), up_vec)
     floor = float(np.median(centroids[floor_mask] @ up_vec))
 
-    ceiling = _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg)
+    ceiling = _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg,
+                              min_area=max(1.0, cfg.min_ceiling_fraction * area[floor_mask].sum()))
     rotation = _levelling_rotation(up_vec, normals, area)
     return Gravity(rotation, floor, ceiling)
 
@@ -167,18 +168,19 @@ def _fit_plane_normal(points: np.ndarray, up_vec: np.ndarray) -> np.ndarray:
     return n / np.linalg.norm(n)
 
 
-def _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg) -> float | None:
+def _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg, min_area: float) -> float | None:
+    """Height above the floor of the largest downward plane over ``min_ceiling_height`` (None if under ``min_area``)."""
     facing = normals @ up_vec < -cos_h
     if not facing.any():
         return None
     h = centroids[facing] @ up_vec - floor
     above = h > cfg.min_ceiling_height
-    if area[facing][above].sum() < cfg.min_ceiling_area:
+    if area[facing][above].sum() < min_area:
         return None
     h, a = h[above], area[facing][above]
     pair, lo = _plane_histogram(h, a, cfg.plane_bin)
     i = int(np.argmax(pair))
-    if pair[i] < cfg.min_ceiling_area:
+    if pair[i] < min_area:
         return None
     return float(np.median(h[np.abs(h - (lo + (i + 1) * cfg.plane_bin)) < cfg.plane_bin]))
 

@@ -120,3 +120,11 @@ def test_every_mesh_format_gives_the_same_map(tmp_path, fmt):
     converted = OccupancyMap.load(tmp_path / "map.yaml")
     assert converted.shape == reference.shape
     assert (converted.grid != reference.grid).mean() < 0.002  # STL stores float32 vertices
+
+
+def test_no_ceiling_is_reported_as_none_not_as_door_lintels():
+    # an office has a dozen lintels whose undersides face down at door height
+    scan = generate_scan(office_plan(15), ScanConfig(seed=15, ceiling_fraction=0.0))
+    result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+    assert result.gravity.ceiling is None
+    assert max(result.heights) < 2.0
