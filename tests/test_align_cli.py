@@ -128,3 +128,16 @@ def test_bad_points_csv_and_bad_scale_range(maps, tmp_path, capsys):
     _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir, "line 3")
     _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"),
                     "--scale-range", "2", "1"], out_dir, "--scale-range")
+
+
+def test_the_command_line_parser_does_not_import_the_numerics():
+    import subprocess
+    import sys
+
+    code = ("import sys, meshmap.align.commands, meshmap.align; "
+            "heavy = [m for m in ('threadpoolctl', 'meshmap.align.pipeline', 'meshmap.align.alignment', "
+            "'meshmap.align.warp', 'meshmap.align.global_search') if m in sys.modules]; "
+            "from meshmap.align import align, Alignment, AlignConfig, SearchConfig; "
+            "print(heavy, align.__module__, Alignment.__name__, AlignConfig().search == SearchConfig())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["[]", "meshmap.align.pipeline", "Alignment", "True"]
