@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 
 from meshmap.errors import MeshmapError
+from meshmap.geometry import face_normals
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
 from meshmap.mesh_io import load_mesh
@@ -94,6 +95,7 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path)
     level = vertices @ gravity.rotation.T
     level[:, 2] -= gravity.floor
+    front = gravity.winding * face_normals(level, faces)[0]  # normals towards where each face was seen from
     heights = cfg.heights or slice_heights(gravity.ceiling, cfg)
     frame = _map_frame(level, faces, heights, cfg, gravity)
     clock("gravity")
@@ -105,7 +107,7 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     clock("slices")
 
     step("viewpoints")
-    floor = scanned_floor(_upward_cells(level, faces, frame, cfg, 0.1),
+    floor = scanned_floor(_upward_cells(level, faces, front, frame, cfg, 0.1),
                           round(frame.metres_to_pixels(cfg.floor_close)),
                           round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
     if not floor.any():
@@ -116,8 +118,8 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     clock("viewpoints")
 
     step("ray casting")
-    seen = free_space(RayCaster(level, faces), _face_normals(level, faces), frame, viewpoints, heights, occupied, cfg)
-    seen &= _dilate(floor | _upward_cells(level, faces, frame, cfg, cfg.clutter_top),
+    seen = free_space(RayCaster(level, faces), front, frame, viewpoints, heights, occupied, cfg)
+    seen &= _dilate(floor | _upward_cells(level, faces, front, frame, cfg, cfg.clutter_top),
                     round(frame.metres_to_pixels(cfg.support_reach)))
     clock("rays")
 
@@ -145,8 +147,7 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     the back of a face, or slips through a hole in a wall, has left the
     scanned space; one that hits nothing or only a stray fragment proves
     nothing either. Such rays contribute their viewpoint only.
-    Which side is the front is decided by the majority of confirmed hits, so
-    meshes with inverted winding work too.
+    ``normals`` point to the front of each face.
     """
     azimuth = np.linspace(0.0, 2.0 * np.pi, cfg.n_rays, endpoint=False)
     directions = np.stack([np.cos(azimuth), np.sin(azimuth), np.zeros_like(azimuth)], axis=1)
@@ -161,10 +162,7 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     col = np.clip(hit[:, 0].astype(np.int64), 0, frame.shape[1] - 1)
     row = np.clip(hit[:, 1].astype(np.int64), 0, frame.shape[0] - 1)
     confirmed = (dist <= cfg.max_range) & _dilate(occupied, 1)[row, col]
-    facing = np.einsum("ij,ij->i", normals[face], dirs) < 0
-    if (facing & confirmed).sum() < (~facing & confirmed).sum():
-        facing = ~facing
-    confirmed &= facing
+    confirmed &= np.einsum("ij,ij->i", normals[face], dirs) < 0  # the front of the face
     wall = np.tile(_first_occupied(occupied, frame, centres, directions, cfg.max_range).ravel(), n_h)
     confirmed &= wall >= dist - 1.5 * cfg.resolution  # no wall crossed on the way, e.g. through a hole
     dist = np.where(confirmed, np.maximum(dist - 0.5 * cfg.resolution, 0.0), 0.0)
@@ -214,11 +212,10 @@ def _map_frame(level, faces, heights, cfg: ConvertConfig, gravity: Gravity) -> O
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 
-def _upward_cells(level, faces, frame: OccupancyMap, cfg: ConvertConfig, top: float) -> np.ndarray:
+def _upward_cells(level, faces, front, frame: OccupancyMap, cfg: ConvertConfig, top: float) -> np.ndarray:
     """Cells under upward-facing horizontal faces between the floor and height ``top``."""
     tri = level[faces]
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    up = normal[:, 2] > np.cos(np.radians(cfg.gravity.horizontal_deg)) * np.linalg.norm(normal, axis=1)
+    up = front[:, 2] > np.cos(np.radians(cfg.gravity.horizontal_deg))
     low = (tri[:, :, 2].min(axis=1) > -0.1) & (tri[:, :, 2].max(axis=1) < top)
     return rasterise_triangles(tri[up & low][:, :, :2], frame.world_to_pixel, frame.shape)
 
@@ -241,12 +238,6 @@ def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarr
         first = hit.argmax(axis=1)
         out[i] = np.where(hit[np.arange(len(first)), first], t[first] * frame.resolution, np.inf)
     return out
-
-
-def _face_normals(vertices, faces) -> np.ndarray:
-    tri = vertices[faces]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
 def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshmap.errors import MeshmapError
+from meshmap.geometry import face_normals
 
 AXES = {"x": 0, "y": 1, "z": 2}
 AUTO_AXES = ("y", "z")  # what scanning apps export; x only when asked for
@@ -43,11 +44,15 @@ class Gravity:
         Floor height in the levelled frame (metres along ``up``).
     ceiling : float or None
         Ceiling height above the floor, None where no ceiling was scanned.
+    winding : float
+        +1 if face normals (right-handed winding) point into the space the
+        surfaces were seen from, as scanners export them; -1 if inverted.
     """
 
     rotation: np.ndarray
     floor: float
     ceiling: float | None
+    winding: float = 1.0
 
     @property
     def up(self) -> np.ndarray:
@@ -64,7 +69,7 @@ class Gravity:
 
 def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
                      cfg: GravityConfig = GravityConfig(), path=None) -> Gravity:
-    """Detect up axis (with its tilt and sign), floor height, ceiling height and wall yaw.
+    """Detect up axis (with its tilt), floor height, ceiling height, wall yaw and face winding.
 
     Parameters
     ----------
@@ -74,12 +79,9 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
         The coordinate axis closest to up; "auto" chooses between +Y and +Z.
         The tilt is always detected.
     """
-    tri = vertices[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    area = 0.5 * np.linalg.norm(cross, axis=1)
+    normals, area = face_normals(vertices, faces)
     keep = area > 1e-12
-    tri, area = tri[keep], area[keep]
-    normals = cross[keep] / (2.0 * area[:, None])
+    tri, normals, area = vertices[faces[keep]], normals[keep], area[keep]
     centroids = tri.mean(axis=1)
     cos_h = np.cos(np.radians(cfg.horizontal_deg))
 
@@ -96,16 +98,17 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
         raise MeshmapError(path, f"no floor found (largest horizontal plane is {plane_area:.2f} m^2)")
     up_vec = sign * direction
 
-    floor_mask, floor = _floor_faces(normals, area, centroids, up_vec, cos_h, cfg)
+    floor_mask, floor, winding = _floor_faces(normals, area, centroids, up_vec, cos_h, cfg)
     if area[floor_mask].sum() < cfg.min_floor_area:
-        raise MeshmapError(path, "no floor found (no large upward-facing plane below the scan)")
+        raise MeshmapError(path, "no floor found (no large horizontal plane below the walls)")
+    normals = normals * winding
     up_vec = _fit_plane_normal(tri[floor_mask].reshape(-1, 3), up_vec)
     floor = float(np.median(centroids[floor_mask] @ up_vec))
 
     ceiling = _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg,
                               min_area=max(1.0, cfg.min_ceiling_fraction * area[floor_mask].sum()))
     rotation = _levelling_rotation(up_vec, normals, area)
-    return Gravity(rotation, floor, ceiling)
+    return Gravity(rotation, floor, ceiling, winding)
 
 
 def _refine_direction(normals, area, direction, cos_h, iterations: int = 3) -> np.ndarray:
@@ -140,18 +143,28 @@ def _plane_histogram(heights, area, bin_size):
 
 
 def _floor_faces(normals, area, centroids, up_vec, cos_h, cfg):
-    """Faces of the floor: the lowest large upward plane."""
-    facing = normals @ up_vec > cos_h
-    if area[facing].sum() < cfg.min_floor_area:
-        return facing, 0.0
+    """Faces of the floor, its height, and the winding its normals reveal.
+
+    The floor is the lowest large horizontal plane, facing either way, below
+    the middle of the walls (a ceiling over walls is no floor); tabletops sit
+    higher. Its faces point up in a mesh wound as scanners wind them (normals
+    into the space they were seen from), down in an inverted one.
+    """
     h = centroids @ up_vec
-    pair, lo = _plane_histogram(h[facing], area[facing], cfg.plane_bin)
-    # the lowest plane holding a good share of the upward area; tabletops sit higher
-    big = np.flatnonzero(pair >= max(cfg.min_floor_area, 0.3 * pair.max()))
-    i = int(big[0]) if big.size else int(np.argmax(pair))
-    floor = lo + (i + 1) * cfg.plane_bin
-    mask = facing & (np.abs(h - floor) < 2 * cfg.plane_bin)
-    return mask, floor
+    dots = normals @ up_vec
+    horizontal = np.abs(dots) > cos_h
+    walls = np.abs(dots) < 0.2
+    if area[horizontal].sum() < cfg.min_floor_area:
+        return horizontal & False, 0.0, 1.0
+    pair, lo = _plane_histogram(h[horizontal], area[horizontal], cfg.plane_bin)
+    heights = lo + (np.arange(len(pair)) + 1) * cfg.plane_bin
+    big = (pair >= max(cfg.min_floor_area, 0.3 * pair.max())) & (heights < np.median(h[walls]) if walls.any() else True)
+    if not big.any():
+        return horizontal & False, 0.0, 1.0
+    floor = heights[int(np.flatnonzero(big)[0])]
+    mask = horizontal & (np.abs(h - floor) < 2 * cfg.plane_bin)
+    winding = 1.0 if (area[mask] * dots[mask]).sum() >= 0 else -1.0
+    return mask, floor, winding
 
 
 def _fit_plane_normal(points: np.ndarray, up_vec: np.ndarray) -> np.ndarray:

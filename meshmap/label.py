@@ -19,6 +19,8 @@ from scipy import ndimage
 from meshmap.align import AlignConfig, Alignment, align
 from meshmap.convert import ConvertConfig, ConvertResult, convert
 from meshmap.errors import MeshmapError
+from meshmap.geometry import face_normals
+from meshmap.gravity import Gravity
 from meshmap.occupancy import OccupancyMap
 from meshmap.transfer.rooms import room_colour
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
@@ -77,31 +79,29 @@ def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap
     if rooms is None:
         rooms = segment_rooms(layout.free, layout.resolution, cfg.segment)               # segment the layout
     layout_xy = alignment.forward(mesh_to_pixels(converted.map, vertices))               # vertex -> map -> layout
-    probes = alignment.forward(mesh_to_pixels(converted.map, wall_probes(vertices, faces, converted.gravity.up,
+    probes = alignment.forward(mesh_to_pixels(converted.map, wall_probes(vertices, faces, converted.gravity,
                                                                           cfg.wall_probe)))
     room_id = room_at(rooms, probes, layout.metres_to_pixels(cfg.wall_reach))            # layout room in front
     return Labelling(room_id, layout_xy, rooms, converted, alignment)
 
 
-def wall_probes(vertices: np.ndarray, faces: np.ndarray, up: np.ndarray, distance: float) -> np.ndarray:
+def wall_probes(vertices: np.ndarray, faces: np.ndarray, gravity: Gravity, distance: float) -> np.ndarray:
     """Where to look up each vertex's room: ``distance`` in front of wall-like surfaces, else the vertex.
 
     A wall belongs to the room it faces, and a thin wall's two faces belong to
     two rooms: looking a little in front of the surface keeps the lookup on
-    the right side even when the alignment is a few centimetres off. Scanned
-    surfaces face the space they were seen from; the floor's normals tell
-    whether this mesh's winding says so too.
+    the right side even when the alignment is a few centimetres off. The
+    front is where the surface was seen from (``gravity.winding``).
     """
-    tri = vertices[faces]
-    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # area-weighted
-    normals = np.zeros_like(vertices)
+    normals, areas = face_normals(vertices, faces)
+    weighted = gravity.winding * normals * areas[:, None]
+    vertex_n = np.zeros_like(vertices)
     for k in range(3):
-        np.add.at(normals, faces[:, k], face_n)
-    if (face_n @ up).clip(min=0).sum() < (-face_n @ up).clip(min=0).sum():
-        normals = -normals  # inverted winding: floor faces point down
-    horizontal = normals - np.outer(normals @ up, up)
+        np.add.at(vertex_n, faces[:, k], weighted)
+    up = gravity.up
+    horizontal = vertex_n - np.outer(vertex_n @ up, up)
     length = np.linalg.norm(horizontal, axis=1)
-    wall = length > 0.8 * np.linalg.norm(normals, axis=1)
+    wall = length > 0.8 * np.linalg.norm(vertex_n, axis=1)
     probes = vertices.copy()
     probes[wall] += distance * horizontal[wall] / length[wall, None]
     return probes

@@ -128,3 +128,12 @@ def test_no_ceiling_is_reported_as_none_not_as_door_lintels():
     result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
     assert result.gravity.ceiling is None
     assert max(result.heights) < 2.0
+
+
+def test_inverted_winding_gives_the_same_map():
+    scan = generate_scan(office_plan(9), ScanConfig(seed=9, up="y"))
+    vertices, faces = np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)
+    straight, inverted = convert(vertices, faces), convert(vertices, faces[:, ::-1])
+    assert straight.gravity.winding == 1.0 and inverted.gravity.winding == -1.0
+    assert inverted.gravity.ceiling == pytest.approx(straight.gravity.ceiling)
+    assert (inverted.map.grid != straight.map.grid).mean() < 0.001

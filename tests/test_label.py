@@ -16,6 +16,7 @@ CASES = {
     "apartment +Y": (apartment_plan, 21, ScanConfig(seed=21, up="y", tilt_deg=1.5)),
     "office +Z": (office_plan, 22, ScanConfig(seed=22, up="z", tilt_deg=1.0)),
     "office +Y": (office_plan, 23, ScanConfig(seed=23, up="y", tilt_deg=2.0)),
+    "apartment +Y, full ceiling": (apartment_plan, 21, ScanConfig(seed=21, up="y", ceiling_fraction=1.0)),
 }
 BORDER = 0.15  # m: vertices this close to another room are not scored (issue #4)
 
@@ -139,7 +140,7 @@ def test_vertex_rooms_match_ground_truth_with_segmented_layout(seed):
     for room in np.unique(labelling.rooms[labelling.rooms > 0]):
         truth = plan.rooms[(labelling.rooms == room) & (plan.rooms > 0)]
         match[room] = np.bincount(truth).argmax()
-    assert len(np.unique(match[1:])) == len(plan.names)  # one segment per room
+    assert len(np.unique(match[1:])) == len(plan.names) == len(match) - 1  # one segment per room
     accuracy, _ = vertex_accuracy(plan, scan, match[labelling.room_id])
     assert accuracy >= 0.97
 
@@ -160,3 +161,13 @@ def test_name_outside_every_room_warns_and_goes_on(tmp_path, capsys):
     assert "Nowhere" in capsys.readouterr().err
     named = {r["name"] for r in json.loads(out.with_suffix(".json").read_text())["legend"]}
     assert "Nowhere" not in named and named <= set(plan.names.values())
+
+
+def test_inverted_winding_labels_the_same():
+    plan = apartment_plan(24)
+    scan = generate_scan(plan, ScanConfig(seed=24, up="z"))
+    vertices, faces = np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)
+    inverted = label_vertices(vertices, faces[:, ::-1], plan.layout_map(), plan.rooms)
+    assert inverted.converted.gravity.winding == -1.0
+    accuracy, _ = vertex_accuracy(plan, scan, inverted.room_id)
+    assert accuracy >= 0.97
