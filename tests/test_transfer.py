@@ -10,10 +10,11 @@ import cv2
 import numpy as np
 import pytest
 
+from meshmap.align.fitness import distance_map
 from meshmap.cli import main
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN
 from meshmap.transfer.segment import segment_rooms
-from meshmap.transfer.transfer import (Transitions, border_reach, occupied_distance, pad, pad_radii, transfer_rooms,
+from meshmap.transfer.transfer import (Transitions, border_reach, pad, pad_radii, transfer_rooms,
                                        transition_points)
 from test_segment import DOORS, RES, ROOMS, px, synthetic_layout
 
@@ -88,12 +89,14 @@ def test_one_transition_point_per_door_in_its_middle(scene):
 def test_disks_take_their_radius_from_the_sensor_distance_map():
     occupied = np.zeros((50, 50), bool)
     occupied[:, 10] = occupied[:, 30] = True                 # a 19-cell-wide corridor
-    M_d = occupied_distance(occupied)
+    M_d = distance_map(occupied)
     radii = pad_radii(M_d, np.array([[20.0, 25.0], [80.0, 5.0]]), margin=1.0, max_radius=100.0)
     assert radii[0] == pytest.approx(11.0) and radii[1] == 0.0   # 10 to either wall + margin; outside: none
     padded = pad(~occupied, np.array([[20.0, 25.0]]), radii[:1])
     n, _ = cv2.connectedComponents(padded[:, 11:30].astype(np.uint8), connectivity=8)
     assert n - 1 == 2                                         # the disk cuts the corridor in two
+    nothing = distance_map(np.zeros((50, 50), bool))         # no wall seen: the cap
+    assert pad_radii(nothing, np.array([[20.0, 25.0]]), margin=1.0, max_radius=7.0)[0] == 7.0
 
 
 def test_disk_reaching_the_border_ends_closes_an_opening_beside_a_wall_end():
@@ -106,7 +109,7 @@ def test_disk_reaching_the_border_ends_closes_an_opening_beside_a_wall_end():
     free[:, 90:] = False
     T = Transitions(np.array([[20.0, 28.0]]), np.array([[1, 2]]), np.array([[[20.0, 21.0], [20.0, 49.0]]]))
     identity = lambda xy: np.asarray(xy, float)  # noqa: E731
-    M_d = occupied_distance(occupied)
+    M_d = distance_map(occupied)
     paper = pad_radii(M_d, T.xy, margin=1.0, max_radius=100.0)
     reach = pad_radii(M_d, T.xy, margin=1.0, max_radius=100.0, reach=border_reach(T, T.xy, identity))
     assert paper[0] < 10 < 21 < reach[0]

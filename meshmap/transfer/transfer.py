@@ -5,7 +5,7 @@ segmentation reaches every aligned sensor map this way (:func:`transfer_rooms`):
 
     T   = transition_points(layout_rooms, layout_free)   # doorways on the layout's Voronoi graph
     T_s = to_sensor(T.xy)                                 # through the inverse warp
-    M_d = occupied_distance(sensor_occupied)              # distance transform of the sensor map
+    M_d = distance_map(sensor_occupied)                   # distance transform of the sensor map
     F_p = pad(sensor_free, T_s, radii(M_d, T_s))          # black disks of radius M_d at each point
     R   = segment_rooms(F_p)                              # morphological segmentation, padded map
     L   = vote(R, layout_rooms, to_layout)                # each region: its layout room by majority
@@ -38,6 +38,7 @@ import cv2
 import numpy as np
 from skimage.morphology import skeletonize
 
+from meshmap.align.fitness import distance_map
 from meshmap.transfer.segment import SegmentConfig, obstacle_distance, segment_rooms, wavefront_fill
 
 PointMap = Callable[[np.ndarray], np.ndarray]
@@ -106,7 +107,7 @@ def transfer_rooms(layout_rooms: np.ndarray, layout_free: np.ndarray, sensor_fre
     sensor_free = np.asarray(sensor_free, bool)
     T = transition_points(layout_rooms, layout_free)                                  # doorways
     T_s = np.asarray(to_sensor(T.xy), float).reshape(-1, 2) if len(T.xy) else np.zeros((0, 2))
-    M_d = occupied_distance(sensor_occupied)                                           # sensor distance map
+    M_d = distance_map(np.asarray(sensor_occupied, bool))                             # sensor distance map
     reach = border_reach(T, T_s, to_sensor)
     radii = pad_radii(M_d, T_s, cfg.pad_margin / resolution, cfg.max_pad_radius / resolution, reach)
     padded = pad(sensor_free, T_s, radii)                                              # black disks
@@ -193,14 +194,6 @@ def transition_points(rooms: np.ndarray, free: np.ndarray) -> Transitions:
     return Transitions(np.asarray(xy, float), np.asarray(pairs, int), np.asarray(ends, float).reshape(-1, 2, 2))
 
 
-def occupied_distance(occupied: np.ndarray) -> np.ndarray:
-    """M_d: Euclidean distance of every cell to the nearest occupied cell, in cells (paper, sec. III-B)."""
-    occupied = np.asarray(occupied, bool)
-    if not occupied.any():
-        return np.full(occupied.shape, np.inf, np.float32)
-    return cv2.distanceTransform((~occupied).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-
-
 def border_reach(T: Transitions, points: np.ndarray, to_sensor: PointMap) -> np.ndarray:
     """How far each mapped transition point is from the mapped ends of its border line (sensor cells).
 
@@ -222,14 +215,10 @@ def pad_radii(M_d: np.ndarray, points: np.ndarray, margin: float, max_radius: fl
 
     Points outside the map get radius 0 (no disk).
     """
-    h, w = M_d.shape
-    radii = np.zeros(len(points))
-    for i, (x, y) in enumerate(np.asarray(points, float).reshape(-1, 2)):
-        col, row = int(round(x)), int(round(y))
-        if np.isfinite(x) and np.isfinite(y) and 0 <= row < h and 0 <= col < w:
-            r = float(M_d[row, col]) if reach is None else max(float(M_d[row, col]), float(reach[i]))
-            radii[i] = min(r + margin, max_radius)
-    return radii
+    r = _at(M_d, points, np.nan).astype(float)  # NaN: outside the map
+    if reach is not None:
+        r = np.where(np.isnan(r), r, np.fmax(r, reach))
+    return np.where(np.isnan(r), 0.0, np.minimum(r + margin, max_radius))
 
 
 def pad(free: np.ndarray, points: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -264,13 +253,7 @@ def vote(regions: np.ndarray, layout_rooms: np.ndarray, to_layout: PointMap, str
     sampled = np.bincount(lab[keep], minlength=int(ids.max()) + 1)
     keep |= sampled[lab] == 0                                   # regions too small for the grid: all cells
     rows, cols, lab = rows[keep], cols[keep], lab[keep]
-    xy = np.asarray(to_layout(np.stack([cols, rows], 1).astype(float)), float).reshape(-1, 2)
-    h, w = layout_rooms.shape
-    with np.errstate(invalid="ignore"):
-        lc, lr = np.round(xy[:, 0]), np.round(xy[:, 1])
-    inside = np.isfinite(lc) & np.isfinite(lr) & (lc >= 0) & (lc < w) & (lr >= 0) & (lr < h)
-    room = np.zeros(len(lab), np.int64)
-    room[inside] = layout_rooms[lr[inside].astype(int), lc[inside].astype(int)]
+    room = _at(layout_rooms, to_layout(np.stack([cols, rows], 1).astype(float))).astype(np.int64)
     total = np.bincount(lab, minlength=int(ids.max()) + 1)
     out = {int(i): 0 for i in ids}
     nz = room > 0
@@ -300,13 +283,20 @@ def _disk_labels(disk_cells: np.ndarray, layout_rooms: np.ndarray, to_layout: Po
     rows, cols = np.nonzero(disk_cells)
     if len(rows) == 0:
         return out
-    xy = np.asarray(to_layout(np.stack([cols, rows], 1).astype(float)), float).reshape(-1, 2)
-    h, w = layout_rooms.shape
+    room = _at(layout_rooms, to_layout(np.stack([cols, rows], 1).astype(float)))
+    out[rows, cols] = np.where(np.isin(room, allowed), room, 0)
+    return out
+
+
+def _at(image: np.ndarray, xy: np.ndarray, default=0) -> np.ndarray:
+    """``image`` at the pixels nearest to points ``(x, y)``; ``default`` outside it (or at NaN)."""
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    h, w = image.shape[:2]
     with np.errstate(invalid="ignore"):
-        lc, lr = np.round(xy[:, 0]), np.round(xy[:, 1])
-    ok = np.isfinite(lc) & np.isfinite(lr) & (lc >= 0) & (lc < w) & (lr >= 0) & (lr < h)
-    room = layout_rooms[lr[ok].astype(int), lc[ok].astype(int)]
-    out[rows[ok], cols[ok]] = np.where(np.isin(room, allowed), room, 0)
+        col, row = np.round(xy[:, 0]), np.round(xy[:, 1])
+        inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)  # False at NaN
+    out = np.full(len(xy), default, image.dtype)
+    out[inside] = image[row[inside].astype(int), col[inside].astype(int)]
     return out
 
 
