@@ -232,7 +232,7 @@ def main() -> None:
             direct = segment_rooms(sensor.free, res)
             clock["direct"] += time.perf_counter() - t0
             t0 = time.perf_counter()
-            transferred = transfer_rooms(rooms, layout.free, sensor.free, sensor.occupied, res,
+            transferred = transfer_rooms(rooms, sensor.free, sensor.occupied, res,
                                          A.inverse, A.forward).labels
             clock["transferred"] += time.perf_counter() - t0
             frame = LayoutFrame(A, layout.free, sensor.shape)

@@ -123,7 +123,7 @@ def test_disk_reaching_the_border_ends_closes_an_opening_beside_a_wall_end():
 
 def test_transferred_labels_match_ground_truth_on_partial_bent_sensor_map(scene):
     grid, truth, layout_rooms, sensor, gt = scene
-    result = transfer_rooms(layout_rooms, grid == FREE, sensor == FREE, sensor == OCCUPIED, RES * SCALE,
+    result = transfer_rooms(layout_rooms, sensor == FREE, sensor == OCCUPIED, RES * SCALE,
                             to_sensor, to_layout)
     # Layout segmentation ids -> ground-truth ids (largest overlap), to compare in the sensor frame.
     truth_of = {int(i): int(np.bincount(truth[layout_rooms == i]).argmax()) for i in np.unique(layout_rooms) if i}
@@ -143,7 +143,7 @@ def test_transfer_keeps_the_layouts_room_ids(scene):
     grid, truth, _, sensor, _ = scene
     user_ids = segment_rooms(grid == FREE, RES).astype(np.uint16) * 100 + 7
     user_ids[grid != FREE] = 0
-    result = transfer_rooms(user_ids, grid == FREE, sensor == FREE, sensor == OCCUPIED, RES * SCALE,
+    result = transfer_rooms(user_ids, sensor == FREE, sensor == OCCUPIED, RES * SCALE,
                             to_sensor, to_layout)
     assert set(np.unique(result.labels)) - {0} <= set(np.unique(user_ids)) - {0}
     assert len(np.unique(result.labels)) >= len(ROOMS) - 1
@@ -156,6 +156,7 @@ class FakeAlignment:
     def __init__(self, accepted, src_shape, dst_shape):
         self.accepted, self.src_shape, self.dst_shape = accepted, src_shape, dst_shape
         self.fitness_forward = self.fitness_reverse = 0.5 if accepted else 0.1
+        self.inputs = {}
 
     @classmethod
     def load(cls, path):

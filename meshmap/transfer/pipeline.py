@@ -67,10 +67,7 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
                   resolution: float | None = None, force: bool = False,
                   cfg: TransferConfig = TransferConfig()) -> Outcome:
     """Transfer a layout's rooms to an aligned sensor map (paper, sec. IV-C) and write them like ``segment``."""
-    try:
-        from meshmap.align import Alignment  # lazily: only this command needs the alignment package
-    except ImportError as exc:
-        raise MeshmapError(None, f"cannot read alignments: meshmap.align is not available ({exc})") from None
+    from meshmap.align import Alignment  # lazily: only this command needs the alignment package
 
     _check_bounds(cfg.segment)
     alignment = Alignment.load(alignment_path)
@@ -87,12 +84,11 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     if tuple(sensor.shape) != tuple(alignment.src_shape):
         raise MeshmapError(sensor_path, f"sensor map is {sensor.shape[1]}x{sensor.shape[0]} px but the alignment "
                            f"was made for {alignment.src_shape[1]}x{alignment.src_shape[0]} px")
-    made_for = ((getattr(alignment, "inputs", None) or {}).get("sensor") or {}).get("path")
+    made_for = (alignment.inputs.get("sensor") or {}).get("path")
     if made_for and Path(made_for).name != Path(sensor_path).name:
         notes.append(f"warning: the alignment was made for {Path(made_for).name}, not {Path(sensor_path).name}")
     _check_output(out)
-    layout_free = rooms > 0
-    result = transfer_rooms(rooms, layout_free, sensor.free, sensor.occupied, sensor.resolution,
+    result = transfer_rooms(rooms, sensor.free, sensor.occupied, sensor.resolution,
                             alignment.inverse, alignment.forward, cfg)
     table = room_table(result.labels, sensor.resolution, read_room_names(rooms_path))
     meta = {"map": str(sensor_path), "resolution": sensor.resolution, "method": "transfer",
@@ -107,10 +103,8 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
 def _load_map(path: str | Path, resolution: float | None) -> OccupancyMap:
     """A ROS map or image as it is; an SVG or DXF layout rasterised by meshmap.align (default 0.02 m/px)."""
     if Path(path).suffix.lower() in {".svg", ".dxf"}:
-        try:
-            from meshmap.align.layouts import load_layout
-        except ImportError as exc:
-            raise MeshmapError(path, f"drawings are rasterised by meshmap.align, which is not available ({exc})") from None
+        from meshmap.align.layouts import load_layout
+
         occ = load_layout(path, resolution)
         occ.grid = _page_is_outside(occ.grid)
         return occ

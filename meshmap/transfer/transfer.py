@@ -3,7 +3,7 @@
 The layout is segmented once (clean map, :mod:`meshmap.transfer.segment`); its
 segmentation reaches every aligned sensor map this way (:func:`transfer_rooms`)::
 
-    T   = transition_points(layout_rooms, layout_free)   # doorways on the layout's Voronoi graph
+    T   = transition_points(layout_rooms)                # doorways on the layout's Voronoi graph
     T_s = to_sensor(T.xy)                                 # through the inverse warp
     M_d = distance_map(sensor_occupied)                   # distance transform of the sensor map
     F_p = pad(sensor_free, T_s, radii(M_d, T_s))          # black disks of radius M_d at each point
@@ -78,17 +78,16 @@ class TransferResult:
     room_of_region: dict[int, int]
 
 
-def transfer_rooms(layout_rooms: np.ndarray, layout_free: np.ndarray, sensor_free: np.ndarray,
-                   sensor_occupied: np.ndarray, resolution: float, to_sensor: PointMap, to_layout: PointMap,
+def transfer_rooms(layout_rooms: np.ndarray, sensor_free: np.ndarray, sensor_occupied: np.ndarray,
+                   resolution: float, to_sensor: PointMap, to_layout: PointMap,
                    cfg: TransferConfig = TransferConfig()) -> TransferResult:
     """Transfer a layout's room segmentation to an aligned sensor map (paper, sec. IV-C).
 
     Parameters
     ----------
     layout_rooms : (H, W) int
-        Layout room ids, 0 = no room.
-    layout_free : (H, W) bool
-        Free cells of the layout (its Voronoi graph is the skeleton of these).
+        Layout room ids, 0 = no room; the cells of its rooms are the layout's
+        free space (its Voronoi graph is their skeleton).
     sensor_free, sensor_occupied : (h, w) bool
         Free and occupied cells of the sensor map.
     resolution : float
@@ -105,7 +104,7 @@ def transfer_rooms(layout_rooms: np.ndarray, layout_free: np.ndarray, sensor_fre
         ``labels`` holds the layout's room ids on the sensor map's free cells.
     """
     sensor_free = np.asarray(sensor_free, bool)
-    T = transition_points(layout_rooms, layout_free)                                  # doorways
+    T = transition_points(layout_rooms)                                               # doorways
     T_s = np.asarray(to_sensor(T.xy), float).reshape(-1, 2) if len(T.xy) else np.zeros((0, 2))
     M_d = distance_map(np.asarray(sensor_occupied, bool))                             # sensor distance map
     reach = border_reach(T, T_s, to_sensor)
@@ -125,7 +124,7 @@ def transfer_rooms(layout_rooms: np.ndarray, layout_free: np.ndarray, sensor_fre
     return TransferResult(labels, regions, T, T_s, radii, room_of_region)
 
 
-def transition_points(rooms: np.ndarray, free: np.ndarray) -> Transitions:
+def transition_points(rooms: np.ndarray, free: np.ndarray | None = None) -> Transitions:
     """Transition points between the regions of a segmented layout (paper, sec. IV-C).
 
     The layout's Voronoi graph is approximated by the skeleton of its free
@@ -139,15 +138,15 @@ def transition_points(rooms: np.ndarray, free: np.ndarray) -> Transitions:
     ----------
     rooms : (H, W) int
         Room ids, 0 = no room.
-    free : (H, W) bool
-        Free cells.
+    free : (H, W) bool, optional
+        Free cells; only those in a room count (default: every room cell).
 
     Returns
     -------
     Transitions
     """
     rooms = np.asarray(rooms)
-    free = np.asarray(free, bool) & (rooms > 0)
+    free = rooms > 0 if free is None else np.asarray(free, bool) & (rooms > 0)
     if not free.any():
         return Transitions(np.zeros((0, 2)), np.zeros((0, 2), int), np.zeros((0, 2, 2)))
     rows, cols = np.nonzero(free)
