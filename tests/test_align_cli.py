@@ -141,3 +141,29 @@ def test_the_command_line_parser_does_not_import_the_numerics():
             "print(heavy, align.__module__, Alignment.__name__, AlignConfig().search == SearchConfig())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["[]", "meshmap.align.pipeline", "Alignment", "True"]
+
+
+@pytest.mark.parametrize("breakage, needle", [
+    (lambda d: d["warp"].update(nodes=[[0, 0], [5, 5]], displacements=[[0, 0], [0, 0]]), "at least 3 nodes"),
+    (lambda d: d["warp"].update(nodes=[[0, 0, 1]] * 40, displacements=[[0, 0, 1]] * 40), "warp nodes"),
+    (lambda d: (d["warp"].update(nodes=[[k, k] for k in range(40)], displacements=[[0, 0]] * 40),
+                d["control_points"].update(source=[], destination=[])), "triangulation"),
+    (lambda d: d["warp"].update(displacements=d["warp"]["displacements"][:-1]), "warp displacements"),
+    (lambda d: d.update(similarity=[[1, 0], [0, 1]]), "similarity"),
+    (lambda d: d.update(similarity="abc"), "similarity"),
+    (lambda d: d["warp"].update(nodes=[[0, 0], [1]]), "warp nodes"),
+    (lambda d: d["control_points"].update(source=[[1, 2, 3]]), "control points"),
+    (lambda d: d.pop("src_shape"), "src_shape"),
+])
+def test_broken_alignment_file_is_refused_in_one_line(maps, tmp_path, capsys, breakage, needle):
+    d, *_ = maps
+    out = tmp_path / "a.json"
+    assert main(["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out), "--no-nonrigid"]) == 0
+    capsys.readouterr()
+    data = json.loads(out.read_text())
+    breakage(data)
+    out.write_text(json.dumps(data))
+    (tmp_path / "in.csv").write_text("1,2\n")
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir,
+           "a.json", "broken meshmap-alignment file", needle)

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import QhullError
 
 from meshmap.align.similarity import Similarity
 from meshmap.align.warp import PiecewiseAffine
@@ -104,20 +105,53 @@ class Alignment:
         if data.get("version") != VERSION:
             raise MeshmapError(path, f"{FORMAT} version {data.get('version')!r}, this meshmap reads version {VERSION}")
         try:
-            warp = PiecewiseAffine(np.asarray(data["warp"]["nodes"], float), np.asarray(data["warp"]["displacements"], float))
+            similarity = _array(data["similarity"], "similarity", (3, 3))
+            if not np.allclose(similarity[2], [0, 0, 1]) or abs(np.linalg.det(similarity[:2, :2])) < 1e-12:
+                raise ValueError("similarity is not an invertible 2D transform")
+            nodes = _array(data["warp"]["nodes"], "warp nodes", (-1, 2))
+            displacements = _array(data["warp"]["displacements"], "warp displacements", nodes.shape)
+            if len(nodes) < 3:
+                raise ValueError(f"the warp needs at least 3 nodes, got {len(nodes)}")
+            control_points = _array(data["control_points"]["source"], "control points", (-1, 2))
+            if len(control_points) > len(nodes):
+                raise ValueError(f"{len(control_points)} control points but only {len(nodes)} warp nodes")
+            shapes = [tuple(int(v) for v in data[k]) for k in ("src_shape", "dst_shape")]
+            if any(len(sh) != 2 or min(sh) < 1 for sh in shapes):
+                raise ValueError(f"src_shape and dst_shape must be two positive integers, got {shapes}")
+            try:
+                warp = PiecewiseAffine(nodes, displacements)
+            except QhullError as exc:
+                raise ValueError(f"the warp nodes have no triangulation ({str(exc).strip().splitlines()[0]})") from None
             return cls(
-                similarity=np.asarray(data["similarity"], float).reshape(3, 3),
+                similarity=similarity,
                 warp=warp,
-                control_points=np.asarray(data["control_points"]["source"], float).reshape(-1, 2),
+                control_points=control_points,
                 fitness_forward=float(data["fitness"]["forward"]),
                 fitness_reverse=float(data["fitness"]["reverse"]),
                 accepted=bool(data["accepted"]),
-                src_shape=tuple(int(v) for v in data["src_shape"]),
-                dst_shape=tuple(int(v) for v in data["dst_shape"]),
+                src_shape=shapes[0],
+                dst_shape=shapes[1],
                 inputs=data.get("inputs", {}),
                 timings=data.get("timings", {}),
                 parameters=data.get("parameters", {}),
                 hypotheses=data.get("hypotheses", []),
             )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise MeshmapError(path, f"broken {FORMAT} file ({exc})") from None
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())
+            raise MeshmapError(path, f"broken {FORMAT} file ({what})") from None
+
+
+def _array(value, what: str, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a finite float array of ``shape`` (-1: any length), else ValueError naming ``what``."""
+    try:
+        a = np.asarray(value, float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what}: not an array of numbers") from None
+    if a.ndim == 1 and a.size == 0 and len(shape) == 2 and shape[0] == -1:
+        a = a.reshape(0, shape[1])
+    if a.ndim != len(shape) or any(n not in (-1, m) for n, m in zip(shape, a.shape)):
+        want = " x ".join("N" if n == -1 else str(n) for n in shape)
+        raise ValueError(f"{what}: expected {want}, got shape {' x '.join(map(str, a.shape)) or 'scalar'}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{what}: not finite")
+    return a
