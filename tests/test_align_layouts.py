@@ -45,6 +45,14 @@ def test_sensor_map_aligns_to_an_svg_layout(tmp_path):
     assert a.accepted and np.percentile(np.linalg.norm(a.forward(p) - s.truth(p), axis=1), 95) < 2.0
 
 
+@pytest.mark.parametrize("resolution", [0.0, -0.05, float("nan")])
+def test_a_resolution_that_is_not_positive_is_refused_not_replaced(tmp_path, resolution):
+    (tmp_path / "plan.svg").write_text(SVG)
+    for path in (tmp_path / "plan.svg", _dxf(tmp_path / "plan.dxf")):
+        with pytest.raises(MeshmapError, match="resolution must be a positive"):
+            load_layout(path, resolution, svg_unit=0.01)
+
+
 def _dxf(path, units=4, layer="A-WALL"):
     ezdxf = pytest.importorskip("ezdxf")
     doc = ezdxf.new()

@@ -14,15 +14,18 @@ def load_layout(path: str | Path, resolution: float | None = None, svg_unit: flo
                 svg_flip_y: bool = False, dxf_layers: str | None = None, dxf_unit: float | None = None) -> OccupancyMap:
     """Read a layout; ``resolution`` is needed for bare images and sets the raster of drawings."""
     path = Path(path)
+    if resolution is not None and not resolution > 0:  # NaN too
+        raise MeshmapError(path, f"the layout resolution must be a positive number of metres per pixel, got {resolution}")
+    raster = DEFAULT_RESOLUTION if resolution is None else resolution
     suffix = path.suffix.lower()
     if suffix == ".svg":
         from meshmap.align.svg import rasterise_svg
 
-        return rasterise_svg(path, resolution or DEFAULT_RESOLUTION, unit=svg_unit, flip_y=svg_flip_y)
+        return rasterise_svg(path, raster, unit=svg_unit, flip_y=svg_flip_y)
     if suffix == ".dxf":
         from meshmap.align.dxf import rasterise_dxf
 
-        return rasterise_dxf(path, resolution or DEFAULT_RESOLUTION, layers=dxf_layers, unit=dxf_unit)
+        return rasterise_dxf(path, raster, layers=dxf_layers, unit=dxf_unit)
     if not path.is_file():
         raise MeshmapError(path, "no such file")
     return OccupancyMap.load(path, resolution)
