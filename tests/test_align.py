@@ -121,3 +121,31 @@ def test_unalignable_maps_raise_one_line_errors(office):
     tiny.grid[5:8, 5:8] = 0
     with pytest.raises(MeshmapError, match="too small"):
         align(tiny, office)
+
+
+def _rigid(matrix: np.ndarray, shape: tuple[int, int]) -> Alignment:
+    from meshmap.align.warp import PiecewiseAffine
+
+    none = np.zeros((0, 2))
+    box = (np.array([-2.0 * max(shape)] * 2), np.array([3.0 * max(shape)] * 2))
+    warp = PiecewiseAffine.from_control_points(none, none, box, sigma=10.0)
+    return Alignment(np.asarray(matrix, float), warp, none, 1.0, 1.0, True, shape, shape)
+
+
+@pytest.mark.parametrize("step", [1, 4, 7])
+def test_overlay_of_a_map_aligned_onto_itself_puts_its_walls_on_the_layout_walls(office, step):
+    from meshmap.align.overlay import OCCUPIED_BGR, render_overlay
+
+    picture = render_overlay(office, office, _rigid(np.eye(3), office.shape), step=step)
+    drawn = (picture == OCCUPIED_BGR).all(-1)
+    assert picture.shape[:2] == office.shape
+    assert np.array_equal(drawn, office.occupied)  # to the pixel, borders included
+
+
+def test_overlay_follows_the_alignment_between_the_sampled_pixels(office):
+    from meshmap.align.overlay import _inverse_map
+
+    a = _rigid(Similarity.from_params(1.3, 0.4, 12.3, -7.7).matrix, office.shape)
+    gy, gx = np.mgrid[0:office.shape[0], 0:office.shape[1]]
+    exact = a.inverse(np.c_[gx.ravel(), gy.ravel()]).reshape(*gx.shape, 2)
+    assert np.abs(_inverse_map(a, *office.shape, step=4) - exact).max() < 1e-3
