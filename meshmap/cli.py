@@ -7,6 +7,7 @@ stderr and exit code 2; nothing is written unless the command succeeds.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -18,7 +19,9 @@ from meshmap.errors import MeshmapError
 def _convert(args: argparse.Namespace) -> None:
     from meshmap.convert import ConvertConfig, convert_file
 
-    cfg = ConvertConfig(resolution=args.resolution, heights=args.heights, up=args.up)
+    cfg = ConvertConfig(heights=args.heights, up=args.up)
+    if args.resolution is not None:
+        cfg = dataclasses.replace(cfg, resolution=args.resolution)
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + ".png")
     result = convert_file(args.mesh, out, cfg, preview=args.preview, progress=not args.quiet)
     for line in result.summary():
@@ -42,7 +45,10 @@ def _transfer(args: argparse.Namespace) -> None:
     from meshmap.transfer.segment import SegmentConfig
     from meshmap.transfer.transfer import TransferConfig
 
-    cfg = TransferConfig(segment=SegmentConfig(min_area=args.min_area, max_area=args.max_area or 10.0))
+    default = TransferConfig().segment
+    cfg = TransferConfig(segment=SegmentConfig(
+        min_area=default.min_area if args.min_area is None else args.min_area,
+        max_area=default.max_area if args.max_area is None else args.max_area))
     result = transfer_file(args.alignment, args.rooms, args.sensor_map, args.output, args.resolution,
                            force=args.force, cfg=cfg)
     for line in result.summary():
@@ -108,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("mesh", help="input mesh file")
     p.add_argument("-o", "--output", help="output image (.png or .pgm); default: ./<mesh stem>.png")
-    p.add_argument("--resolution", type=float, default=0.05, help="metres per cell (default 0.05)")
+    p.add_argument("--resolution", type=float, help="metres per cell (default 0.05)")
     p.add_argument("--heights", type=float, nargs="+", metavar="H",
                    help="slice heights in metres above the floor (default: derived from floor and ceiling)")
     p.add_argument("--up", choices=["auto", "x", "y", "z", "-x", "-y", "-z"], default="auto",
@@ -215,12 +221,16 @@ def main(argv: list[str] | None = None) -> int:
     except MeshmapError as exc:
         print(f"meshmap {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("meshmap: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:  # output piped into a reader that stopped, e.g. head
         sys.stdout = open(os.devnull, "w")
         return 0
+    except OSError as exc:  # the file system said no: unwritable output, a file where a folder should be, ...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"meshmap {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("meshmap: interrupted", file=sys.stderr)
+        return 130
     return 0
 
 

@@ -36,6 +36,9 @@ from meshmap.progress import Clock, stage_bar
 from meshmap.viewpoints import medial_axis_viewpoints, scanned_floor
 
 
+MAX_CELLS = 100_000_000  # a 500 x 500 m floor at 0.05 m; beyond that the mesh is likely not in metres
+
+
 @dataclass(frozen=True)
 class ConvertConfig:
     resolution: float = 0.05  # m per cell
@@ -97,7 +100,7 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     level[:, 2] -= gravity.floor
     front = gravity.winding * face_normals(level, faces)[0]  # normals towards where each face was seen from
     heights = cfg.heights or slice_heights(gravity.ceiling, cfg)
-    frame = _map_frame(level, faces, heights, cfg, gravity)
+    frame = _map_frame(level, heights, cfg, path)
     clock("gravity")
 
     step("slices")
@@ -201,14 +204,18 @@ def preview_image(result: ConvertResult) -> np.ndarray:
     return image
 
 
-def _map_frame(level, faces, heights, cfg: ConvertConfig, gravity: Gravity) -> OccupancyMap:
+def _map_frame(level, heights, cfg: ConvertConfig, path=None) -> OccupancyMap:
     """An all-unknown map covering the scanned floor plus a margin."""
     band = level[(level[:, 2] > -0.1) & (level[:, 2] < max(heights) + 0.1)]
+    band = band if len(band) else level
     floor_v = level[np.abs(level[:, 2]) < 0.1]
     floor_v = floor_v if len(floor_v) else band
     lo = np.maximum(floor_v[:, :2].min(axis=0) - 1.0, band[:, :2].min(axis=0)) - cfg.margin
     hi = np.minimum(floor_v[:, :2].max(axis=0) + 1.0, band[:, :2].max(axis=0)) + cfg.margin
     w, h = np.ceil((hi - lo) / cfg.resolution).astype(int)
+    if w * h > MAX_CELLS:
+        raise MeshmapError(path, f"the scan spans {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} m, a map of {w} x {h} "
+                           f"cells at {cfg.resolution} m; is the mesh in metres?")
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 

@@ -35,7 +35,10 @@ def atomic_group() -> Iterator[list[tuple[Path, Path]]]:
     """Commit several files together: collect ``(tmp, final)`` pairs, rename all at the end.
 
     Use :func:`stage` to add a file; if anything fails before the block ends
-    every staged temporary is removed and no final path is touched.
+    every staged temporary is removed and no final path is touched. The
+    renames come last, one after another; only a failure between two of them
+    (a full disk cannot cause one: every byte is already written) would leave
+    part of the group in place.
     """
     staged: list[tuple[Path, Path]] = []
     try:

@@ -195,7 +195,8 @@ def _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg, min_are
     i = int(np.argmax(pair))
     if pair[i] < min_area:
         return None
-    return float(np.median(h[np.abs(h - (lo + (i + 1) * cfg.plane_bin)) < cfg.plane_bin]))
+    bins = np.floor((h - lo) / cfg.plane_bin).astype(np.int64)
+    return float(np.median(h[(bins == i) | (bins == i + 1)]))
 
 
 def _levelling_rotation(up_vec, normals, area) -> np.ndarray:

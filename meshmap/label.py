@@ -119,12 +119,19 @@ def room_at(rooms: np.ndarray, xy: np.ndarray, reach_px: float) -> np.ndarray:
     Wall surfaces lie on wall cells, which belong to no room; they take the
     room they bound. Points farther than ``reach_px`` from every room get 0.
     """
-    distance, (near_r, near_c) = ndimage.distance_transform_edt(rooms == 0, return_indices=True)
-    filled = np.where(distance <= reach_px, rooms[near_r, near_c], 0).astype(np.int32)
     ij = np.rint(xy).astype(np.int64)
     inside = (ij[:, 0] >= 0) & (ij[:, 0] < rooms.shape[1]) & (ij[:, 1] >= 0) & (ij[:, 1] < rooms.shape[0])
     out = np.zeros(len(xy), np.int32)
-    out[inside] = filled[ij[inside, 1], ij[inside, 0]]
+    if not inside.any():
+        return out
+    # nearest-room fill, on the part of the layout the points (and their reach) cover
+    pad = int(np.ceil(reach_px)) + 1
+    c0, r0 = np.maximum(ij[inside].min(axis=0) - pad, 0)
+    c1, r1 = np.minimum(ij[inside].max(axis=0) + pad + 1, rooms.shape[::-1])
+    crop = rooms[r0:r1, c0:c1]
+    distance, (near_r, near_c) = ndimage.distance_transform_edt(crop == 0, return_indices=True)
+    filled = np.where(distance <= reach_px, crop[near_r, near_c], 0)
+    out[inside] = filled[ij[inside, 1] - r0, ij[inside, 0] - c0]
     return out
 
 

@@ -154,7 +154,10 @@ def classify(image: np.ndarray, negate: bool = False, occupied_thresh: float = O
         alpha, grey = None, image
     else:
         raise MeshmapError(path, f"unsupported image shape {image.shape}")
-    if grey.dtype != np.uint8:
+    if np.issubdtype(grey.dtype, np.floating):  # 0..1 as most tools write float images, else 0..255
+        scale = 255.0 if np.nanmax(grey, initial=0.0) <= 1.0 else 1.0
+        grey = np.clip(np.nan_to_num(grey, nan=0.5) * scale, 0, 255).astype(np.uint8)
+    elif grey.dtype != np.uint8:
         grey = (grey.astype(float) * 255.0 / max(float(np.iinfo(grey.dtype).max), 1.0)).astype(np.uint8)
     occ = grey.astype(np.float32) / 255.0
     occ = occ if negate else 1.0 - occ

@@ -111,3 +111,19 @@ def test_impossible_options(tmp_path, capsys, option):
     assert main(["convert", str(path), "-o", str(out), "-q", *option]) != 0
     assert "must be positive" in capsys.readouterr().err
     assert not out.parent.exists()
+
+
+def test_mesh_in_millimetres_is_refused(tmp_path, capsys):
+    mesh = trimesh.load(_box_room(tmp_path / "room.ply"), process=False)
+    mesh.apply_scale(1000.0)
+    path = tmp_path / "room_mm.ply"
+    mesh.export(path)
+    assert "in metres" in _run(tmp_path, capsys, path)
+
+
+def test_output_where_a_file_stands_is_one_line_error(tmp_path, capsys):
+    path = _box_room(tmp_path / "room.ply")
+    (tmp_path / "afile").write_text("")
+    assert main(["convert", str(path), "-o", str(tmp_path / "afile" / "map.png"), "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "afile" in err and "Traceback" not in err

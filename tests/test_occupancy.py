@@ -58,3 +58,10 @@ def test_bad_yaml_is_one_line_error(tmp_path):
     (tmp_path / "n.yaml").write_text("just text")
     with pytest.raises(MeshmapError, match="not a ROS map YAML"):
         OccupancyMap.load(tmp_path / "n.yaml")
+
+
+def test_float_image_reads_as_zero_to_one(tmp_path):
+    image = np.array([[0.0, 0.5, 1.0]], np.float32)
+    cv2.imwrite(str(tmp_path / "m.tiff"), image)
+    m = OccupancyMap.load(tmp_path / "m.tiff", resolution=0.05)
+    assert m.grid.tolist() == [[OCCUPIED, UNKNOWN, FREE]]
