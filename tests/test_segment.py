@@ -11,7 +11,7 @@ import pytest
 from meshmap import OccupancyMap
 from meshmap.cli import main
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN
-from meshmap.transfer.names import name_rooms, parse_names, parse_transform, svg_labels
+from meshmap.transfer.names import name_rooms, parse_names, parse_transform, read_names, svg_labels
 from meshmap.transfer.rooms import load_rooms_image, room_table
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
 
@@ -164,6 +164,34 @@ def test_svg_text_labels_follow_translate_and_matrix_transforms():
     assert np.allclose(pts["Hall"], (-0.5, -0.5))
     assert np.allclose(pts["Bath"], (20 - 0.5, 30 - 0.5))     # no x, y: SVG's default 0, 0
     assert np.allclose(parse_transform("translate(3) scale(2)") @ [1, 1, 1], [5, 2, 1])
+    assert np.allclose(parse_transform("skewX(45)") @ [0, 2, 1], [2, 2, 1])
+
+
+@pytest.mark.parametrize("flip_y", [False, True])
+def test_svg_text_labels_land_on_what_the_rasteriser_drew(tmp_path, flip_y):
+    # 2000.02 x 400.02 units at 0.5 px per unit: 1001 x 201 px, rounded up, so the raster's
+    # shape over the viewBox is not the rasteriser's scale (a label near the right edge is ~1 px off).
+    from meshmap.align.svg import rasterise_svg
+
+    svg = tmp_path / "plan.svg"
+    svg.write_text("""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 2000.02 400.02">
+      <rect x="1980" y="100" width="16" height="16" fill="black"/>
+      <text x="1988" y="108">Pillar</text>
+    </svg>""")
+    occ = rasterise_svg(svg, 0.04, unit=0.02, flip_y=flip_y)
+    assert occ.shape == (201, 1001)
+    rows, cols = np.nonzero(occ.occupied)
+    drawn = (cols.mean(), rows.mean())                        # the pillar's centre, pixels (x, y)
+    label = read_names(svg, occ.shape, resolution=0.04, svg_unit=0.02, svg_flip_y=flip_y)["Pillar"]
+    assert np.hypot(label[0] - drawn[0], label[1] - drawn[1]) <= 0.3
+
+
+def test_unsupported_svg_transform_is_a_one_line_error():
+    from meshmap.errors import MeshmapError
+
+    with pytest.raises(MeshmapError, match="unsupported SVG transform"):
+        svg_labels('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
+                   '<text transform="warp(2)">A</text></svg>')
 
 
 # ------------------------------------------------------------------------------ label images

@@ -9,7 +9,13 @@ Names come from a JSON file or from the ``<text>`` labels of an SVG layout:
 * an SVG: every ``<text>`` element's anchor ``(x, y)`` (or its first
   ``<tspan>``'s), through the ``transform`` of the element and all its
   ancestors (``matrix``, ``translate``, ``scale``, ``rotate``, ``skewX``,
-  ``skewY``) and the root ``viewBox``, scaled to the raster's size.
+  ``skewY``) and the root ``viewBox``, into the pixels of
+  :func:`meshmap.align.svg.rasterise_svg` (``unit / resolution`` pixels per
+  user unit, from the viewBox's corner), so names land where the walls are.
+
+The SVG's viewBox and numbers are read by :mod:`meshmap.align.svg`'s own
+helpers; :func:`parse_transform` is the one transform parser (it also knows
+the skews, which the rasteriser does not yet).
 
 :func:`name_rooms` assigns them to the rooms of a label image; a name outside
 every room, or a second name for a room, is a warning, not an error.
@@ -17,6 +23,7 @@ every room, or a second name for a room, is a warning, not an error.
 
 from __future__ import annotations
 
+import math
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -24,14 +31,17 @@ from typing import Callable
 
 import numpy as np
 
+from meshmap.align.svg import _NUM, _float, _viewbox
 from meshmap.errors import MeshmapError
 from meshmap.fileio import read_json
 
 Points = dict[str, tuple[float, float]]
+SVG_UNIT = 0.02  # m per SVG user unit, rasterise_svg's and load_layout's default
 
 
 def read_names(path: str | Path, shape: tuple[int, int] | None = None,
-               world_to_pixel: Callable[[np.ndarray], np.ndarray] | None = None) -> Points:
+               world_to_pixel: Callable[[np.ndarray], np.ndarray] | None = None, resolution: float | None = None,
+               svg_unit: float = SVG_UNIT, svg_flip_y: bool = False) -> Points:
     """Read room names from NAMES.json or an SVG layout; points in pixels.
 
     Parameters
@@ -39,16 +49,21 @@ def read_names(path: str | Path, shape: tuple[int, int] | None = None,
     path : path
         ``.json`` (see module docstring) or ``.svg``.
     shape : (H, W), optional
-        Size of the raster the SVG was rendered to (scales the viewBox).
+        Size of the raster the SVG was rendered to; scales the viewBox only
+        when ``resolution`` is not given (then up to a pixel off at the far
+        edge, the raster's size being rounded up).
     world_to_pixel : callable, optional
         Metric map coordinates to pixels (``OccupancyMap.world_to_pixel``);
         needed for points given in metres.
+    resolution, svg_unit, svg_flip_y : optional
+        How the SVG was rasterised (m/px, m per user unit, flipped), as
+        :func:`meshmap.align.layouts.load_layout` was called.
     """
     path = Path(path)
     if path.suffix.lower() == ".svg":
         if not path.is_file():
             raise MeshmapError(path, "no such file")
-        return svg_labels(path.read_text(errors="replace"), shape, source=path)
+        return svg_labels(path.read_text(errors="replace"), resolution, svg_unit, svg_flip_y, shape=shape, source=path)
     return parse_names(read_json(path), world_to_pixel, source=path)
 
 
@@ -80,27 +95,30 @@ def parse_names(data: object, world_to_pixel: Callable[[np.ndarray], np.ndarray]
     return out
 
 
-def svg_labels(svg: str, shape: tuple[int, int] | None = None, source: str | Path | None = None) -> Points:
+def svg_labels(svg: str, resolution: float | None = None, unit: float = SVG_UNIT, flip_y: bool = False,
+               shape: tuple[int, int] | None = None, source: str | Path | None = None) -> Points:
     """The ``<text>`` labels of an SVG and their anchor points in raster pixels.
 
     Parameters
     ----------
     svg : str
         The SVG document.
+    resolution, unit, flip_y : optional
+        The raster of ``rasterise_svg(svg, resolution, unit, flip_y)``:
+        ``unit / resolution`` pixels per user unit from the viewBox's corner.
     shape : (H, W), optional
-        Raster size; user units are scaled from the viewBox to it (without,
-        the viewBox's offset is removed and its scale taken from ``width`` /
-        ``height`` when they are plain numbers or px).
+        Without ``resolution``: the raster's size, the viewBox scaled to it.
+        Without either, points are in user units from the viewBox's corner.
     """
     try:
         root = ET.fromstring(svg)
     except ET.ParseError as exc:
         raise MeshmapError(source, f"not a valid SVG ({exc})") from None
-    to_raster = _viewbox_matrix(root, shape)
+    to_raster = _raster_matrix(root, resolution, unit, flip_y, shape, source)
     out: Points = {}
 
     def walk(elem: ET.Element, ctm: np.ndarray) -> None:
-        ctm = ctm @ parse_transform(elem.get("transform", ""))
+        ctm = ctm @ parse_transform(elem.get("transform", ""), source)
         if _local(elem.tag) == "text":
             name = " ".join("".join(elem.itertext()).split())
             xy = _anchor(elem)
@@ -115,11 +133,15 @@ def svg_labels(svg: str, shape: tuple[int, int] | None = None, source: str | Pat
     return out
 
 
-def parse_transform(text: str) -> np.ndarray:
-    """An SVG ``transform`` attribute as a 3x3 matrix (user -> parent units)."""
+def parse_transform(text: str, source: str | Path | None = None) -> np.ndarray:
+    """An SVG ``transform`` attribute as a 3x3 matrix (user -> parent units).
+
+    ``matrix``, ``translate``, ``scale``, ``rotate`` (about a point too),
+    ``skewX``, ``skewY``; anything else is a one-line error.
+    """
     m = np.eye(3)
-    for op, args in re.findall(r"(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^)]*)\)", text or ""):
-        v = [float(a) for a in re.split(r"[\s,]+", args.strip()) if a]
+    for op, args in re.findall(r"(\w+)\s*\(([^)]*)\)", text or ""):
+        v = [float(a) for a in re.findall(_NUM, args)]
         t = np.eye(3)
         if op == "matrix" and len(v) == 6:
             t[:2] = [[v[0], v[2], v[4]], [v[1], v[3], v[5]]]
@@ -138,6 +160,8 @@ def parse_transform(text: str) -> np.ndarray:
             t[0, 1] = np.tan(np.radians(v[0]))
         elif op == "skewY" and v:
             t[1, 0] = np.tan(np.radians(v[0]))
+        else:
+            raise MeshmapError(source, f"unsupported SVG transform {op}({args})")
         m = m @ t
     return m
 
@@ -173,35 +197,31 @@ def _local(tag: str) -> str:
     return tag.rsplit("}", 1)[-1]
 
 
-def _first_number(text: str | None) -> float | None:
-    if not text:
-        return None
-    m = re.match(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)", text)
-    return float(m.group(1)) if m else None
-
-
 def _anchor(text_elem: ET.Element) -> tuple[float, float]:
-    x, y = _first_number(text_elem.get("x")), _first_number(text_elem.get("y"))
+    x, y = _float(text_elem.get("x"), None), _float(text_elem.get("y"), None)
     if x is None or y is None:
         for child in text_elem:
             if _local(child.tag) == "tspan":
-                cx, cy = _first_number(child.get("x")), _first_number(child.get("y"))
+                cx, cy = _float(child.get("x"), None), _float(child.get("y"), None)
                 x, y = (cx if x is None else x), (cy if y is None else y)
                 break
     return (x or 0.0, y or 0.0)  # SVG: a missing x or y is 0
 
 
-def _viewbox_matrix(root: ET.Element, shape: tuple[int, int] | None) -> np.ndarray:
-    vb = [float(v) for v in re.split(r"[\s,]+", root.get("viewBox", "").strip()) if v]
-    width, height = _first_number(root.get("width")), _first_number(root.get("height"))
-    if len(vb) != 4 or vb[2] <= 0 or vb[3] <= 0:
-        if shape is None or width is None or height is None:
-            return np.eye(3)
-        vb = [0.0, 0.0, width, height]
-    if shape is not None:
-        sx, sy = shape[1] / vb[2], shape[0] / vb[3]
-    elif width is not None and height is not None:
-        sx, sy = width / vb[2], height / vb[3]
+def _raster_matrix(root: ET.Element, resolution: float | None, unit: float, flip_y: bool,
+                   shape: tuple[int, int] | None, source: str | Path | None) -> np.ndarray:
+    """User units of the root -> pixel edges of the raster, as ``rasterise_svg`` paints them."""
+    x0, y0, w, h = _viewbox(root, source)
+    if w <= 0 or h <= 0:
+        raise MeshmapError(source, f"the SVG's viewBox is {w:g} x {h:g} units")
+    if resolution is not None:
+        kx = ky = unit / resolution                            # px per user unit
+        height = math.ceil(h * ky)                             # the raster's rows, rounded up as rasterise_svg does
+    elif shape is not None:
+        kx, ky, height = shape[1] / w, shape[0] / h, shape[0]
     else:
-        sx = sy = 1.0
-    return np.array([[sx, 0, -vb[0] * sx], [0, sy, -vb[1] * sy], [0, 0, 1.0]])
+        kx, ky, height = 1.0, 1.0, h
+    m = np.array([[kx, 0, -x0 * kx], [0, ky, -y0 * ky], [0, 0, 1.0]])
+    if flip_y:                                                 # the raster's rows upside down
+        m = np.array([[1, 0, 0], [0, -1, height], [0, 0, 1.0]]) @ m
+    return m

@@ -53,7 +53,8 @@ def segment_file(map_path: str | Path, out: str | Path, resolution: float | None
     warnings: list[str] = []
     room_names: dict[int, str] = read_room_names(labels) if labels is not None else {}
     if names is not None:
-        points = read_names(names, occ.shape, occ.world_to_pixel)
+        drawn = Path(map_path).suffix.lower() == ".svg"                   # names in the SVG we rasterised
+        points = read_names(names, occ.shape, occ.world_to_pixel, resolution=occ.resolution if drawn else None)
         given, warnings = name_rooms(rooms, points)
         room_names.update(given)
     table = room_table(rooms, occ.resolution, room_names)
