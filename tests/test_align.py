@@ -149,3 +149,19 @@ def test_overlay_follows_the_alignment_between_the_sampled_pixels(office):
     gy, gx = np.mgrid[0:office.shape[0], 0:office.shape[1]]
     exact = a.inverse(np.c_[gx.ravel(), gy.ravel()]).reshape(*gx.shape, 2)
     assert np.abs(_inverse_map(a, *office.shape, step=4) - exact).max() < 1e-3
+
+
+def test_fitness_sampling_takes_any_number_of_points_and_fields_of_any_size():
+    from meshmap.align.fitness import sample
+
+    rng = np.random.default_rng(1)
+    ramp = lambda h, w: np.add.outer(2.0 * np.arange(h), np.arange(w)).astype(np.float32)  # noqa: E731  x + 2y
+    p = rng.uniform(0, 99, (40_000, 2))
+    assert np.allclose(sample(ramp(100, 100), p), p[:, 0] + 2 * p[:, 1], atol=1e-3)
+    g = sample(np.dstack([ramp(100, 100), -ramp(100, 100)]), p)
+    assert g.shape == (40_000, 2) and np.allclose(g[:, 1], -g[:, 0])
+    wide = ramp(3, 40_000)
+    q = np.c_[rng.uniform(0, 39_999, 40_000), rng.uniform(0, 2, 40_000)]
+    assert np.allclose(sample(wide, q), q[:, 0] + 2 * q[:, 1], rtol=1e-5)
+    assert np.allclose(sample(wide, [[-1.0, 1.0], [39_999.5, 1.0]], outside=0.0), [0.0, 0.5 * (39_999 + 2)])
+    assert np.allclose(sample(wide[..., None].repeat(2, -1), q[:3]), np.c_[sample(wide, q[:3])].repeat(2, 1))

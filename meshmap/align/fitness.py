@@ -26,12 +26,32 @@ def gradient_map(M_f: np.ndarray) -> np.ndarray:
     return np.dstack([gx, gy]).astype(np.float32)
 
 
+CV_MAX = 32767  # cv2.remap: fields and point blocks below SHRT_MAX per side
+
+
 def sample(field: np.ndarray, xy: np.ndarray, outside: float = 0.0) -> np.ndarray:
     """Bilinear sub-pixel values of a (H, W) or (H, W, C) float32 field at points (x, y), blending
     towards ``outside`` beyond the image. Returns (N,) or (N, C)."""
     xy = np.asarray(xy, np.float32).reshape(-1, 1, 2)
-    out = cv2.remap(field, xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=outside)
+    if not len(xy):
+        return np.zeros((0, *field.shape[2:]))
+    if max(field.shape[:2]) >= CV_MAX:
+        return _sample_large(field, xy[:, 0], outside)
+    blocks = [cv2.remap(field, xy[i:i + CV_MAX - 1], None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                        borderValue=outside) for i in range(0, len(xy), CV_MAX - 1)]
+    out = blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
     return out.reshape(len(xy), *field.shape[2:]).astype(float)
+
+
+def _sample_large(field: np.ndarray, xy: np.ndarray, outside: float) -> np.ndarray:
+    """``sample`` for fields beyond cv2.remap's size limit (slower, the same blending at the border)."""
+    from scipy.ndimage import map_coordinates
+
+    rc = np.asarray(xy, float)[:, ::-1].T
+    channels = field[..., None] if field.ndim == 2 else field
+    out = np.stack([map_coordinates(channels[..., c], rc, order=1, mode="grid-constant", cval=outside)
+                    for c in range(channels.shape[2])], -1).astype(float)
+    return out[:, 0] if field.ndim == 2 else out
 
 
 def mean_fitness(M_f: np.ndarray, xy: np.ndarray) -> float:
