@@ -145,8 +145,14 @@ def test_transfer_keeps_the_layouts_room_ids(scene):
     user_ids[grid != FREE] = 0
     result = transfer_rooms(user_ids, sensor == FREE, sensor == OCCUPIED, RES * SCALE,
                             to_sensor, to_layout)
-    assert set(np.unique(result.labels)) - {0} <= set(np.unique(user_ids)) - {0}
-    assert len(np.unique(result.labels)) >= len(ROOMS) - 1
+    rows, cols = np.nonzero(result.labels)
+    xy = np.round(to_layout(np.stack([cols, rows], 1).astype(float))).astype(int)
+    under = user_ids[xy[:, 1], xy[:, 0]]                     # the layout room each labelled cell maps to
+    given = result.labels[rows, cols]
+    ids = np.unique(given)
+    assert len(ids) == len(ROOMS) - 1                         # every seen room, office_c not
+    for i in ids:                                             # each id is the layout room under its cells
+        assert np.mean(under[given == i] == i) >= 0.98, i
 
 
 # ------------------------------------------------------------------------------ command line
@@ -232,7 +238,7 @@ def test_transfer_command_reads_a_saved_meshmap_alignment(tmp_path, scene):
     align = pytest.importorskip("meshmap.align")
     from meshmap.align.warp import PiecewiseAffine
 
-    grid, _, layout_rooms, _, _ = scene
+    grid, truth, layout_rooms, _, _ = scene
     c, s = SCALE * np.cos(THETA), SCALE * np.sin(THETA)
     S = np.array([[c, -s, SHIFT[0]], [s, c, SHIFT[1]], [0, 0, 1.0]])
     nodes = np.array([[-500, -500], [1500, -500], [1500, 1500], [-500, 1500], [240, 150]], float)
@@ -246,7 +252,8 @@ def test_transfer_command_reads_a_saved_meshmap_alignment(tmp_path, scene):
     assert main(["transfer", str(tmp_path / "a.json"), "--rooms", str(tmp_path / "rooms.png"),
                  str(tmp_path / "sensor.png"), "--resolution", str(RES * SCALE), "-o", str(tmp_path / "out.png")]) == 0
     labels = cv2.imread(str(tmp_path / "out.png"), cv2.IMREAD_UNCHANGED)
-    truth_of = {int(i): int(np.bincount(gt[labels == i]).argmax()) for i in np.unique(labels) if i}
+    # Layout ids -> ground truth through the layout (not through the result), so ids must be carried over.
+    truth_of = {int(i): int(np.bincount(truth[layout_rooms == i]).argmax()) for i in np.unique(layout_rooms) if i}
     pred = np.vectorize(lambda i: truth_of.get(int(i), 0))(labels)
     scored = gt > 0
     assert np.mean(pred[scored] == gt[scored]) >= 0.95
