@@ -227,6 +227,13 @@ def test_transfer_command_bad_input_fails_and_leaves_nothing(files, capsys, case
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
+def test_transfer_command_max_area_zero_is_refused_not_replaced_by_the_default(files, capsys):
+    tmp_path, alignment = files
+    assert main(_transfer_args(tmp_path, alignment(), "--max-area", "0")) == 2
+    assert "--max-area" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_transfer_command_force_goes_through_a_rejected_alignment(files, capsys):
     tmp_path, alignment = files
     assert main(_transfer_args(tmp_path, alignment(accepted=False), "--force")) == 0
