@@ -105,13 +105,15 @@ def _read_points(path: Path):
 
     if not path.is_file():
         raise MeshmapError(path, "no such file")
-    rows = [r for r in csv.reader(path.read_text().splitlines()) if r and any(c.strip() for c in r)]
+    reader = csv.reader(path.read_text().splitlines())
+    numbered = [(reader.line_num, r) for r in reader if r and any(c.strip() for c in r)]  # the file's line numbers
     header = None
-    if rows and not _numeric(rows[0]):
-        header, rows = rows[0], rows[1:]
-    for n, row in enumerate(rows, start=2 if header else 1):
+    if numbered and not _numeric(numbered[0][1]):
+        header, numbered = numbered[0][1], numbered[1:]
+    for n, row in numbered:
         if len(row) < 2 or not _numeric(row[:2]):
             raise MeshmapError(path, f"line {n}: expected 'x,y' numbers, got {','.join(row)!r}")
+    rows = [r for _, r in numbered]
     return header, np.array([[float(r[0]), float(r[1])] for r in rows], float).reshape(-1, 2)
 
 
