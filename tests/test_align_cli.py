@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from meshmap.align import Alignment
+from meshmap.align import Alignment, SearchConfig
 from meshmap.cli import main
 from test_align_synthetic import RES, office_layout, scan
 
@@ -48,6 +48,7 @@ def test_align_writes_alignment_and_overlay_and_prints_summary(maps, tmp_path, c
     assert data["inputs"]["sensor"]["resolution"] == RES and data["inputs"]["layout"]["shape"] == list(office_layout().shape)
     assert {"global", "nonrigid_and_verdict"} <= set(data["timings"])
     assert data["parameters"]["optimize"]["sigma_f"] == 1.0
+    assert data["parameters"]["search"]["scale_range"] == list(SearchConfig().scale_range)
     import cv2
 
     assert cv2.imread(str(overlay)).shape[:2] == office_layout().shape
@@ -170,3 +171,16 @@ def test_broken_alignment_file_is_refused_in_one_line(maps, tmp_path, capsys, br
     out_dir = tmp_path / "out"
     _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir,
            "a.json", "broken meshmap-alignment file", needle)
+
+
+def test_scale_range_default_comes_from_the_search_config():
+    import argparse
+
+    from meshmap.align import SearchConfig, commands
+
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers()
+    commands.add_commands(sub)
+    assert parser.parse_args(["align", "s.yaml", "l.yaml", "-o", "a.json"]).scale_range is None  # filled in by _align
+    lo, hi = SearchConfig().scale_range
+    assert f"(default {lo:g} {hi:g})" in " ".join(sub.choices["align"].format_help().split())

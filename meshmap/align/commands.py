@@ -12,6 +12,8 @@ from meshmap.errors import MeshmapError
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
+    from meshmap.align.config import SearchConfig  # dataclasses only: cheap
+
     p = sub.add_parser(
         "align",
         help="align a sensor map to a building layout (similarity + nonrigid warp) -> ALIGNMENT.json",
@@ -25,8 +27,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("layout", help="layout: ROS map YAML, image, .svg or .dxf")
     p.add_argument("-o", "--output", required=True, help="ALIGNMENT.json to write")
     p.add_argument("--overlay", help="also write an overlay PNG (layout grey, warped sensor map, motion arrows)")
-    p.add_argument("--scale-range", type=float, nargs=2, metavar=("LO", "HI"), default=(0.5, 2.0),
-                   help="sensor-to-layout scale searched, relative to the resolutions' ratio (default 0.5 2)")
+    p.add_argument("--scale-range", type=float, nargs=2, metavar=("LO", "HI"),
+                   help="sensor-to-layout scale searched, relative to the resolutions' ratio "
+                   f"(default {' '.join(f'{v:g}' for v in SearchConfig.scale_range)})")
     p.add_argument("--src-resolution", type=float, help="metres per pixel of a bare sensor image (or override)")
     p.add_argument("--dst-resolution", type=float,
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
@@ -61,13 +64,13 @@ def _align(args: argparse.Namespace) -> None:
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.occupancy import OccupancyMap
 
-    lo, hi = args.scale_range
+    base = AlignConfig()
+    lo, hi = base.search.scale_range if args.scale_range is None else args.scale_range
     if not 0 < lo < hi:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
     layout = load_layout(args.layout, args.dst_resolution, svg_unit=args.svg_unit, svg_flip_y=args.svg_flip_y,
                          dxf_layers=args.dxf_layers, dxf_unit=args.dxf_unit)
-    base = AlignConfig()
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
     alignment = align(sensor, layout, cfg)
