@@ -59,11 +59,12 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
     S = h.similarity
     X, warp = _nonrigid(S, X, M_d, M_g, sensor.shape, layout, cfg.optimize, cfg.nonrigid)
-    forward, inverse = (lambda p: warp.forward(S(p))), (lambda q: S.inverse()(warp.inverse(q)))
+    a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape)  # the verdict fills in
     sigma = sensor.metres_to_pixels(cfg.verdict.sigma)  # the sensor's metres: shrinking a map must not loosen it
-    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, forward, inverse,
+    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, a.forward, a.inverse,
                 sigma_layout=sigma * S.scale, sigma_sensor=sigma, cfg=cfg.verdict)
-    return Alignment(S.matrix, warp, X, v.fitness_forward, v.fitness_reverse, v.accepted, sensor.shape, layout.shape)
+    a.fitness_forward, a.fitness_reverse, a.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
+    return a
 
 
 def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, src_shape: tuple[int, int],
