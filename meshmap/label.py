@@ -212,10 +212,13 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
 
         names = read_room_names(rooms_path) if rooms_path is not None else {}
         warnings: list[str] = []
-        if names_path is None and Path(layout_path).suffix.lower() == ".svg":
+        drawn = Path(layout_path).suffix.lower() in {".svg", ".dxf"}
+        if names_path is None and drawn:
             names_path = layout_path  # the drawing's own text labels
         if names_path is not None:
-            given, warnings = name_rooms(labelling.rooms, read_names(names_path, layout.shape, layout.world_to_pixel))
+            points = read_names(names_path, layout.shape, layout.world_to_pixel,
+                                resolution=layout.resolution if drawn else None)
+            given, warnings = name_rooms(labelling.rooms, points)
             names.update(given)
         table = room_table(labelling.rooms, layout.resolution, names)
         counts = np.bincount(labelling.room_id, minlength=int(labelling.rooms.max()) + 1)

@@ -41,13 +41,13 @@ SVG_UNIT = 0.02  # m per SVG user unit, rasterise_svg's and load_layout's defaul
 
 def read_names(path: str | Path, shape: tuple[int, int] | None = None,
                world_to_pixel: Callable[[np.ndarray], np.ndarray] | None = None, resolution: float | None = None,
-               svg_unit: float = SVG_UNIT, svg_flip_y: bool = False) -> Points:
-    """Read room names from NAMES.json or an SVG layout; points in pixels.
+               svg_unit: float = SVG_UNIT, svg_flip_y: bool = False, dxf_unit: float | None = None) -> Points:
+    """Read room names from NAMES.json, an SVG layout's <text> or a DXF drawing's TEXT/MTEXT; points in pixels.
 
     Parameters
     ----------
     path : path
-        ``.json`` (see module docstring) or ``.svg``.
+        ``.json`` (see module docstring), ``.svg`` or ``.dxf``.
     shape : (H, W), optional
         Size of the raster the SVG was rendered to; scales the viewBox only
         when ``resolution`` is not given (then up to a pixel off at the far
@@ -64,7 +64,50 @@ def read_names(path: str | Path, shape: tuple[int, int] | None = None,
         if not path.is_file():
             raise MeshmapError(path, "no such file")
         return svg_labels(path.read_text(errors="replace"), resolution, svg_unit, svg_flip_y, shape=shape, source=path)
+    if path.suffix.lower() == ".dxf":
+        if world_to_pixel is None:
+            raise MeshmapError(path, "DXF room names need the map the drawing was rasterised to")
+        return dxf_labels(path, world_to_pixel, dxf_unit)
     return parse_names(read_json(path), world_to_pixel, source=path)
+
+
+def dxf_labels(path: str | Path, world_to_pixel: Callable[[np.ndarray], np.ndarray],
+               unit: float | None = None) -> Points:
+    """TEXT and MTEXT entities of a DXF drawing (model space, blocks expanded) as room names.
+
+    Each name sits at its insertion point, in drawing units times the header's
+    $INSUNITS (or ``unit``, metres per drawing unit), which is the metric frame
+    :func:`meshmap.align.dxf.rasterise_dxf` gives its map.
+    """
+    import ezdxf
+
+    from meshmap.align.dxf import UNITS
+
+    path = Path(path)
+    if not path.is_file():
+        raise MeshmapError(path, "no such file")
+    try:
+        doc = ezdxf.readfile(str(path))
+    except (IOError, ezdxf.DXFError) as exc:
+        raise MeshmapError(path, f"not a readable DXF ({type(exc).__name__})") from None
+    scale = unit if unit is not None else UNITS.get(int(doc.header.get("$INSUNITS", 0)))
+    if scale is None:
+        raise MeshmapError(path, "the drawing has no units ($INSUNITS); give metres per drawing unit")
+    out: Points = {}
+    for e in _texts(doc.modelspace()):
+        text = (e.plain_text() if e.dxftype() == "MTEXT" else e.dxf.text).strip()
+        if text and text not in out:
+            x, y = world_to_pixel(np.array([[e.dxf.insert.x * scale, e.dxf.insert.y * scale]]))[0]
+            out[text] = (float(x), float(y))
+    return out
+
+
+def _texts(space):
+    for e in space:
+        if e.dxftype() == "INSERT":
+            yield from _texts(e.virtual_entities())
+        elif e.dxftype() in ("TEXT", "MTEXT"):
+            yield e
 
 
 def parse_names(data: object, world_to_pixel: Callable[[np.ndarray], np.ndarray] | None = None,

@@ -38,13 +38,13 @@ def segment_file(map_path: str | Path, out: str | Path, resolution: float | None
     """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png.
 
     An SVG or DXF layout is rasterised (``meshmap.align.layouts``; the blank page around the
-    building is taken as outside) and, unless ``names`` is given, an SVG's ``<text>`` labels
-    name the rooms.
+    building is taken as outside) and, unless ``names`` is given, the drawing's text labels
+    (SVG ``<text>``, DXF TEXT/MTEXT) name the rooms.
     """
     _check_bounds(cfg)
     occ = _load_map(map_path, resolution)
-    if names is None and Path(map_path).suffix.lower() == ".svg":
-        names = map_path                                                   # an SVG layout's own <text> labels
+    if names is None and Path(map_path).suffix.lower() in {".svg", ".dxf"}:
+        names = map_path                                                   # the drawing's own text labels
     _check_output(out)
     if labels is not None:
         rooms = load_rooms_image(labels, occ.shape)                        # the user's ids are kept
