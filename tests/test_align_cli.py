@@ -184,3 +184,26 @@ def test_scale_range_default_comes_from_the_search_config():
     assert parser.parse_args(["align", "s.yaml", "l.yaml", "-o", "a.json"]).scale_range is None  # filled in by _align
     lo, hi = SearchConfig().scale_range
     assert f"(default {lo:g} {hi:g})" in " ".join(sub.choices["align"].format_help().split())
+
+
+def test_saved_triangles_must_be_the_warp_nodes_triangulation(maps, tmp_path, capsys):
+    d, *_ = maps
+    out = tmp_path / "a.json"
+    assert main(["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["ascent_iterations"] and all(n >= 1 for n in summary["ascent_iterations"])
+    data = json.loads(out.read_text())
+    assert [a["iterations"] for a in data["ascents"]] == summary["ascent_iterations"]
+    assert Alignment.load(out).ascents == data["ascents"]
+    (tmp_path / "in.csv").write_text("1,2\n")
+    out_dir = tmp_path / "out"
+    for triangles, needle in ((data["warp"]["triangles"][1:], "not the Delaunay"), ([[0, 1]], "warp triangles"),
+                              (None, "triangles")):
+        broken = json.loads(out.read_text())
+        if triangles is None:
+            del broken["warp"]["triangles"]
+        else:
+            broken["warp"]["triangles"] = triangles
+        (tmp_path / "b.json").write_text(json.dumps(broken))
+        _fails(capsys, ["map-points", str(tmp_path / "b.json"), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")],
+               out_dir, "b.json", needle)

@@ -39,6 +39,7 @@ class Alignment:
     timings: dict = field(default_factory=dict)
     parameters: dict = field(default_factory=dict)
     hypotheses: list = field(default_factory=list)  # [{'similarity': 3x3, 'score': float}], best first
+    ascents: list = field(default_factory=list)  # [{'iterations': int, 'converged': bool}] of the nonrigid stage
 
     @property
     def destinations(self) -> np.ndarray:
@@ -68,6 +69,8 @@ class Alignment:
             "control_points": k,
             "max_motion_px": round(float(motion.max()), 2),
             "hypotheses": len(self.hypotheses),
+            "ascent_iterations": [a["iterations"] for a in self.ascents],
+            "ascent_converged": all(a["converged"] for a in self.ascents),
             "seconds": round(float(sum(self.timings.values())), 3),
         }
 
@@ -86,6 +89,7 @@ class Alignment:
             "fitness": {"forward": self.fitness_forward, "reverse": self.fitness_reverse},
             "accepted": self.accepted,
             "hypotheses": self.hypotheses,
+            "ascents": self.ascents,
             "timings": self.timings,
             "parameters": self.parameters,
         }
@@ -122,6 +126,9 @@ class Alignment:
                 warp = PiecewiseAffine(nodes, displacements)
             except QhullError as exc:
                 raise ValueError(f"the warp nodes have no triangulation ({str(exc).strip().splitlines()[0]})") from None
+            triangles = _array(data["warp"]["triangles"], "warp triangles", (-1, 3))
+            if not np.array_equal(_canonical(triangles), _canonical(warp.tri.simplices)):
+                raise ValueError("the warp triangles are not the Delaunay triangulation of its nodes")
             return cls(
                 similarity=similarity,
                 warp=warp,
@@ -135,10 +142,17 @@ class Alignment:
                 timings=data.get("timings", {}),
                 parameters=data.get("parameters", {}),
                 hypotheses=data.get("hypotheses", []),
+                ascents=data.get("ascents", []),
             )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())
             raise MeshmapError(path, f"broken {FORMAT} file ({what})") from None
+
+
+def _canonical(triangles: np.ndarray) -> np.ndarray:
+    """Triangles as a sorted list of sorted vertex triples, to compare triangulations."""
+    t = np.sort(np.asarray(triangles).astype(np.int64), axis=1)
+    return t[np.lexsort(t.T[::-1])]
 
 
 def _array(value, what: str, shape: tuple[int, ...]) -> np.ndarray:

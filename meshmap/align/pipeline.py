@@ -12,7 +12,7 @@ from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, fitness_map, gradient_map
 from meshmap.align.global_search import Hypothesis, global_search
-from meshmap.align.optimize import coherency_weights, coherent_ascent, with_counterpart
+from meshmap.align.optimize import Ascent, coherency_weights, coherent_ascent, with_counterpart
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import verdict
 from meshmap.align.warp import PiecewiseAffine
@@ -58,8 +58,9 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
                           sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
     S = h.similarity
-    X, warp = _nonrigid(S, X, M_d, M_g, sensor.shape, layout, cfg.optimize, cfg.nonrigid)
-    a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape)  # the verdict fills in
+    X, warp, ascents = _nonrigid(S, X, M_d, M_g, sensor.shape, layout, cfg.optimize, cfg.nonrigid)
+    a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
+                  ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents])
     sigma = sensor.metres_to_pixels(cfg.verdict.sigma)  # the sensor's metres: shrinking a map must not loosen it
     v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, a.forward, a.inverse,
                 sigma_layout=sigma * S.scale, sigma_sensor=sigma, cfg=cfg.verdict)
@@ -68,30 +69,33 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
 
 
 def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, src_shape: tuple[int, int],
-              layout: OccupancyMap, opt: OptimizeConfig, enabled: bool) -> tuple[np.ndarray, PiecewiseAffine]:
+              layout: OccupancyMap, opt: OptimizeConfig,
+              enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, list[Ascent]]:
     """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp.
 
-    Returns the control points kept (source px) and the warp (identity when ``enabled`` is False).
+    Returns the control points kept (source px), the warp (identity when ``enabled`` is False) and the ascents run.
     """
     px = layout.metres_to_pixels
     Y = S(X)
-    X_opt = Y
+    X_opt, ascents = Y, []
     if enabled and len(X):
-        X_opt = _ascend(Y, M_g, layout, opt)
+        ascents.append(_ascend(Y, M_g, layout, opt))
         if opt.counterpart is not None:
-            keep = with_counterpart(X_opt, M_d, px(opt.counterpart))  # the rest would pull towards wrong walls
+            keep = with_counterpart(ascents[-1].X, M_d, px(opt.counterpart))  # the rest would pull to wrong walls
             if not keep.all():
                 X, Y = X[keep], Y[keep]
-                X_opt = _ascend(Y, M_g, layout, opt)
-    return X, PiecewiseAffine.from_control_points(Y, X_opt, _box(S, src_shape, layout.shape), sigma=px(opt.sigma_n))
+                ascents.append(_ascend(Y, M_g, layout, opt))
+        X_opt = ascents[-1].X
+    warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, src_shape, layout.shape), sigma=px(opt.sigma_n))
+    return X, warp, ascents
 
 
-def _ascend(Y: np.ndarray, M_g: np.ndarray, layout: OccupancyMap, opt: OptimizeConfig) -> np.ndarray:
+def _ascend(Y: np.ndarray, M_g: np.ndarray, layout: OccupancyMap, opt: OptimizeConfig) -> Ascent:
     """Alg. 1 from positions Y (destination px), with the coherency weights of Y."""
     px = layout.metres_to_pixels
     W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent
     return coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
-                           max_iteration=opt.max_iteration).X
+                           max_iteration=opt.max_iteration)
 
 
 def _box(S: Similarity, src_shape: tuple[int, int], dst_shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
