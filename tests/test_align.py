@@ -165,3 +165,20 @@ def test_fitness_sampling_takes_any_number_of_points_and_fields_of_any_size():
     assert np.allclose(sample(wide, q), q[:, 0] + 2 * q[:, 1], rtol=1e-5)
     assert np.allclose(sample(wide, [[-1.0, 1.0], [39_999.5, 1.0]], outside=0.0), [0.0, 0.5 * (39_999 + 2)])
     assert np.allclose(sample(wide[..., None].repeat(2, -1), q[:3]), np.c_[sample(wide, q[:3])].repeat(2, 1))
+
+
+def test_coarse_search_uses_the_coarse_maps_true_cell_size(monkeypatch):
+    """238 px at a nominal 6.9 px per coarse cell gives 34 cells of exactly 7 px: the translation found must be
+    that of 7 px cells (a sensor far from the origin was placed 2 px off with 6.9)."""
+    from meshmap.align import global_search
+    from meshmap.align.config import SearchConfig
+
+    rng = np.random.default_rng(3)
+    cells = rng.random((34, 34)) < 0.3  # a pattern without repeats
+    layout = np.kron(cells, np.ones((7, 7), bool))  # occupied 7 x 7 blocks, the coarse cells
+    m = np.argwhere(cells[20:, 20:])[:, ::-1] + 20  # sensor: the blocks in the far corner ...
+    sensor_xy = (m + 0.5) * 6.9  # ... as sensor-cell centres, seen at scale 7 / 6.9, shifted by -0.5 px
+    monkeypatch.setattr(global_search, "rotation_hypotheses", lambda *a: np.array([0.0]))
+    cfg = SearchConfig(coarse_cell=6.9 * 0.05, scale_range=(7 / 6.9, 7 / 6.9 * 1.001), angle_span=0.0)
+    best = max(global_search._coarse_search(sensor_xy, layout, 1.0, 0.05, cfg), key=lambda h: h.score)
+    assert np.allclose(best.similarity(sensor_xy), m * 7 + 3, atol=0.05)

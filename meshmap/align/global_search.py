@@ -73,10 +73,11 @@ def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray
 
 
 def _coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg: SearchConfig) -> list[Hypothesis]:
-    factor = cfg.coarse_cell / res  # layout px per coarse cell
+    factor = cfg.coarse_cell / res  # layout px per coarse cell, nominally
     h, w = layout_occupied.shape
-    small = cv2.resize(layout_occupied.astype(np.float32), (max(1, round(w / factor)), max(1, round(h / factor))),
-                       interpolation=cv2.INTER_AREA) > 0
+    size = (max(1, round(w / factor)), max(1, round(h / factor)))  # (cols, rows)
+    small = cv2.resize(layout_occupied.astype(np.float32), size, interpolation=cv2.INTER_AREA) > 0
+    ratio = np.array([w / size[0], h / size[1]])  # the coarse map's true layout px per cell, per axis
     M_f = fitness_map(small, cfg.sigma / cfg.coarse_cell)
     sensor_occupied = _rasterise(sensor_xy)
     base = rotation_hypotheses(sensor_occupied, layout_occupied, cfg.max_orientations)
@@ -87,15 +88,19 @@ def _coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg: SearchCo
     pts = _unique_cells(sensor_xy, nominal_scale / factor)
     found = []
     for scale in scales:
-        found += _correlate(pts, angles, scale / factor, M_f, factor)
+        found += _correlate(pts, angles, scale, M_f, ratio)
     return found
 
 
-def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray, factor: float) -> list[Hypothesis]:
-    """For each angle, the translation maximising the mean coarse fitness of the sensor's cells (one FFT each)."""
+def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
+               ratio: np.ndarray) -> list[Hypothesis]:
+    """For each angle, the translation maximising the mean coarse fitness of the sensor's cells (one FFT each).
+
+    ``scale`` is layout px per sensor px, ``ratio`` the layout px per coarse cell along x and y.
+    """
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    x = scale * (c * pts[:, 0] - s * pts[:, 1])
-    y = scale * (s * pts[:, 0] + c * pts[:, 1])
+    x = scale / ratio[0] * (c * pts[:, 0] - s * pts[:, 1])  # coarse cells
+    y = scale / ratio[1] * (s * pts[:, 0] + c * pts[:, 1])
     x0, y0 = x.min(1, keepdims=True), y.min(1, keepdims=True)
     ix, iy = np.rint(x - x0).astype(int), np.rint(y - y0).astype(int)
     th, tw = iy.max() + 1, ix.max() + 1
@@ -112,9 +117,9 @@ def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarra
         dy, dx = np.unravel_index(flat, shape)
         dy = dy - shape[0] if dy > shape[0] - th else dy
         dx = dx - shape[1] if dx > shape[1] - tw else dx
-        # coarse cell (ix + dx, iy + dy) <- sensor point; coarse cell centre k is layout px (k + 0.5) * factor - 0.5
-        sim = Similarity.from_params(scale * factor, angle,
-                                     (dx - x0[k, 0] + 0.5) * factor - 0.5, (dy - y0[k, 0] + 0.5) * factor - 0.5)
+        # coarse cell (ix + dx, iy + dy) <- sensor point; coarse cell centre k is layout px (k + 0.5) * ratio - 0.5
+        sim = Similarity.from_params(scale, angle, (dx - x0[k, 0] + 0.5) * ratio[0] - 0.5,
+                                     (dy - y0[k, 0] + 0.5) * ratio[1] - 0.5)
         out.append(Hypothesis(sim, float(corr[k].flat[flat] / counts[k])))
     return out
 
