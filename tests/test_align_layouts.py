@@ -36,6 +36,28 @@ def test_svg_is_rasterised_at_the_chosen_resolution(tmp_path):
     assert m.unknown[5, 5] and m.free[150, 100]  # translucent grey outside, white inside
 
 
+@pytest.mark.parametrize("x0, y0", [(0, 0), (-7.0, 3.0)])
+def test_svg_rect_edges_land_on_pixel_boundaries(tmp_path, x0, y0):
+    """viewBox (x0, y0) is the top-left corner of the top-left pixel: a rect on whole units covers whole pixels,
+    also one that leaves the page; nothing half-covered, nothing shifted."""
+    (tmp_path / "r.svg").write_text(
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0} {y0} 100 80">'
+        f'<rect x="{x0 + 10}" y="{y0 + 20}" width="30" height="40" fill="#000"/>'
+        f'<rect x="{x0 + 70}" y="{y0 - 5}" width="50" height="15" style="fill:#000000"/></svg>')
+    m = load_layout(tmp_path / "r.svg", 0.05, svg_unit=0.05)  # one pixel per unit
+    expected = np.zeros((80, 100), bool)
+    expected[20:60, 10:40] = True
+    expected[0:10, 70:100] = True
+    assert np.array_equal(m.occupied, expected) and np.array_equal(m.free, ~expected)
+
+
+def test_svg_too_large_to_paint_is_refused(tmp_path):
+    (tmp_path / "big.svg").write_text('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 9000 100">'
+                                      '<rect x="0" y="0" width="10" height="10"/></svg>')
+    with pytest.raises(MeshmapError, match="needs 1 to 8000 px per side"):
+        load_layout(tmp_path / "big.svg", 0.02, svg_unit=0.02)  # 9000 px, painted at 18000
+
+
 def test_sensor_map_aligns_to_an_svg_layout(tmp_path):
     (tmp_path / "plan.svg").write_text(SVG)
     layout = load_layout(tmp_path / "plan.svg", 0.05, svg_unit=0.01)

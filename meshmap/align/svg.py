@@ -5,7 +5,11 @@ composited with its colour and opacity, even-odd fills) at ``unit / resolution``
 per SVG user unit, and the grey picture is classified with the ROS trinary rule: dark
 strokes become occupied, white free, translucent grey (a building's outside, as in the
 Halmstad layouts) unknown. Shapes are painted at twice the resolution and averaged down,
-so thin strokes are covered like an anti-aliasing viewer covers them. ``flip_y`` turns
+so thin strokes are covered like an anti-aliasing viewer covers them: fills take the fine
+pixels whose centres are inside, strokes are cv2 polylines (about one fine pixel wider
+than their stroke-width), each painted in its own bounding box; the page's user corner
+(viewBox x, y) is the top-left corner of the top-left pixel, and the fine page may have
+at most ``MAX_SIDE`` px per side. ``flip_y`` turns
 the picture upside down (the Halmstad SVGs are stored flipped against their PNGs). Supported: path (M L H V C S Q T Z, absolute and relative),
 line, polyline, polygon, rect, circle, ellipse; transform on shapes and groups
 (matrix, translate, scale, rotate). Elliptical arcs (A) are refused with a one-line error.
@@ -26,6 +30,7 @@ from meshmap.occupancy import OccupancyMap, classify
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _CURVE_SAMPLES = 16
 _SUPERSAMPLE = 2
+MAX_SIDE = 16000  # px per side of the supersampled page (a float32 page of 1 GB)
 
 
 def rasterise_svg(path: str | Path, resolution: float, unit: float = 0.02, flip_y: bool = False) -> OccupancyMap:
@@ -42,11 +47,14 @@ def rasterise_svg(path: str | Path, resolution: float, unit: float = 0.02, flip_
     x0, y0, w, h = _viewbox(root, path)
     k = unit / resolution  # px per user unit
     size = (int(np.ceil(h * k)), int(np.ceil(w * k)))
-    if min(size) < 1 or max(size) > 20000:
-        raise MeshmapError(path, f"rasterising {w:g} x {h:g} units at {k:g} px per unit gives {size[1]}x{size[0]} px")
+    if min(size) < 1 or max(size) * _SUPERSAMPLE > MAX_SIDE:
+        raise MeshmapError(path, f"rasterising {w:g} x {h:g} units at {k:g} px per unit gives {size[1]}x{size[0]} px, "
+                                 f"painted at {_SUPERSAMPLE}x: needs 1 to {MAX_SIDE // _SUPERSAMPLE} px per side "
+                                 f"(choose another resolution)")
     fine = k * _SUPERSAMPLE
     page = np.ones((size[0] * _SUPERSAMPLE, size[1] * _SUPERSAMPLE), np.float32)
-    _paint(root, np.array([[fine, 0, -x0 * fine], [0, fine, -y0 * fine], [0, 0, 1]]), {}, page, path)
+    # user (x0, y0) is the top-left corner of the top-left pixel, whose centre is (0, 0)
+    _paint(root, np.array([[fine, 0, -x0 * fine - 0.5], [0, fine, -y0 * fine - 0.5], [0, 0, 1]]), {}, page, path)
     page = cv2.resize(page, (size[1], size[0]), interpolation=cv2.INTER_AREA)
     grey = np.clip(page * 255.0 + 0.5, 0, 255).astype(np.uint8)
     grey = grey[::-1].copy() if flip_y else grey
@@ -81,26 +89,69 @@ def _paint(el: ET.Element, matrix: np.ndarray, style: dict, page: np.ndarray, pa
 
 
 def _draw(rings: list[tuple[np.ndarray, bool]], matrix: np.ndarray, style: dict, page: np.ndarray) -> None:
+    """Paint one shape: its fill (even-odd, pixels whose centres are inside), then its stroke; both drawn in
+    the shape's bounding box only."""
     px = [(pts @ matrix[:2, :2].T + matrix[:2, 2], closed) for pts, closed in rings if len(pts)]
+    if not px:
+        return
     opacity = _float(style.get("opacity"), 1.0)
     fill = style.get("fill", "#000000")
-    if fill != "none":
-        mask = np.zeros(page.shape, np.uint8)
-        cv2.fillPoly(mask, [np.round(p * 16).astype(np.int32) for p, _ in px], 1, cv2.LINE_8, shift=4)
-        _composite(page, mask, _grey(fill), opacity * _float(style.get("fill-opacity"), 1.0))
+    if fill != "none" and any(len(p) > 2 for p, _ in px):  # a line has no inside
+        box = _box(np.vstack([p for p, _ in px]), 0.0, page.shape)
+        if box is not None:
+            (r0, r1), (c0, c1) = box
+            mask = _fill(px, (r0, c0), (r1 - r0, c1 - c0))
+            _composite(page[r0:r1, c0:c1], mask, _grey(fill), opacity * _float(style.get("fill-opacity"), 1.0))
     stroke = style.get("stroke", "none")
     if stroke != "none":
         scale = np.sqrt(abs(np.linalg.det(matrix[:2, :2])))
         width = max(1, int(round(_float(style.get("stroke-width"), 1.0) * scale)))
-        mask = np.zeros(page.shape, np.uint8)
-        for p, closed in px:
-            cv2.polylines(mask, [np.round(p * 16).astype(np.int32)], closed, 1, width, cv2.LINE_8, shift=4)
-        _composite(page, mask, _grey(stroke), opacity * _float(style.get("stroke-opacity"), 1.0))
+        box = _box(np.vstack([p for p, _ in px]), width / 2 + 2, page.shape)
+        if box is not None:
+            (r0, r1), (c0, c1) = box
+            mask = np.zeros((r1 - r0, c1 - c0), np.uint8)
+            for p, closed in px:
+                cv2.polylines(mask, [np.round((p - (c0, r0)) * 16).astype(np.int32)], closed, 1, width, cv2.LINE_8,
+                              shift=4)
+            _composite(page[r0:r1, c0:c1], mask, _grey(stroke), opacity * _float(style.get("stroke-opacity"), 1.0))
+
+
+def _box(pts: np.ndarray, margin: float, shape: tuple[int, int]) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    """((row0, row1), (col0, col1)) of the pixels within ``margin`` of the points' bounds, on the page; None if off it."""
+    lo = np.floor(pts.min(0) - margin).astype(int)
+    hi = np.ceil(pts.max(0) + margin).astype(int) + 1
+    c0, r0 = np.maximum(lo, 0)
+    c1, r1 = np.minimum(hi, (shape[1], shape[0]))
+    return None if r0 >= r1 or c0 >= c1 else ((int(r0), int(r1)), (int(c0), int(c1)))
+
+
+def _fill(rings: list[tuple[np.ndarray, bool]], origin: tuple[int, int], shape: tuple[int, int]) -> np.ndarray:
+    """Even-odd fill of the rings (each closed implicitly) in a (rows, cols) box whose top-left pixel is page
+    pixel ``origin`` = (row, col): a pixel is in when its centre is (scanlines through pixel centres; cv2.fillPoly
+    also takes every pixel the outline touches, half a pixel more on every side)."""
+    h, w = shape
+    starts = [p - (origin[1], origin[0]) for p, _ in rings]
+    a = np.vstack(starts)
+    b = np.vstack([np.roll(p, -1, axis=0) for p in starts])
+    first = np.ceil(np.minimum(a[:, 1], b[:, 1])).astype(int)  # rows y with ymin <= y < ymax cross the edge
+    last = np.ceil(np.maximum(a[:, 1], b[:, 1])).astype(int)
+    first, last = np.clip(first, 0, h), np.clip(last, 0, h)
+    n = last - first
+    keep = n > 0
+    a, b, first, n = a[keep], b[keep], first[keep], n[keep]
+    edge = np.repeat(np.arange(len(n)), n)
+    row = first[edge] + np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    t = (row - a[edge, 1]) / (b[edge, 1] - a[edge, 1])
+    x = a[edge, 0] + t * (b[edge, 0] - a[edge, 0])
+    col = np.clip(np.ceil(x), 0, w).astype(int)  # the crossing counts for pixel centres at or right of it
+    crossings = np.zeros((h, w + 1), np.uint8)
+    np.add.at(crossings, (row, col), 1)
+    return (np.cumsum(crossings[:, :w], axis=1, dtype=np.uint8) & 1).astype(bool)  # parity survives the wrap
 
 
 def _composite(page: np.ndarray, mask: np.ndarray, grey: float, alpha: float) -> None:
-    on = mask > 0
-    page[on] = page[on] * (1.0 - alpha) + grey * alpha
+    """Composite ``grey`` at ``alpha`` where ``mask`` is set, in place (``page`` may be a view)."""
+    np.copyto(page, page * np.float32(1.0 - alpha) + np.float32(grey * alpha), where=mask > 0)
 
 
 def _shape(tag: str, el: ET.Element, path: Path) -> list[tuple[np.ndarray, bool]]:
