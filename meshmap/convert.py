@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import face_normals
+from meshmap.geometry import dilate, face_normals
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
 from meshmap.mesh_io import load_mesh
@@ -115,14 +115,14 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
                           round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
     if not floor.any():
         raise MeshmapError(path, "no floor found at the detected floor height")
-    walkable = floor & ~_dilate(slices.any(axis=0), round(frame.metres_to_pixels(cfg.clearance)))
+    walkable = floor & ~dilate(slices.any(axis=0), round(frame.metres_to_pixels(cfg.clearance)))
     viewpoints = medial_axis_viewpoints(walkable if walkable.any() else floor,
                                         frame.metres_to_pixels(cfg.clearance), frame.metres_to_pixels(cfg.spacing))
     clock("viewpoints")
 
     step("ray casting")
     seen = free_space(RayCaster(level, faces), front, frame, viewpoints, heights, occupied, cfg)
-    seen &= _dilate(floor | _upward_cells(level, faces, front, frame, cfg, cfg.clutter_top),
+    seen &= dilate(floor | _upward_cells(level, faces, front, frame, cfg, cfg.clutter_top),
                     round(frame.metres_to_pixels(cfg.support_reach)))
     clock("rays")
 
@@ -164,7 +164,7 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     hit = np.rint(frame.world_to_pixel(origins[:, :2] + np.where(np.isfinite(dist), dist, 0.0)[:, None] * dirs[:, :2]))
     col = np.clip(hit[:, 0].astype(np.int64), 0, frame.shape[1] - 1)
     row = np.clip(hit[:, 1].astype(np.int64), 0, frame.shape[0] - 1)
-    confirmed = (dist <= cfg.max_range) & _dilate(occupied, 1)[row, col]
+    confirmed = (dist <= cfg.max_range) & dilate(occupied, 1)[row, col]
     confirmed &= np.einsum("ij,ij->i", normals[face], dirs) < 0  # the front of the face
     wall = np.tile(_first_occupied(occupied, frame, centres, directions, cfg.max_range).ravel(), n_h)
     confirmed &= wall >= dist - 1.5 * cfg.resolution  # no wall crossed on the way, e.g. through a hole
@@ -245,10 +245,3 @@ def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarr
         first = hit.argmax(axis=1)
         out[i] = np.where(hit[np.arange(len(first)), first], t[first] * frame.resolution, np.inf)
     return out
-
-
-def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:
-    if radius <= 0:
-        return mask
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-    return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)

@@ -10,15 +10,14 @@ import cv2
 import numpy as np
 
 from meshmap.align.config import PointsConfig
+from meshmap.geometry import dilate
 
 
 def control_points(occupied: np.ndarray, free: np.ndarray, min_distance: float, band: float,
                    cfg: PointsConfig) -> np.ndarray:
     """(K, 2) float points (x, y) in source px on occupied cells within ``band`` px of free space,
     at least ``min_distance`` px apart."""
-    r = max(1, int(round(band)))
-    near_free = cv2.dilate(free.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
-    walls = ((near_free > 0) & occupied).astype(np.uint8) * 255
+    walls = (dilate(free, max(1, int(round(band)))) & occupied).astype(np.uint8) * 255
     if not walls.any():
         walls = occupied.astype(np.uint8) * 255
     corners = cv2.goodFeaturesToTrack(walls, maxCorners=cfg.max_points, qualityLevel=cfg.quality,
