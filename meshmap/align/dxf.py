@@ -35,19 +35,10 @@ ENTITIES = {"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLIN
 def rasterise_dxf(path: str | Path, resolution: float, layers: str | None = None,
                   unit: float | None = None) -> OccupancyMap:
     """An occupancy map of the drawing's walls at ``resolution`` m/px."""
-    import ezdxf
     from ezdxf import path as dxfpath
 
     path = Path(path)
-    if not path.is_file():
-        raise MeshmapError(path, "no such file")
-    try:
-        doc = ezdxf.readfile(str(path))
-    except (IOError, ezdxf.DXFError) as exc:
-        raise MeshmapError(path, f"not a readable DXF ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
-    scale = unit if unit is not None else UNITS.get(int(doc.header.get("$INSUNITS", 0)))
-    if scale is None:
-        raise MeshmapError(path, "the drawing has no units ($INSUNITS); give metres per drawing unit")
+    doc, scale = read_dxf(path, unit)
     pattern = re.compile(layers or DEFAULT_LAYERS, re.IGNORECASE)
     entities = list(_flatten(doc.modelspace()))
     walls = [e for e in entities if pattern.search(e.dxf.layer)]
@@ -78,6 +69,23 @@ def rasterise_dxf(path: str | Path, resolution: float, layers: str | None = None
         px = np.c_[(pts[:, 0] - lo[0]) / resolution - 0.5, h - 0.5 - (pts[:, 1] - lo[1]) / resolution]
         cv2.polylines(grid, [np.round(px * 16).astype(np.int32)], False, OCCUPIED, width, cv2.LINE_8, shift=4)
     return OccupancyMap(grid, float(resolution), origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
+
+
+def read_dxf(path: str | Path, unit: float | None = None):
+    """The ezdxf document and its metres per drawing unit ($INSUNITS, or ``unit`` when given)."""
+    import ezdxf
+
+    path = Path(path)
+    if not path.is_file():
+        raise MeshmapError(path, "no such file")
+    try:
+        doc = ezdxf.readfile(str(path))
+    except (IOError, ezdxf.DXFError) as exc:
+        raise MeshmapError(path, f"not a readable DXF ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    scale = unit if unit is not None else UNITS.get(int(doc.header.get("$INSUNITS", 0)))
+    if scale is None:
+        raise MeshmapError(path, "the drawing has no units ($INSUNITS); give metres per drawing unit")
+    return doc, scale
 
 
 def _flatten(space):

@@ -79,20 +79,9 @@ def dxf_labels(path: str | Path, world_to_pixel: Callable[[np.ndarray], np.ndarr
     $INSUNITS (or ``unit``, metres per drawing unit), which is the metric frame
     :func:`meshmap.align.dxf.rasterise_dxf` gives its map.
     """
-    import ezdxf
+    from meshmap.align.dxf import read_dxf
 
-    from meshmap.align.dxf import UNITS
-
-    path = Path(path)
-    if not path.is_file():
-        raise MeshmapError(path, "no such file")
-    try:
-        doc = ezdxf.readfile(str(path))
-    except (IOError, ezdxf.DXFError) as exc:
-        raise MeshmapError(path, f"not a readable DXF ({type(exc).__name__})") from None
-    scale = unit if unit is not None else UNITS.get(int(doc.header.get("$INSUNITS", 0)))
-    if scale is None:
-        raise MeshmapError(path, "the drawing has no units ($INSUNITS); give metres per drawing unit")
+    doc, scale = read_dxf(path, unit)
     out: Points = {}
     for e in _texts(doc.modelspace()):
         text = (e.plain_text() if e.dxftype() == "MTEXT" else e.dxf.text).strip()
