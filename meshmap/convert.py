@@ -110,7 +110,7 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     clock("slices")
 
     step("viewpoints")
-    floor = scanned_floor(_upward_cells(level, faces, front, frame, cfg, 0.1),
+    floor = scanned_floor(_upward_cells(level, faces, front, frame, cfg, -0.1, 0.1),
                           round(frame.metres_to_pixels(cfg.floor_close)),
                           round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
     if not floor.any():
@@ -122,7 +122,7 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
 
     step("ray casting")
     seen = free_space(RayCaster(level, faces), front, frame, viewpoints, heights, occupied, cfg)
-    seen &= dilate(floor | _upward_cells(level, faces, front, frame, cfg, cfg.clutter_top),
+    seen &= dilate(floor | _upward_cells(level, faces, front, frame, cfg, 0.1, cfg.clutter_top),
                     round(frame.metres_to_pixels(cfg.support_reach)))
     clock("rays")
 
@@ -219,12 +219,11 @@ def _map_frame(level, heights, cfg: ConvertConfig, path=None) -> OccupancyMap:
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 
-def _upward_cells(level, faces, front, frame: OccupancyMap, cfg: ConvertConfig, top: float) -> np.ndarray:
-    """Cells under upward-facing horizontal faces between the floor and height ``top``."""
-    tri = level[faces]
-    up = front[:, 2] > np.cos(np.radians(cfg.gravity.horizontal_deg))
-    low = (tri[:, :, 2].min(axis=1) > -0.1) & (tri[:, :, 2].max(axis=1) < top)
-    return rasterise_triangles(tri[up & low][:, :, :2], frame.world_to_pixel, frame.shape)
+def _upward_cells(level, faces, front, frame: OccupancyMap, cfg: ConvertConfig, bottom: float, top: float) -> np.ndarray:
+    """Cells under upward-facing horizontal faces lying between heights ``bottom`` and ``top``."""
+    z = level[:, 2][faces]
+    keep = (front[:, 2] > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z.min(axis=1) > bottom) & (z.max(axis=1) < top)
+    return rasterise_triangles(level[faces[keep]][:, :, :2], frame.world_to_pixel, frame.shape)
 
 
 def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarray, directions: np.ndarray,
