@@ -189,8 +189,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     """
     import time
 
-    from meshmap.align.layouts import load_layout
     from meshmap.align.overlay import render_overlay
+    from meshmap.layouts import LayoutOptions, read_layout
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.mesh_io import load_mesh
     from meshmap.ply import write_labelled_ply
@@ -204,7 +204,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     t0 = time.perf_counter()
     with stage_bar(["load", "convert", "align", "rooms", "write"], progress) as step:
         step("load")
-        layout = load_layout(layout_path, layout_resolution)
+        plan = read_layout(layout_path, LayoutOptions(resolution=layout_resolution))
+        layout = plan.map
         rooms = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
         mesh = load_mesh(mesh_path)
         vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
@@ -212,12 +213,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
 
         names = read_room_names(rooms_path) if rooms_path is not None else {}
         warnings: list[str] = []
-        drawn = Path(layout_path).suffix.lower() in {".svg", ".dxf"}
-        if names_path is None and drawn:
-            names_path = layout_path  # the drawing's own text labels
-        if names_path is not None:
-            points = read_names(names_path, layout.shape, layout.world_to_pixel,
-                                resolution=layout.resolution if drawn else None)
+        points = plan.texts if names_path is None else read_names(names_path, layout.shape, layout.world_to_pixel)
+        if points:  # NAMES.json, else the drawing's own text labels
             given, warnings = name_rooms(labelling.rooms, points)
             names.update(given)
         table = room_table(labelling.rooms, layout.resolution, names)

@@ -8,10 +8,16 @@ import numpy as np
 import pytest
 
 from meshmap.align import align
-from meshmap.align.layouts import load_layout
+from meshmap.layouts import LayoutOptions, read_layout
+from meshmap.layouts.svg import rasterise_svg
 from meshmap.cli import main
 from meshmap.errors import MeshmapError
 from test_align_synthetic import scan
+
+def load_layout(path, resolution=None, **options):
+    """The map align sees of a layout read with these options."""
+    return read_layout(path, LayoutOptions(resolution, **options)).map
+
 
 HALMSTAD = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "halmstad"
 
@@ -44,7 +50,7 @@ def test_svg_rect_edges_land_on_pixel_boundaries(tmp_path, x0, y0):
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0} {y0} 100 80">'
         f'<rect x="{x0 + 10}" y="{y0 + 20}" width="30" height="40" fill="#000"/>'
         f'<rect x="{x0 + 70}" y="{y0 - 5}" width="50" height="15" style="fill:#000000"/></svg>')
-    m = load_layout(tmp_path / "r.svg", 0.05, svg_unit=0.05)  # one pixel per unit
+    m = rasterise_svg(tmp_path / "r.svg", 0.05, unit=0.05)  # one pixel per unit; the page as drawn
     expected = np.zeros((80, 100), bool)
     expected[20:60, 10:40] = True
     expected[0:10, 70:100] = True

@@ -38,12 +38,10 @@ def test_segment_names_rooms_from_dxf_text(tmp_path):
 
 
 def test_dxf_names_land_where_the_walls_are(tmp_path):
-    from meshmap.align.layouts import load_layout
-    from meshmap.transfer.names import read_names
+    from meshmap.layouts import LayoutOptions, read_layout
 
-    path = _plan(tmp_path / "plan.dxf")
-    layout = load_layout(path, 0.05)
-    points = read_names(path, layout.shape, layout.world_to_pixel)
+    plan = read_layout(_plan(tmp_path / "plan.dxf"), LayoutOptions(0.05))
+    layout, points = plan.map, plan.texts
     # the kitchen label is 3 m right of the outer wall and 2.5 m above it
     wall_col = np.flatnonzero(layout.occupied[layout.shape[0] // 2])[0]
     assert points["Kitchen"][0] - wall_col == pytest.approx(3.0 / 0.05, abs=1.5)

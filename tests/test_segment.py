@@ -171,7 +171,7 @@ def test_svg_text_labels_follow_translate_and_matrix_transforms():
 def test_svg_text_labels_land_on_what_the_rasteriser_drew(tmp_path, flip_y):
     # 2000.02 x 400.02 units at 0.5 px per unit: 1001 x 201 px, rounded up, so the raster's
     # shape over the viewBox is not the rasteriser's scale (a label near the right edge is ~1 px off).
-    from meshmap.align.svg import rasterise_svg
+    from meshmap.layouts.svg import rasterise_svg
 
     svg = tmp_path / "plan.svg"
     svg.write_text("""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 2000.02 400.02">
@@ -283,7 +283,6 @@ def test_segment_command_warns_about_a_name_in_a_wall(tmp_path, layout, capsys):
 
 
 def test_segment_command_names_rooms_of_an_svg_layout_from_its_text_labels(tmp_path):
-    pytest.importorskip("meshmap.align.layouts")
     # Two 6 x 5 m rooms side by side (1 unit = 0.02 m), a 0.8 m door between them.
     svg = """<svg xmlns="http://www.w3.org/2000/svg" width="700" height="350" viewBox="0 0 700 350">
       <g fill="none" stroke="#000" stroke-width="6">

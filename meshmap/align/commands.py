@@ -6,6 +6,7 @@ import argparse
 import csv
 import io
 import json
+import sys
 from pathlib import Path
 
 from meshmap.errors import MeshmapError
@@ -59,7 +60,7 @@ def _align(args: argparse.Namespace) -> None:
     import dataclasses
 
     from meshmap.align import AlignConfig, align
-    from meshmap.align.layouts import load_layout
+    from meshmap.layouts import LayoutOptions, read_layout
     from meshmap.align.overlay import render_overlay
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.occupancy import OccupancyMap
@@ -69,8 +70,10 @@ def _align(args: argparse.Namespace) -> None:
     if not 0 < lo < hi:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
-    layout = load_layout(args.layout, args.dst_resolution, svg_unit=args.svg_unit, svg_flip_y=args.svg_flip_y,
-                         dxf_layers=args.dxf_layers, dxf_unit=args.dxf_unit)
+    plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
+                                                   svg_flip_y=args.svg_flip_y, dxf_unit=args.dxf_unit,
+                                                   dxf_layers=args.dxf_layers))
+    layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
     alignment = align(sensor, layout, cfg)
@@ -79,6 +82,7 @@ def _align(args: argparse.Namespace) -> None:
         write_json(stage(staged, args.output), alignment.to_json())
         if picture is not None:
             write_image(stage(staged, args.overlay), picture)
+    print(f"meshmap align: read {plan.summary()}", file=sys.stderr)  # after success: an error stays one line
     print(json.dumps(alignment.summary()))
 
 

@@ -10,10 +10,10 @@ Names come from a JSON file or from the ``<text>`` labels of an SVG layout:
   ``<tspan>``'s), through the ``transform`` of the element and all its
   ancestors (``matrix``, ``translate``, ``scale``, ``rotate``, ``skewX``,
   ``skewY``) and the root ``viewBox``, into the pixels of
-  :func:`meshmap.align.svg.rasterise_svg` (``unit / resolution`` pixels per
+  :func:`meshmap.layouts.svg.rasterise_svg` (``unit / resolution`` pixels per
   user unit, from the viewBox's corner), so names land where the walls are.
 
-The SVG's viewBox and numbers are read by :mod:`meshmap.align.svg`'s own
+The SVG's viewBox and numbers are read by :mod:`meshmap.layouts.svg`'s own
 helpers; :func:`parse_transform` is the one transform parser (it also knows
 the skews, which the rasteriser does not yet).
 
@@ -31,12 +31,12 @@ from typing import Callable
 
 import numpy as np
 
-from meshmap.align.svg import _NUM, _float, _viewbox
+from meshmap.layouts.svg import _NUM, _float, _viewbox
 from meshmap.errors import MeshmapError
 from meshmap.fileio import read_json
 
 Points = dict[str, tuple[float, float]]
-SVG_UNIT = 0.02  # m per SVG user unit, rasterise_svg's and load_layout's default
+SVG_UNIT = 0.02  # m per SVG user unit, LayoutOptions' default
 
 
 def read_names(path: str | Path, shape: tuple[int, int] | None = None,
@@ -57,7 +57,7 @@ def read_names(path: str | Path, shape: tuple[int, int] | None = None,
         needed for points given in metres.
     resolution, svg_unit, svg_flip_y : optional
         How the SVG was rasterised (m/px, m per user unit, flipped), as
-        :func:`meshmap.align.layouts.load_layout` was called.
+        :func:`meshmap.layouts.read_layout` was called.
     """
     path = Path(path)
     if path.suffix.lower() == ".svg":
@@ -77,9 +77,9 @@ def dxf_labels(path: str | Path, world_to_pixel: Callable[[np.ndarray], np.ndarr
 
     Each name sits at its insertion point, in drawing units times the header's
     $INSUNITS (or ``unit``, metres per drawing unit), which is the metric frame
-    :func:`meshmap.align.dxf.rasterise_dxf` gives its map.
+    :func:`meshmap.layouts.dxf.rasterise_dxf` gives its map.
     """
-    from meshmap.align.dxf import read_dxf
+    from meshmap.layouts.dxf import read_dxf
 
     doc, scale = read_dxf(path, unit)
     out: Points = {}

@@ -5,11 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
-import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap
+from meshmap.layouts import LayoutOptions, read_layout
+from meshmap.occupancy import OccupancyMap
 from meshmap.transfer.names import name_rooms, read_names
 from meshmap.transfer.rooms import (load_rooms_image, preview, read_room_names, room_table, rooms_paths,
                                     save_rooms)
@@ -37,14 +36,13 @@ def segment_file(map_path: str | Path, out: str | Path, resolution: float | None
                  labels: str | Path | None = None) -> Outcome:
     """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png.
 
-    An SVG or DXF layout is rasterised (``meshmap.align.layouts``; the blank page around the
+    An SVG or DXF layout is rasterised (``meshmap.layouts``; the blank page around the
     building is taken as outside) and, unless ``names`` is given, the drawing's text labels
     (SVG ``<text>``, DXF TEXT/MTEXT) name the rooms.
     """
     _check_bounds(cfg)
-    occ = _load_map(map_path, resolution)
-    if names is None and Path(map_path).suffix.lower() in {".svg", ".dxf"}:
-        names = map_path                                                   # the drawing's own text labels
+    plan = read_layout(map_path, LayoutOptions(resolution=resolution))
+    occ = plan.map
     _check_output(out)
     if labels is not None:
         rooms = load_rooms_image(labels, occ.shape)                        # the user's ids are kept
@@ -52,9 +50,8 @@ def segment_file(map_path: str | Path, out: str | Path, resolution: float | None
         rooms = segment_rooms(occ.free, occ.resolution, cfg)
     warnings: list[str] = []
     room_names: dict[int, str] = read_room_names(labels) if labels is not None else {}
-    if names is not None:
-        drawn = Path(map_path).suffix.lower() == ".svg"                   # names in the SVG we rasterised
-        points = read_names(names, occ.shape, occ.world_to_pixel, resolution=occ.resolution if drawn else None)
+    points = plan.texts if names is None else read_names(names, occ.shape, occ.world_to_pixel)
+    if points:  # NAMES.json, else the drawing's own text labels
         given, warnings = name_rooms(rooms, points)
         room_names.update(given)
     table = room_table(rooms, occ.resolution, room_names)
@@ -99,27 +96,6 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     paths = save_rooms(out, result.labels, table, preview(result.labels, sensor.grid, table), meta)
     notes.append(f"{len(result.points)} transition points, {int((result.radii > 0).sum())} inside the sensor map")
     return Outcome(paths, table, [], notes)
-
-
-def _load_map(path: str | Path, resolution: float | None) -> OccupancyMap:
-    """A ROS map or image as it is; an SVG or DXF layout rasterised by meshmap.align (default 0.02 m/px)."""
-    if Path(path).suffix.lower() in {".svg", ".dxf"}:
-        from meshmap.align.layouts import load_layout
-
-        occ = load_layout(path, resolution)
-        occ.grid = _page_is_outside(occ.grid)
-        return occ
-    return OccupancyMap.load(path, resolution)
-
-
-def _page_is_outside(grid: np.ndarray) -> np.ndarray:
-    """A drawing's blank page around the building is not a room: free space touching the edge -> unknown."""
-    free = (grid == FREE).astype(np.uint8)
-    _, comp = cv2.connectedComponents(free, connectivity=4)
-    edge = np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]))
-    out = grid.copy()
-    out[np.isin(comp, edge[edge > 0])] = UNKNOWN
-    return out
 
 
 def _check_output(out: str | Path) -> None:

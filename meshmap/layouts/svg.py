@@ -25,12 +25,24 @@ import cv2
 import numpy as np
 
 from meshmap.errors import MeshmapError
+from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions
 from meshmap.occupancy import OccupancyMap, classify
 
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _CURVE_SAMPLES = 16
 _SUPERSAMPLE = 2
 MAX_SIDE = 16000  # px per side of the supersampled page (a float32 page of 1 GB)
+
+
+def read_svg(path: Path, options: LayoutOptions) -> Layout:
+    """An SVG floor plan as a layout: the painted drawing, its blank page outside, its <text> labels."""
+    from meshmap.layouts.raster import layout_from_map
+    from meshmap.transfer.names import svg_labels
+
+    res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
+    m = rasterise_svg(path, res, unit=options.svg_unit, flip_y=options.svg_flip_y)
+    texts = svg_labels(path.read_text(errors="replace"), res, options.svg_unit, options.svg_flip_y, source=path)
+    return layout_from_map(m, "svg", page_is_outside=True, texts=texts, metres_per_unit=options.svg_unit)
 
 
 def rasterise_svg(path: str | Path, resolution: float, unit: float = 0.02, flip_y: bool = False) -> OccupancyMap:

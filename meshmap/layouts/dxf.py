@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from meshmap.errors import MeshmapError
+from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 
 DEFAULT_LAYERS = r"wall|mur|wand"
@@ -30,6 +31,18 @@ UNITS = {1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0
          10: 0.9144, 11: 1e-10, 12: 1e-9, 13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 17: 1e9, 18: 1.495978707e11,
          19: 9.4607e15, 20: 3.0857e16, 21: 0.3048006096, 22: 0.0254000508, 23: 0.9144018288, 24: 1609.347219}
 ENTITIES = {"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE"}
+
+
+def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
+    """A DXF floor plan as a layout: the wall layers drawn, the margin outside, TEXT/MTEXT labels."""
+    from meshmap.layouts.raster import layout_from_map
+    from meshmap.transfer.names import dxf_labels
+
+    res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
+    m = rasterise_dxf(path, res, layers=options.dxf_layers, unit=options.dxf_unit)
+    texts = dxf_labels(path, m.world_to_pixel, options.dxf_unit)
+    _, scale = read_dxf(path, options.dxf_unit)
+    return layout_from_map(m, "dxf", page_is_outside=True, texts=texts, metres_per_unit=scale)
 
 
 def rasterise_dxf(path: str | Path, resolution: float, layers: str | None = None,

@@ -1,0 +1,141 @@
+"""Layouts: floor plans as meshmap reads them, whatever their format.
+
+One reader, :func:`read_layout`, serves align, segment, transfer and label. It returns a
+:class:`Layout`: the plan rasterised at ``resolution`` metres per pixel with what the drawing
+says about it (walls, inside, outside, openings, room polygons, texts) and the transform from
+the drawing's own coordinates to the raster.
+
+Formats (:mod:`meshmap.layouts.raster`, :mod:`~meshmap.layouts.svg`, :mod:`~meshmap.layouts.dxf`):
+
+* ROS map YAML + image: a robot map, read with its own thresholds;
+* a bare image (PNG, PGM, ...): read with the ROS trinary rule;
+* SVG and DXF drawings: rasterised; the blank page around the building is outside.
+
+Coordinates: as everywhere in meshmap, pixel points are ``(x, y) = (col, row)`` with the
+origin at the centre of the top-left pixel; ``Layout.map`` gives metres (ROS ``map_server``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from meshmap.errors import MeshmapError
+from meshmap.occupancy import OccupancyMap
+
+__all__ = ["Layout", "LayoutOptions", "Room", "read_layout", "DEFAULT_RESOLUTION"]
+
+DEFAULT_RESOLUTION = 0.02  # m per pixel for rasterised drawings
+
+
+@dataclass(frozen=True)
+class LayoutOptions:
+    """How to read a layout; every field has the command line option of the same name."""
+
+    resolution: float | None = None  # m per px: raster of drawings (default DEFAULT_RESOLUTION); bare images need it
+    svg_unit: float = 0.02  # m per SVG user unit
+    svg_flip_y: bool = False  # turn the SVG picture upside down (the Halmstad SVGs are stored flipped)
+    dxf_unit: float | None = None  # m per DXF drawing unit; None: from $INSUNITS
+    dxf_layers: str | None = None  # regular expression of the DXF wall layers
+
+
+@dataclass
+class Room:
+    """A room the drawing itself outlines."""
+
+    polygon: np.ndarray  # (N, 2) float, exterior ring in layout px (x, y)
+    holes: tuple[np.ndarray, ...] = ()  # interior rings (pillars, courtyards), layout px
+    name: str = ""  # "Kitchen"; "" when the drawing names none
+    number: str = ""  # "G01-02", "B-204"; "" when none
+    kind: str = ""  # the drawing's own class or layer ("Space Kitchen", "ABY_Zone_ZIND")
+
+
+@dataclass
+class Layout:
+    """A floor plan read for meshmap.
+
+    Attributes
+    ----------
+    map : OccupancyMap
+        What alignment and segmentation see: occupied = wall surfaces, free = the inside,
+        unknown = everything else; its resolution and origin give metres.
+    walls : (H, W) bool
+        Everything the drawing has as wall, solid wall mass and pillars included.
+    inside : (H, W) bool
+        Free space inside the building.
+    outside : (H, W) bool
+        Space outside the building: what is not free and reaches the image border.
+    openings : (H, W) bool
+        Doors and windows: gaps in the walls, not walls.
+    rooms : list of Room
+        Room polygons the drawing carries; empty when it carries none.
+    texts : dict
+        The drawing's room labels, text -> ``(x, y)`` layout px.
+    drawing_to_pixel : (3, 3) float
+        The drawing's own coordinates (its units) to layout px; identity for raster images.
+    metres_per_unit : float or None
+        Metres per drawing unit (SVG user unit, DXF unit); None for raster images.
+    format : str
+        ``"ros"``, ``"image"``, ``"svg"`` or ``"dxf"``.
+    notes : list of str
+        What was assumed while reading, said out loud.
+    """
+
+    map: OccupancyMap
+    walls: np.ndarray
+    inside: np.ndarray
+    outside: np.ndarray
+    openings: np.ndarray
+    rooms: list[Room] = field(default_factory=list)
+    texts: dict[str, tuple[float, float]] = field(default_factory=dict)
+    drawing_to_pixel: np.ndarray = field(default_factory=lambda: np.eye(3))
+    metres_per_unit: float | None = None
+    format: str = "image"
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def path(self) -> Path | None:
+        return self.map.path
+
+    @property
+    def resolution(self) -> float:
+        return self.map.resolution
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.map.shape
+
+    def summary(self) -> str:
+        """One line: what was read."""
+        h, w = self.shape
+        res = self.resolution
+        inside_m2 = float(self.inside.sum()) * res * res
+        wall_m = float(self.map.occupied.sum()) * res  # surface cells x cell size: the length of wall faces
+        named = sum(1 for r in self.rooms if r.name)
+        rooms = f"{len(self.rooms)} rooms from the drawing ({named} named)" if self.rooms else "no room polygons"
+        unit = "" if self.metres_per_unit is None else f", {self.metres_per_unit:g} m per unit"
+        return (f"{self.format} layout {w}x{h} px at {res:g} m/px{unit}: inside {inside_m2:.1f} m^2, "
+                f"walls {wall_m:.1f} m, outside {float(self.outside.mean()) * 100:.0f} % of the image, {rooms}, "
+                f"{len(self.texts)} texts" + "".join(f"; {n}" for n in self.notes))
+
+
+def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:
+    """Read a floor plan (ROS YAML, image, SVG or DXF) into a :class:`Layout`."""
+    path = Path(path)
+    if options.resolution is not None and not options.resolution > 0:  # NaN too
+        raise MeshmapError(path, "the layout resolution must be a positive number of metres per pixel, "
+                                 f"got {options.resolution}")
+    suffix = path.suffix.lower()
+    if suffix == ".svg":
+        from meshmap.layouts.svg import read_svg
+
+        return read_svg(path, options)
+    if suffix == ".dxf":
+        from meshmap.layouts.dxf import read_dxf_layout
+
+        return read_dxf_layout(path, options)
+    from meshmap.layouts.raster import read_raster
+
+    return read_raster(path, options)
