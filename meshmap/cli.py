@@ -68,6 +68,17 @@ def _label(args: argparse.Namespace) -> None:
         print(line)
 
 
+def _batch(args: argparse.Namespace) -> None:
+    from meshmap.batch import run_batch
+
+    if args.workers is not None and args.workers < 1:
+        raise MeshmapError(None, f"--workers must be at least 1, got {args.workers}")
+    result = run_batch(args.manifest, args.output, args.workers, args.scheduler, progress=not args.quiet,
+                       log=lambda line: print(line, file=sys.stderr))
+    for line in result.lines():
+        print(line)
+
+
 def _demo(args: argparse.Namespace) -> None:
     from meshmap.label import label_file
 
@@ -194,6 +205,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_label)
+
+    p = sub.add_parser(
+        "batch",
+        help="label every scan of a manifest on Dask into OUT_DIR, resumable",
+        description="Run 'meshmap label' (with --intermediate) on every scan of MANIFEST (CSV or YAML, one row "
+        "per scan: id, mesh, layout, layout_resolution, rooms, names, floor, options) as Dask tasks: on a "
+        "local cluster of --workers processes, or on the cluster of --scheduler. Each scan's files go "
+        "atomically into OUT_DIR/ID/ with its record _batch.json (status, reason, verdict, seconds); a "
+        "scan that fails (bad mesh, unreadable layout, refused alignment) is recorded with its reason and "
+        "the others go on. Running the same command again skips the scans whose inputs (content SHA-256) "
+        "and options are unchanged and redoes the rest.",
+    )
+    p.add_argument("manifest", help="MANIFEST.csv or MANIFEST.yaml; relative paths are relative to its folder")
+    p.add_argument("-o", "--output", required=True, metavar="OUT_DIR", help="output folder (made if missing)")
+    p.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="use the Dask cluster at ADDRESS (tcp://host:8786) instead of a local one")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_batch)
 
     p = sub.add_parser(
         "demo",

@@ -63,10 +63,18 @@ def _reserve(path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
+    chmod_as_created(Path(tmp), 0o666)
+    return Path(tmp)
+
+
+def chmod_as_created(path: Path, mode: int) -> None:
+    """Give ``path`` the permissions a plain open() (0o666) or mkdir() (0o777) would: ``mode`` less the umask.
+
+    ``tempfile`` makes private (0o600, 0o700) files and folders; renamed into place they would stay so.
+    """
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    return Path(tmp)
+    os.chmod(path, mode & ~umask)
 
 
 def write_image(path: Path, image: np.ndarray) -> None:

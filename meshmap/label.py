@@ -21,6 +21,7 @@ from meshmap.convert import ConvertConfig, ConvertResult, convert
 from meshmap.errors import MeshmapError
 from meshmap.geometry import face_normals
 from meshmap.gravity import Gravity
+from meshmap.layouts import Layout
 from meshmap.occupancy import OccupancyMap
 from meshmap.transfer.rooms import room_colour
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
@@ -38,6 +39,14 @@ class LabelConfig:
     segment: SegmentConfig = field(default_factory=lambda: SegmentConfig(method="distance"))
     wall_probe: float = 0.2  # m, a wall vertex is looked up this far in front of its surface
     wall_reach: float = 0.5  # m, a point on a wall (or just beyond) takes the nearest room this close
+
+
+class RefusedAlignment(MeshmapError):
+    """The alignment's verdict refused the scan; ``alignment`` says how (fitness, verdict) for a batch's table."""
+
+    def __init__(self, path, problem: str, alignment: Alignment):
+        super().__init__(path, problem)
+        self.alignment = alignment
 
 
 @dataclass
@@ -72,9 +81,9 @@ def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap
     step("align")
     alignment = align(converted.map, layout, cfg.align)                                  # similarity + coherent warp
     if not alignment.accepted and not force:
-        raise MeshmapError(path, "alignment to the layout was rejected (forward fitness "
-                           f"{alignment.fitness_forward:.2f}, reverse {alignment.fitness_reverse:.2f}): the scan may "
-                           "not belong to this layout; use --force to label anyway")
+        raise RefusedAlignment(path, "alignment to the layout was rejected (forward fitness "
+                               f"{alignment.fitness_forward:.2f}, reverse {alignment.fitness_reverse:.2f}): the scan "
+                               "may not belong to this layout; use --force to label anyway", alignment)
     step("rooms")
     if rooms is None:
         rooms = segment_rooms(layout.free, layout.resolution, cfg.segment)               # segment the layout
@@ -180,12 +189,13 @@ class LabelOutcome:
 def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, layout_resolution: float | None = None,
                rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
-               progress: bool = True) -> LabelOutcome:
+               progress: bool = True, plan: Layout | None = None) -> LabelOutcome:
     """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png atomically.
 
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
-    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room.
+    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room. ``plan`` is the
+    layout already read from ``layout_path`` (a batch worker reads each once).
     """
     import time
 
@@ -204,7 +214,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     t0 = time.perf_counter()
     with stage_bar(["load", "convert", "align", "rooms", "write"], progress) as step:
         step("load")
-        plan = read_layout(layout_path, LayoutOptions(resolution=layout_resolution))
+        if plan is None:
+            plan = read_layout(layout_path, LayoutOptions(resolution=layout_resolution))
         layout = plan.map
         rooms = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
         mesh = load_mesh(mesh_path)
