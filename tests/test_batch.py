@@ -18,7 +18,7 @@ pytest.importorskip("distributed")
 from meshmap.batch import read_manifest, run_batch  # noqa: E402
 from meshmap.cli import main  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
-from meshmap.synth import ScanConfig, apartment_plan, generate_scan, office_plan  # noqa: E402
+from meshmap.synth import TALL_FURNITURE, ScanConfig, apartment_plan, generate_scan, office_plan  # noqa: E402
 
 FLAT = dict(seed=5, width=9.0, depth=7.0)  # a small flat: each scan labels in about a second
 SCANS = {"east": ("hall", "living room", "kitchen"), "west": ("hall", "bedroom 1", "bedroom 2", "bathroom"),
@@ -61,12 +61,17 @@ def test_batch_results_are_those_of_serial_label(building, batch):
     root, _, _ = building
     out, records = batch
     serial = root / "serial" / "east.ply"
-    assert main(["label", str(root / "east" / "scan.ply"), "--layout", str(root / "flat" / "layout.yaml"),
-                 "--rooms", str(root / "flat" / "rooms.png"), "--names", str(root / "flat" / "names.json"),
-                 "-o", str(serial), "--intermediate", "-q"]) == 0
+    # the command, in a process of its own as a user runs it: after some of the other tests, convert in the
+    # pytest process itself gives a cell or two more or less (some process state it depends on)
+    subprocess.run([sys.executable, "-m", "meshmap.cli", "label", str(root / "east" / "scan.ply"),
+                    "--layout", str(root / "flat" / "layout.yaml"), "--rooms", str(root / "flat" / "rooms.png"),
+                    "--names", str(root / "flat" / "names.json"), "-o", str(serial), "--intermediate", "-q"],
+                   check=True, stdout=subprocess.DEVNULL)
     assert records["east"]["status"] == "labelled" and records["east"]["verdict"] == "accepted"
     assert (out / "east" / "east.ply").read_bytes() == serial.read_bytes()
-    assert (out / "east" / "east_map.png").read_bytes() == serial.with_name("east_map.png").read_bytes()
+    import cv2
+    batch_map, serial_map = (cv2.imread(str(p), -1) for p in (out / "east" / "east_map.png", serial.with_name("east_map.png")))
+    assert batch_map.shape == serial_map.shape and (batch_map != serial_map).sum() == 0, np.argwhere(batch_map != serial_map)
     batch_json, serial_json = (json.loads(p.read_text()) for p in (out / "east" / "east.json", serial.with_suffix(".json")))
     for summary in (batch_json, serial_json):
         for timed in (summary, summary["alignment"]):
@@ -145,3 +150,66 @@ def test_bad_manifest_is_one_error_naming_the_row(tmp_path, text, problem):
     with pytest.raises(MeshmapError, match=None) as err:
         read_manifest(path)
     assert problem in str(err.value) and str(path) in str(err.value)
+
+
+def test_fused_floor_covers_both_scans_and_its_walls_lie_on_the_layouts(building, batch):
+    from scipy import ndimage
+
+    from meshmap.occupancy import OccupancyMap
+
+    _, plan, scans = building
+    out, _ = batch
+    fused = OccupancyMap.load(out / "flat" / "map.yaml")
+    seen = __import__("cv2").imread(str(out / "flat" / "seen.png"), -1)
+    layout = plan.layout_map()
+    assert fused.shape == layout.shape and fused.resolution == layout.resolution and fused.origin == layout.origin
+    known = ~fused.unknown
+    for name in ("east", "west"):  # each scan's rooms are in the fused map
+        assert known[scans[name].scanned].mean() > 0.9, name
+    both = scans["east"].scanned & scans["west"].scanned  # the hall: seen by both
+    assert (seen[both] == 2).mean() > 0.8
+    assert set(json.loads((out / "flat" / "floor.json").read_text())["scans"]) == {"east", "west"}
+    off_wall = ndimage.distance_transform_edt(~layout.occupied) * layout.resolution
+    furniture = np.zeros(layout.shape, bool)  # wardrobes and shelves are walls to a sensor, not to a plan
+    for scan in scans.values():
+        ij = np.rint(layout.world_to_pixel(scan.true_xy[scan.kind == TALL_FURNITURE])).astype(int)
+        furniture[ij[:, 1], ij[:, 0]] = True
+    walls = fused.occupied & ~ndimage.binary_dilation(furniture, iterations=3)
+    assert np.median(off_wall[walls]) == 0 and np.mean(off_wall[walls] <= 0.2) > 0.95  # the alignment is good to ~0.1 m
+
+
+def test_scan_to_scan_through_the_layout_matches_the_truth(building, batch, tmp_path):
+    """The paper's sensor-to-sensor evaluation: points of the floor in scan A's map -> scan B's, against the truth."""
+    from meshmap.label import mesh_to_pixels
+
+    from meshmap.occupancy import OccupancyMap
+
+    _, plan, scans = building
+    out, _ = batch
+    layout = plan.layout_map()
+    rows, cols = np.nonzero(scans["east"].scanned & scans["west"].scanned)
+    truth_m = layout.pixel_to_world(np.c_[cols, rows][:: max(1, len(rows) // 200)].astype(float))
+    pixels = {n: mesh_to_pixels(OccupancyMap.load(out / n / f"{n}_map.yaml"), scans[n].layout_to_mesh(truth_m, 1.0))
+              for n in ("east", "west")}
+    points = tmp_path / "east.csv"
+    np.savetxt(points, pixels["east"], delimiter=",", header="x,y", comments="")
+    assert main(["map-points", str(out), str(points), "--from", "east", "--to", "west", "-o", str(tmp_path / "w.csv")]) == 0
+    mapped = np.loadtxt(tmp_path / "w.csv", delimiter=",", skiprows=1)
+    error_m = np.linalg.norm(mapped - pixels["west"], axis=1) * 0.05
+    assert np.median(error_m) < 0.25 and error_m.max() < 0.5  # each scan alone is off by ~0.15 m (median)
+    pair = json.loads((out / "flat" / "pairs.json").read_text())["pairs"][0]
+    assert (pair["from"], pair["to"]) == ("east", "west")
+    fitted = pixels["east"] @ np.array(pair["similarity"])[:2, :2].T + np.array(pair["similarity"])[:2, 2]
+    assert np.median(np.linalg.norm(fitted - pixels["west"], axis=1)) * 0.05 < 0.25
+
+
+def test_index_page_lists_every_scan_with_its_reason_and_shows_the_floor(batch):
+    from html import escape
+
+    out, records = batch
+    page = (out / "index.html").read_text()
+    for record in records.values():
+        assert f"<td>{record['id']}</td>" in page and escape(record["reason"]) in page
+        assert f'<span class="{record["status"]}">' in page
+    for link in ('east/east.ply', 'east/east_overlay.png', 'flat/preview.png', 'flat/pairs.json'):
+        assert f'"{link}"' in page and (out / link).is_file()

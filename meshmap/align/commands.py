@@ -49,10 +49,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "pixel) and write them mapped from sensor to layout pixels, or from layout to sensor pixels "
         "with --inverse. A first row that is not numeric is taken as a header and copied.",
     )
-    p.add_argument("alignment", help="ALIGNMENT.json from 'meshmap align'")
+    p.add_argument("alignment", help="ALIGNMENT.json from 'meshmap align'; with --from/--to, a 'meshmap batch' OUT_DIR")
     p.add_argument("points", help="input CSV of x,y rows")
     p.add_argument("-o", "--output", help="output CSV (default: stdout)")
     p.add_argument("--inverse", action="store_true", help="layout pixels -> sensor pixels")
+    p.add_argument("--from", dest="from_scan", metavar="SCAN_A",
+                   help="with --to: scan A's sensor pixels -> scan B's, through the layout (B.inverse(A.forward))")
+    p.add_argument("--to", dest="to_scan", metavar="SCAN_B", help="the scan to map into (see --from)")
     p.set_defaults(func=_map_points)
 
 
@@ -92,9 +95,17 @@ def _map_points(args: argparse.Namespace) -> None:
     from meshmap.align.alignment import Alignment
     from meshmap.fileio import atomic_path
 
-    alignment = Alignment.load(args.alignment)
-    header, xy = _read_points(Path(args.points))
-    out_xy = alignment.inverse(xy) if args.inverse else alignment.forward(xy)
+    if (args.from_scan is None) != (args.to_scan is None):
+        raise MeshmapError(None, "--from and --to go together")
+    if args.from_scan is not None:  # scan to scan in a batch's OUT_DIR
+        from meshmap.batch.floors import map_between
+
+        header, xy = _read_points(Path(args.points))
+        out_xy = map_between(args.alignment, args.from_scan, args.to_scan, xy)
+    else:
+        alignment = Alignment.load(args.alignment)
+        header, xy = _read_points(Path(args.points))
+        out_xy = alignment.inverse(xy) if args.inverse else alignment.forward(xy)
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
     if header:

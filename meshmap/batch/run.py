@@ -4,18 +4,22 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
 
 from meshmap.batch import store
+from meshmap.batch.floors import fuse_floors
+from meshmap.batch.index import index_html
 from meshmap.batch.manifest import ScanJob, read_manifest
 from meshmap.batch.tasks import label_scan
 from meshmap.errors import MeshmapError
-from meshmap.fileio import atomic_path, write_json
+from meshmap.fileio import atomic_group, stage, write_json
 
 SUMMARY = "batch.json"  # OUT_DIR/batch.json: every scan's record of the last run
+INDEX = "index.html"  # OUT_DIR/index.html: the same as a page, with the floors' pictures
 
 
 @dataclass
@@ -33,6 +37,8 @@ class BatchResult:
         lines = [f"{len(self.records)} scans: " + ", ".join(f"{n} {s}" for s, n in counts.items())
                  + f" ({len(self.skipped)} done by an earlier run), {self.seconds:.1f} s"]
         lines += [f"  {r['id']}: {r['status']}: {r['reason']}" for r in self.records if r["status"] != "labelled"]
+        lines += [f"floor {f['floor']}: {len(f['scans'])} scans fused, {f['cells_seen']} cells seen "
+                  f"({f['cells_seen_twice']} by two or more)" for f in self.floors]
         return lines
 
 
@@ -68,11 +74,15 @@ def run_batch(manifest: str | Path, out_dir: str | Path, workers: int | None = N
         log(f"meshmap batch: Dask dashboard at {dashboard}")
         for record in _run(client, todo, out, keys, progress):
             records[record["id"]] = record
-    result = BatchResult([records[job.id] for job in jobs], skipped, dashboard, 0.0)
+    floors = fuse_floors(out, jobs, records)
+    result = BatchResult([records[job.id] for job in jobs], skipped, dashboard, 0.0, floors)
     result.seconds = round(time.perf_counter() - t0, 2)
-    with atomic_path(out / SUMMARY) as tmp:
-        write_json(tmp, {"manifest": str(Path(manifest).resolve()), "seconds": result.seconds,
-                         "skipped": skipped, "scans": result.records})
+    with atomic_group() as staged:
+        write_json(stage(staged, out / SUMMARY), {"manifest": str(Path(manifest).resolve()), "seconds": result.seconds,
+                                                  "skipped": skipped, "scans": result.records, "floors": floors})
+        stage(staged, out / INDEX).write_text(index_html(out, result.records, floors, f"meshmap batch: {manifest}"),
+                                              encoding="utf-8")
+    log(f"meshmap batch: wrote {out / INDEX}")
     return result
 
 
@@ -93,7 +103,7 @@ def _run(client, jobs: list[ScanJob], out: Path, keys: dict[str, str], progress:
                           "reason": f"{type(exc).__name__}: {' '.join(str(exc).split())}", "job": job.describe()}
             bar.update()
             if record["status"] != "labelled":
-                bar.write(f"{job.id}: {record['status']}: {record['reason']}")
+                bar.write(f"{job.id}: {record['status']}: {record['reason']}", file=sys.stderr)
             yield record
 
 
