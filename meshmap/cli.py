@@ -69,28 +69,20 @@ def _label(args: argparse.Namespace) -> None:
 
 
 def _demo(args: argparse.Namespace) -> None:
+    from importlib.resources import as_file, files
+
     from meshmap.label import label_file
 
-    samples = Path(args.samples) if args.samples else _find_samples()
-    scan = samples / "apartment"
     out = Path(args.output) / "apartment_labeled.ply"
-    print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
-    outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
-                         intermediate=True, per_room=True, progress=not args.quiet)
+    with as_file(files("meshmap") / "samples" / "apartment") as scan:  # package data: runs from any folder
+        print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
+        outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
+                             intermediate=True, per_room=True, progress=not args.quiet)
     for line in outcome.lines():
         print(line)
     print(f"look at {out.with_name(out.stem + '_overlay.png')} (sensor map on the layout), "
           f"{out.with_name(out.stem + '_preview.png')} (every vertex in its room's colour), "
           f"and open {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
-
-
-def _find_samples() -> Path:
-    """The bundled samples: beside the package in a checkout, else ./samples."""
-    for candidate in (Path(__file__).resolve().parents[1] / "samples", Path.cwd() / "samples"):
-        if (candidate / "apartment" / "scan.ply").is_file():
-            return candidate
-    raise MeshmapError(Path.cwd() / "samples", "bundled samples not found; run from the meshmap checkout or "
-                       "pass --samples DIR")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -198,11 +190,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "demo",
         help="label the bundled sample scan into ./meshmap-demo/ and say where to look",
-        description="Run 'meshmap label' on samples/apartment (a synthetic Tango-style scan with its floor "
+        description="Run 'meshmap label' on the bundled sample apartment (a synthetic Tango-style scan with its floor "
         "plan and room names) and write everything, intermediate maps included, into OUTPUT.",
     )
     p.add_argument("-o", "--output", default="meshmap-demo", help="output directory (default ./meshmap-demo)")
-    p.add_argument("--samples", help="samples directory (default: the checkout's samples/)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_demo)
 

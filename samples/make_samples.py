@@ -1,6 +1,7 @@
-"""Regenerate the committed samples deterministically: ``python samples/make_samples.py``.
+"""Regenerate the bundled samples deterministically: ``python samples/make_samples.py``.
 
-Writes ``samples/apartment/``: a synthetic +Y-up scan of a procedural flat
+Writes ``meshmap/samples/apartment/`` (package data, so ``meshmap demo`` runs
+from any folder once installed): a synthetic +Y-up scan of a procedural flat
 (``scan.ply``, ``ground_truth.npz``) and the flat's layout (``layout.png`` +
 ``layout.yaml``, ``rooms.png``, ``names.json``). See ``samples/README.md``.
 """
@@ -12,13 +13,13 @@ from pathlib import Path
 
 from meshmap.synth import ScanConfig, apartment_plan, generate_scan
 
-HERE = Path(__file__).resolve().parent
+BUNDLED = Path(__file__).resolve().parents[1] / "meshmap" / "samples"
 PLAN_SEED, SCAN_SEED = 7, 11
 APARTMENT = ScanConfig(seed=SCAN_SEED, scanned_rooms=("hall", "living room", "kitchen", "bedroom 1"), face_size=0.09,
                        up="y", tilt_deg=1.5, bend_deg=3.0, scale_drift=0.02)
 
 
-def main(out: Path = HERE / "apartment") -> int:
+def main(out: Path = BUNDLED / "apartment") -> int:
     plan = apartment_plan(seed=PLAN_SEED, resolution=0.05)
     plan.save(out)
     scan = generate_scan(plan, APARTMENT)
