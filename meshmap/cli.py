@@ -68,6 +68,12 @@ def _label(args: argparse.Namespace) -> None:
         print(line)
 
 
+def _report(args: argparse.Namespace) -> None:
+    from meshmap.report import write_report
+
+    print(f"wrote {write_report(args.labelled, args.output)}")
+
+
 def _demo(args: argparse.Namespace) -> None:
     from importlib.resources import as_file, files
 
@@ -172,7 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
         "then take each vertex through mesh_to_map and the warp to its layout room. Writes OUT.ply (the "
         "input's vertices and faces in the same order and number, plus per-vertex room_id (int32, 0 = none), "
         "layout_x, layout_y (float32, layout pixels) and colours by room), OUT.json (legend, alignment "
-        "summary, fitness and verdict) and OUT_preview.png. Refuses a rejected alignment unless --force.",
+        "summary, fitness and verdict), OUT_preview.png and OUT.html (the report page: the labelled mesh in 3D, "
+        "legend, pictures, verdict). Refuses a rejected alignment unless --force.",
     )
     p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
@@ -186,6 +193,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_label)
+
+    p = sub.add_parser(
+        "report",
+        help="rebuild the report page (OUT.html) of a labelled PLY from meshmap label's outputs",
+        description="Write the self-contained report page of LABELED.ply (what 'meshmap label' writes as "
+        "OUT.html): the labelled mesh in 3D with the room legend, the pictures found beside it (OUT_overlay.png, "
+        "OUT_preview.png, OUT_layout_rooms.png), the verdict and the timings from OUT.json.",
+    )
+    p.add_argument("labelled", metavar="LABELED.ply", help="labelled PLY from 'meshmap label' (OUT.json beside it)")
+    p.add_argument("-o", "--output", help="page to write; default LABELED.html")
+    p.set_defaults(func=_report)
 
     p = sub.add_parser(
         "demo",

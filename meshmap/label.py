@@ -195,6 +195,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     from meshmap.mesh_io import load_mesh
     from meshmap.ply import write_labelled_ply
     from meshmap.progress import stage_bar
+    from meshmap.report import report_html
     from meshmap.transfer.names import name_rooms, read_names
     from meshmap.transfer.rooms import load_rooms_image, preview, read_room_names, room_table
 
@@ -222,33 +223,39 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             names.update(given)
         table = room_table(labelling.rooms, layout.resolution, names)
         counts = np.bincount(labelling.room_id, minlength=int(labelling.rooms.max()) + 1)
-        legend = [{"id": r["id"], "name": r["name"], "colour": r["colour"], "vertices": int(counts[r["id"]])}
-                  for r in table if counts[r["id"]] > 0]
+        legend = [{"id": r["id"], "name": r["name"], "colour": r["colour"], "vertices": int(counts[r["id"]]),
+                   "area_m2": r["area_m2"]} for r in table if counts[r["id"]] > 0]
         summary = {
             "mesh": str(mesh_path), "layout": str(layout_path), "vertices": len(vertices), "faces": len(faces),
             "legend": legend, "unlabelled_vertices": int(counts[0]),
             "alignment": labelling.alignment.summary(),
             "verdict": "accepted" if labelling.alignment.accepted else "rejected", "forced": bool(force),
             "convert": {"up": labelling.converted.gravity.up.round(5).tolist(), "heights": labelling.converted.heights,
-                        "ceiling": labelling.converted.gravity.ceiling},
+                        "ceiling": labelling.converted.gravity.ceiling,
+                        "mesh_to_map": labelling.converted.map.mesh_to_map.tolist()},
+            "timings": {"convert": labelling.converted.seconds, "align": labelling.alignment.timings},
             "seconds": round(time.perf_counter() - t0, 2),
         }
 
         step("write")
         colours = vertex_colours(labelling.room_id)
+        pictures = {"_preview": labelled_preview(layout, labelling),  # OUT<key>.png, also on the report page
+                    "_overlay": render_overlay(labelling.converted.map, layout, labelling.alignment),
+                    "_layout_rooms": preview(labelling.rooms, layout.grid, table)}
+        page = report_html(vertices, faces, labelling.room_id, summary,
+                           {key: cv2.imencode(".png", image)[1].tobytes() for key, image in pictures.items()}, out.name)
         written: list[Path] = []
         with atomic_group() as staged:
             write_labelled_ply(stage(staged, out), vertices, faces, colours, labelling.room_id, labelling.layout_xy,
                                comment=f"meshmap label: room_id 0 = no room; layout_x/y in pixels of {layout_path}")
             write_json(stage(staged, out.with_suffix(".json")), summary)
-            write_image(stage(staged, out.with_name(out.stem + "_preview.png")), labelled_preview(layout, labelling))
+            write_image(stage(staged, out.with_name(out.stem + "_preview.png")), pictures["_preview"])
+            stage(staged, out.with_suffix(".html")).write_text(page, encoding="utf-8")
             if intermediate:
                 labelling.converted.map.save_staged(staged, out.with_name(out.stem + "_map.png"))
                 write_json(stage(staged, out.with_name(out.stem + "_alignment.json")), labelling.alignment.to_json())
-                write_image(stage(staged, out.with_name(out.stem + "_overlay.png")),
-                            render_overlay(labelling.converted.map, layout, labelling.alignment))
-                write_image(stage(staged, out.with_name(out.stem + "_layout_rooms.png")),
-                            preview(labelling.rooms, layout.grid, table))
+                for key in ("_overlay", "_layout_rooms"):
+                    write_image(stage(staged, out.with_name(out.stem + key + ".png")), pictures[key])
             if per_room:
                 for room in legend:
                     sub = _room_faces(faces, labelling.room_id, room["id"])

@@ -66,3 +66,4 @@ def test_demo_runs_from_a_wheel_in_an_empty_folder(tmp_path):
     assert summary["verdict"] == "accepted"
     assert {"hall", "living room", "kitchen", "bedroom 1"} <= {r["name"] for r in summary["legend"]}
     assert (out / "apartment_labeled.ply").stat().st_size > 1_000_000
+    assert "three.js 0.187.0" in (out / "apartment_labeled.html").read_text()  # the page's parts came along
