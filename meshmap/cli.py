@@ -61,7 +61,7 @@ def _label(args: argparse.Namespace) -> None:
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet)
+                         progress=not args.quiet, glb=args.glb)
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
@@ -83,12 +83,12 @@ def _demo(args: argparse.Namespace) -> None:
     with as_file(files("meshmap") / "samples" / "apartment") as scan:  # package data: runs from any folder
         print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
         outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
-                             intermediate=True, per_room=True, progress=not args.quiet)
+                             intermediate=True, per_room=True, progress=not args.quiet, glb=True)
     for line in outcome.lines():
         print(line)
-    print(f"look at {out.with_name(out.stem + '_overlay.png')} (sensor map on the layout), "
-          f"{out.with_name(out.stem + '_preview.png')} (every vertex in its room's colour), "
-          f"and open {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
+    print(f"open {out.with_suffix('.html')} in a browser (the labelled mesh in 3D, the rooms, the pictures), "
+          f"{out.with_suffix('.glb')} in Blender or any glTF viewer (one node per room), "
+          f"and {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -188,6 +188,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": "m"})')
     p.add_argument("-o", "--output", help="labelled PLY to write; default ./<mesh stem>_labeled.ply")
     p.add_argument("--per-room", action="store_true", help="also write OUT_rooms/ID_NAME.ply, one mesh per room")
+    p.add_argument("--glb", action="store_true",
+                   help="also write OUT.glb (glTF binary): one node per room named after it, vertex colours, "
+                   "room id as the vertex attribute _ROOM_ID")
     p.add_argument("--intermediate", action="store_true",
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")

@@ -180,18 +180,20 @@ class LabelOutcome:
 def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, layout_resolution: float | None = None,
                rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
-               progress: bool = True) -> LabelOutcome:
+               progress: bool = True, glb: bool = False) -> LabelOutcome:
     """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png atomically.
 
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
-    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room.
+    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room; ``glb`` OUT.glb,
+    one node per room (:mod:`meshmap.glb`). OUT.html is the report page.
     """
     import time
 
     from meshmap.align.layouts import load_layout
     from meshmap.align.overlay import render_overlay
     from meshmap.fileio import atomic_group, stage, write_image, write_json
+    from meshmap.glb import write_labelled_glb
     from meshmap.mesh_io import load_mesh
     from meshmap.ply import write_labelled_ply
     from meshmap.progress import stage_bar
@@ -251,6 +253,9 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             write_json(stage(staged, out.with_suffix(".json")), summary)
             write_image(stage(staged, out.with_name(out.stem + "_preview.png")), pictures["_preview"])
             stage(staged, out.with_suffix(".html")).write_text(page, encoding="utf-8")
+            if glb:
+                write_labelled_glb(stage(staged, out.with_suffix(".glb")), vertices, faces, colours, labelling.room_id,
+                                   {0: "no room"} | {r["id"]: r["name"] for r in legend}, labelling.converted.gravity.up)
             if intermediate:
                 labelling.converted.map.save_staged(staged, out.with_name(out.stem + "_map.png"))
                 write_json(stage(staged, out.with_name(out.stem + "_alignment.json")), labelling.alignment.to_json())

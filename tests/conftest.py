@@ -11,9 +11,9 @@ from meshmap.cli import main
 
 @pytest.fixture(scope="session")
 def labelled_sample(tmp_path_factory):
-    """``meshmap label`` of the bundled sample apartment with --intermediate; returns the PLY's path."""
+    """``meshmap label`` of the bundled sample apartment with --intermediate --glb; returns the PLY's path."""
     sample = files("meshmap") / "samples" / "apartment"
     out = tmp_path_factory.mktemp("labelled") / "apartment_labeled.ply"
     assert main(["label", str(sample / "scan.ply"), "--layout", str(sample / "layout.yaml"),
-                 "--names", str(sample / "names.json"), "-o", str(out), "--intermediate", "-q"]) == 0
+                 "--names", str(sample / "names.json"), "-o", str(out), "--intermediate", "--glb", "-q"]) == 0
     return out
