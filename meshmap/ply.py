@@ -1,4 +1,10 @@
-"""Binary PLY output of a labelled mesh: the input's vertices and faces, in order, plus labels."""
+"""Binary PLY output of a labelled mesh: the input's vertices and faces, in order, plus labels.
+
+``room_id`` is written twice: as an int32 property of its own and as the
+float ``quality``, the per-vertex scalar MeshLab reads (Filters > Selection >
+Select by Vertex Quality picks a room; Colorize by vertex Quality) and
+CloudCompare imports as a scalar field.
+"""
 
 from __future__ import annotations
 
@@ -8,13 +14,13 @@ import numpy as np
 
 VERTEX_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"),
                          ("red", "u1"), ("green", "u1"), ("blue", "u1"), ("alpha", "u1"),
-                         ("room_id", "<i4"), ("layout_x", "<f4"), ("layout_y", "<f4")])
+                         ("room_id", "<i4"), ("layout_x", "<f4"), ("layout_y", "<f4"), ("quality", "<f4")])
 FACE_DTYPE = np.dtype([("n", "u1"), ("v", "<i4", (3,))])
 
 
 def write_labelled_ply(path: Path, vertices: np.ndarray, faces: np.ndarray, colours: np.ndarray,
                        room_id: np.ndarray, layout_xy: np.ndarray, comment: str = "") -> None:
-    """Write a binary little-endian PLY with per-vertex colour, ``room_id``, ``layout_x``, ``layout_y``.
+    """Write a binary little-endian PLY with per-vertex colour, ``room_id``, ``layout_x``, ``layout_y``, ``quality``.
 
     Parameters
     ----------
@@ -29,6 +35,7 @@ def write_labelled_ply(path: Path, vertices: np.ndarray, faces: np.ndarray, colo
     v["alpha"] = rgba[:, 3] if rgba.shape[1] == 4 else 255
     v["room_id"] = room_id
     v["layout_x"], v["layout_y"] = layout_xy.T
+    v["quality"] = room_id  # for MeshLab, which reads no other per-vertex scalar
     f = np.empty(len(faces), FACE_DTYPE)
     f["n"] = 3
     f["v"] = faces
