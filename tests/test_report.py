@@ -5,12 +5,14 @@ from __future__ import annotations
 import base64
 import json
 import re
+import shutil
 
 import numpy as np
 import pytest
 import trimesh
 
 from meshmap.cli import main
+from meshmap.report import write_report
 from meshmap.report.encode import decode_mesh, encode_mesh, room_index
 
 
@@ -94,3 +96,13 @@ def test_report_of_something_else_is_one_line_error(tmp_path, capsys, problem):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "plain." in err
     assert not mesh.with_suffix(".html").exists()
+
+
+def test_page_rebuilt_without_the_intermediate_pictures_says_how_to_get_them(labelled_sample, tmp_path):
+    for suffix in (".ply", ".json", "_preview.png"):  # what meshmap label writes without --intermediate
+        shutil.copy(labelled_sample.with_name(labelled_sample.stem + suffix), tmp_path / f"scan{suffix}")
+    page = write_report(tmp_path / "scan.ply")
+    assert page == tmp_path / "scan.html"
+    text = page.read_text()
+    assert len(re.findall(r'<img src="data:image/png', text)) == 1
+    assert text.count("meshmap label --intermediate writes it") == 2

@@ -142,8 +142,10 @@ def _legend(legend: list[dict], unlabelled: int) -> str:
 def _pictures(pictures: dict[str, bytes]) -> str:
     figures = [f'<figure><img src="data:image/png;base64,{base64.b64encode(png).decode("ascii")}" '
                f'alt="{html.escape(caption)}"><figcaption>{html.escape(caption)}</figcaption></figure>'
-               for suffix, caption in PICTURES.items() if (png := pictures.get(suffix))]
-    return "\n".join(figures) or "<p>No pictures beside the PLY.</p>"
+               if (png := pictures.get(suffix)) else
+               f"<p>{html.escape(caption)}: not beside the PLY (meshmap label --intermediate writes it).</p>"
+               for suffix, caption in PICTURES.items()]
+    return "\n".join(figures)
 
 
 def _alignment(a: dict) -> str:

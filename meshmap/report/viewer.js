@@ -111,7 +111,7 @@
   const side = new THREE.Vector3(1, 0, 0);
   if (Math.abs(side.dot(up)) > 0.9) side.set(0, 1, 0);
   side.addScaledVector(up, -side.dot(up)).normalize();
-  camera.position.copy(up).multiplyScalar(2.2 * radius).addScaledVector(side, 1.1 * radius);
+  camera.position.copy(up).multiplyScalar(2.6 * radius).addScaledVector(side, 1.3 * radius);  // all in view
   const sky = new THREE.HemisphereLight(0xffffff, 0x888888, 1.6);
   sky.position.copy(up);
   scene.add(sky);
