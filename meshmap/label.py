@@ -26,6 +26,7 @@ from meshmap.transfer.rooms import room_colour
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
 
 UNLABELLED_COLOUR = (160, 160, 160)
+UNLABELLED_NAME = "no room"  # the GLB node and report legend row of vertices in no room
 
 
 @dataclass(frozen=True)
@@ -252,7 +253,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             stage(staged, out.with_suffix(".html")).write_text(page, encoding="utf-8")
             if glb:
                 write_labelled_glb(stage(staged, out.with_suffix(".glb")), vertices, faces, colours, labelling.room_id,
-                                   {0: "no room"} | {r["id"]: r["name"] for r in legend}, labelling.converted.gravity.up)
+                                   {0: UNLABELLED_NAME} | {r["id"]: r["name"] for r in legend}, labelling.converted.gravity.up)
             if intermediate:
                 labelling.converted.map.save_staged(staged, out.with_name(out.stem + "_map.png"))
                 write_json(stage(staged, out.with_name(out.stem + "_alignment.json")), labelling.alignment.to_json())

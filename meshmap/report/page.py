@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from meshmap.errors import MeshmapError
+from meshmap.label import UNLABELLED_COLOUR, UNLABELLED_NAME
 from meshmap.report.encode import encode_mesh, room_index
 
 PICTURES = {  # OUT<suffix>.png written by meshmap label -> caption
@@ -24,7 +25,7 @@ PICTURES = {  # OUT<suffix>.png written by meshmap label -> caption
     "_preview": "Top view: every vertex of the mesh in its room's colour, over the layout",
     "_layout_rooms": "The layout's rooms",
 }
-UNLABELLED = {"name": "no room", "colour": [160, 160, 160]}  # meshmap.label.UNLABELLED_COLOUR
+UNLABELLED = {"name": UNLABELLED_NAME, "colour": list(UNLABELLED_COLOUR)}
 
 
 def report_html(vertices: np.ndarray, faces: np.ndarray, room_id: np.ndarray, summary: dict,
@@ -42,7 +43,7 @@ def report_html(vertices: np.ndarray, faces: np.ndarray, room_id: np.ndarray, su
     legend = summary["legend"]
     index = room_index(np.asarray(room_id), [r["id"] for r in legend])
     mesh, data = encode_mesh(vertices, faces, index)
-    rooms = [{"name": UNLABELLED["name"], "colour": UNLABELLED["colour"]}]
+    rooms = [dict(UNLABELLED)]
     rooms += [{"name": _room_name(r), "colour": r["colour"]} for r in legend]
     config = {"mesh": mesh, "rooms": rooms, "up": summary.get("convert", {}).get("up"),
               "mesh_to_map": summary.get("convert", {}).get("mesh_to_map"),
