@@ -211,5 +211,5 @@ def test_index_page_lists_every_scan_with_its_reason_and_shows_the_floor(batch):
     for record in records.values():
         assert f"<td>{record['id']}</td>" in page and escape(record["reason"]) in page
         assert f'<span class="{record["status"]}">' in page
-    for link in ('east/east.ply', 'east/east_overlay.png', 'flat/preview.png', 'flat/pairs.json'):
+    for link in ('east/east.html', 'east/east.ply', 'east/east_overlay.png', 'flat/preview.png', 'flat/pairs.json'):
         assert f'"{link}"' in page and (out / link).is_file()
