@@ -35,7 +35,9 @@ def medial_axis_viewpoints(walkable: np.ndarray, clearance_cells: float, spacing
     (N, 2) float
         Pixel points (x, y) = (col, row).
     """
-    skeleton, distance = medial_axis(walkable, return_distance=True)
+    # seeded: medial_axis breaks ties at random, from a new OS-seeded generator on every call by default,
+    # so the same mesh gave maps a cell or two apart (and a batch's results differed from a serial run's)
+    skeleton, distance = medial_axis(walkable, return_distance=True, rng=0)
     rows, cols = np.nonzero(skeleton & (distance >= clearance_cells))
     # keep the most central skeleton cell in each spacing x spacing block
     order = np.argsort(-distance[rows, cols], kind="stable")

@@ -57,23 +57,19 @@ def batch(building):
     return root / "out", {r["id"]: r for r in result.records}
 
 
-def test_batch_results_are_those_of_serial_label(building, batch):
+@pytest.mark.parametrize("name", ["east", "west"])
+def test_batch_results_are_those_of_serial_label(building, batch, name):
     root, _, _ = building
     out, records = batch
-    serial = root / "serial" / "east.ply"
-    # the command, in a process of its own as a user runs it: after some of the other tests, convert in the
-    # pytest process itself gives a cell or two more or less (some process state it depends on)
-    subprocess.run([sys.executable, "-m", "meshmap.cli", "label", str(root / "east" / "scan.ply"),
-                    "--layout", str(root / "flat" / "layout.yaml"), "--rooms", str(root / "flat" / "rooms.png"),
-                    "--names", str(root / "flat" / "names.json"), "-o", str(serial), "--intermediate", "-q"],
-                   check=True, stdout=subprocess.DEVNULL)
-    assert records["east"]["status"] == "labelled" and records["east"]["verdict"] == "accepted"
-    assert (out / "east" / "east.ply").read_bytes() == serial.read_bytes()
-    import cv2
-    batch_map, serial_map = (cv2.imread(str(p), -1) for p in (out / "east" / "east_map.png", serial.with_name("east_map.png")))
-    assert batch_map.shape == serial_map.shape and (batch_map != serial_map).sum() == 0, np.argwhere(batch_map != serial_map)
-    batch_json, serial_json = (json.loads(p.read_text()) for p in (out / "east" / "east.json", serial.with_suffix(".json")))
-    for summary in (batch_json, serial_json):
+    serial = root / "serial" / f"{name}.ply"
+    assert main(["label", str(root / name / "scan.ply"), "--layout", str(root / "flat" / "layout.yaml"),
+                 "--rooms", str(root / "flat" / "rooms.png"), "--names", str(root / "flat" / "names.json"),
+                 "-o", str(serial), "--intermediate", "-q"]) == 0
+    assert records[name]["status"] == "labelled" and records[name]["verdict"] == "accepted"
+    for suffix in (".ply", "_map.png", "_map.yaml", "_preview.png"):
+        assert (out / name / f"{name}{suffix}").read_bytes() == serial.with_name(f"{name}{suffix}").read_bytes()
+    batch_json, serial_json = (json.loads(p.read_text()) for p in (out / name / f"{name}.json", serial.with_suffix(".json")))
+    for summary in (batch_json, serial_json):  # all but the clock
         for timed in (summary, summary["alignment"]):
             timed.pop("seconds")
         summary.pop("timings", None)
