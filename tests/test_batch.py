@@ -110,7 +110,10 @@ def test_killed_run_resumes_with_the_unfinished_scans_only(building):
             if (out / i / "_batch.json").exists()}
     assert 1 <= len(done) < 3
 
-    result = run_batch(path, out, workers=1, progress=False, log=lambda _: None)
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:  # --scheduler
+        result = run_batch(path, out, scheduler=cluster.scheduler_address, progress=False, log=lambda _: None)
     assert sorted(result.skipped) == sorted(done)
     records = {r["id"]: r for r in result.records}
     assert all(r["status"] == "labelled" for r in records.values())
@@ -209,3 +212,16 @@ def test_index_page_lists_every_scan_with_its_reason_and_shows_the_floor(batch):
         assert f'<span class="{record["status"]}">' in page
     for link in ('east/east.html', 'east/east.ply', 'east/east_overlay.png', 'flat/preview.png', 'flat/pairs.json'):
         assert f'"{link}"' in page and (out / link).is_file()
+
+
+def test_a_worker_reads_a_layout_once_while_its_files_stay_the_same(building):
+    from meshmap.batch.tasks import _layout
+
+    root, _, _ = building
+    job = read_manifest(manifest(root, [("one", "east/scan.ply"), ("two", "west/scan.ply")], "cache.csv"))
+    first = _layout(job[0])
+    assert _layout(job[1]) is first
+    image = root / "flat" / "layout.png"  # the image the layout's YAML names
+    os.utime(image, ns=(image.stat().st_atime_ns, image.stat().st_mtime_ns + 1_000_000))
+    second = _layout(job[0])
+    assert second is not first and _layout(job[1]) is second
