@@ -49,28 +49,29 @@ def make_scans(root: Path, n: int) -> Path:
     return manifest
 
 
-def serial(root: Path, n: int) -> tuple[float, list[float]]:
-    """Wall seconds of the loop and each scan's."""
-    t0, each = time.perf_counter(), []
+def serial(root: Path, n: int) -> tuple[float, list[float], list[float]]:
+    """Wall seconds of the loop, each scan's, and each scan's CPU seconds."""
+    t0, each, cpu = time.perf_counter(), [], []
     for i in range(n):
         floor = root / f"floor{i // 2}"
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         label_file(root / f"scan{i}" / "scan.ply", floor / "layout.yaml", root / "serial" / f"scan{i}.ply",
                    rooms_path=floor / "rooms.png", names_path=floor / "names.json", intermediate=True,
                    progress=False)
         each.append(time.perf_counter() - t)
-    return time.perf_counter() - t0, each
+        cpu.append(time.process_time() - c)
+    return time.perf_counter() - t0, each, cpu
 
 
-def batch(manifest: Path, out: Path, workers: int) -> tuple[float, list[float]]:
-    """Wall seconds of the run and each scan's task."""
+def batch(manifest: Path, out: Path, workers: int) -> tuple[float, list[float], list[float]]:
+    """Wall seconds of the run, each scan's task, and each task's CPU seconds."""
     t0 = time.perf_counter()
     result = run_batch(manifest, out, workers=workers, progress=False, log=lambda _: None)
     seconds = time.perf_counter() - t0
     bad = [r["id"] for r in result.records if r["status"] != "labelled"]
     if bad:
         raise SystemExit(f"not labelled: {bad}")
-    return seconds, [r["seconds"] for r in result.records]
+    return seconds, [r["seconds"] for r in result.records], [r["cpu_seconds"] for r in result.records]
 
 
 def main() -> None:
@@ -86,15 +87,18 @@ def main() -> None:
         for workers in (1, 2):
             times[f"batch, {workers} worker{'s' * (workers > 1)}"] = batch(manifest, root / f"out{workers}", workers)
         load_after = os.getloadavg()
-    print(f"{'run':<20} {'scans':>5} {'seconds':>8} {'scans/min':>9} {'median s/scan':>13} {'fixed s':>7}")
-    for (name, (seconds, each)), workers in zip(times.items(), (1, 1, 2)):
+    print(f"{'run':<20} {'scans':>5} {'seconds':>8} {'scans/min':>9} {'median s/scan':>13} {'CPU s/scan':>10} "
+          f"{'fixed s':>7}")
+    for (name, (seconds, each, cpu)), workers in zip(times.items(), (1, 1, 2)):
         fixed = seconds - sum(each) / workers  # start-up, hashing, fusion, index: what the scans do not explain
-        print(f"{name:<20} {n:>5} {seconds:>8.1f} {60 * n / seconds:>9.1f} {np.median(each):>13.2f} {fixed:>7.1f}")
-    (one, one_each), (two, _), (loop, loop_each) = (times[k] for k in ("batch, 1 worker", "batch, 2 workers",
-                                                                         "serial label loop"))
+        print(f"{name:<20} {n:>5} {seconds:>8.1f} {60 * n / seconds:>9.1f} {np.median(each):>13.2f} "
+              f"{np.median(cpu):>10.2f} {fixed:>7.1f}")
+    (one, one_each, one_cpu), (two, _, _), (loop, loop_each, loop_cpu) = (
+        times[k] for k in ("batch, 1 worker", "batch, 2 workers", "serial label loop"))
     print(f"speed-up 2 workers / 1 worker: {one / two:.2f}x (target >= 1.7x); overhead of the 1-worker batch over "
           f"the serial loop: {100 * (one - loop) / loop:+.1f} % in all (target <= 10 %), "
-          f"{100 * (sum(one_each) - sum(loop_each)) / sum(loop_each):+.1f} % in the scans' own seconds")
+          f"{100 * (sum(one_each) - sum(loop_each)) / sum(loop_each):+.1f} % in the scans' own seconds, "
+          f"{100 * (sum(one_cpu) - sum(loop_cpu)) / sum(loop_cpu):+.1f} % in their CPU seconds")
     print(f"load average (1, 5, 15 min) before: {', '.join(f'{v:.2f}' for v in load_before)}; "
           f"after: {', '.join(f'{v:.2f}' for v in load_after)}; {os.cpu_count()} cores")
 

@@ -111,6 +111,7 @@ def _run(client, jobs: list[ScanJob], out: Path, keys: dict[str, str], progress:
 def _client(workers: int | None, scheduler: str | None):
     """A Dask client: of the cluster at ``scheduler``, else of a LocalCluster of ``workers`` processes."""
     try:
+        import dask
         from distributed import Client, LocalCluster
     except ImportError:
         raise MeshmapError(None, "meshmap batch needs Dask: pip install 'meshmap[batch]'") from None
@@ -125,7 +126,12 @@ def _client(workers: int | None, scheduler: str | None):
     n = len(os.sched_getaffinity(0)) if workers is None else workers
     if n < 1:
         raise MeshmapError(None, f"--workers must be at least 1, got {n}")
-    # one thread per worker process; Dask's nanny also sets OMP/MKL/OPENBLAS_NUM_THREADS=1 in each
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":8787") as cluster, \
+    # One thread per worker process; Dask's nanny also sets OMP/MKL/OPENBLAS_NUM_THREADS=1 in each. Not its
+    # MALLOC_TRIM_THRESHOLD_=65536: glibc then hands every freed map-sized array back to the kernel and takes it
+    # again, which cost 80 % more CPU per scan (benchmarks/batch.py); glibc's own thresholds bound memory well.
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), \
+            LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":8787") as cluster, \
             Client(cluster) as client:
         yield client

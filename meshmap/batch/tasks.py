@@ -32,7 +32,7 @@ def label_scan(job: ScanJob, out_dir: str, key: str) -> dict:
     from meshmap.label import RefusedAlignment, label_file
 
     out = Path(out_dir)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     record = {"id": job.id, "floor": job.floor, "key": key, "status": "labelled", "reason": "",
               "worker": f"{socket.gethostname()}:{os.getpid()}", "job": job.describe()}
     folder = store.start(out, job.id)
@@ -57,6 +57,7 @@ def label_scan(job: ScanJob, out_dir: str, key: str) -> dict:
         return {**record, "status": "error", "reason": one_line(exc, type(exc).__name__),
                 "seconds": round(time.perf_counter() - t0, 2)}
     record["seconds"] = round(time.perf_counter() - t0, 2)
+    record["cpu_seconds"] = round(time.process_time() - cpu0, 2)  # all the worker's threads: wall / cpu = contention
     record["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
     write_json(folder / store.RECORD, record)
     store.commit(folder, out, job.id)
