@@ -11,7 +11,8 @@ import pytest
 from meshmap import OccupancyMap
 from meshmap.cli import main
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN
-from meshmap.transfer.names import name_rooms, parse_names, parse_transform, read_names, svg_labels
+from meshmap.layouts.svg import parse_transform
+from meshmap.transfer.names import name_rooms, parse_names, read_names, svg_labels
 from meshmap.transfer.rooms import load_rooms_image, room_table
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
 
@@ -184,14 +185,6 @@ def test_svg_text_labels_land_on_what_the_rasteriser_drew(tmp_path, flip_y):
     drawn = (cols.mean(), rows.mean())                        # the pillar's centre, pixels (x, y)
     label = read_names(svg, occ.shape, resolution=0.04, svg_unit=0.02, svg_flip_y=flip_y)["Pillar"]
     assert np.hypot(label[0] - drawn[0], label[1] - drawn[1]) <= 0.3
-
-
-def test_unsupported_svg_transform_is_a_one_line_error():
-    from meshmap.errors import MeshmapError
-
-    with pytest.raises(MeshmapError, match="unsupported SVG transform"):
-        svg_labels('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
-                   '<text transform="warp(2)">A</text></svg>')
 
 
 # ------------------------------------------------------------------------------ label images

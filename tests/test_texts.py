@@ -13,7 +13,7 @@ from meshmap.layouts.texts import RoomLabel, parse_label, room_label, text_kind
     "1:100", "M 1:50", "Scale 1:200",
     "+3.50", "±0.00", "-1.20", "OKFF +0.00", "H=2.50",
     "EG", "OG 1", "1.OG", "UG", "RDC", "R+1", "Level 2", "Floor 1", "Niveau -1", "2. kerros",
-    "", "  ", "x", "m²",
+    "", "  ", "x", "m²", "UNDEFINED", "Unnamed",
 ])
 def test_dimensions_areas_scales_and_levels_are_not_names(text):
     assert parse_label(text) == RoomLabel()
@@ -51,3 +51,10 @@ def test_several_texts_in_one_room_keep_name_and_number():
     assert room_label(["4'8\" x 2'9\"", "Kitchen", "Pantry"]) == RoomLabel("Kitchen", "")  # the first name
     assert room_label(["1:100", "+0.00"]) == RoomLabel()
     assert not room_label([])
+
+
+def test_printed_scales_are_read():
+    from meshmap.layouts.texts import scale_of
+
+    assert scale_of("1:100") == 100 and scale_of("M 1:50") == 50 and scale_of("Scale 1 : 200") == 200
+    assert scale_of("Kitchen") is None and scale_of("1:0") is None and scale_of("G01-02") is None

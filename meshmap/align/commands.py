@@ -14,6 +14,7 @@ from meshmap.errors import MeshmapError
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
     from meshmap.align.config import SearchConfig  # dataclasses only: cheap
+    from meshmap.layouts import add_svg_options
 
     p = sub.add_parser(
         "align",
@@ -34,7 +35,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--src-resolution", type=float, help="metres per pixel of a bare sensor image (or override)")
     p.add_argument("--dst-resolution", type=float,
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
-    p.add_argument("--svg-unit", type=float, default=0.02, help="metres per SVG user unit (default 0.02)")
+    add_svg_options(p)
     p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
     p.add_argument("--dxf-layers", metavar="REGEX",
                    help="DXF wall layers (default: names containing wall/mur/wand, else every layer)")
@@ -71,6 +72,7 @@ def _align(args: argparse.Namespace) -> None:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
     plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
+                                                   svg_walls=args.svg_walls,
                                                    svg_flip_y=args.svg_flip_y, dxf_unit=args.dxf_unit,
                                                    dxf_layers=args.dxf_layers))
     layout = plan.map

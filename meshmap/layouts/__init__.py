@@ -25,7 +25,7 @@ import numpy as np
 from meshmap.errors import MeshmapError
 from meshmap.occupancy import OccupancyMap
 
-__all__ = ["Layout", "LayoutOptions", "Room", "read_layout", "DEFAULT_RESOLUTION"]
+__all__ = ["Layout", "LayoutOptions", "Room", "add_svg_options", "read_layout", "DEFAULT_RESOLUTION"]
 
 DEFAULT_RESOLUTION = 0.02  # m per pixel for rasterised drawings
 
@@ -35,7 +35,8 @@ class LayoutOptions:
     """How to read a layout; every field has the command line option of the same name."""
 
     resolution: float | None = None  # m per px: raster of drawings (default DEFAULT_RESOLUTION); bare images need it
-    svg_unit: float = 0.02  # m per SVG user unit
+    svg_unit: float | None = None  # m per SVG user unit; None: from the drawing (meshmap.layouts.svg), else 0.02
+    svg_walls: str | None = None  # regular expression of the SVG wall classes / ids / layers (default: Wall, ...)
     svg_flip_y: bool = False  # turn the SVG picture upside down (the Halmstad SVGs are stored flipped)
     dxf_unit: float | None = None  # m per DXF drawing unit; None: from $INSUNITS
     dxf_layers: str | None = None  # regular expression of the DXF wall layers
@@ -72,7 +73,10 @@ class Layout:
     rooms : list of Room
         Room polygons the drawing carries; empty when it carries none.
     texts : dict
-        The drawing's room labels, text -> ``(x, y)`` layout px.
+        The drawing's room labels, text -> ``(x, y)`` layout px (the first of equal texts).
+    text_anchors : list of (str, (x, y))
+        Every text of the drawing in drawing order, repeats included ("MH" in two bedrooms);
+        empty when the reader gives only ``texts``.
     drawing_to_pixel : (3, 3) float
         The drawing's own coordinates (its units) to layout px; identity for raster images.
     metres_per_unit : float or None
@@ -90,6 +94,7 @@ class Layout:
     openings: np.ndarray
     rooms: list[Room] = field(default_factory=list)
     texts: dict[str, tuple[float, float]] = field(default_factory=dict)
+    text_anchors: list[tuple[str, tuple[float, float]]] = field(default_factory=list)
     drawing_to_pixel: np.ndarray = field(default_factory=lambda: np.eye(3))
     metres_per_unit: float | None = None
     format: str = "image"
@@ -119,6 +124,17 @@ class Layout:
         return (f"{self.format} layout {w}x{h} px at {res:g} m/px{unit}: inside {inside_m2:.1f} m^2, "
                 f"walls {wall_m:.1f} m, outside {float(self.outside.mean()) * 100:.0f} % of the image, {rooms}, "
                 f"{len(self.texts)} texts" + "".join(f"; {n}" for n in self.notes))
+
+
+def add_svg_options(parser) -> None:
+    """``--svg-unit`` and ``--svg-walls`` on an argparse parser (align, segment, label)."""
+    parser.add_argument("--svg-unit", type=float, metavar="M",
+                        help="metres per SVG user unit (default: from the drawing: CubiCasa5K cm, a physical "
+                        "width/height, a printed 1:N scale, else 0.02)")
+    parser.add_argument("--svg-walls", metavar="REGEX",
+                        help="SVG wall shapes: a regular expression their class, id or layer label (or a group's) "
+                        "matches whole, case-insensitive (default: Wall, Walls, Mur, Wand, A-WALL...; without any, "
+                        "every dark shape)")
 
 
 def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:

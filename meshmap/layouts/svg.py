@@ -1,123 +1,348 @@
-"""SVG floor plans rasterised into occupancy maps.
+"""SVG floor plans: read with svgelements, rasterised into a layout.
 
-The drawing is painted as a viewer would (white page, each shape's fill and stroke
-composited with its colour and opacity, even-odd fills) at ``unit / resolution`` pixels
-per SVG user unit, and the grey picture is classified with the ROS trinary rule: dark
-strokes become occupied, white free, translucent grey (a building's outside, as in the
-Halmstad layouts) unknown. Shapes are painted at twice the resolution and averaged down,
-so thin strokes are covered like an anti-aliasing viewer covers them: fills take the fine
-pixels whose centres are inside, strokes are cv2 polylines (about one fine pixel wider
-than their stroke-width), each painted in its own bounding box; the page's user corner
-(viewBox x, y) is the top-left corner of the top-left pixel, and the fine page may have
-at most ``MAX_SIDE`` px per side. ``flip_y`` turns
-the picture upside down (the Halmstad SVGs are stored flipped against their PNGs). Supported: path (M L H V C S Q T Z, absolute and relative),
-line, polyline, polygon, rect, circle, ellipse; transform on shapes and groups
-(matrix, translate, scale, rotate). Elliptical arcs (A) are refused with a one-line error.
+Geometry comes from svgelements (the whole path grammar, elliptical arcs included, every
+transform, ``<use>``, CSS styles, ``display: none``), sampled into rings in the drawing's
+user units. What each shape is comes from the drawing itself: the ``class`` tokens, ``id``
+and Inkscape layer label (``inkscape:label``) of the shape or its nearest tagged ancestor:
+
+* walls: ``Wall``, ``Walls``, ``Mur``, ``Wand``, ``A-WALL...`` (or ``walls``, a regular expression
+  the tags must match whole, case-insensitive: ``--svg-walls``);
+* openings: ``Door``, ``Window``, ``Opening`` (and their French and German names): gaps in the
+  walls, not walls; a door leaf and its swing arc are never wall;
+* rooms: ``Space`` or ``Room`` groups (CubiCasa5K's ``class="Space Kitchen"``): their own closed
+  shape is the room's polygon, the class after ``Space`` its default name, the ``<text>`` inside
+  the group its printed name and number (:mod:`meshmap.layouts.texts`).
+
+When some shapes are walls, only those are painted as walls (solid, whatever their colour);
+furniture, dimensions and labels are not. When nothing says what a wall is, every shape but
+openings is painted as a viewer would (white page, fill and stroke composited with their
+colour and opacity, even-odd fills) and the grey picture is classified with the ROS trinary
+rule: dark strokes and fills are walls, white is free, translucent grey (a building's outside,
+as in the Halmstad layouts) unknown. Either way free space that reaches the page border, with
+the openings closed, is outside.
+
+Painting: at twice the resolution, averaged down, so thin strokes are covered as an
+anti-aliasing viewer covers them; fills take the fine pixels whose centres are inside,
+strokes are cv2 polylines; the page's user corner (viewBox x, y) is the top-left corner of the
+top-left pixel, and the fine page may have at most ``MAX_SIDE`` px per side.
+
+Units (metres per user unit), first that applies: ``unit`` given (``--svg-unit``); the CubiCasa5K
+structure (``Floorplan`` with ``Space``/``Wall`` classes: centimetres); a physical width/height
+(mm, cm, m, in, pt, pc; a ``px`` page only with a printed scale) over the viewBox, times N when
+the drawing prints a scale ``1:N`` (a page under 2 m without one is taken as 1:100); otherwise
+``DEFAULT_UNIT``. The choice is said in ``Layout.notes``.
 """
 
 from __future__ import annotations
 
+import io
 import re
-import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
 import numpy as np
+from shapely import Polygon
 
 from meshmap.errors import MeshmapError
-from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions
-from meshmap.occupancy import OccupancyMap, classify
+from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room
+from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
-_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_CURVE_SAMPLES = 16
+__all__ = ["read_svg", "rasterise_svg", "parse_svg", "parse_transform", "svg_unit", "MAX_SIDE", "DEFAULT_UNIT"]
+
+DEFAULT_UNIT = 0.02  # m per user unit when the drawing says nothing (the Halmstad layouts)
+CUBICASA_UNIT = 0.01  # m per user unit: CubiCasa5K SVGs are in centimetres
+WALLS = r"walls?|murs?|w(?:a|ä)nde?|a-wall.*"
+OPENINGS = r"doors?|windows?|openings?|portes?|fen(?:e|ê)tres?|t(?:u|ü)ren?|fenster"
+ROOMS = r"space|room"  # class tokens only: an id "room1" on a path is not a room
+NO_NAME = {"undefined", "userdefined"}  # CubiCasa classes that name nothing
+MAX_OPENING = 2.0  # m, widest door or window gap the walls are closed over
+PHYSICAL = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254, "pt": 0.0254 / 72, "pc": 0.0254 / 6, "q": 2.5e-4,
+            "px": 0.0254 / 96}
+_CURVE_SAMPLES = 24
 _SUPERSAMPLE = 2
 MAX_SIDE = 16000  # px per side of the supersampled page (a float32 page of 1 GB)
+_LABEL = "{http://www.inkscape.org/namespaces/inkscape}label"
+
+
+@dataclass
+class Shape:
+    """One drawn shape in user units, with what the drawing says it is."""
+
+    rings: list[tuple[np.ndarray, bool]]  # (N, 2) user units, closed?
+    role: str  # "wall", "opening", "room" (the room's own outline) or "" (anything else)
+    fill: tuple[float, float] | None  # (grey in [0, 1], alpha) or None
+    stroke: tuple[float, float, float] | None  # (grey, alpha, width in user units) or None
+    group: int = -1  # index of the room group it belongs to, -1 for none
+
+
+@dataclass
+class Drawing:
+    """An SVG document as meshmap reads it: shapes, texts and room groups in user units."""
+
+    viewbox: tuple[float, float, float, float]  # x0, y0, width, height, user units
+    width: str  # the root's width attribute as written ("210mm", "946.84", "")
+    shapes: list[Shape] = field(default_factory=list)
+    texts: list[tuple[str, np.ndarray, int]] = field(default_factory=list)  # text, (x, y) user, room group
+    groups: list[str] = field(default_factory=list)  # room groups' classes ("Space Kitchen")
+    cubicasa: bool = False
 
 
 def read_svg(path: Path, options: LayoutOptions) -> Layout:
-    """An SVG floor plan as a layout: the painted drawing, its blank page outside, its <text> labels."""
-    from meshmap.layouts.raster import layout_from_map
-    from meshmap.transfer.names import svg_labels
+    """An SVG floor plan as a layout: walls, openings, inside, room polygons and texts."""
+    from meshmap.layouts.texts import room_label
 
     res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
-    m = rasterise_svg(path, res, unit=options.svg_unit, flip_y=options.svg_flip_y)
-    texts = svg_labels(path.read_text(errors="replace"), res, options.svg_unit, options.svg_flip_y, source=path)
-    return layout_from_map(m, "svg", page_is_outside=True, texts=texts, metres_per_unit=options.svg_unit)
+    drawing = parse_svg(path, options.svg_walls)
+    unit, notes = svg_unit(drawing, options.svg_unit)
+    to_px, shape = _page(drawing.viewbox, unit / res, options.svg_flip_y, path)
+    walls_tagged = any(s.role == "wall" for s in drawing.shapes)
+    if walls_tagged:
+        walls = _coverage([s for s in drawing.shapes if s.role == "wall"], to_px, shape) > 0.5
+        grey_unknown = np.zeros(shape, bool)
+        notes.append(f"walls: {sum(s.role == 'wall' for s in drawing.shapes)} shapes tagged as walls")
+    else:
+        painted = [s for s in drawing.shapes if s.role != "opening"]
+        grid = classify(_paint(painted, to_px, shape), path=path)
+        walls, grey_unknown = grid == OCCUPIED, grid == UNKNOWN
+        notes.append("walls: nothing tagged as wall, every dark shape taken (--svg-walls to choose)")
+    drawn = [s for s in drawing.shapes if s.role == "opening"]
+    openings = _openings(walls, _coverage(drawn, to_px, shape) > 0.5, MAX_OPENING / res)  # the gap, not the swing
+    swing = _coverage(drawn, to_px, shape, filled=True) > 0  # a door's leaf and arc, however thin, close its doorway
+    walls &= ~openings
+    rooms = _rooms(drawing, to_px, room_label)
+    room_mask = np.zeros(shape, np.uint8)
+    for room in rooms:
+        cv2.fillPoly(room_mask, [np.round(room.polygon * 16).astype(np.int32)], 1, cv2.LINE_8, shift=4)
+    closed = walls | openings
+    free = ~closed & ~grey_unknown
+    page = _reaches_border(free & ~swing)
+    inside = (free & ~page) | (room_mask.astype(bool) & ~closed)
+    grid = np.full(shape, UNKNOWN, np.uint8)
+    grid[inside | openings] = FREE
+    grid[walls] = OCCUPIED
+    m = OccupancyMap(grid, float(res), path=path)
+    anchors = [(text, tuple(float(v) for v in to_px[:2, :2] @ xy + to_px[:2, 2])) for text, xy, _ in drawing.texts]
+    texts: dict[str, tuple[float, float]] = {}
+    for text, xy in anchors:
+        texts.setdefault(text, xy)
+    outside = _reaches_border(~m.free & ~walls)
+    return Layout(m, walls, inside, outside, openings, rooms=rooms, texts=texts,
+                  text_anchors=anchors, drawing_to_pixel=to_px, metres_per_unit=unit, format="svg", notes=notes)
 
 
-def rasterise_svg(path: str | Path, resolution: float, unit: float = 0.02, flip_y: bool = False) -> OccupancyMap:
-    """An occupancy map of the drawing at ``resolution`` m/px; ``unit`` is metres per SVG user unit."""
+def rasterise_svg(path: str | Path, resolution: float, unit: float = DEFAULT_UNIT,
+                  flip_y: bool = False) -> OccupancyMap:
+    """The drawing as a viewer paints it, classified with the ROS rule, at ``resolution`` m/px (``unit``: metres
+    per user unit): every shape, whatever it is, and the page as drawn (:func:`read_svg` makes a layout of it)."""
     path = Path(path)
-    if not path.is_file():
-        raise MeshmapError(path, "no such file")
+    drawing = parse_svg(path)
+    to_px, shape = _page(drawing.viewbox, unit / resolution, flip_y, path)
+    return OccupancyMap(classify(_paint(drawing.shapes, to_px, shape), path=path), float(resolution), path=path)
+
+
+def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: str | Path | None = None) -> Drawing:
+    """Read an SVG (a path, or a file object with the document) into a :class:`Drawing`.
+
+    ``walls``: regular expression the class tokens, id or layer label of wall shapes (or their
+    groups) match whole, case-insensitive; default ``WALLS``. ``name``: the file errors name.
+    """
+    import svgelements as se
+
+    if isinstance(source, (str, Path)):
+        name = source
+    if isinstance(source, (str, Path)) and not Path(source).is_file():
+        raise MeshmapError(name, "no such file")
     try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise MeshmapError(path, f"not a readable SVG ({exc})") from None
-    if not root.tag.endswith("svg"):
-        raise MeshmapError(path, "not an SVG document")
-    x0, y0, w, h = _viewbox(root, path)
-    k = unit / resolution  # px per user unit
-    size = (int(np.ceil(h * k)), int(np.ceil(w * k)))
-    if min(size) < 1 or max(size) * _SUPERSAMPLE > MAX_SIDE:
-        raise MeshmapError(path, f"rasterising {w:g} x {h:g} units at {k:g} px per unit gives {size[1]}x{size[0]} px, "
-                                 f"painted at {_SUPERSAMPLE}x: needs 1 to {MAX_SIDE // _SUPERSAMPLE} px per side "
-                                 f"(choose another resolution)")
-    fine = k * _SUPERSAMPLE
-    page = np.ones((size[0] * _SUPERSAMPLE, size[1] * _SUPERSAMPLE), np.float32)
-    # user (x0, y0) is the top-left corner of the top-left pixel, whose centre is (0, 0)
-    _paint(root, np.array([[fine, 0, -x0 * fine - 0.5], [0, fine, -y0 * fine - 0.5], [0, 0, 1]]), {}, page, path)
-    page = cv2.resize(page, (size[1], size[0]), interpolation=cv2.INTER_AREA)
-    grey = np.clip(page * 255.0 + 0.5, 0, 255).astype(np.uint8)
-    grey = grey[::-1].copy() if flip_y else grey
-    return OccupancyMap(classify(grey, path=path), float(resolution), path=path)
-
-
-def _viewbox(root: ET.Element, path: Path) -> tuple[float, float, float, float]:
-    vb = root.get("viewBox")
+        doc = se.SVG.parse(str(source) if isinstance(source, (str, Path)) else source, reify=True)
+    except Exception as exc:  # svgelements raises what its XML parser raises
+        raise MeshmapError(name, f"not a readable SVG ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    if not isinstance(doc, se.SVG):
+        raise MeshmapError(name, "not an SVG document")
     try:
-        if vb:
-            x, y, w, h = (float(v) for v in re.split(r"[\s,]+", vb.strip()))
-        else:
-            x, y = 0.0, 0.0
-            w, h = (float(re.match(_NUM, root.get(a, "")).group()) for a in ("width", "height"))
-    except (AttributeError, ValueError):
-        raise MeshmapError(path, "the SVG has neither a viewBox nor a numeric width and height") from None
-    return x, y, w, h
+        pattern = re.compile(rf"(?:{walls or WALLS})", re.IGNORECASE)
+    except re.error as exc:
+        raise MeshmapError(name, f"--svg-walls {walls!r} is not a regular expression ({exc})") from None
+    root = np.array(_matrix(se.Matrix(doc.viewbox_transform or "")))  # user units -> svgelements' px
+    to_user = np.linalg.inv(root)
+    drawing = Drawing(_viewbox(doc, root, name), str(doc.values.get("attributes", {}).get("width", "")))
+    classes: set[str] = set()
+
+    def walk(node, role: str, group: int, depth: int) -> None:
+        own = node.values.get("attributes", {})
+        tokens = [*str(own.get("class", "")).split(), *(str(own[k]) for k in ("id", _LABEL) if own.get(k))]
+        classes.update(str(own.get("class", "")).split())
+        if any(pattern.fullmatch(t) for t in tokens):
+            role = "wall"
+        elif any(re.fullmatch(OPENINGS, t, re.IGNORECASE) for t in tokens):
+            role = "opening"
+        elif any(re.fullmatch(ROOMS, t, re.IGNORECASE) for t in str(own.get("class", "")).split()):
+            role, group, depth = "room", len(drawing.groups), 0
+            drawing.groups.append(str(own.get("class", "")))
+        if isinstance(node, se.Shape):
+            rings = [(pts @ to_user[:2, :2].T + to_user[:2, 2], closed) for pts, closed in _rings(node)]
+            if rings:
+                outline = role == "room" and depth <= 1  # the group's own shape, not its labels' marks
+                drawing.shapes.append(Shape(rings, role if role != "room" or outline else "", *_style(node, to_user),
+                                            group))
+        elif isinstance(node, se.Text) and node.text and node.text.strip():
+            xy = np.array(_matrix(node.transform)) @ [_length(node.x, node), _length(node.y, node), 1.0]
+            drawing.texts.append((" ".join(node.text.split()), (to_user @ xy)[:2], group))
+        if isinstance(node, (se.Group, se.Use)) or isinstance(node, se.SVG):
+            for child in node:
+                walk(child, role, group, depth + 1)
+
+    walk(doc, "", -1, 0)
+    drawing.cubicasa = "Floorplan" in classes and bool({"Space", "Wall"} & classes)
+    return drawing
 
 
-def _paint(el: ET.Element, matrix: np.ndarray, style: dict, page: np.ndarray, path: Path) -> None:
-    matrix = matrix @ _transform(el.get("transform", ""), path)
-    style = {**style, **_style(el)}
-    tag = el.tag.rsplit("}", 1)[-1]
-    if style.get("display") == "none":
-        return
-    rings = _shape(tag, el, path)
-    if rings:
-        _draw(rings, matrix, style, page)
-    if tag in ("svg", "g", "a", "switch"):
-        for child in el:
-            _paint(child, matrix, style, page, path)
+def parse_transform(text: str) -> np.ndarray:
+    """An SVG ``transform`` attribute as a 3x3 matrix (user -> parent units), parsed by svgelements."""
+    import svgelements as se
+
+    return np.array(_matrix(se.Matrix(text or "")))
 
 
-def _draw(rings: list[tuple[np.ndarray, bool]], matrix: np.ndarray, style: dict, page: np.ndarray) -> None:
+# --------------------------------------------------------------------------- internals
+def _matrix(m) -> list[list[float]]:
+    return [[m.a, m.c, m.e], [m.b, m.d, m.f], [0.0, 0.0, 1.0]]
+
+
+def _viewbox(doc, root: np.ndarray, name) -> tuple[float, float, float, float]:
+    vb = doc.viewbox
+    if vb is not None and vb.width and vb.height:
+        return float(vb.x), float(vb.y), float(vb.width), float(vb.height)
+    if doc.width and doc.height and doc.values.get("attributes", {}).get("width"):
+        return 0.0, 0.0, float(doc.width) / root[0, 0], float(doc.height) / root[1, 1]
+    raise MeshmapError(name, "the SVG has neither a viewBox nor a width and height")
+
+
+def _rings(shape) -> list[tuple[np.ndarray, bool]]:
+    """A shape's subpaths as polylines in svgelements' px: curves and arcs sampled, closed or open."""
+    import svgelements as se
+
+    path = abs(se.Path(shape))
+    out = []
+    for sub in path.as_subpaths():
+        pts, closed = [], False
+        for seg in sub:
+            if isinstance(seg, se.Move):
+                pts.append((seg.end.x, seg.end.y))
+            elif isinstance(seg, se.Close):
+                closed = True
+            elif isinstance(seg, se.Line):
+                pts.append((seg.end.x, seg.end.y))
+            elif seg.end is not None:
+                pts.extend(np.asarray(seg.npoint(np.linspace(0, 1, _CURVE_SAMPLES + 1)[1:])).tolist())
+        if len(pts) >= 2:
+            out.append((np.asarray(pts, float), closed))
+    return out
+
+
+def _style(shape, to_user: np.ndarray) -> tuple[tuple[float, float] | None, tuple[float, float, float] | None]:
+    opacity = float(shape.values.get("opacity", 1.0) or 1.0)
+    fill = shape.fill if shape.fill is not None and shape.fill.value is not None else None
+    stroke = shape.stroke if shape.stroke is not None and shape.stroke.value is not None else None
+    scale = np.sqrt(abs(np.linalg.det(to_user[:2, :2])))  # svgelements' px -> user units
+    return ((_grey(fill), fill.opacity * opacity) if fill is not None else None,
+            (_grey(stroke), stroke.opacity * opacity, float(shape.stroke_width or 1.0) * scale)
+            if stroke is not None else None)
+
+
+def _grey(colour) -> float:
+    """Luma of an svgelements colour in [0, 1]."""
+    return (0.299 * colour.red + 0.587 * colour.green + 0.114 * colour.blue) / 255.0
+
+
+def _length(value, node) -> float:
+    """A text coordinate: a number, or a length in em of the text's font size."""
+    if isinstance(value, (int, float)):
+        return float(value)
+    m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(em)?\s*", str(value))
+    if not m:
+        return 0.0
+    return float(m.group(1)) * (float(getattr(node, "font_size", 16.0) or 16.0) if m.group(2) else 1.0)
+
+
+def svg_unit(drawing: Drawing, unit: float | None) -> tuple[float, list[str]]:
+    """Metres per user unit and what was assumed, in the order of the module docstring."""
+    from meshmap.layouts.texts import scale_of
+
+    if unit is not None:
+        if not unit > 0:
+            raise MeshmapError(None, f"--svg-unit must be a positive number of metres per unit, got {unit}")
+        return unit, [f"{unit:g} m per SVG unit (given)"]
+    if drawing.cubicasa:
+        return CUBICASA_UNIT, ["CubiCasa5K structure: 1 unit = 1 cm assumed (--svg-unit to override)"]
+    m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*", drawing.width)
+    scale = next((s for s in (scale_of(t) for t, _, _ in drawing.texts) if s), None)
+    if m and m.group(2).lower() in PHYSICAL and (m.group(2).lower() != "px" or scale):
+        page = float(m.group(1)) * PHYSICAL[m.group(2).lower()]  # the page's width in metres as printed
+        per_unit = page / drawing.viewbox[2]
+        side = max(drawing.viewbox[2:]) * per_unit
+        if scale:
+            return per_unit * scale, [f"page {drawing.width} wide at the printed scale 1:{scale:g}: "
+                                      f"{per_unit * scale:g} m per unit"]
+        if side >= 2.0:
+            return per_unit, [f"page {drawing.width} wide at 1:1: {per_unit:g} m per unit"]
+        return per_unit * 100, [f"page {drawing.width} wide and no printed scale: 1:100 assumed, "
+                                f"{per_unit * 100:g} m per unit (--svg-unit to override)"]
+    return DEFAULT_UNIT, [f"no physical size: {DEFAULT_UNIT:g} m per unit assumed (--svg-unit to override)"]
+
+
+def _page(viewbox: tuple[float, float, float, float], k: float, flip_y: bool, path) -> tuple[np.ndarray, tuple[int, int]]:
+    """User units -> layout px (pixel centres at integers; viewBox corner = the top-left pixel's corner), the size."""
+    x0, y0, w, h = viewbox
+    shape = (int(np.ceil(h * k)), int(np.ceil(w * k)))
+    if min(shape) < 1 or max(shape) * _SUPERSAMPLE > MAX_SIDE:
+        raise MeshmapError(path, f"rasterising {w:g} x {h:g} units at {k:g} px per unit gives {shape[1]}x{shape[0]} "
+                                 f"px, painted at {_SUPERSAMPLE}x: needs 1 to {MAX_SIDE // _SUPERSAMPLE} px per side "
+                                 f"(choose another resolution or --svg-unit)")
+    m = np.array([[k, 0, -x0 * k - 0.5], [0, k, -y0 * k - 0.5], [0, 0, 1.0]])
+    if flip_y:  # the raster's rows upside down
+        m = np.array([[1, 0, 0], [0, -1, shape[0] - 1], [0, 0, 1.0]]) @ m
+    return m, shape
+
+
+def _fine(to_px: np.ndarray) -> np.ndarray:
+    """Layout px -> the supersampled page's px (same corner, ``_SUPERSAMPLE`` times finer)."""
+    s = _SUPERSAMPLE
+    return np.array([[s, 0, (s - 1) / 2], [0, s, (s - 1) / 2], [0, 0, 1.0]]) @ to_px
+
+
+def _paint(shapes: list[Shape], to_px: np.ndarray, shape: tuple[int, int], solid: bool = False,
+           filled: bool = False) -> np.ndarray:
+    """The shapes painted on a white page, as uint8 grey at the layout's size; ``solid``: all black, opaque
+    (``filled``: every shape's inside too, a door's swing arc as its sector)."""
+    fine = _fine(to_px)
+    page = np.ones((shape[0] * _SUPERSAMPLE, shape[1] * _SUPERSAMPLE), np.float32)
+    scale = np.sqrt(abs(np.linalg.det(fine[:2, :2])))
+    for s in shapes:
+        fill, stroke = s.fill, s.stroke
+        if solid:
+            fill = (0.0, 1.0) if fill is not None or stroke is None or filled else None
+            stroke = (0.0, 1.0, stroke[2]) if stroke is not None else None
+        _draw([(p @ fine[:2, :2].T + fine[:2, 2], c) for p, c in s.rings], fill, stroke, scale, page)
+    page = cv2.resize(page, (shape[1], shape[0]), interpolation=cv2.INTER_AREA)
+    return np.clip(page * 255.0 + 0.5, 0, 255).astype(np.uint8)
+
+
+def _coverage(shapes: list[Shape], to_px: np.ndarray, shape: tuple[int, int], filled: bool = False) -> np.ndarray:
+    """Share of each layout pixel the shapes cover, painted solid (fill and stroke; ``filled``: see ``_paint``)."""
+    return 1.0 - _paint(shapes, to_px, shape, solid=True, filled=filled) / 255.0
+
+
+def _draw(px: list[tuple[np.ndarray, bool]], fill, stroke, scale: float, page: np.ndarray) -> None:
     """Paint one shape: its fill (even-odd, pixels whose centres are inside), then its stroke; both drawn in
     the shape's bounding box only."""
-    px = [(pts @ matrix[:2, :2].T + matrix[:2, 2], closed) for pts, closed in rings if len(pts)]
-    if not px:
-        return
-    opacity = _float(style.get("opacity"), 1.0)
-    fill = style.get("fill", "#000000")
-    if fill != "none" and any(len(p) > 2 for p, _ in px):  # a line has no inside
+    if fill is not None and any(len(p) > 2 for p, _ in px):  # a line has no inside
         box = _box(np.vstack([p for p, _ in px]), 0.0, page.shape)
         if box is not None:
             (r0, r1), (c0, c1) = box
-            mask = _fill(px, (r0, c0), (r1 - r0, c1 - c0))
-            _composite(page[r0:r1, c0:c1], mask, _grey(fill), opacity * _float(style.get("fill-opacity"), 1.0))
-    stroke = style.get("stroke", "none")
-    if stroke != "none":
-        scale = np.sqrt(abs(np.linalg.det(matrix[:2, :2])))
-        width = max(1, int(round(_float(style.get("stroke-width"), 1.0) * scale)))
+            _composite(page[r0:r1, c0:c1], _fill(px, (r0, c0), (r1 - r0, c1 - c0)), *fill)
+    if stroke is not None:
+        width = max(1, int(round(stroke[2] * scale)))
         box = _box(np.vstack([p for p, _ in px]), width / 2 + 2, page.shape)
         if box is not None:
             (r0, r1), (c0, c1) = box
@@ -125,7 +350,7 @@ def _draw(rings: list[tuple[np.ndarray, bool]], matrix: np.ndarray, style: dict,
             for p, closed in px:
                 cv2.polylines(mask, [np.round((p - (c0, r0)) * 16).astype(np.int32)], closed, 1, width, cv2.LINE_8,
                               shift=4)
-            _composite(page[r0:r1, c0:c1], mask, _grey(stroke), opacity * _float(style.get("stroke-opacity"), 1.0))
+            _composite(page[r0:r1, c0:c1], mask, stroke[0], stroke[1])
 
 
 def _box(pts: np.ndarray, margin: float, shape: tuple[int, int]) -> tuple[tuple[int, int], tuple[int, int]] | None:
@@ -166,147 +391,48 @@ def _composite(page: np.ndarray, mask: np.ndarray, grey: float, alpha: float) ->
     np.copyto(page, page * np.float32(1.0 - alpha) + np.float32(grey * alpha), where=mask > 0)
 
 
-def _shape(tag: str, el: ET.Element, path: Path) -> list[tuple[np.ndarray, bool]]:
-    f = lambda name, default=0.0: _float(el.get(name), default)  # noqa: E731
-    if tag == "path":
-        return _path_rings(el.get("d", ""), path)
-    if tag == "line":
-        return [(np.array([[f("x1"), f("y1")], [f("x2"), f("y2")]]), False)]
-    if tag in ("polyline", "polygon"):
-        v = np.array([float(n) for n in re.findall(_NUM, el.get("points", ""))])
-        return [(v[: len(v) // 2 * 2].reshape(-1, 2), tag == "polygon")]
-    if tag == "rect":
-        x, y, w, h = f("x"), f("y"), f("width"), f("height")
-        return [(np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h]]), True)]
-    if tag in ("circle", "ellipse"):
-        rx = f("r") if tag == "circle" else f("rx")
-        ry = f("r") if tag == "circle" else f("ry")
-        t = np.linspace(0, 2 * np.pi, 73)[:-1]
-        return [(np.c_[f("cx") + rx * np.cos(t), f("cy") + ry * np.sin(t)], True)]
-    return []
-
-
-def _path_rings(d: str, path: Path) -> list[tuple[np.ndarray, bool]]:
-    tokens = re.findall(rf"[A-Za-z]|{_NUM}", d)
-    rings, ring = [], []
-    cur = start = np.zeros(2)
-    last_ctrl, cmd, i = None, None, 0
-
-    def nums(n):
-        nonlocal i
-        try:
-            v = np.array([float(t) for t in tokens[i:i + n]])
-        except ValueError:
-            raise MeshmapError(path, f"bad path data near {' '.join(tokens[i:i + n])!r}") from None
-        if len(v) < n:
-            raise MeshmapError(path, "truncated path data")
-        i += n
-        return v
-
-    def close(closed):
-        nonlocal ring
-        if len(ring) > 1:
-            rings.append((np.array(ring), closed))
-        ring = []
-
-    while i < len(tokens):
-        if tokens[i].isalpha():
-            cmd = tokens[i]
-            i += 1
-            if cmd in "Zz":
-                close(True)
-                cur = start
-                ring, last_ctrl = [cur], None
-                continue
-        elif cmd is None:
-            raise MeshmapError(path, "path data must start with a command")
-        rel = cmd.islower()
-        c = cmd.upper()
-        off = cur if rel else np.zeros(2)
-        if c == "M":
-            close(False)
-            cur = start = nums(2) + off
-            ring = [cur]
-            cmd = "l" if rel else "L"  # further pairs are line-tos
-        elif c == "L":
-            cur = nums(2) + off
-            ring.append(cur)
-        elif c == "H":
-            cur = np.array([nums(1)[0] + (cur[0] if rel else 0.0), cur[1]])
-            ring.append(cur)
-        elif c == "V":
-            cur = np.array([cur[0], nums(1)[0] + (cur[1] if rel else 0.0)])
-            ring.append(cur)
-        elif c in "CS":
-            if c == "C":
-                p1, p2, p3 = nums(2) + off, nums(2) + off, nums(2) + off
-            else:
-                p1 = 2 * cur - last_ctrl if last_ctrl is not None else cur
-                p2, p3 = nums(2) + off, nums(2) + off
-            t = np.linspace(0, 1, _CURVE_SAMPLES + 1)[1:, None]
-            ring.extend((1 - t) ** 3 * cur + 3 * (1 - t) ** 2 * t * p1 + 3 * (1 - t) * t ** 2 * p2 + t ** 3 * p3)
-            cur, last_ctrl = p3, p2
-            continue
-        elif c in "QT":
-            p1 = nums(2) + off if c == "Q" else (2 * cur - last_ctrl if last_ctrl is not None else cur)
-            p2 = nums(2) + off
-            t = np.linspace(0, 1, _CURVE_SAMPLES + 1)[1:, None]
-            ring.extend((1 - t) ** 2 * cur + 2 * (1 - t) * t * p1 + t ** 2 * p2)
-            cur, last_ctrl = p2, p1
-            continue
-        else:
-            raise MeshmapError(path, f"unsupported SVG path command {cmd!r}")
-        last_ctrl = None
-    close(False)
-    return rings
-
-
-def _transform(text: str, path: Path) -> np.ndarray:
-    m = np.eye(3)
-    for name, args in re.findall(r"(\w+)\s*\(([^)]*)\)", text):
-        v = [float(a) for a in re.findall(_NUM, args)]
-        if name == "matrix" and len(v) == 6:
-            t = np.array([[v[0], v[2], v[4]], [v[1], v[3], v[5]], [0, 0, 1]])
-        elif name == "translate" and v:
-            t = np.array([[1, 0, v[0]], [0, 1, v[1] if len(v) > 1 else 0.0], [0, 0, 1]])
-        elif name == "scale" and v:
-            t = np.diag([v[0], v[1] if len(v) > 1 else v[0], 1.0])
-        elif name == "rotate" and v:
-            a = np.deg2rad(v[0])
-            cx, cy = (v[1], v[2]) if len(v) == 3 else (0.0, 0.0)
-            r = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
-            t = np.array([[1, 0, cx], [0, 1, cy], [0, 0, 1]]) @ r @ np.array([[1, 0, -cx], [0, 1, -cy], [0, 0, 1]])
-        else:
-            raise MeshmapError(path, f"unsupported SVG transform {name}({args})")
-        m = m @ t
-    return m
-
-
-def _style(el: ET.Element) -> dict:
-    out = {k: el.get(k) for k in ("fill", "stroke", "stroke-width", "opacity", "fill-opacity", "stroke-opacity",
-                                  "display") if el.get(k) is not None}
-    for item in (el.get("style") or "").split(";"):
-        if ":" in item:
-            k, v = item.split(":", 1)
-            out[k.strip()] = v.strip()
+def _openings(walls: np.ndarray, drawn: np.ndarray, length: float) -> np.ndarray:
+    """Where the openings' drawings cut the walls: on wall pixels, or in the gap between two wall ends at most
+    ``length`` px apart (a closing by a line across the gap, along or across the axes or diagonally). A door's
+    leaf and swing arc in the room stay floor."""
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(drawn.astype(np.uint8), connectivity=8)
+    out = drawn & walls
+    size = int(np.ceil(length)) | 1
+    c = size // 2
+    lines = [np.eye(size, dtype=np.uint8), np.eye(size, dtype=np.uint8)[::-1].copy(),
+             np.zeros((1, size), np.uint8) + 1, np.zeros((size, 1), np.uint8) + 1]
+    for i in range(1, n):
+        x, y, w, h = stats[i, :4]
+        r0, r1 = max(y - c, 0), min(y + h + c, walls.shape[0])
+        c0, c1 = max(x - c, 0), min(x + w + c, walls.shape[1])
+        sub = walls[r0:r1, c0:c1].astype(np.uint8)
+        closed = np.any([cv2.morphologyEx(sub, cv2.MORPH_CLOSE, k, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+                         for k in lines], axis=0)
+        out[r0:r1, c0:c1] |= closed & (comp[r0:r1, c0:c1] == i)
     return out
 
 
-def _grey(colour: str) -> float:
-    """Luma of an SVG colour in [0, 1]; unknown colour names count as black."""
-    colour = colour.strip().lower()
-    named = {"black": "#000000", "white": "#ffffff", "gray": "#808080", "grey": "#808080"}
-    colour = named.get(colour, colour)
-    m = re.fullmatch(r"#([0-9a-f]{3}|[0-9a-f]{6})", colour)
-    if not m:
-        return 0.0
-    h = m.group(1)
-    r, g, b = (int(h[k] * 2, 16) for k in range(3)) if len(h) == 3 else (int(h[k:k + 2], 16) for k in (0, 2, 4))
-    return (0.299 * r + 0.587 * g + 0.114 * b) / 255.0
+def _reaches_border(mask: np.ndarray) -> np.ndarray:
+    """The 4-connected components of ``mask`` that touch the image border."""
+    _, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=4)
+    edge = np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]))
+    return np.isin(comp, edge[edge > 0])
 
 
-def _float(text: str | None, default: float) -> float:
-    if text is None:
-        return default
-    m = re.match(_NUM, text.strip())
-    return float(m.group()) if m else default
+def _rooms(drawing: Drawing, to_px: np.ndarray, room_label) -> list[Room]:
+    """The room groups' outlines in layout px, named by their texts, else by their class."""
+    rooms = []
+    for g, kind in enumerate(drawing.groups):
+        rings = [p for s in drawing.shapes if s.group == g and s.role == "room" for p, c in s.rings if len(p) > 2]
+        if not rings:
+            continue
+        px = [p @ to_px[:2, :2].T + to_px[:2, 2] for p in rings]
+        outer = max(px, key=lambda p: Polygon(p).area)
+        label = room_label(t for t, _, group in drawing.texts if group == g)
+        tokens = kind.split()
+        default = tokens[1] if len(tokens) > 1 and tokens[1].lower() not in NO_NAME else ""
+        default = re.sub(r"(?<=[a-z])(?=[A-Z])", " ", default)  # LivingRoom -> Living Room
+        holes = tuple(p for p in px if p is not outer and cv2.pointPolygonTest(
+            outer.astype(np.float32), (float(p[0, 0]), float(p[0, 1])), False) > 0)
+        rooms.append(Room(outer, holes, label.name or default, label.number, kind))
+    return rooms

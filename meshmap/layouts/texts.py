@@ -4,7 +4,7 @@ A floor plan's texts are room names ("Kitchen", "Salle TD", "MH"), room numbers 
 "B-204", "A002", "101") and much that is neither: dimensions (``4'8" x 2'9"``, ``3.20``,
 ``120640``, ``3400 x 2100``, ``1.34 m x 1.39 m``), areas (``12.5 m²``, ``12,5 m2``,
 ``135 sq ft``), scales (``1:100``) and level marks (``+3.50``, ``±0.00``, ``EG``, ``OG 1``,
-``Level 2``). One text may carry several of them ("A002 Salle TD 71.25 m²", one MTEXT):
+``Level 2``), and placeholders (``UNDEFINED``). One text may carry several of them ("A002 Salle TD 71.25 m²", one MTEXT):
 :func:`parse_label` keeps the number and the name and drops the rest; :func:`room_label`
 combines the texts found in one room. Pure functions on strings, no language model: the
 patterns know metric and imperial notation and the level words of English, German, French,
@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass
 from typing import Iterable, Literal
 
-__all__ = ["RoomLabel", "parse_label", "room_label", "text_kind"]
+__all__ = ["RoomLabel", "parse_label", "room_label", "scale_of", "text_kind"]
 
 Kind = Literal["name", "number", "other"]
 
@@ -58,6 +58,7 @@ _LONG_INT = re.compile(r"\d{5,}")
 # G01-02, B-204, A002, 101, 1.23A, EG.05, R2.14, 3-112
 _NUMBER = re.compile(r"(?:[A-Z]{1,3}[-. ]?)?\d{1,4}[A-Za-z]?(?:[-./]\d{1,4}[A-Za-z]?)*|\d{1,4}[A-Z]{1,2}")
 _NUMBER_WORD = re.compile(r"(?:no|nr|n°|nº|#|room|raum|salle|sala|stanza|ruimte|huone|rum)\.?$", re.IGNORECASE)
+_PLACEHOLDER = re.compile(r"undefined|userdefined|unnamed|unknown|untitled|n/?a|tbd|\?+", re.IGNORECASE)
 _LETTER = re.compile(r"[^\W\d_]")  # a letter of any script
 _UNITS_ONLY = re.compile(rf"(?:{_UNIT}|{_AREA_UNIT}|[x×*=:/,.;()\[\]\-+±~]|\s)*", re.IGNORECASE)
 
@@ -89,7 +90,7 @@ def parse_label(text: str) -> RoomLabel:
     number = ""
     for line in re.split(r"[\r\n|]+|\\P", text):
         line = " ".join(line.split())
-        if not line or _LEVEL.fullmatch(line):
+        if not line or _LEVEL.fullmatch(line) or _PLACEHOLDER.fullmatch(line):
             continue
         words = _NOT_A_NAME.sub(" ", line).replace("²", " ").split()
         name: list[str] = []
@@ -126,6 +127,13 @@ def room_label(texts: Iterable[str]) -> RoomLabel:
         label = parse_label(text)
         name, number = name or label.name, number or label.number
     return RoomLabel(name, number)
+
+
+def scale_of(text: str) -> float | None:
+    """N of a printed drawing scale ``1:N`` ("1:100", "M 1:50", "Scale 1 : 200"), None for any other text."""
+    m = re.fullmatch(r"\s*(?:(?:scale|m|maßstab|massstab|échelle|echelle|escala|scala|schaal|mittakaava|skala)\.?\s*)?"
+                     r"1\s*:\s*(\d+(?:[.,]\d+)?)\s*", text, re.IGNORECASE)
+    return float(m.group(1).replace(",", ".")) if m and float(m.group(1).replace(",", ".")) > 0 else None
 
 
 def _is_number(token: str) -> bool:

@@ -7,15 +7,10 @@ Names come from a JSON file or from the ``<text>`` labels of an SVG layout:
   coordinates, converted with the map's origin and resolution
   (``"units": "px"`` is the same as the bare list);
 * an SVG: every ``<text>`` element's anchor ``(x, y)`` (or its first
-  ``<tspan>``'s), through the ``transform`` of the element and all its
-  ancestors (``matrix``, ``translate``, ``scale``, ``rotate``, ``skewX``,
-  ``skewY``) and the root ``viewBox``, into the pixels of
+  ``<tspan>``'s), through every transform, as :mod:`meshmap.layouts.svg`
+  reads them (svgelements), into the pixels of
   :func:`meshmap.layouts.svg.rasterise_svg` (``unit / resolution`` pixels per
   user unit, from the viewBox's corner), so names land where the walls are.
-
-The SVG's viewBox and numbers are read by :mod:`meshmap.layouts.svg`'s own
-helpers; :func:`parse_transform` is the one transform parser (it also knows
-the skews, which the rasteriser does not yet).
 
 :func:`name_rooms` assigns them to the rooms of a label image; a name outside
 every room, or a second name for a room, is a warning, not an error.
@@ -23,15 +18,13 @@ every room, or a second name for a room, is a warning, not an error.
 
 from __future__ import annotations
 
+import io
 import math
-import re
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from meshmap.layouts.svg import _NUM, _float, _viewbox
 from meshmap.errors import MeshmapError
 from meshmap.fileio import read_json
 
@@ -127,7 +120,7 @@ def parse_names(data: object, world_to_pixel: Callable[[np.ndarray], np.ndarray]
     return out
 
 
-def svg_labels(svg: str, resolution: float | None = None, unit: float = SVG_UNIT, flip_y: bool = False,
+def svg_labels(svg: str, resolution: float | None = None, unit: float | None = SVG_UNIT, flip_y: bool = False,
                shape: tuple[int, int] | None = None, source: str | Path | None = None) -> Points:
     """The ``<text>`` labels of an SVG and their anchor points in raster pixels.
 
@@ -137,65 +130,33 @@ def svg_labels(svg: str, resolution: float | None = None, unit: float = SVG_UNIT
         The SVG document.
     resolution, unit, flip_y : optional
         The raster of ``rasterise_svg(svg, resolution, unit, flip_y)``:
-        ``unit / resolution`` pixels per user unit from the viewBox's corner.
+        ``unit / resolution`` pixels per user unit from the viewBox's corner
+        (``unit`` None: as :mod:`meshmap.layouts.svg` reads it from the drawing).
     shape : (H, W), optional
         Without ``resolution``: the raster's size, the viewBox scaled to it.
         Without either, points are in user units from the viewBox's corner.
     """
-    try:
-        root = ET.fromstring(svg)
-    except ET.ParseError as exc:
-        raise MeshmapError(source, f"not a valid SVG ({exc})") from None
-    to_raster = _raster_matrix(root, resolution, unit, flip_y, shape, source)
+    from meshmap.layouts.svg import parse_svg, svg_unit
+
+    drawing = parse_svg(io.StringIO(svg), name=source)
+    x0, y0, w, h = drawing.viewbox
+    if w <= 0 or h <= 0:
+        raise MeshmapError(source, f"the SVG's viewBox is {w:g} x {h:g} units")
+    if resolution is not None:
+        kx = ky = (svg_unit(drawing, unit)[0]) / resolution   # px per user unit
+        height = math.ceil(h * ky)                             # the raster's rows, rounded up as rasterise_svg does
+    elif shape is not None:
+        kx, ky, height = shape[1] / w, shape[0] / h, shape[0]
+    else:
+        kx, ky, height = 1.0, 1.0, h
+    m = np.array([[kx, 0, -x0 * kx], [0, ky, -y0 * ky], [0, 0, 1.0]])
+    if flip_y:                                                 # the raster's rows upside down
+        m = np.array([[1, 0, 0], [0, -1, height], [0, 0, 1.0]]) @ m
     out: Points = {}
-
-    def walk(elem: ET.Element, ctm: np.ndarray) -> None:
-        ctm = ctm @ parse_transform(elem.get("transform", ""), source)
-        if _local(elem.tag) == "text":
-            name = " ".join("".join(elem.itertext()).split())
-            xy = _anchor(elem)
-            if name:
-                p = ctm @ np.array([xy[0], xy[1], 1.0])
-                out.setdefault(name, (float(p[0]) - 0.5, float(p[1]) - 0.5))  # pixel centres at +0.5
-            return
-        for child in elem:
-            walk(child, ctm)
-
-    walk(root, to_raster)
+    for text, xy, _ in drawing.texts:
+        p = m[:2, :2] @ xy + m[:2, 2]
+        out.setdefault(text, (float(p[0]) - 0.5, float(p[1]) - 0.5))  # pixel centres at +0.5
     return out
-
-
-def parse_transform(text: str, source: str | Path | None = None) -> np.ndarray:
-    """An SVG ``transform`` attribute as a 3x3 matrix (user -> parent units).
-
-    ``matrix``, ``translate``, ``scale``, ``rotate`` (about a point too),
-    ``skewX``, ``skewY``; anything else is a one-line error.
-    """
-    m = np.eye(3)
-    for op, args in re.findall(r"(\w+)\s*\(([^)]*)\)", text or ""):
-        v = [float(a) for a in re.findall(_NUM, args)]
-        t = np.eye(3)
-        if op == "matrix" and len(v) == 6:
-            t[:2] = [[v[0], v[2], v[4]], [v[1], v[3], v[5]]]
-        elif op == "translate" and v:
-            t[:2, 2] = [v[0], v[1] if len(v) > 1 else 0.0]
-        elif op == "scale" and v:
-            t[0, 0], t[1, 1] = v[0], v[1] if len(v) > 1 else v[0]
-        elif op == "rotate" and v:
-            a = np.radians(v[0])
-            r = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
-            if len(v) == 3:
-                c = np.array([[1, 0, v[1]], [0, 1, v[2]], [0, 0, 1]])
-                r = c @ r @ np.linalg.inv(c)
-            t = r
-        elif op == "skewX" and v:
-            t[0, 1] = np.tan(np.radians(v[0]))
-        elif op == "skewY" and v:
-            t[1, 0] = np.tan(np.radians(v[0]))
-        else:
-            raise MeshmapError(source, f"unsupported SVG transform {op}({args})")
-        m = m @ t
-    return m
 
 
 def name_rooms(labels: np.ndarray, points: Points) -> tuple[dict[int, str], list[str]]:
@@ -222,38 +183,3 @@ def name_rooms(labels: np.ndarray, points: Points) -> tuple[dict[int, str], list
         else:
             names[room] = name
     return names, warnings
-
-
-# --------------------------------------------------------------------------- internals
-def _local(tag: str) -> str:
-    return tag.rsplit("}", 1)[-1]
-
-
-def _anchor(text_elem: ET.Element) -> tuple[float, float]:
-    x, y = _float(text_elem.get("x"), None), _float(text_elem.get("y"), None)
-    if x is None or y is None:
-        for child in text_elem:
-            if _local(child.tag) == "tspan":
-                cx, cy = _float(child.get("x"), None), _float(child.get("y"), None)
-                x, y = (cx if x is None else x), (cy if y is None else y)
-                break
-    return (x or 0.0, y or 0.0)  # SVG: a missing x or y is 0
-
-
-def _raster_matrix(root: ET.Element, resolution: float | None, unit: float, flip_y: bool,
-                   shape: tuple[int, int] | None, source: str | Path | None) -> np.ndarray:
-    """User units of the root -> pixel edges of the raster, as ``rasterise_svg`` paints them."""
-    x0, y0, w, h = _viewbox(root, source)
-    if w <= 0 or h <= 0:
-        raise MeshmapError(source, f"the SVG's viewBox is {w:g} x {h:g} units")
-    if resolution is not None:
-        kx = ky = unit / resolution                            # px per user unit
-        height = math.ceil(h * ky)                             # the raster's rows, rounded up as rasterise_svg does
-    elif shape is not None:
-        kx, ky, height = shape[1] / w, shape[0] / h, shape[0]
-    else:
-        kx, ky, height = 1.0, 1.0, h
-    m = np.array([[kx, 0, -x0 * kx], [0, ky, -y0 * ky], [0, 0, 1.0]])
-    if flip_y:                                                 # the raster's rows upside down
-        m = np.array([[1, 0, 0], [0, -1, height], [0, 0, 1.0]]) @ m
-    return m

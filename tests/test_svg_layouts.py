@@ -1,0 +1,169 @@
+"""SVG floor plans read as a person reads them: arcs, units, walls, openings, rooms and their names."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from meshmap.errors import MeshmapError
+from meshmap.layouts import LayoutOptions, read_layout
+
+REAL_PLANS = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real_plans"
+SVG = '<svg xmlns="http://www.w3.org/2000/svg" {attrs}>{body}</svg>'
+
+
+def _write(tmp_path, body, attrs='viewBox="0 0 1000 600"', name="plan.svg"):
+    path = tmp_path / name
+    path.write_text(SVG.format(attrs=attrs, body=body))
+    return path
+
+
+def _cubicasa(tmp_path):
+    """A CubiCasa5K-style flat in centimetres: a 6 x 4 m kitchen and a 4 x 4 m room ("Undefined", printed
+    "Bedroom 2"), 10 cm walls, a 90 cm door between them with its leaf and swing arc drawn, a window, a
+    cabinet, a dimension label; user units are cm."""
+    wall = lambda pts: (f'<g class="Wall" id="Wall"><polygon points="{pts}" fill="#000" stroke="#000"/>'  # noqa: E731
+                        '</g>')
+    body = f"""<g id="Model" class="Model v1-1"><g class="Floor"><g id="Floor-1" class="Floorplan Floor-1">
+      <g class="Space Kitchen" fill="#fff" stroke="#000" style="stroke-width: 0.2">
+        <polygon points="110,110 700,110 700,490 110,490"/>
+        <g class="Dimension" transform="matrix(1,0,0,1,400,300)"><g class="SpaceDimensionsLabel">
+          <g class="TextLabel NameLabel"><text x="0" y="0em" style="font-size: 33px">KITCHEN</text></g>
+          <g class="TextLabel DimensionMeasureLabel"><text x="0" y="1.2em" style="font-size: 33px">19'4" x 12'6"</text></g>
+        </g></g>
+      </g>
+      <g class="Space Undefined" fill="#fff" stroke="#000">
+        <polygon points="710,110 1090,110 1090,490 710,490"/>
+        <g class="TextLabel NameLabel"><text x="900" y="300">Bedroom 2</text><text x="900" y="340">B-204</text></g>
+      </g>
+      {wall("100,100 1100,100 1100,110 100,110")}{wall("100,490 1100,490 1100,500 100,500")}
+      {wall("100,100 110,100 110,500 100,500")}{wall("1090,100 1100,100 1100,500 1090,500")}
+      <g class="Wall" id="Wall"><polygon points="700,110 710,110 710,250 700,250"/>
+        <polygon points="700,340 710,340 710,490 700,490"/>
+        <g class="Door Swing Beside" id="Door"><polygon points="700,250 710,250 710,340 700,340" fill="#fff"/>
+          <g class="Panel"><path d="M 710,250 A 90,90 0 0 1 800,340 L 710,340 Z" fill="#fff" stroke="#000"
+             stroke-width="2"/></g></g>
+      </g>
+      <g class="Wall" id="Wall"><g class="Window Regular" id="Window">
+        <polygon points="300,490 500,490 500,500 300,500" fill="#fff" stroke="#000"/></g></g>
+      <g class="FixedFurniture BaseCabinet" transform="translate(120,120)"><rect width="60" height="200" fill="#000"/></g>
+    </g></g></g>"""
+    return _write(tmp_path, body, 'width="1200" height="600" viewBox="0 0 1200 600"', "cubicasa.svg")
+
+
+def test_cubicasa_classes_give_walls_openings_and_named_rooms(tmp_path):
+    plan = read_layout(_cubicasa(tmp_path), LayoutOptions(resolution=0.02))
+    assert plan.metres_per_unit == 0.01 and any("CubiCasa" in n and "1 cm" in n for n in plan.notes)
+    assert plan.shape == (300, 600)
+    px = lambda x, y: tuple(np.round(plan.drawing_to_pixel[:2, :2] @ (x, y) + plan.drawing_to_pixel[:2, 2]).astype(int))  # noqa: E731
+    at = lambda img, x, y: bool(img[px(x, y)[1], px(x, y)[0]])  # noqa: E731
+    assert at(plan.walls, 705, 150) and at(plan.walls, 105, 300)            # the partition and the outer wall
+    assert at(plan.openings, 705, 300) and not at(plan.walls, 705, 300)     # the door is a gap, not a wall
+    assert at(plan.openings, 400, 495) and not at(plan.walls, 400, 495)     # so is the window
+    assert at(plan.inside, 770, 300) and not at(plan.openings, 770, 300)    # the swing arc is floor, not wall
+    assert at(plan.inside, 150, 200)                                       # so is the cabinet (furniture)
+    assert not plan.map.occupied[126:169, 357:399].any()                     # no swing arc drawn as wall
+    rooms = {r.kind: r for r in plan.rooms}
+    assert set(rooms) == {"Space Kitchen", "Space Undefined"}
+    assert (rooms["Space Kitchen"].name, rooms["Space Kitchen"].number) == ("KITCHEN", "")  # printed name
+    assert (rooms["Space Undefined"].name, rooms["Space Undefined"].number) == ("Bedroom 2", "B-204")
+    x, y = (rooms["Space Kitchen"].polygon * 0.02).T                      # px -> m
+    assert 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) == pytest.approx(5.9 * 3.8, rel=0.02)
+    assert "19'4\" x 12'6\"" in plan.texts                                   # read, but no room's name
+
+
+def test_a_space_class_names_a_room_that_prints_nothing(tmp_path):
+    path = _write(tmp_path, '<g class="Floorplan"><g class="Space LivingRoom"><polygon points="0,0 500,0 500,400 0,400"/>'
+                  '</g><g class="Space Undefined"><polygon points="500,0 900,0 900,400 500,400"/><text x="700" y="200">'
+                  'UNDEFINED</text></g><g class="Wall"><polyline points="0,0 900,0" stroke="#000"/></g></g>')
+    plan = read_layout(path)
+    assert sorted(r.name for r in plan.rooms) == ["", "Living Room"]
+
+
+def test_elliptical_arcs_are_drawn(tmp_path):
+    # a round room: two half-circle arcs (absolute and relative), radius 200 units = 4 m at 0.02 m per unit
+    path = _write(tmp_path, '<path d="M 300,300 A 200,200 0 0 1 700,300 a 200 200 0 0 1 -400,0 Z" fill="none" '
+                  'stroke="#000" stroke-width="6"/>')
+    plan = read_layout(path, LayoutOptions(resolution=0.04))
+    rows, cols = np.nonzero(plan.walls)
+    r = np.hypot(cols - 249.5, rows - 149.5) * 0.04                      # centre (500, 300) units = (250, 150) px
+    assert np.all(np.abs(r - 4.0) < 0.12)
+    assert plan.inside.sum() * 0.04 ** 2 == pytest.approx(np.pi * 4.0 ** 2, rel=0.05)
+
+
+@pytest.mark.parametrize("attrs, unit", [
+    ('width="10m" height="6m" viewBox="0 0 1000 600"', 0.01),           # physical size, 1:1
+    ('width="10000mm" height="6000mm" viewBox="0 0 1000 600"', 0.01),
+    ('width="100mm" height="60mm" viewBox="0 0 1000 600"', 0.01),       # printed at 1:100 (said on the page)
+    ('width="1000" height="600" viewBox="0 0 1000 600"', 0.02),         # no physical size: the default
+    ('viewBox="0 0 1000 600"', 0.02),
+])
+def test_units_come_from_the_page_size(tmp_path, attrs, unit):
+    scale = '<text x="900" y="580">1:100</text>' if "100mm" in attrs else ""
+    path = _write(tmp_path, f'<rect x="100" y="100" width="800" height="400" fill="none" stroke="#000" '
+                  f'stroke-width="5"/>{scale}', attrs)
+    plan = read_layout(path, LayoutOptions(resolution=0.05))
+    assert plan.metres_per_unit == pytest.approx(unit)
+    assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(800 * 400 * unit ** 2, rel=0.05)
+    assert read_layout(path, LayoutOptions(resolution=0.05, svg_unit=0.03)).metres_per_unit == 0.03  # --svg-unit
+
+
+def test_a_small_page_without_a_scale_is_taken_as_1_to_100(tmp_path):
+    path = _write(tmp_path, '<rect x="10" y="10" width="80" height="40" stroke="#000" fill="none"/>',
+                  'width="100mm" height="60mm" viewBox="0 0 100 60"')
+    plan = read_layout(path, LayoutOptions(resolution=0.05))
+    assert plan.metres_per_unit == pytest.approx(0.1) and any("1:100 assumed" in n for n in plan.notes)
+
+
+def test_wall_selector_picks_the_wall_layer_of_a_plain_svg(tmp_path):
+    # Inkscape layers: the walls, and furniture drawn just as dark; by default both are walls
+    ns = 'xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape"'
+    path = _write(tmp_path, '<g inkscape:label="Murs porteurs" inkscape:groupmode="layer">'
+                  '<rect x="100" y="100" width="800" height="400" fill="none" stroke="#000" stroke-width="10"/></g>'
+                  '<g inkscape:label="Mobilier" id="furniture"><rect x="200" y="200" width="100" height="100" fill="#111"/>'
+                  '</g>', f'{ns} viewBox="0 0 1000 600"')
+    default = read_layout(path, LayoutOptions(resolution=0.05))
+    chosen = read_layout(path, LayoutOptions(resolution=0.05, svg_walls="murs.*"))
+    assert default.walls[int(250 * 0.4), int(250 * 0.4)] and any("every dark shape" in n for n in default.notes)
+    assert not chosen.walls[100, 100] and chosen.inside[100, 100] and chosen.walls[40, 200]
+    assert chosen.inside.sum() * 0.05 ** 2 == pytest.approx(790 * 390 * 0.02 ** 2, rel=0.03)
+
+
+def test_a_plain_svg_door_is_not_a_wall_and_keeps_the_inside_in(tmp_path):
+    # a 16 x 8 m room, its entrance a 1 m gap in the left wall, the door's leaf and swing arc drawn in a "doors"
+    # group: not wall, and the doorway does not let the page in
+    path = _write(tmp_path, '<g stroke="#000" stroke-width="6" fill="none"><path d="M 100,250 V 100 H 900 V 500 H 100 '
+                  'V 350"/></g><g id="doors"><path d="M 100,250 A 100,100 0 0 1 200,350 L 100,350" stroke="#000" '
+                  'fill="none"/></g>')
+    plan = read_layout(path, LayoutOptions(resolution=0.05))
+    to_px = lambda x, y: (int(y * 0.4), int(x * 0.4))  # noqa: E731  (row, col) at 0.4 px per unit
+    assert not plan.walls[to_px(140, 300)] and plan.inside[to_px(140, 300)]   # the swing arc is floor
+    assert not plan.walls[to_px(100, 300)]                                    # the doorway is no wall
+    assert plan.inside[to_px(500, 300)] and plan.outside[to_px(50, 300)]
+    assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(15.88 * 7.88, rel=0.03)  # inside the 12 cm walls
+
+
+@pytest.mark.parametrize("text, error", [("<svg", "not a readable SVG"), ("<html/>", "not an SVG")])
+def test_a_file_that_is_not_an_svg_is_a_one_line_error(tmp_path, text, error):
+    (tmp_path / "bad.svg").write_text(text)
+    with pytest.raises(MeshmapError, match=error):
+        read_layout(tmp_path / "bad.svg")
+
+
+@pytest.mark.skipif(not (REAL_PLANS / "cubicasa").is_dir(), reason="real plans (../shared) not available")
+@pytest.mark.parametrize("plan", ["colorful_10052", "maclaurin_example"])
+def test_real_cubicasa_plans_give_their_rooms_and_walls(plan):
+    """Read as the drawing says, checked against truth.json (parsed independently of meshmap)."""
+    truth = json.loads((REAL_PLANS / "cubicasa" / plan / "truth.json").read_text())
+    layout = read_layout(REAL_PLANS / "cubicasa" / plan / "model.svg")
+    assert layout.metres_per_unit == 0.01 and len(layout.rooms) == len(truth["rooms"])
+    got = sorted((r.kind.split()[1], r.name) for r in layout.rooms)
+    want = sorted((t["room_class"], "" if t["name_label"] == "UNDEFINED" else t["name_label"]) for t in truth["rooms"])
+    assert got == want
+    x0, y0, x1, y1 = truth["checks"]["wall_bbox"]
+    rows, cols = np.nonzero(layout.walls)
+    assert np.allclose([cols.min(), rows.min(), cols.max() + 1, rows.max() + 1],
+                       np.array([x0, y0, x1, y1]) * 0.01 / 0.02, atol=1.5)
