@@ -14,6 +14,7 @@ from pathlib import Path
 
 from meshmap.align.commands import add_commands as add_align_commands
 from meshmap.errors import MeshmapError
+from meshmap.layouts import add_svg_options
 
 
 def _convert(args: argparse.Namespace) -> None:
@@ -32,8 +33,11 @@ def _segment(args: argparse.Namespace) -> None:
     from meshmap.transfer.pipeline import segment_file
     from meshmap.transfer.segment import SegmentConfig
 
+    from meshmap.layouts import LayoutOptions
+
     cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
-    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels)
+    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels,
+                          layout=LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls))
     for line in result.warnings:
         print(f"meshmap segment: warning: {line}", file=sys.stderr)
     for line in result.summary():
@@ -59,9 +63,12 @@ def _label(args: argparse.Namespace) -> None:
     from meshmap.label import label_file
 
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
+    from meshmap.layouts import LayoutOptions
+
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet)
+                         progress=not args.quiet,
+                         layout_options=LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls))
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
@@ -128,9 +135,10 @@ def build_parser() -> argparse.ArgumentParser:
         "segment",
         help="occupancy map or layout -> room label image (+ ROOMS.json, preview)",
         description="Segment a map's free space into rooms (Bormann et al., ICRA 2016: morphological or "
-        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill). Writes OUT "
-        "(16-bit PNG, 0 = no room), OUT's .json (per room: id, name, area_m2, centroid [x, y] px, colour) "
-        "and OUT_preview.png, all or nothing.",
+        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill); a layout that "
+        "outlines its rooms (SVG Space polygons, DXF room zones) gives those, segmentation fills what they leave. "
+        "Writes OUT (16-bit PNG, 0 = no room), OUT's .json (per room: id, name, number, area_m2, centroid "
+        "[x, y] px, colour), OUT_preview.png and OUT's .geojson (room polygons in metres), all or nothing.",
     )
     p.add_argument("map", help="map: ROS map YAML, an image with --resolution, or an SVG/DXF layout "
                    "(rasterised; an SVG's <text> labels name the rooms)")
@@ -149,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--labels", metavar="IMAGE",
                    help="use your own room label image (16/8-bit grey or palette PNG, 0 = no room, same size as "
                    "the map) instead of segmenting; its ids are kept")
+    add_svg_options(p)
     p.set_defaults(func=_segment)
 
     p = sub.add_parser(
@@ -193,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_svg_options(p)
     p.set_defaults(func=_label)
 
     p = sub.add_parser(

@@ -8,7 +8,7 @@ way to the mesh: each vertex -> sensor map (``mesh_to_map``) -> layout
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -170,7 +170,8 @@ class LabelOutcome:
         rows = [f"  {r['id']:>4}  {r['name'] or '-':<20} {r['vertices']:>8} vertices ({100 * r['vertices'] / total:.1f} %)"
                 for r in self.legend]
         a = self.summary["alignment"]
-        return [f"alignment {'accepted' if a['accepted'] else 'REJECTED (forced)'}: forward fitness "
+        return [f"read {self.summary['layout_read']}", self.summary["layout_rooms"],
+                f"alignment {'accepted' if a['accepted'] else 'REJECTED (forced)'}: forward fitness "
                 f"{a['fitness_forward']:.3f}, reverse {a['fitness_reverse']:.3f}, scale {a['scale']:.3f}, "
                 f"rotation {a['rotation_deg']:.1f} deg",
                 f"{len(self.legend)} rooms; {self.summary['unlabelled_vertices']} of {total} vertices in no room",
@@ -180,8 +181,13 @@ class LabelOutcome:
 def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, layout_resolution: float | None = None,
                rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
-               progress: bool = True) -> LabelOutcome:
-    """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png atomically.
+               progress: bool = True, layout_options=None) -> LabelOutcome:
+    """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png and the
+    layout's rooms as OUT.geojson atomically.
+
+    The layout's rooms are the drawing's own room polygons where it has them, segmented elsewhere
+    (:func:`meshmap.transfer.layout_rooms.layout_rooms`), unless ``rooms_path`` gives them;
+    ``layout_options`` (a :class:`meshmap.layouts.LayoutOptions`) says how to read the layout.
 
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
@@ -195,6 +201,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     from meshmap.mesh_io import load_mesh
     from meshmap.ply import write_labelled_ply
     from meshmap.progress import stage_bar
+    from meshmap.transfer.geojson import rooms_geojson
+    from meshmap.transfer.layout_rooms import layout_rooms
     from meshmap.transfer.names import name_rooms, read_names
     from meshmap.transfer.rooms import load_rooms_image, preview, read_room_names, room_table
 
@@ -204,26 +212,29 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     t0 = time.perf_counter()
     with stage_bar(["load", "convert", "align", "rooms", "write"], progress) as step:
         step("load")
-        plan = read_layout(layout_path, LayoutOptions(resolution=layout_resolution))
+        options = layout_options or LayoutOptions()
+        plan = read_layout(layout_path, replace(options, resolution=layout_resolution or options.resolution))
         layout = plan.map
-        rooms = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
+        user = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
+        found = layout_rooms(plan, cfg.segment, user)        # the drawing's rooms first, segmentation for the rest
         mesh = load_mesh(mesh_path)
         vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
-        labelling = label_vertices(vertices, faces, layout, rooms, cfg, force, step, path=mesh_path)
+        labelling = label_vertices(vertices, faces, layout, found.labels, cfg, force, step, path=mesh_path)
 
-        names = read_room_names(rooms_path) if rooms_path is not None else {}
-        warnings: list[str] = []
-        points = plan.texts if names_path is None else read_names(names_path, layout.shape, layout.world_to_pixel)
-        if points:  # NAMES.json, else the drawing's own text labels
-            given, warnings = name_rooms(labelling.rooms, points)
+        names = {**(read_room_names(rooms_path) if rooms_path is not None else {}), **found.names}
+        warnings = list(found.warnings)
+        if names_path is not None:  # NAMES.json over the drawing's own texts
+            given, warnings = name_rooms(labelling.rooms, read_names(names_path, layout.shape, layout.world_to_pixel))
             names.update(given)
-        table = room_table(labelling.rooms, layout.resolution, names)
+        table = room_table(labelling.rooms, layout.resolution, names, found.numbers)
+        outlines = {i: room for i, room in enumerate(plan.rooms, start=1)} if user is None else {}
         counts = np.bincount(labelling.room_id, minlength=int(labelling.rooms.max()) + 1)
         legend = [{"id": r["id"], "name": r["name"], "colour": r["colour"], "vertices": int(counts[r["id"]])}
                   for r in table if counts[r["id"]] > 0]
         summary = {
             "mesh": str(mesh_path), "layout": str(layout_path), "vertices": len(vertices), "faces": len(faces),
-            "legend": legend, "unlabelled_vertices": int(counts[0]),
+            "legend": legend, "unlabelled_vertices": int(counts[0]), "layout_read": plan.summary(),
+            "layout_rooms": found.summary(),
             "alignment": labelling.alignment.summary(),
             "verdict": "accepted" if labelling.alignment.accepted else "rejected", "forced": bool(force),
             "convert": {"up": labelling.converted.gravity.up.round(5).tolist(), "heights": labelling.converted.heights,
@@ -239,13 +250,14 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
                                comment=f"meshmap label: room_id 0 = no room; layout_x/y in pixels of {layout_path}")
             write_json(stage(staged, out.with_suffix(".json")), summary)
             write_image(stage(staged, out.with_name(out.stem + "_preview.png")), labelled_preview(layout, labelling))
+            write_json(stage(staged, out.with_suffix(".geojson")), rooms_geojson(labelling.rooms, table, plan, outlines))
             if intermediate:
                 labelling.converted.map.save_staged(staged, out.with_name(out.stem + "_map.png"))
                 write_json(stage(staged, out.with_name(out.stem + "_alignment.json")), labelling.alignment.to_json())
                 write_image(stage(staged, out.with_name(out.stem + "_overlay.png")),
                             render_overlay(labelling.converted.map, layout, labelling.alignment))
                 write_image(stage(staged, out.with_name(out.stem + "_layout_rooms.png")),
-                            preview(labelling.rooms, layout.grid, table))
+                            preview(labelling.rooms, layout.grid, table, plan.openings))
             if per_room:
                 for room in legend:
                     sub = _room_faces(faces, labelling.room_id, room["id"])

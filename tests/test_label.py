@@ -78,6 +78,8 @@ def test_label_command_keeps_vertices_and_faces_in_order(tmp_path):
     assert {r["name"] for r in legend["legend"]} <= set(plan.names.values())
     assert sum(r["vertices"] for r in legend["legend"]) + legend["unlabelled_vertices"] == len(original.vertices)
     assert len(list((tmp_path / "out" / "labeled_rooms").glob("*.ply"))) == len(legend["legend"])
+    rooms = json.loads(out.with_suffix(".geojson").read_text())["features"]   # the layout's rooms, in metres
+    assert {f["properties"]["name"] for f in rooms} >= {r["name"] for r in legend["legend"]}
 
 
 def test_rejected_alignment_is_refused_unless_forced(tmp_path, capsys):

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-
 
 from meshmap.errors import MeshmapError
 from meshmap.layouts import LayoutOptions, read_layout
 from meshmap.occupancy import OccupancyMap
+from meshmap.transfer.geojson import rooms_geojson
+from meshmap.transfer.layout_rooms import layout_rooms
 from meshmap.transfer.names import name_rooms, read_names
 from meshmap.transfer.rooms import (load_rooms_image, preview, read_room_names, room_table, rooms_paths,
                                     save_rooms)
@@ -33,32 +34,34 @@ class Outcome:
 
 def segment_file(map_path: str | Path, out: str | Path, resolution: float | None = None,
                  cfg: SegmentConfig = SegmentConfig(), names: str | Path | None = None,
-                 labels: str | Path | None = None) -> Outcome:
-    """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png.
+                 labels: str | Path | None = None, layout: LayoutOptions = LayoutOptions()) -> Outcome:
+    """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png
+    and ROOMS.geojson.
 
-    An SVG or DXF layout is rasterised (``meshmap.layouts``; the blank page around the
-    building is taken as outside) and, unless ``names`` is given, the drawing's text labels
-    (SVG ``<text>``, DXF TEXT/MTEXT) name the rooms.
+    A layout that outlines its rooms (SVG ``Space`` polygons, DXF room zones) gives those rooms; the inside
+    they leave is segmented with the openings closed (:func:`~meshmap.transfer.layout_rooms.layout_rooms`).
+    Unless ``names`` is given, the drawing's texts name and number the rooms (dimensions, areas, scales and
+    level marks name nothing).
     """
     _check_bounds(cfg)
-    plan = read_layout(map_path, LayoutOptions(resolution=resolution))
+    plan = read_layout(map_path, replace(layout, resolution=resolution) if resolution is not None else layout)
     occ = plan.map
     _check_output(out)
-    if labels is not None:
-        rooms = load_rooms_image(labels, occ.shape)                        # the user's ids are kept
-    else:
-        rooms = segment_rooms(occ.free, occ.resolution, cfg)
-    warnings: list[str] = []
-    room_names: dict[int, str] = read_room_names(labels) if labels is not None else {}
-    points = plan.texts if names is None else read_names(names, occ.shape, occ.world_to_pixel)
-    if points:  # NAMES.json, else the drawing's own text labels
-        given, warnings = name_rooms(rooms, points)
+    user = load_rooms_image(labels, occ.shape) if labels is not None else None    # the user's ids are kept
+    found = layout_rooms(plan, cfg, user)
+    room_names = {**(read_room_names(labels) if labels is not None else {}), **found.names}
+    warnings = list(found.warnings)
+    if names is not None:  # NAMES.json (or another drawing's texts) over the drawing's own
+        given, warnings = name_rooms(found.labels, read_names(names, occ.shape, occ.world_to_pixel))
         room_names.update(given)
-    table = room_table(rooms, occ.resolution, room_names)
+    table = room_table(found.labels, occ.resolution, room_names, found.numbers)
+    outlines = {i: room for i, room in enumerate(plan.rooms, start=1)} if user is None else {}
     meta = {"map": str(map_path), "resolution": occ.resolution,
-            "method": "user labels" if labels is not None else cfg.method}
-    paths = save_rooms(out, rooms, table, preview(rooms, occ.grid, table), meta)
-    return Outcome(paths, table, warnings)
+            "method": "user labels" if labels is not None else cfg.method,
+            "rooms_from_drawing": found.from_drawing}
+    paths = save_rooms(out, found.labels, table, preview(found.labels, occ.grid, table, plan.openings), meta,
+                       rooms_geojson(found.labels, table, plan, outlines))
+    return Outcome(paths, table, warnings, [f"read {plan.summary()}", found.summary()])
 
 
 def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_path: str | Path, out: str | Path,

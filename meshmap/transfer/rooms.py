@@ -62,9 +62,10 @@ def room_colour(room: int) -> tuple[int, int, int]:
     return int(r * 255), int(g * 255), int(b * 255)
 
 
-def room_table(labels: np.ndarray, resolution: float, names: dict[int, str] | None = None) -> list[dict]:
-    """Per room: id, name (or None), area_m2, centroid [x, y] px, colour [r, g, b]."""
-    names = names or {}
+def room_table(labels: np.ndarray, resolution: float, names: dict[int, str] | None = None,
+               numbers: dict[int, str] | None = None) -> list[dict]:
+    """Per room: id, name (or None), number (or None), area_m2, centroid [x, y] px, colour [r, g, b]."""
+    names, numbers = names or {}, numbers or {}
     ids = np.unique(labels)
     ids = ids[ids != 0]
     if len(ids) == 0:
@@ -74,13 +75,15 @@ def room_table(labels: np.ndarray, resolution: float, names: dict[int, str] | No
     count = np.bincount(lab, minlength=int(ids.max()) + 1)
     cx = np.bincount(lab, cols, minlength=len(count)) / np.maximum(count, 1)
     cy = np.bincount(lab, rows, minlength=len(count)) / np.maximum(count, 1)
-    return [{"id": int(i), "name": names.get(int(i)), "area_m2": round(float(count[i]) * resolution ** 2, 3),
+    return [{"id": int(i), "name": names.get(int(i)), "number": numbers.get(int(i)), "area_m2": round(float(count[i]) * resolution ** 2, 3),
              "centroid": [round(float(cx[i]), 2), round(float(cy[i]), 2)], "colour": list(room_colour(int(i)))}
             for i in ids]
 
 
-def preview(labels: np.ndarray, grid: np.ndarray | None = None, table: list[dict] | None = None) -> np.ndarray:
-    """A BGR picture: rooms in their colours, walls black, unknown grey, unlabelled free white, names written."""
+def preview(labels: np.ndarray, grid: np.ndarray | None = None, table: list[dict] | None = None,
+            openings: np.ndarray | None = None) -> np.ndarray:
+    """A BGR picture: rooms in their colours, walls black, openings orange, unknown grey, unlabelled free white,
+    names (and numbers) written."""
     out = np.full(labels.shape + (3,), 255, np.uint8)
     if grid is not None:
         out[grid != 254] = (205, 205, 205)
@@ -91,9 +94,11 @@ def preview(labels: np.ndarray, grid: np.ndarray | None = None, table: list[dict
         lut[i] = room_colour(int(i))[::-1]
     mask = labels != 0
     out[mask] = lut[labels[mask]]
+    if openings is not None:
+        out[openings] = (0, 140, 255)
     scale = max(0.35, min(labels.shape) / 1200)
     for room in table or []:
-        text = room["name"] or str(room["id"])
+        text = " ".join(t for t in (room.get("number"), room["name"]) if t) or str(room["id"])
         (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
         x, y = int(room["centroid"][0] - tw / 2), int(room["centroid"][1] + th / 2)
         cv2.putText(out, text, (x, y), cv2.FONT_HERSHEY_SIMPLEX, scale, (0, 0, 0), max(1, int(2 * scale)),
@@ -110,8 +115,8 @@ def rooms_paths(path: str | Path) -> tuple[Path, Path, Path]:
 
 
 def save_rooms(path: str | Path, labels: np.ndarray, table: list[dict], picture: np.ndarray,
-               meta: dict | None = None) -> tuple[Path, Path, Path]:
-    """Write the label PNG, its JSON and its preview together, or nothing."""
+               meta: dict | None = None, geojson: dict | None = None) -> tuple[Path, ...]:
+    """Write the label PNG, its JSON and its preview (and the rooms' GeoJSON) together, or nothing."""
     png, js, pv = rooms_paths(path)
     labels = np.asarray(labels)
     if labels.dtype != np.uint16:
@@ -120,7 +125,9 @@ def save_rooms(path: str | Path, labels: np.ndarray, table: list[dict], picture:
         write_image(stage(staged, png), labels)
         write_json(stage(staged, js), {"image": png.name, **(meta or {}), "rooms": table})
         write_image(stage(staged, pv), picture)
-    return png, js, pv
+        if geojson is not None:
+            write_json(stage(staged, png.with_suffix(".geojson")), geojson)
+    return (png, js, pv) + ((png.with_suffix(".geojson"),) if geojson is not None else ())
 
 
 def read_room_names(rooms_image: str | Path) -> dict[int, str]:
