@@ -67,7 +67,7 @@ def _label(args: argparse.Namespace) -> None:
 
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet,
+                         progress=not args.quiet, glb=args.glb,
                          layout_options=LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls))
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
@@ -75,29 +75,27 @@ def _label(args: argparse.Namespace) -> None:
         print(line)
 
 
+def _report(args: argparse.Namespace) -> None:
+    from meshmap.report import write_report
+
+    print(f"wrote {write_report(args.labelled, args.output)}")
+
+
 def _demo(args: argparse.Namespace) -> None:
+    from importlib.resources import as_file, files
+
     from meshmap.label import label_file
 
-    samples = Path(args.samples) if args.samples else _find_samples()
-    scan = samples / "apartment"
     out = Path(args.output) / "apartment_labeled.ply"
-    print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
-    outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
-                         intermediate=True, per_room=True, progress=not args.quiet)
+    with as_file(files("meshmap") / "samples" / "apartment") as scan:  # package data: runs from any folder
+        print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
+        outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
+                             intermediate=True, per_room=True, progress=not args.quiet, glb=True)
     for line in outcome.lines():
         print(line)
-    print(f"look at {out.with_name(out.stem + '_overlay.png')} (sensor map on the layout), "
-          f"{out.with_name(out.stem + '_preview.png')} (every vertex in its room's colour), "
-          f"and open {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
-
-
-def _find_samples() -> Path:
-    """The bundled samples: beside the package in a checkout, else ./samples."""
-    for candidate in (Path(__file__).resolve().parents[1] / "samples", Path.cwd() / "samples"):
-        if (candidate / "apartment" / "scan.ply").is_file():
-            return candidate
-    raise MeshmapError(Path.cwd() / "samples", "bundled samples not found; run from the meshmap checkout or "
-                       "pass --samples DIR")
+    print(f"open {out.with_suffix('.html')} in a browser (the labelled mesh in 3D, the rooms, the pictures), "
+          f"{out.with_suffix('.glb')} in Blender or any glTF viewer (one node per room), "
+          f"and {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -189,7 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
         "then take each vertex through mesh_to_map and the warp to its layout room. Writes OUT.ply (the "
         "input's vertices and faces in the same order and number, plus per-vertex room_id (int32, 0 = none), "
         "layout_x, layout_y (float32, layout pixels) and colours by room), OUT.json (legend, alignment "
-        "summary, fitness and verdict) and OUT_preview.png. Refuses a rejected alignment unless --force.",
+        "summary, fitness and verdict), OUT_preview.png and OUT.html (the report page: the labelled mesh in 3D, "
+        "legend, pictures, verdict). Refuses a rejected alignment unless --force.",
     )
     p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
@@ -198,6 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": "m"})')
     p.add_argument("-o", "--output", help="labelled PLY to write; default ./<mesh stem>_labeled.ply")
     p.add_argument("--per-room", action="store_true", help="also write OUT_rooms/ID_NAME.ply, one mesh per room")
+    p.add_argument("--glb", action="store_true",
+                   help="also write OUT.glb (glTF binary): one node per room named after it, vertex colours, "
+                   "room id as the vertex attribute _ROOM_ID")
     p.add_argument("--intermediate", action="store_true",
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
@@ -206,13 +208,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_label)
 
     p = sub.add_parser(
+        "report",
+        help="rebuild the report page (OUT.html) of a labelled PLY from meshmap label's outputs",
+        description="Write the self-contained report page of LABELED.ply (what 'meshmap label' writes as "
+        "OUT.html): the labelled mesh in 3D with the room legend, the pictures found beside it (OUT_overlay.png, "
+        "OUT_preview.png, OUT_layout_rooms.png), the verdict and the timings from OUT.json.",
+    )
+    p.add_argument("labelled", metavar="LABELED.ply", help="labelled PLY from 'meshmap label' (OUT.json beside it)")
+    p.add_argument("-o", "--output", help="page to write; default LABELED.html")
+    p.set_defaults(func=_report)
+
+    p = sub.add_parser(
         "demo",
         help="label the bundled sample scan into ./meshmap-demo/ and say where to look",
-        description="Run 'meshmap label' on samples/apartment (a synthetic Tango-style scan with its floor "
+        description="Run 'meshmap label' on the bundled sample apartment (a synthetic Tango-style scan with its floor "
         "plan and room names) and write everything, intermediate maps included, into OUTPUT.",
     )
     p.add_argument("-o", "--output", default="meshmap-demo", help="output directory (default ./meshmap-demo)")
-    p.add_argument("--samples", help="samples directory (default: the checkout's samples/)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_demo)
 

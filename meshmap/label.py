@@ -26,6 +26,7 @@ from meshmap.transfer.rooms import room_colour
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
 
 UNLABELLED_COLOUR = (160, 160, 160)
+UNLABELLED_NAME = "no room"  # the GLB node and report legend row of vertices in no room
 
 
 @dataclass(frozen=True)
@@ -181,7 +182,7 @@ class LabelOutcome:
 def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, layout_resolution: float | None = None,
                rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
-               progress: bool = True, layout_options=None) -> LabelOutcome:
+               progress: bool = True, glb: bool = False, layout_options=None) -> LabelOutcome:
     """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png and the
     layout's rooms as OUT.geojson atomically.
 
@@ -191,16 +192,19 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
 
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
-    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room.
+    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room; ``glb`` OUT.glb,
+    one node per room (:mod:`meshmap.glb`). OUT.html is the report page.
     """
     import time
 
     from meshmap.align.overlay import render_overlay
     from meshmap.layouts import LayoutOptions, read_layout
     from meshmap.fileio import atomic_group, stage, write_image, write_json
+    from meshmap.glb import write_labelled_glb
     from meshmap.mesh_io import load_mesh
     from meshmap.ply import write_labelled_ply
     from meshmap.progress import stage_bar
+    from meshmap.report import report_html
     from meshmap.transfer.geojson import rooms_geojson
     from meshmap.transfer.layout_rooms import layout_rooms
     from meshmap.transfer.names import name_rooms, read_names
@@ -229,8 +233,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         table = room_table(labelling.rooms, layout.resolution, names, found.numbers)
         outlines = {i: room for i, room in enumerate(plan.rooms, start=1)} if user is None else {}
         counts = np.bincount(labelling.room_id, minlength=int(labelling.rooms.max()) + 1)
-        legend = [{"id": r["id"], "name": r["name"], "colour": r["colour"], "vertices": int(counts[r["id"]])}
-                  for r in table if counts[r["id"]] > 0]
+        legend = [{"id": r["id"], "name": r["name"], "colour": r["colour"], "vertices": int(counts[r["id"]]),
+                   "area_m2": r["area_m2"]} for r in table if counts[r["id"]] > 0]
         summary = {
             "mesh": str(mesh_path), "layout": str(layout_path), "vertices": len(vertices), "faces": len(faces),
             "legend": legend, "unlabelled_vertices": int(counts[0]), "layout_read": plan.summary(),
@@ -238,26 +242,35 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             "alignment": labelling.alignment.summary(),
             "verdict": "accepted" if labelling.alignment.accepted else "rejected", "forced": bool(force),
             "convert": {"up": labelling.converted.gravity.up.round(5).tolist(), "heights": labelling.converted.heights,
-                        "ceiling": labelling.converted.gravity.ceiling},
+                        "ceiling": labelling.converted.gravity.ceiling,
+                        "mesh_to_map": labelling.converted.map.mesh_to_map.tolist()},
+            "timings": {"convert": labelling.converted.seconds, "align": labelling.alignment.timings},
             "seconds": round(time.perf_counter() - t0, 2),
         }
 
         step("write")
         colours = vertex_colours(labelling.room_id)
+        pictures = {"_preview": labelled_preview(layout, labelling),  # OUT<key>.png, also on the report page
+                    "_overlay": render_overlay(labelling.converted.map, layout, labelling.alignment),
+                    "_layout_rooms": preview(labelling.rooms, layout.grid, table, plan.openings)}
+        page = report_html(vertices, faces, labelling.room_id, summary,
+                           {key: cv2.imencode(".png", image)[1].tobytes() for key, image in pictures.items()}, out.name)
         written: list[Path] = []
         with atomic_group() as staged:
             write_labelled_ply(stage(staged, out), vertices, faces, colours, labelling.room_id, labelling.layout_xy,
                                comment=f"meshmap label: room_id 0 = no room; layout_x/y in pixels of {layout_path}")
             write_json(stage(staged, out.with_suffix(".json")), summary)
-            write_image(stage(staged, out.with_name(out.stem + "_preview.png")), labelled_preview(layout, labelling))
+            write_image(stage(staged, out.with_name(out.stem + "_preview.png")), pictures["_preview"])
             write_json(stage(staged, out.with_suffix(".geojson")), rooms_geojson(labelling.rooms, table, plan, outlines))
+            stage(staged, out.with_suffix(".html")).write_text(page, encoding="utf-8")
+            if glb:
+                write_labelled_glb(stage(staged, out.with_suffix(".glb")), vertices, faces, colours, labelling.room_id,
+                                   {0: UNLABELLED_NAME} | {r["id"]: r["name"] for r in legend}, labelling.converted.gravity.up)
             if intermediate:
                 labelling.converted.map.save_staged(staged, out.with_name(out.stem + "_map.png"))
                 write_json(stage(staged, out.with_name(out.stem + "_alignment.json")), labelling.alignment.to_json())
-                write_image(stage(staged, out.with_name(out.stem + "_overlay.png")),
-                            render_overlay(labelling.converted.map, layout, labelling.alignment))
-                write_image(stage(staged, out.with_name(out.stem + "_layout_rooms.png")),
-                            preview(labelling.rooms, layout.grid, table, plan.openings))
+                for key in ("_overlay", "_layout_rooms"):
+                    write_image(stage(staged, out.with_name(out.stem + key + ".png")), pictures[key])
             if per_room:
                 for room in legend:
                     sub = _room_faces(faces, labelling.room_id, room["id"])
