@@ -78,7 +78,8 @@ def test_cubicasa_classes_give_walls_openings_and_named_rooms(tmp_path):
 def test_a_space_class_names_a_room_that_prints_nothing(tmp_path):
     path = _write(tmp_path, '<g class="Floorplan"><g class="Space LivingRoom"><polygon points="0,0 500,0 500,400 0,400"/>'
                   '</g><g class="Space Undefined"><polygon points="500,0 900,0 900,400 500,400"/><text x="700" y="200">'
-                  'UNDEFINED</text></g><g class="Wall"><polyline points="0,0 900,0" stroke="#000"/></g></g>')
+                  'UNDEFINED</text></g><g class="Wall"><rect width="900" height="400" fill="none" stroke="#000" '
+                  'stroke-width="10"/></g></g>')
     plan = read_layout(path)
     assert sorted(r.name for r in plan.rooms) == ["", "Living Room"]
 
@@ -119,11 +120,11 @@ def test_a_small_page_without_a_scale_is_taken_as_1_to_100(tmp_path):
 
 
 def test_wall_selector_picks_the_wall_layer_of_a_plain_svg(tmp_path):
-    # Inkscape layers: the walls, and furniture drawn just as dark; by default both are walls
+    # Inkscape layers: the walls, and a dark box on another layer; by default both are walls
     ns = 'xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape"'
     path = _write(tmp_path, '<g inkscape:label="Murs porteurs" inkscape:groupmode="layer">'
                   '<rect x="100" y="100" width="800" height="400" fill="none" stroke="#000" stroke-width="10"/></g>'
-                  '<g inkscape:label="Mobilier" id="furniture"><rect x="200" y="200" width="100" height="100" fill="#111"/>'
+                  '<g inkscape:label="Calque 2" id="layer2"><rect x="200" y="200" width="100" height="100" fill="#111"/>'
                   '</g>', f'{ns} viewBox="0 0 1000 600"')
     default = read_layout(path, LayoutOptions(resolution=0.05))
     chosen = read_layout(path, LayoutOptions(resolution=0.05, svg_walls="murs.*"))
@@ -167,3 +168,22 @@ def test_real_cubicasa_plans_give_their_rooms_and_walls(plan):
     rows, cols = np.nonzero(layout.walls)
     assert np.allclose([cols.min(), rows.min(), cols.max() + 1, rows.max() + 1],
                        np.array([x0, y0, x1, y1]) * 0.01 / 0.02, atol=1.5)
+
+
+def test_a_drawing_without_walls_or_with_a_selector_matching_nothing_is_refused(tmp_path):
+    blank = _write(tmp_path, '<rect x="10" y="10" width="50" height="50" fill="#fff" stroke="none"/>')
+    with pytest.raises(MeshmapError, match="nothing in the drawing is a wall"):
+        read_layout(blank)
+    walls = _write(tmp_path, '<rect x="10" y="10" width="500" height="300" fill="none" stroke="#000"/>', name="w.svg")
+    with pytest.raises(MeshmapError, match="matches --svg-walls 'Mauer'"):
+        read_layout(walls, LayoutOptions(svg_walls="Mauer"))
+
+
+def test_furniture_and_dimensions_are_not_walls_even_untagged(tmp_path):
+    # a plain drawing (nothing says wall): a dark cabinet in a FixedFurniture group and a dimension line
+    path = _write(tmp_path, '<rect x="100" y="100" width="800" height="400" fill="none" stroke="#000" stroke-width="8"/>'
+                  '<g class="FixedFurniture BaseCabinet"><rect x="200" y="200" width="100" height="60" fill="#000"/></g>'
+                  '<g class="Dimension"><line x1="100" y1="300" x2="900" y2="300" stroke="#000" stroke-width="4"/></g>')
+    plan = read_layout(path, LayoutOptions(resolution=0.05))
+    assert plan.inside[int(230 * 0.4), int(250 * 0.4)] and plan.inside[int(300 * 0.4), int(500 * 0.4)]
+    assert plan.walls[int(100 * 0.4), int(500 * 0.4)]

@@ -10,8 +10,10 @@ and Inkscape layer label (``inkscape:label``) of the shape or its nearest tagged
 * openings: ``Door``, ``Window``, ``Opening`` (and their French and German names): gaps in the
   walls, not walls; a door leaf and its swing arc are never wall;
 * rooms: ``Space`` or ``Room`` groups (CubiCasa5K's ``class="Space Kitchen"``): their own closed
-  shape is the room's polygon, the class after ``Space`` its default name, the ``<text>`` inside
-  the group its printed name and number (:mod:`meshmap.layouts.texts`).
+  shape (not one in a classed sub-group: labels, dimension marks) is the room's polygon, the class
+  after ``Space`` its default name, the ``<text>`` inside the group its printed name and number
+  (:mod:`meshmap.layouts.texts`);
+* never walls: furniture, fixtures, dimensions, annotations, labels (``NOT_WALLS``).
 
 When some shapes are walls, only those are painted as walls (solid, whatever their colour);
 furniture, dimensions and labels are not. When nothing says what a wall is, every shape but
@@ -46,6 +48,7 @@ from shapely import Polygon
 
 from meshmap.errors import MeshmapError
 from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room
+from meshmap.layouts.raster import _reaches_border  # the one flood from the image border
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
 __all__ = ["read_svg", "rasterise_svg", "parse_svg", "parse_transform", "svg_unit", "MAX_SIDE", "DEFAULT_UNIT"]
@@ -55,6 +58,9 @@ CUBICASA_UNIT = 0.01  # m per user unit: CubiCasa5K SVGs are in centimetres
 WALLS = r"walls?|murs?|w(?:a|ä)nde?|a-wall.*"
 OPENINGS = r"doors?|windows?|openings?|portes?|fen(?:e|ê)tres?|t(?:u|ü)ren?|fenster"
 ROOMS = r"space|room"  # class tokens only: an id "room1" on a path is not a room
+# never walls, even in a drawing that tags none: furniture, fixtures, dimensions, annotations
+NOT_WALLS = (r"(?:fixed)?furniture.*|furnishings?|fixtures?|appliances?|dimensions?|dimension.+|annotations?|"
+             r"texts?|labels?|text-?label.*|name-?label|grid|hatch(?:ing)?|mobilier|m(?:ö|oe)bel|einrichtung")
 NO_NAME = {"undefined", "userdefined"}  # CubiCasa classes that name nothing
 MAX_OPENING = 2.0  # m, widest door or window gap the walls are closed over
 PHYSICAL = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254, "pt": 0.0254 / 72, "pc": 0.0254 / 6, "q": 2.5e-4,
@@ -70,7 +76,7 @@ class Shape:
     """One drawn shape in user units, with what the drawing says it is."""
 
     rings: list[tuple[np.ndarray, bool]]  # (N, 2) user units, closed?
-    role: str  # "wall", "opening", "room" (the room's own outline) or "" (anything else)
+    role: str  # "wall", "opening", "room" (the room's own outline), "other" (never a wall) or "" (anything else)
     fill: tuple[float, float] | None  # (grey in [0, 1], alpha) or None
     stroke: tuple[float, float, float] | None  # (grey, alpha, width in user units) or None
     group: int = -1  # index of the room group it belongs to, -1 for none
@@ -97,17 +103,21 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     unit, notes = svg_unit(drawing, options.svg_unit)
     to_px, shape = _page(drawing.viewbox, unit / res, options.svg_flip_y, path)
     walls_tagged = any(s.role == "wall" for s in drawing.shapes)
+    if options.svg_walls and not walls_tagged:
+        raise MeshmapError(path, f"no shape's class, id or layer label matches --svg-walls {options.svg_walls!r}")
     if walls_tagged:
-        walls = _coverage([s for s in drawing.shapes if s.role == "wall"], to_px, shape) > 0.5
+        walls = _coverage([s for s in drawing.shapes if s.role == "wall"], to_px, shape) >= 0.5  # hairlines too
         grey_unknown = np.zeros(shape, bool)
         notes.append(f"walls: {sum(s.role == 'wall' for s in drawing.shapes)} shapes tagged as walls")
     else:
-        painted = [s for s in drawing.shapes if s.role != "opening"]
+        painted = [s for s in drawing.shapes if s.role not in ("opening", "other")]
         grid = classify(_paint(painted, to_px, shape), path=path)
         walls, grey_unknown = grid == OCCUPIED, grid == UNKNOWN
         notes.append("walls: nothing tagged as wall, every dark shape taken (--svg-walls to choose)")
+    if not walls.any():
+        raise MeshmapError(path, "nothing in the drawing is a wall (no dark shape; --svg-walls to say which are)")
     drawn = [s for s in drawing.shapes if s.role == "opening"]
-    openings = _openings(walls, _coverage(drawn, to_px, shape) > 0.5, MAX_OPENING / res)  # the gap, not the swing
+    openings = _openings(walls, _coverage(drawn, to_px, shape) >= 0.5, MAX_OPENING / res)  # the gap, not the swing
     swing = _coverage(drawn, to_px, shape, filled=True) > 0  # a door's leaf and arc, however thin, close its doorway
     walls &= ~openings
     rooms = _rooms(drawing, to_px, room_label)
@@ -156,7 +166,8 @@ def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: 
     try:
         doc = se.SVG.parse(str(source) if isinstance(source, (str, Path)) else source, reify=True)
     except Exception as exc:  # svgelements raises what its XML parser raises
-        raise MeshmapError(name, f"not a readable SVG ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise MeshmapError(name, f"not a readable SVG ({why})") from None
     if not isinstance(doc, se.SVG):
         raise MeshmapError(name, "not an SVG document")
     try:
@@ -168,31 +179,34 @@ def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: 
     drawing = Drawing(_viewbox(doc, root, name), str(doc.values.get("attributes", {}).get("width", "")))
     classes: set[str] = set()
 
-    def walk(node, role: str, group: int, depth: int) -> None:
+    def walk(node, role: str, group: int) -> None:
         own = node.values.get("attributes", {})
-        tokens = [*str(own.get("class", "")).split(), *(str(own[k]) for k in ("id", _LABEL) if own.get(k))]
-        classes.update(str(own.get("class", "")).split())
+        cls = str(own.get("class", "")).split()
+        tokens = [*cls, *(str(own[k]) for k in ("id", _LABEL) if own.get(k))]
+        classes.update(cls)
         if any(pattern.fullmatch(t) for t in tokens):
             role = "wall"
         elif any(re.fullmatch(OPENINGS, t, re.IGNORECASE) for t in tokens):
             role = "opening"
-        elif any(re.fullmatch(ROOMS, t, re.IGNORECASE) for t in str(own.get("class", "")).split()):
-            role, group, depth = "room", len(drawing.groups), 0
-            drawing.groups.append(str(own.get("class", "")))
+        elif any(re.fullmatch(ROOMS, t, re.IGNORECASE) for t in cls):
+            role, group = "room", len(drawing.groups)
+            drawing.groups.append(" ".join(cls))
+        elif any(re.fullmatch(NOT_WALLS, t, re.IGNORECASE) for t in tokens):
+            role = "other"
+        elif role == "room" and cls:
+            role = ""  # a room's label, dimension marks: not its outline
         if isinstance(node, se.Shape):
             rings = [(pts @ to_user[:2, :2].T + to_user[:2, 2], closed) for pts, closed in _rings(node)]
             if rings:
-                outline = role == "room" and depth <= 1  # the group's own shape, not its labels' marks
-                drawing.shapes.append(Shape(rings, role if role != "room" or outline else "", *_style(node, to_user),
-                                            group))
+                drawing.shapes.append(Shape(rings, role, *_style(node, to_user), group))
         elif isinstance(node, se.Text) and node.text and node.text.strip():
             xy = np.array(_matrix(node.transform)) @ [_length(node.x, node), _length(node.y, node), 1.0]
             drawing.texts.append((" ".join(node.text.split()), (to_user @ xy)[:2], group))
         if isinstance(node, (se.Group, se.Use)) or isinstance(node, se.SVG):
             for child in node:
-                walk(child, role, group, depth + 1)
+                walk(child, role, group)
 
-    walk(doc, "", -1, 0)
+    walk(doc, "", -1)
     drawing.cubicasa = "Floorplan" in classes and bool({"Space", "Wall"} & classes)
     return drawing
 
@@ -291,7 +305,8 @@ def svg_unit(drawing: Drawing, unit: float | None) -> tuple[float, list[str]]:
     return DEFAULT_UNIT, [f"no physical size: {DEFAULT_UNIT:g} m per unit assumed (--svg-unit to override)"]
 
 
-def _page(viewbox: tuple[float, float, float, float], k: float, flip_y: bool, path) -> tuple[np.ndarray, tuple[int, int]]:
+def _page(viewbox: tuple[float, float, float, float], k: float, flip_y: bool,
+          path) -> tuple[np.ndarray, tuple[int, int]]:
     """User units -> layout px (pixel centres at integers; viewBox corner = the top-left pixel's corner), the size."""
     x0, y0, w, h = viewbox
     shape = (int(np.ceil(h * k)), int(np.ceil(w * k)))
@@ -410,13 +425,6 @@ def _openings(walls: np.ndarray, drawn: np.ndarray, length: float) -> np.ndarray
                          for k in lines], axis=0)
         out[r0:r1, c0:c1] |= closed & (comp[r0:r1, c0:c1] == i)
     return out
-
-
-def _reaches_border(mask: np.ndarray) -> np.ndarray:
-    """The 4-connected components of ``mask`` that touch the image border."""
-    _, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=4)
-    edge = np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]))
-    return np.isin(comp, edge[edge > 0])
 
 
 def _rooms(drawing: Drawing, to_px: np.ndarray, room_label) -> list[Room]:

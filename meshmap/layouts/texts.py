@@ -30,7 +30,8 @@ _AREA_UNIT = (r"(?:m\s*²|m\s*\^?\s*2|sq\.?\s*m|sqm|qm|ft\s*²|ft\s*\^?\s*2|sq\.
               r"|mq|kvm|㎡)")
 _PATTERNS = [  # what is not a name nor a number, matched anywhere in a text (case-insensitive)
     # an area: 12.5 m², 12,5 m2, 135 sq ft, A = 12.5 m², NGF: 12,5 m², 71.25m²
-    rf"(?:\b(?:a|f|nf|ngf|bgf|nuf|area|surface|fläche|superficie|sup\.?|pinta-ala|yta)\s*[:=]?\s*)?{_DEC}\s*{_AREA_UNIT}(?![a-z])",
+    rf"(?:\b(?:a|f|nf|ngf|bgf|nuf|area|surface|fläche|superficie|sup\.?|pinta-ala|yta)\s*[:=]?\s*)?"
+    rf"{_DEC}\s*{_AREA_UNIT}(?![a-z])",
     # a dimension pair: 4'8" x 2'9", 3400 x 2100, 1.34 m x 1.39 m, 3,20/4,10
     rf"(?:{_LENGTH}|{_DEC})\s*(?:[x×*/]|by)\s*(?:{_LENGTH}|{_DEC})",
     # a scale: 1:100, M 1:50, Scale 1:100, Maßstab 1 : 50
