@@ -84,3 +84,19 @@ def test_vectorised_cells_keep_their_area_and_holes():
     assert polygon.area == pytest.approx(mask.sum(), rel=0.01)
     assert not polygon.contains(shapely.Point(14.5, 14.5)) and polygon.contains(shapely.Point(25, 25))
     assert polygon.bounds == pytest.approx((4.5, 4.5, 44.5, 35.5))   # cell edges, centres at integers
+
+
+def test_segment_takes_svg_unit_and_wall_selector_from_the_command_line(tmp_path, capsys):
+    # walls on the "structure" layer, a dark box on "sketch"; 1 unit = 1 cm by the command line
+    svg = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 1000 600">
+      <g id="structure"><rect x="100" y="100" width="800" height="400" fill="none" stroke="#000" stroke-width="10"/></g>
+      <g id="sketch"><rect x="300" y="200" width="100" height="200" fill="#000"/></g></svg>"""
+    (tmp_path / "plan.svg").write_text(svg)
+    out = tmp_path / "rooms.png"
+    assert main(["segment", str(tmp_path / "plan.svg"), "-o", str(out), "--svg-unit", "0.01", "--svg-walls",
+                 "structure", "--max-area", "50"]) == 0
+    assert "0.01 m per SVG unit (given)" in capsys.readouterr().out
+    rooms = json.loads(out.with_suffix(".json").read_text())["rooms"]
+    assert len(rooms) == 1 and rooms[0]["area_m2"] == pytest.approx(7.9 * 3.9, rel=0.03)  # the box is no wall
+    assert main(["segment", str(tmp_path / "plan.svg"), "-o", str(out), "--svg-walls", "nothing"]) == 2
+    assert "matches --svg-walls 'nothing'" in capsys.readouterr().err
