@@ -100,3 +100,52 @@ def test_segment_takes_svg_unit_and_wall_selector_from_the_command_line(tmp_path
     assert len(rooms) == 1 and rooms[0]["area_m2"] == pytest.approx(7.9 * 3.9, rel=0.03)  # the box is no wall
     assert main(["segment", str(tmp_path / "plan.svg"), "-o", str(out), "--svg-walls", "nothing"]) == 2
     assert "matches --svg-walls 'nothing'" in capsys.readouterr().err
+
+
+def _cubicasa_svg(plan, path):
+    """A generated plan drawn as CubiCasa5K draws plans (cm, y down): Wall polygons, Door polygons in their gaps
+    with swing arcs, Space polygons named by a NameLabel text, a dimension label in each room."""
+    cm = plan.resolution * 100
+    poly = lambda g: " ".join(  # noqa: E731  pixel-edge polygon -> cm
+        f"M {' '.join(f'{(x + 0.5) * cm:.1f},{(y + 0.5) * cm:.1f}' for x, y in ring.coords)} Z"
+        for p in getattr(g, "geoms", [g]) for ring in (p.exterior, *p.interiors))
+    body = [f'<g class="Wall"><path fill-rule="evenodd" d="{poly(vectorise(plan.walls))}"/></g>']
+    for door in getattr(vectorise(plan.doors), "geoms", [vectorise(plan.doors)]):
+        x0, y0, x1, y1 = ((np.array(door.bounds) + 0.5) * cm).round(1)
+        body.append(f'<g class="Door Swing"><path d="{poly(door)}"/><g class="Panel"><path fill="none" stroke="#000" '
+                    f'd="M {x0},{y0} A {x1 - x0 + y1 - y0},{x1 - x0 + y1 - y0} 0 0 1 {x1},{y1}"/></g></g>')
+    for rid, name in plan.names.items():
+        x, y = plan.room_points()[rid]
+        body.append(f'<g class="Space Undefined"><path d="{poly(vectorise(plan.rooms == rid))}"/>'
+                    f'<g class="Dimension"><text x="{(x + 0.5) * cm}" y="{(y + 0.5) * cm}">{name}</text>'
+                    f'<text x="{(x + 0.5) * cm}" y="{(y + 0.5) * cm + 40}">3.20 x 4.10</text></g></g>')
+    h, w = plan.shape
+    path.write_text(f'<svg xmlns="http://www.w3.org/2000/svg" width="{w * cm}" height="{h * cm}" '
+                    f'viewBox="0 0 {w * cm} {h * cm}"><g class="Model"><g class="Floorplan">{"".join(body)}</g></g></svg>')
+    return path
+
+
+def test_label_a_scan_with_a_cubicasa_svg_plan(tmp_path):
+    from meshmap.synth import ScanConfig, apartment_plan, generate_scan
+    from test_label import vertex_accuracy
+
+    plan = apartment_plan(31)
+    scan = generate_scan(plan, ScanConfig(seed=31, up="y"))
+    scan.save(tmp_path / "scan")
+    svg = _cubicasa_svg(plan, tmp_path / "plan.svg")
+    out = tmp_path / "labeled.ply"
+    assert main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(svg), "-o", str(out), "-q"]) == 0
+    summary = json.loads(out.with_suffix(".json").read_text())
+    assert "CubiCasa5K" in summary["layout_read"] and f"rooms: {len(plan.names)} from the drawing" in summary["layout_rooms"]
+    ours = {r["id"]: r["name"] for r in summary["legend"]}
+    truth = {name: rid for rid, name in plan.names.items()}
+    import trimesh
+
+    room_id = trimesh.load(out, process=False).metadata["_ply_raw"]["vertex"]["data"]["room_id"]
+    as_truth = np.array([truth.get(ours.get(int(i)), -1) for i in range(int(room_id.max()) + 1)])[room_id]
+    accuracy, _ = vertex_accuracy(plan, scan, as_truth)
+    assert accuracy >= 0.97
+    rooms = json.loads(out.with_suffix(".geojson").read_text())["features"]
+    areas = {f["properties"]["name"]: f["properties"]["area_m2"] for f in rooms}
+    for rid, name in plan.names.items():                                     # the drawing's polygons, in m^2
+        assert areas[name] == pytest.approx((plan.rooms == rid).sum() * plan.resolution ** 2, rel=0.01)
