@@ -117,7 +117,9 @@ class Layout:
         h, w = self.shape
         res = self.resolution
         inside_m2 = float(self.inside.sum()) * res * res
-        wall_m = float(self.map.occupied.sum()) * res  # surface cells x cell size: the length of wall faces
+        from skimage.morphology import skeletonize
+
+        wall_m = float(skeletonize(self.walls).sum()) * res  # centre-line cells x cell size, however thick
         named = sum(1 for r in self.rooms if r.name)
         rooms = f"{len(self.rooms)} rooms from the drawing ({named} named)" if self.rooms else "no room polygons"
         unit = "" if self.metres_per_unit is None else f", {self.metres_per_unit:g} m per unit"
