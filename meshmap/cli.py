@@ -33,7 +33,8 @@ def _segment(args: argparse.Namespace) -> None:
     from meshmap.transfer.segment import SegmentConfig
 
     cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
-    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels)
+    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels,
+                          layout_options=_layout_options(args, args.resolution))
     for line in result.warnings:
         print(f"meshmap segment: warning: {line}", file=sys.stderr)
     for line in result.summary():
@@ -61,11 +62,30 @@ def _label(args: argparse.Namespace) -> None:
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet)
+                         progress=not args.quiet, layout_options=_layout_options(args, args.layout_resolution))
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
         print(line)
+
+
+def _add_layout_options(p: argparse.ArgumentParser) -> None:
+    """How the layout is read: as a robot map or a drawing, and a DXF's units and wall layers."""
+    p.add_argument("--layout-reading", choices=["ros", "drawing"],
+                   help="read an image as a robot map (its ROS thresholds) or as a drawing (bright inside, "
+                   "the border's grey outside, walls whatever bounds the inside); default: ros for a map YAML, "
+                   "drawing for a bare image")
+    p.add_argument("--dxf-unit", type=float, help="metres per DXF drawing unit (default: $INSUNITS, else from "
+                   "the drawing's size)")
+    p.add_argument("--dxf-layers", metavar="REGEX", help="DXF wall layers (default: wall layer names in several "
+                   "languages, else by line weight/colour)")
+
+
+def _layout_options(args: argparse.Namespace, resolution: float | None):
+    from meshmap.layouts import LayoutOptions
+
+    return LayoutOptions(resolution=resolution, layout_reading=args.layout_reading, dxf_unit=args.dxf_unit,
+                         dxf_layers=args.dxf_layers)
 
 
 def _demo(args: argparse.Namespace) -> None:
@@ -149,6 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--labels", metavar="IMAGE",
                    help="use your own room label image (16/8-bit grey or palette PNG, 0 = no room, same size as "
                    "the map) instead of segmenting; its ids are kept")
+    _add_layout_options(p)
     p.set_defaults(func=_segment)
 
     p = sub.add_parser(
@@ -193,6 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    _add_layout_options(p)
     p.set_defaults(func=_label)
 
     p = sub.add_parser(

@@ -180,9 +180,10 @@ class LabelOutcome:
 def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, layout_resolution: float | None = None,
                rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
-               progress: bool = True) -> LabelOutcome:
+               progress: bool = True, layout_options: "LayoutOptions | None" = None) -> LabelOutcome:
     """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png atomically.
 
+    ``layout_options``: how to read the layout (default: ``LayoutOptions(resolution=layout_resolution)``).
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
     ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room.
@@ -204,7 +205,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     t0 = time.perf_counter()
     with stage_bar(["load", "convert", "align", "rooms", "write"], progress) as step:
         step("load")
-        plan = read_layout(layout_path, LayoutOptions(resolution=layout_resolution))
+        plan = read_layout(layout_path, layout_options or LayoutOptions(resolution=layout_resolution))
         layout = plan.map
         rooms = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
         mesh = load_mesh(mesh_path)

@@ -147,6 +147,19 @@ class OccupancyMap:
 def classify(image: np.ndarray, negate: bool = False, occupied_thresh: float = OCCUPIED_THRESH,
              free_thresh: float = FREE_THRESH, path: Path | None = None) -> np.ndarray:
     """Apply the ROS trinary rule to a grey or colour image; returns a 0/254/205 grid."""
+    grey, alpha = grey_image(image, path)
+    occ = grey.astype(np.float32) / 255.0
+    occ = occ if negate else 1.0 - occ
+    grid = np.full(grey.shape, UNKNOWN, np.uint8)
+    grid[occ > occupied_thresh] = OCCUPIED
+    grid[occ < free_thresh] = FREE
+    if alpha is not None:
+        grid[alpha == 0] = UNKNOWN
+    return grid
+
+
+def grey_image(image: np.ndarray, path: Path | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """A grey, colour or float image as 8-bit grey (0..255) and its alpha channel (None without one)."""
     if image.ndim == 3:
         alpha = image[..., 3] if image.shape[2] == 4 else None
         grey = cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2GRAY)
@@ -159,14 +172,7 @@ def classify(image: np.ndarray, negate: bool = False, occupied_thresh: float = O
         grey = np.clip(np.nan_to_num(grey, nan=0.5) * scale, 0, 255).astype(np.uint8)
     elif grey.dtype != np.uint8:
         grey = (grey.astype(float) * 255.0 / max(float(np.iinfo(grey.dtype).max), 1.0)).astype(np.uint8)
-    occ = grey.astype(np.float32) / 255.0
-    occ = occ if negate else 1.0 - occ
-    grid = np.full(grey.shape, UNKNOWN, np.uint8)
-    grid[occ > occupied_thresh] = OCCUPIED
-    grid[occ < free_thresh] = FREE
-    if alpha is not None:
-        grid[alpha == 0] = UNKNOWN
-    return grid
+    return grey, alpha
 
 
 def _load_yaml(path: Path, resolution: float | None) -> OccupancyMap:

@@ -37,8 +37,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--svg-unit", type=float, default=0.02, help="metres per SVG user unit (default 0.02)")
     p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
     p.add_argument("--dxf-layers", metavar="REGEX",
-                   help="DXF wall layers (default: names containing wall/mur/wand, else every layer)")
-    p.add_argument("--dxf-unit", type=float, help="metres per DXF drawing unit (default: from $INSUNITS)")
+                   help="DXF wall layers (default: wall layer names in several languages, else by line "
+                   "weight/colour)")
+    p.add_argument("--dxf-unit", type=float, help="metres per DXF drawing unit (default: $INSUNITS, else from the "
+                   "drawing's size)")
+    p.add_argument("--layout-reading", choices=["ros", "drawing"],
+                   help="read the layout image as a robot map (ROS thresholds) or a drawing (bright inside, walls "
+                   "whatever bounds it); default: ros for a map YAML, drawing for a bare image")
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
     p.set_defaults(func=_align)
 
@@ -72,7 +77,8 @@ def _align(args: argparse.Namespace) -> None:
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
     plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
                                                    svg_flip_y=args.svg_flip_y, dxf_unit=args.dxf_unit,
-                                                   dxf_layers=args.dxf_layers))
+                                                   dxf_layers=args.dxf_layers,
+                                                   layout_reading=args.layout_reading))
     layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)

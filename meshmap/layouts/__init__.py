@@ -8,7 +8,8 @@ the drawing's own coordinates to the raster.
 Formats (:mod:`meshmap.layouts.raster`, :mod:`~meshmap.layouts.svg`, :mod:`~meshmap.layouts.dxf`):
 
 * ROS map YAML + image: a robot map, read with its own thresholds;
-* a bare image (PNG, PGM, ...): read with the ROS trinary rule;
+* a bare image (PNG, PGM, JPEG, ...): a drawing: the bright free space is the inside, the
+  grey reaching the border the outside, whatever bounds the inside the walls;
 * SVG and DXF drawings: rasterised; the blank page around the building is outside.
 
 Coordinates: as everywhere in meshmap, pixel points are ``(x, y) = (col, row)`` with the
@@ -39,6 +40,7 @@ class LayoutOptions:
     svg_flip_y: bool = False  # turn the SVG picture upside down (the Halmstad SVGs are stored flipped)
     dxf_unit: float | None = None  # m per DXF drawing unit; None: from $INSUNITS
     dxf_layers: str | None = None  # regular expression of the DXF wall layers
+    layout_reading: str | None = None  # "ros" or "drawing"; None: ROS for a map YAML, drawing for a bare image
 
 
 @dataclass

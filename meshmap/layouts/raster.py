@@ -1,4 +1,21 @@
-"""Raster layouts: ROS map YAML + image, or a bare image read with the ROS trinary rule."""
+"""Raster layouts: a robot map (ROS YAML + image) or a drawing (a bare image of a floor plan).
+
+A ROS map keeps its own thresholds (the trinary rule of its YAML). A bare image is read as
+a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots save maps:
+
+* **inside** is the bright free space: grey at or above a threshold taken from the image's
+  own histogram (half-way from its bright mode down to the next grey it holds), so JPEG
+  noise and anti-aliasing around the paper white do not matter and no grey is assumed;
+* **outside** is every non-free region reaching the image border in the grey of the border
+  (the histogram basin around it), whatever that grey is: mid grey, black, transparent;
+  a white page around the building (most of the border free) is outside too;
+* **walls** are whatever bounds the inside, in any grey: lines, solid thick walls, filled
+  pillars and courtyards, all kept whole in ``Layout.walls``; the map's wall *surface*
+  (``Layout.map.occupied``) is only the one-pixel boundary facing the inside, which is all
+  a sensor can see of a wall (a scan's wall must not fit anywhere inside a solid mass).
+
+``LayoutOptions.layout_reading`` (``--layout-reading ros|drawing``) forces either reading.
+"""
 
 from __future__ import annotations
 
@@ -6,18 +23,159 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import yaml
+from scipy.ndimage import gaussian_filter1d
 
 from meshmap.errors import MeshmapError
+from meshmap.fileio import read_image
 from meshmap.layouts import Layout, LayoutOptions
-from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap
+from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, grey_image
+
+ROS_SUFFIXES = {".yaml", ".yml"}
+HISTOGRAM_SIGMA = 1.0  # grey levels: smoothing of the histogram before its modes are read
+MODE_MASS = 0.002  # share of the pixels a histogram mode needs (thin lines hold ~0.3 %)
+MODE_WIDTHS = 4  # a darker mode counts only beyond this many half-widths of the bright mode
+PAGE_BORDER = 0.5  # share of free border pixels above which the free space at the border is a blank page
+DOOR_WIDTH = 1.2  # m, the widest gap in an outer wall that still closes the building off from a blank page
+READINGS = ("ros", "drawing")
 
 
 def read_raster(path: Path, options: LayoutOptions) -> Layout:
-    """A ROS map YAML or a bare image (which needs ``options.resolution``) as a layout."""
+    """A ROS map YAML or a bare image (which needs ``options.resolution``) as a layout.
+
+    The YAML's thresholds apply to a ROS map, the drawing reading to a bare image, unless
+    ``options.layout_reading`` says ``"ros"`` or ``"drawing"``.
+    """
     if not path.is_file():
         raise MeshmapError(path, "no such file")
-    m = OccupancyMap.load(path, options.resolution)
-    return layout_from_map(m, "ros" if path.suffix.lower() in {".yaml", ".yml"} else "image")
+    ros = path.suffix.lower() in ROS_SUFFIXES
+    reading = options.layout_reading or ("ros" if ros else "drawing")
+    if reading not in READINGS:
+        raise MeshmapError(path, f"unknown layout reading {reading!r} (one of {', '.join(READINGS)})")
+    fmt = "ros" if ros else "image"
+    if reading == "ros" or ros:                                # a YAML's metadata and checks, or the ROS reading
+        m = OccupancyMap.load(path, options.resolution)
+        if reading == "ros":
+            return layout_from_map(m, fmt)
+        image_path, negate = _image_of(path)
+    elif options.resolution is None:
+        raise MeshmapError(path, "a bare layout image needs its resolution (metres per pixel)")
+    else:
+        m, image_path, negate = OccupancyMap(np.zeros((0, 0), np.uint8), options.resolution), path, False
+    grey, alpha = grey_image(read_image(image_path), image_path)
+    if negate:
+        grey = 255 - grey
+    inside, walls, outside, surface, notes = read_drawing(grey, alpha, m.resolution, image_path)
+    m = OccupancyMap.from_masks(surface, inside, m.resolution, origin=m.origin, mesh_to_map=m.mesh_to_map, path=path)
+    return Layout(m, walls, inside, outside, np.zeros(m.shape, bool), format=fmt, notes=notes)
+
+
+def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: float = 0.05,
+                 path: Path | None = None):
+    """Inside, walls, outside and wall surface of a drawn floor plan (see the module docstring).
+
+    Parameters
+    ----------
+    grey : (H, W) uint8
+        The plan in grey, 255 = white.
+    alpha : (H, W) uint8, optional
+        Its alpha channel: transparent pixels are never free.
+    resolution : float
+        Metres per pixel: a white page reaches in through gaps wider than ``DOOR_WIDTH`` only.
+    path : path, optional
+        For error messages.
+
+    Returns
+    -------
+    inside, walls, outside, surface : (H, W) bool
+        ``surface`` is the boundary of ``inside``: the non-inside pixels 4-adjacent to it.
+    notes : list of str
+        What the reading assumed, said out loud.
+    """
+    paper = np.ones(grey.shape, bool) if alpha is None else alpha > 0
+    hist = np.bincount(grey[paper], minlength=256).astype(float)
+    threshold, bright = free_threshold(hist)
+    free = paper & (grey >= threshold)
+    border = _border(free)
+    notes = [f"read as a drawing: free = grey >= {threshold:g} (half-way from its white {bright} "
+             "to the next grey)"]
+    outside = np.zeros(grey.shape, bool)
+    if border.mean() > PAGE_BORDER:                            # a white page around the building
+        outside |= blank_page(free, DOOR_WIDTH / resolution)
+        notes.append("the white page at the image border is outside")
+    edge = _border(~free & paper)
+    if edge.any():                                             # the border's own grey, reaching in from it
+        level = int(np.bincount(_border(grey)[edge]).argmax())
+        lo, hi = _basin(_smooth(hist), level)
+        outside |= _reaches_border(~free & ((grey >= lo) & (grey <= hi) | ~paper))
+        notes.append(f"outside = grey {lo}-{hi} reaching the image border")
+    elif not paper.all():
+        outside |= _reaches_border(~paper)
+    inside = free & ~outside
+    if not inside.any():
+        raise MeshmapError(path, "the drawing has no free space inside a building (no bright region away from "
+                                 "the page); if it is a robot map, read it with --layout-reading ros")
+    surface = cv2.dilate(inside.view(np.uint8), cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))).view(bool) & ~inside
+    if not surface.any():
+        raise MeshmapError(path, "the drawing's free space has no walls around it")
+    walls = ~inside & ~outside | surface
+    return inside, walls, outside, surface, notes
+
+
+def free_threshold(hist: np.ndarray) -> tuple[float, int]:
+    """The grey at and above which a drawing is free, from its 256-bin histogram.
+
+    The bright mode is the brightest mode holding at least ``MODE_MASS`` of the pixels;
+    the threshold lies half-way between it and the next darker mode beyond its own spread
+    (``MODE_WIDTHS`` half-widths at half maximum), or half-way to black when there is none.
+
+    Returns
+    -------
+    threshold : float
+    bright : int
+        The bright mode's grey.
+    """
+    s = _smooth(hist)
+    modes = np.flatnonzero((s >= np.r_[0.0, s[:-1]]) & (s >= np.r_[s[1:], 0.0]) & (s >= MODE_MASS * s.sum()))
+    bright = int(modes[-1]) if len(modes) else int(np.argmax(s))
+    below = np.flatnonzero(s[:bright + 1] < s[bright] / 2)
+    half_width = bright - (int(below[-1]) if len(below) else 0)
+    darker = modes[modes < bright - MODE_WIDTHS * half_width]
+    return (bright + (int(darker[-1]) if len(darker) else 0)) / 2, bright
+
+
+def blank_page(free: np.ndarray, door: float) -> np.ndarray:
+    """The free space reaching the image border through gaps wider than ``door`` px.
+
+    A disk of that diameter rolled in from beyond the border (a morphological opening) stays out
+    of the doorways in the outer walls; the page's corners it cannot reach join it.
+    """
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (int(door) | 1, int(door) | 1))
+    page = cv2.dilate(_reaches_border(cv2.erode(free.view(np.uint8), k)).view(np.uint8), k).view(bool) & free
+    count, comp, stats, _ = cv2.connectedComponentsWithStats((free & ~page).view(np.uint8), connectivity=4)
+    touching = np.unique(comp[cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)])
+    corners = touching[(touching > 0) & (stats[touching, cv2.CC_STAT_AREA] < door * door)]
+    return page | np.isin(comp, corners)
+
+
+def _smooth(hist: np.ndarray) -> np.ndarray:
+    return gaussian_filter1d(hist, HISTOGRAM_SIGMA, mode="nearest")
+
+
+def _basin(s: np.ndarray, level: int) -> tuple[int, int]:
+    """The grey range around ``level`` over which the smoothed histogram falls away from it."""
+    lo = hi = level
+    while lo > 0 and s[lo - 1] <= s[lo]:
+        lo -= 1
+    while hi < 255 and s[hi + 1] <= s[hi]:
+        hi += 1
+    return lo, hi
+
+
+def _image_of(yaml_path: Path) -> tuple[Path, bool]:
+    """A ROS map YAML's image and negate flag (the YAML was already checked by OccupancyMap.load)."""
+    meta = yaml.safe_load(yaml_path.read_text())
+    return (yaml_path.parent / str(meta["image"])).resolve(), bool(int(meta.get("negate", 0)))
 
 
 def layout_from_map(m: OccupancyMap, fmt: str, page_is_outside: bool = False, **fields) -> Layout:
@@ -39,8 +197,13 @@ def _border_free_unknown(grid: np.ndarray) -> np.ndarray:
     return out
 
 
+def _border(image: np.ndarray) -> np.ndarray:
+    """The image's border pixels, one after another."""
+    return np.concatenate([image[0], image[-1], image[1:-1, 0], image[1:-1, -1]])
+
+
 def _reaches_border(mask: np.ndarray) -> np.ndarray:
     """The 4-connected components of ``mask`` that touch the image border."""
     _, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=4)
-    edge = np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]))
+    edge = np.unique(_border(comp))
     return np.isin(comp, edge[edge > 0])

@@ -33,15 +33,16 @@ class Outcome:
 
 def segment_file(map_path: str | Path, out: str | Path, resolution: float | None = None,
                  cfg: SegmentConfig = SegmentConfig(), names: str | Path | None = None,
-                 labels: str | Path | None = None) -> Outcome:
+                 labels: str | Path | None = None, layout_options: LayoutOptions | None = None) -> Outcome:
     """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png.
 
+    ``layout_options``: how to read the map (default: ``LayoutOptions(resolution=resolution)``).
     An SVG or DXF layout is rasterised (``meshmap.layouts``; the blank page around the
     building is taken as outside) and, unless ``names`` is given, the drawing's text labels
     (SVG ``<text>``, DXF TEXT/MTEXT) name the rooms.
     """
     _check_bounds(cfg)
-    plan = read_layout(map_path, LayoutOptions(resolution=resolution))
+    plan = read_layout(map_path, layout_options or LayoutOptions(resolution=resolution))
     occ = plan.map
     _check_output(out)
     if labels is not None:

@@ -1,0 +1,164 @@
+"""Raster layouts: drawings (bare images) read as people draw plans, ROS maps with their thresholds."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+import yaml
+
+from meshmap.align.fitness import distance_map
+from meshmap.cli import main
+from meshmap.errors import MeshmapError
+from meshmap.layouts import LayoutOptions, read_layout
+
+RES = 0.05  # m per px
+
+
+def _plan(wall: int, outside: int, thick: int = 4, pillar: int | None = None, courtyard: int | None = None,
+          free: int = 255, seed: int = 0):
+    """A 16 x 10 m building of two rooms (8 x 10 m each, a 1 m doorway between) on a 20 x 14 m image.
+
+    Returns the grey image and the true inside and outside masks. ``pillar``: a filled 1 x 1 m
+    pillar in the left room (that grey); ``courtyard``: a 3 x 3 m courtyard walled in the right
+    room, filled with that grey. Walls are ``thick`` px, anti-aliased at their edges.
+    """
+    h, w = int(14 / RES), int(20 / RES)
+    img = np.full((h, w), outside, np.uint8)
+    x0, y0, x1, y1 = (int(v / RES) for v in (2, 2, 18, 12))
+    img[y0:y1, x0:x1] = wall
+    img[y0 + thick:y1 - thick, x0 + thick:x1 - thick] = free
+    xm = (x0 + x1) // 2
+    img[y0:y1, xm - thick // 2:xm + thick // 2] = wall
+    door = int(1 / RES)
+    img[(y0 + y1) // 2 - door // 2:(y0 + y1) // 2 + door // 2, xm - thick // 2:xm + thick // 2] = free
+    if pillar is not None:
+        c = int(5 / RES), int(7 / RES)
+        img[c[1] - 10:c[1] + 10, c[0] - 10:c[0] + 10] = pillar
+    if courtyard is not None:
+        cx, cy = int(13 / RES), int(7 / RES)
+        img[cy - 30 - thick:cy + 30 + thick, cx - 30 - thick:cx + 30 + thick] = wall
+        img[cy - 30:cy + 30, cx - 30:cx + 30] = courtyard
+    truth_outside = np.ones((h, w), bool)
+    truth_outside[y0:y1, x0:x1] = False
+    truth_inside = (img == free) & ~truth_outside
+    blurred = cv2.GaussianBlur(img, (3, 3), 0.7)  # anti-aliased edges, as a renderer draws them
+    noise = np.random.default_rng(seed).normal(0, 1.5, img.shape)
+    return np.clip(blurred + noise, 0, 255).astype(np.uint8), truth_inside, truth_outside
+
+
+def _same(found, truth):
+    """``found`` is ``truth`` up to the one-pixel anti-aliased rim."""
+    grow = cv2.dilate(truth.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    shrink = cv2.erode(truth.astype(np.uint8), np.ones((3, 3), np.uint8), borderValue=1).astype(bool)
+    return not (found & ~grow).any() and not (shrink & ~found).any()
+
+
+def _write(tmp_path, img, name="plan.png"):
+    path = tmp_path / name
+    cv2.imwrite(str(path), img)
+    return path
+
+
+def _check_reading(plan, inside, outside, walls_like_outside=False):
+    assert _same(plan.inside, inside)
+    if walls_like_outside:  # walls in the outside's own grey: the outer walls go with the outside
+        assert _same(plan.outside | plan.walls, ~inside)
+        assert not (cv2.erode(outside.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & ~plan.outside).any()
+    else:
+        assert _same(plan.outside, outside)
+    near = cv2.dilate(plan.inside.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    assert plan.map.occupied.any() and not (plan.map.occupied & ~near).any()   # wall surfaces face the inside
+    assert (plan.map.free == plan.inside).all()
+    assert not (plan.walls & plan.outside).any() and not (plan.walls & plan.inside).any()
+
+
+@pytest.mark.parametrize("wall, outside", [(130, 190), (100, 178), (170, 205), (0, 0), (60, 0)],
+                         ids=["grey-walls", "dark-grey", "light-grey", "black-outside", "grey-on-black"])
+def test_drawing_reads_inside_walls_and_outside_whatever_their_greys(tmp_path, wall, outside):
+    img, inside, true_outside = _plan(wall, outside)
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    _check_reading(plan, inside, true_outside, walls_like_outside=wall == outside)
+    assert any("drawing" in n for n in plan.notes)
+    # a sensor wall anywhere out in the outside is far from every layout wall (a black outside is not all wall)
+    far_out = cv2.distanceTransform(true_outside.astype(np.uint8), cv2.DIST_L2, 3) > 1.0 / RES
+    assert distance_map(plan.map.occupied)[far_out].min() > 0.9 / RES
+
+
+def test_thick_walls_and_pillars_are_wall_mass_but_only_their_faces_are_surfaces(tmp_path):
+    img, inside, outside = _plan(120, 185, thick=16, pillar=90, courtyard=190)
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    _check_reading(plan, inside, outside)
+    def block(x, y, half):
+        return slice(int(y / RES) - half, int(y / RES) + half), slice(int(x / RES) - half, int(x / RES) + half)
+
+    assert plan.walls[block(5, 7, 10)].all()                           # the 1 m pillar is wall, whole,
+    assert not plan.map.occupied[block(5, 7, 8)].any()                 # its surface its outline only
+    assert 4 * 18 <= plan.map.occupied[block(5, 7, 12)].sum() <= 4 * 24
+    yard = block(13, 7, 25)
+    assert plan.walls[yard].all() and not plan.map.occupied[yard].any() and not plan.outside[yard].any()
+    mid_wall = plan.map.occupied[int(7 / RES), int(2 / RES) + 8]        # the middle of the 16 px outer wall
+    assert plan.walls[int(7 / RES), int(2 / RES) + 8] and not mid_wall
+
+
+def test_jpeg_drawing_reads_like_its_png(tmp_path):
+    img, inside, outside = _plan(140, 190, thick=6)
+    path = tmp_path / "plan.jpg"
+    cv2.imwrite(str(path), img, [cv2.IMWRITE_JPEG_QUALITY, 60])
+    _check_reading(read_layout(path, LayoutOptions(RES)), inside, outside)
+
+
+def test_white_page_around_the_building_is_outside_even_through_an_open_front_door(tmp_path):
+    img, inside, outside = _plan(0, 255)
+    y = int(7 / RES)
+    img[y - 10:y + 10, int(2 / RES):int(2 / RES) + 4] = 255            # a 1 m front door in the outer wall
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    door = np.zeros_like(inside)
+    door[y - 10:y + 10, int(2 / RES):int(2 / RES) + 4] = True
+    assert _same(plan.inside & ~door, inside) and _same(plan.outside & ~door, outside)
+    assert any("white page" in n for n in plan.notes)
+
+
+def test_segment_counts_the_rooms_of_a_grey_wall_drawing(tmp_path):
+    img, inside, _ = _plan(150, 0)
+    out = tmp_path / "rooms.png"
+    assert main(["segment", str(_write(tmp_path, img)), "-o", str(out), "--resolution", str(RES)]) == 0
+    rooms = json.loads(out.with_suffix(".json").read_text())["rooms"]
+    assert len(rooms) == 2
+    for r in rooms:                                                    # two rooms of half the inside each
+        assert r["area_m2"] == pytest.approx(inside.sum() * RES * RES / 2, rel=0.05)
+
+
+def test_ros_yaml_keeps_its_thresholds_unless_told_to_read_a_drawing(tmp_path):
+    img, inside, outside = _plan(130, 190)
+    _write(tmp_path, img)
+    (tmp_path / "plan.yaml").write_text(yaml.safe_dump({"image": "plan.png", "resolution": RES, "origin": [1.0, 2.0, 0.0],
+                                                        "negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196}))
+    ros = read_layout(tmp_path / "plan.yaml")
+    assert ros.format == "ros" and not ros.map.occupied.any()          # grey 130 is unknown to a robot map
+    drawing = read_layout(tmp_path / "plan.yaml", LayoutOptions(layout_reading="drawing"))
+    _check_reading(drawing, inside, outside)
+    assert drawing.map.origin == (1.0, 2.0, 0.0) and drawing.resolution == RES
+    bare_ros = read_layout(tmp_path / "plan.png", LayoutOptions(RES, layout_reading="ros"))
+    assert not bare_ros.map.occupied.any()
+
+
+def test_layout_reading_option_on_the_command_line(tmp_path, capsys):
+    img, _, _ = _plan(130, 190)
+    src = _write(tmp_path, img)
+    out = tmp_path / "rooms.png"
+    assert main(["segment", str(src), "-o", str(out), "--resolution", str(RES), "--layout-reading", "drawing"]) == 0
+    with pytest.raises(SystemExit):
+        main(["segment", str(src), "-o", str(out), "--resolution", str(RES), "--layout-reading", "robot"])
+
+
+def test_drawing_without_free_space_is_one_line_error(tmp_path, capsys):
+    path = _write(tmp_path, np.full((50, 60), 128, np.uint8))
+    with pytest.raises(MeshmapError, match="no free space"):
+        read_layout(path, LayoutOptions(RES))
+    assert main(["segment", str(path), "-o", str(tmp_path / "r.png"), "--resolution", str(RES)]) == 2
+    err = capsys.readouterr().err
+    assert "plan.png" in err and "--layout-reading ros" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "r.png").exists()
