@@ -119,9 +119,12 @@ def test_sensor_map_aligns_to_a_dxf_layout_from_the_command_line(tmp_path, capsy
     assert '"accepted": true' in capsys.readouterr().out
 
 
-def test_dxf_without_units_or_walls_is_refused(tmp_path):
-    with pytest.raises(MeshmapError, match="no units"):
-        load_layout(_dxf(tmp_path / "a.dxf", units=0), 0.05)
+def test_dxf_without_units_is_read_in_the_unit_its_size_says_and_without_walls_is_refused(tmp_path):
+    from meshmap.layouts import LayoutOptions, read_layout
+
+    plan = read_layout(_dxf(tmp_path / "a.dxf", units=0), LayoutOptions(0.05))
+    assert plan.metres_per_unit == 0.001 and plan.shape == (300, 360)       # 16 000 units: a 16 m plan in mm
+    assert any("taken as mm" in n for n in plan.notes)
     with pytest.raises(MeshmapError, match="no wall lines"):
         load_layout(_dxf(tmp_path / "b.dxf"), 0.05, dxf_layers="^NOPE$")
     (tmp_path / "c.dxf").write_text("garbage")

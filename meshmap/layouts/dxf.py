@@ -1,14 +1,29 @@
-"""DXF CAD drawings rasterised into occupancy maps (ezdxf).
+"""DXF CAD drawings as layouts (ezdxf): walls, openings, room polygons and room labels.
 
-Walls are the LINE, LWPOLYLINE, POLYLINE, ARC, CIRCLE, ELLIPSE and SPLINE entities of
-the model space (block references expanded) on the wall layers: layers whose name
-matches ``layers`` (a regular expression, case-insensitive; default: names containing
-"wall", "mur" or "wand"; if no layer matches the default, every layer). Curves are
-flattened to within a tenth of a pixel. Lengths come from the header's $INSUNITS; a
-drawing without units needs ``unit`` (metres per drawing unit). The raster covers the
-walls' extent plus ``margin``; inside that extent cells are free, the margin unknown,
-and the map's ROS origin is set so that ``pixel_to_world`` gives drawing coordinates in
-metres.
+What the drawing says, read through its layers and blocks (names matched word by word,
+case-insensitive, in several languages; block references expanded, an entity on layer
+``0`` inside a block taking the reference's layer):
+
+* **units**: the header's $INSUNITS; without it (or 0, unitless) the unit among m, cm, mm,
+  in and ft that makes the building's extent, its door widths and its text heights
+  plausible (:func:`guess_unit`), said in ``Layout.notes``; ``--dxf-unit`` overrides both;
+* **walls**: LINE, LWPOLYLINE, POLYLINE, ARC, CIRCLE, ELLIPSE and SPLINE on wall and column
+  layers (``WALL_WORDS``: wall, mur, wand, muro, parete, pared, seinä, vägg, стена, A-WALL,
+  column, poteau, ...) or on the layers ``--dxf-layers`` matches; when no layer name says
+  wall, the heaviest line weight among the layers that are not rooms, openings, texts or
+  furniture, else all of those layers;
+* **openings**: door and window layers and blocks (door, tür, porte, puerta, window, fenêtre,
+  glass, crystal, ...) and the arcs of door swings (a quarter turn of door radius) wherever
+  they are drawn: gaps, not walls (``Layout.openings``);
+* **rooms**: closed polylines on room, area, space and zone layers (``ROOM_WORDS``) become
+  :class:`~meshmap.layouts.Room` polygons in layout px, named and numbered from the TEXT,
+  MTEXT and attribute texts inside them (:mod:`meshmap.layouts.texts`); dimensions, areas
+  and scales are not names.
+
+The raster covers what was read plus ``MARGIN`` at ``resolution``; its ROS origin makes
+``pixel_to_world`` give drawing coordinates in metres and ``Layout.drawing_to_pixel`` takes
+drawing units to px. Inside is the free space the page cannot reach through gaps narrower
+than a door (and every room polygon); the gap between a wall's two lines is wall, not room.
 """
 
 from __future__ import annotations
@@ -20,91 +35,359 @@ import cv2
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions
-from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
+from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room
+from meshmap.occupancy import OccupancyMap
 
-DEFAULT_LAYERS = r"wall|mur|wand"
+# Layer and block names, matched at the start of a word of the name (words split at anything
+# but letters), so "A-WALL-EXT" is a wall layer and "Furniture" is not a door (tür).
+WALL_WORDS = ("wall", "mur", "wand", "wände", "waende", "mauer", "muro", "parete", "pared", "tabique", "paroi",
+              "cloison", "partition", "seinä", "seina", "vägg", "vagg", "vegg", "væg", "muur", "ściana", "sciana",
+              "stěna", "stena", "стен", "стін", "column", "colonne", "columna", "colonna", "pillar", "pilar",
+              "pilastro", "poteau", "stütze", "stuetze", "pfeiler", "pelare", "søjle", "pylväs", "kolom", "колон",
+              "壁", "墙", "牆", "柱")
+OPENING_WORDS = ("door", "tür", "tuer", "türe", "porte", "puerta", "porta", "deur", "dør", "dörr", "ovi", "drzwi",
+                 "двер", "window", "win", "fenster", "fenêtre", "fenetre", "ventana", "finestra", "raam", "vindu",
+                 "fönster", "ikkuna", "okno", "окн", "glass", "glaz", "glazing", "crystal", "cristal", "vitr", "verre",
+                 "glas", "vetro", "curtain", "opening", "öffnung", "ouverture", "abertura", "apertura", "门", "窗")
+ROOM_WORDS = ("room", "raum", "räume", "zimmer", "area", "space", "spce", "zone", "pièce", "piece", "salle",
+              "local", "espace", "stanza", "vano", "ambiente", "habitaci", "recinto", "estancia", "rum", "huone",
+              "tila", "ruimte", "vertrek", "pomieszcz", "помещ", "комнат", "房间", "room-")
+OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip", "fixture", "appliance", "plumb",
+               "sanit", "text", "txt", "anno", "label", "dim", "cote", "cota", "bemaß", "bemass", "hatch",
+               "schraff", "hach", "grid", "axe", "axis", "achse", "defpoints", "title", "frame", "cartouche",
+               "floor", "flooring", "boden", "sol", "stair", "escal", "treppe", "roof", "dach", "toit", "projection",
+               "hidden", "elec", "hvac", "light", "ceiling", "plafond", "decke", "viewport", "symbol", "cancel")
 WALL_WIDTH = 0.05  # m, drawn width of a wall line
-MARGIN = 1.0  # m around the walls
+MARGIN = 1.0  # m around the drawing
+DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
+DOOR_SWING = (60.0, 100.0)  # degrees an arc of a door swing turns
+CAVITY = 0.6  # m: enclosed free space narrower than this (between a wall's two lines) is wall, not room
+EXTENT = (3.0, 500.0)  # m, plausible building extents
+TEXT_HEIGHT = (0.05, 1.5)  # m, plausible model-space text heights of a plan
+TYPICAL_EXTENT = 30.0  # m: the tie-break between units that all look plausible
+MAX_PIXELS = 20000  # px per side of the raster
 # $INSUNITS code -> metres (AutoCAD's table; 0 = unitless)
 UNITS = {1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0, 8: 2.54e-8, 9: 2.54e-5,
          10: 0.9144, 11: 1e-10, 12: 1e-9, 13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 17: 1e9, 18: 1.495978707e11,
          19: 9.4607e15, 20: 3.0857e16, 21: 0.3048006096, 22: 0.0254000508, 23: 0.9144018288, 24: 1609.347219}
+GUESSED_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048}
 ENTITIES = {"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE"}
+TEXTS = {"TEXT", "MTEXT", "ATTRIB"}
 
 
 def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
-    """A DXF floor plan as a layout: the wall layers drawn, the margin outside, TEXT/MTEXT labels."""
-    from meshmap.layouts.raster import layout_from_map
-    from meshmap.transfer.names import dxf_labels
+    """A DXF floor plan as a layout (see the module docstring)."""
+    from meshmap.layouts.raster import blank_page, surface_of
 
     res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
-    m = rasterise_dxf(path, res, layers=options.dxf_layers, unit=options.dxf_unit)
-    texts = dxf_labels(path, m.world_to_pixel, options.dxf_unit)
-    _, scale = read_dxf(path, options.dxf_unit)
-    return layout_from_map(m, "dxf", page_is_outside=True, texts=texts, metres_per_unit=scale)
+    doc = open_dxf(path)
+    scale, notes = drawing_unit(doc, options.dxf_unit, path)
+    tol = 0.1 * res / scale                                    # curves flattened to a tenth of a pixel
+    items = list(_flatten(doc.modelspace()))
+    walls, how = _wall_entities(items, options.dxf_layers, scale, doc)
+    openings = [e for e, layer, blocks in items if e.dxftype() in ENTITIES and _is_opening(e, layer, blocks, scale)]
+    rings = [(ring, layer) for e, layer, _ in items if _is_room(e, layer)
+             for ring in [_path_points(e, tol)] if len(ring) >= 3]
+    wall_lines, opening_lines = _polylines(walls, tol), _polylines(openings, tol)
+    if not wall_lines and not rings:
+        raise MeshmapError(path, "no wall lines and no room polygons in the drawing"
+                           + (f" on layers matching {options.dxf_layers!r}" if options.dxf_layers else ""))
+    drawn = np.vstack([*wall_lines, *opening_lines, *(r for r, _ in rings)]) * scale    # metres
+    lo, hi = drawn.min(0) - MARGIN, drawn.max(0) + MARGIN
+    w, h = (int(np.ceil(v)) for v in (hi - lo) / res)
+    if max(w, h) > MAX_PIXELS:
+        raise MeshmapError(path, f"rasterising {hi[0] - lo[0]:.1f} x {hi[1] - lo[1]:.1f} m at {res} m/px gives "
+                                 f"{w}x{h} px; if the units are wrong, give --dxf-unit (metres per drawing unit)")
+    to_px = np.array([[scale / res, 0, -lo[0] / res - 0.5], [0, -scale / res, h - 0.5 + lo[1] / res], [0, 0, 1]])
+
+    def px(points: np.ndarray) -> np.ndarray:
+        return points @ to_px[:2, :2].T + to_px[:2, 2]
+
+    width = max(1, int(round(WALL_WIDTH / res)))
+    openings_mask = _draw((h, w), [px(p) for p in opening_lines], width)
+    wall = _draw((h, w), [px(p) for p in wall_lines], width)  # a door leaf ending on a jamb leaves the jamb whole
+    rooms = [Room(px(ring), kind=layer) for ring, layer in rings]
+    filled = np.zeros((h, w), np.uint8)
+    cv2.fillPoly(filled, [np.round(r.polygon * 16).astype(np.int32) for r in rooms], 1, cv2.LINE_8, shift=4)
+    # doors and windows are gaps for a sensor but still close the building off from the page
+    outside = blank_page(~wall & ~openings_mask, DOOR_WIDTH[1] / res) & ~filled.view(bool)
+    inside, cavities = _without_cavities(~wall & ~outside, CAVITY / res)
+    texts = _labels(items, px)
+    _name_rooms(rooms, texts)
+    m = OccupancyMap.from_masks(surface_of(inside), inside, res, origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
+    notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
+    return Layout(m, wall | cavities, inside, outside, openings_mask & ~wall, rooms=rooms,
+                  texts={_text(label): xy for label, xy in texts}, drawing_to_pixel=to_px, metres_per_unit=scale,
+                  format="dxf", notes=notes)
 
 
-def rasterise_dxf(path: str | Path, resolution: float, layers: str | None = None,
-                  unit: float | None = None) -> OccupancyMap:
-    """An occupancy map of the drawing's walls at ``resolution`` m/px."""
-    from ezdxf import path as dxfpath
-
-    path = Path(path)
-    doc, scale = read_dxf(path, unit)
-    pattern = re.compile(layers or DEFAULT_LAYERS, re.IGNORECASE)
-    entities = list(_flatten(doc.modelspace()))
-    walls = [e for e in entities if pattern.search(e.dxf.layer)]
-    if not walls and layers is None:
-        walls = entities
-    tol = 0.1 * resolution / scale
-    polylines = []
-    for e in walls:
-        try:
-            pts = np.array([(v.x, v.y) for v in dxfpath.make_path(e).flattening(tol)], float)
-        except (TypeError, ValueError):
-            continue
-        if len(pts) >= 2:
-            polylines.append(pts * scale)
-    if not polylines:
-        raise MeshmapError(path, f"no wall lines on layers matching {pattern.pattern!r}")
-    allpts = np.vstack(polylines)
-    lo, hi = allpts.min(0) - MARGIN, allpts.max(0) + MARGIN
-    w, h = (int(np.ceil(v)) for v in (hi - lo) / resolution)
-    if max(w, h) > 20000:
-        raise MeshmapError(path, f"rasterising {hi[0] - lo[0]:.1f} x {hi[1] - lo[1]:.1f} m at {resolution} m/px "
-                                 f"gives {w}x{h} px")
-    grid = np.full((h, w), UNKNOWN, np.uint8)
-    m = int(round(MARGIN / resolution))
-    grid[m:h - m, m:w - m] = FREE
-    width = max(1, int(round(WALL_WIDTH / resolution)))
-    for pts in polylines:
-        px = np.c_[(pts[:, 0] - lo[0]) / resolution - 0.5, h - 0.5 - (pts[:, 1] - lo[1]) / resolution]
-        cv2.polylines(grid, [np.round(px * 16).astype(np.int32)], False, OCCUPIED, width, cv2.LINE_8, shift=4)
-    return OccupancyMap(grid, float(resolution), origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
-
-
-def read_dxf(path: str | Path, unit: float | None = None):
-    """The ezdxf document and its metres per drawing unit ($INSUNITS, or ``unit`` when given)."""
+def open_dxf(path: str | Path):
+    """The ezdxf document, with one-line errors for a missing or unreadable file."""
     import ezdxf
 
     path = Path(path)
     if not path.is_file():
         raise MeshmapError(path, "no such file")
     try:
-        doc = ezdxf.readfile(str(path))
+        return ezdxf.readfile(str(path))
     except (IOError, ezdxf.DXFError) as exc:
         raise MeshmapError(path, f"not a readable DXF ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
-    scale = unit if unit is not None else UNITS.get(int(doc.header.get("$INSUNITS", 0)))
-    if scale is None:
-        raise MeshmapError(path, "the drawing has no units ($INSUNITS); give metres per drawing unit")
-    return doc, scale
 
 
-def _flatten(space):
-    """Entities of a layout with block references expanded (recursively)."""
+def read_dxf(path: str | Path, unit: float | None = None):
+    """The ezdxf document and its metres per drawing unit (as :func:`drawing_unit` decides)."""
+    doc = open_dxf(path)
+    return doc, drawing_unit(doc, unit, Path(path))[0]
+
+
+def drawing_unit(doc, unit: float | None = None, path: Path | None = None) -> tuple[float, list[str]]:
+    """Metres per drawing unit and a note saying where it came from.
+
+    ``unit`` when given; else the header's $INSUNITS unless it makes the drawing absurd (under
+    half a metre or over 5 km across); else :func:`guess_unit` from the drawing's sizes.
+    """
+    if unit is not None:
+        if not unit > 0:
+            raise MeshmapError(path, f"--dxf-unit must be a positive number of metres per drawing unit, got {unit}")
+        return float(unit), [f"{unit:g} m per drawing unit (given)"]
+    extent, doors, heights = _sizes(doc)
+    code = int(doc.header.get("$INSUNITS", 0) or 0)
+    if code in UNITS and (extent == 0 or 0.5 <= extent * UNITS[code] <= 5000):
+        return UNITS[code], [f"units from $INSUNITS {code}: {UNITS[code]:g} m"]
+    if extent == 0:
+        raise MeshmapError(path, "the drawing is empty (no geometry to take its size from)")
+    name, scale = guess_unit(extent, doors, heights)
+    said = [f"{extent * scale:.1f} m across"]
+    if len(doors):
+        said.append(f"doors {np.median(doors) * scale:.2f} m")
+    if len(heights):
+        said.append(f"text {np.median(heights) * scale:.2f} m high")
+    why = ("no $INSUNITS" if code == 0 else f"unknown $INSUNITS {code}" if code not in UNITS
+           else f"$INSUNITS {code} would make it {extent * UNITS[code]:.3g} m across")
+    return scale, [f"{why}: drawing units taken as {name} ({', '.join(said)}); --dxf-unit overrides"]
+
+
+def guess_unit(extent: float, doors=(), heights=()) -> tuple[str, float]:
+    """The unit among ``GUESSED_UNITS`` that makes a drawing's sizes those of a building.
+
+    Parameters
+    ----------
+    extent : float
+        The drawing's larger side, drawing units.
+    doors, heights : sequences of float
+        Door widths (swing radii, door block sizes) and text heights, drawing units.
+
+    Each size outside its plausible range (``EXTENT``, ``DOOR_WIDTH``, ``TEXT_HEIGHT``) costs its
+    distance from it in log scale, doors and extent twice; among units that cost the same, the
+    extent nearest ``TYPICAL_EXTENT`` wins (a 12 000-unit house is 12 m in mm sooner than 120 m in cm).
+
+    Returns
+    -------
+    name, metres per unit
+    """
+    def miss(value, bounds):
+        return max(0.0, np.log(bounds[0] / value), np.log(value / bounds[1]))
+
+    def cost(scale):
+        c = 2 * miss(extent * scale, EXTENT)
+        if len(doors):
+            c += 2 * miss(float(np.median(doors)) * scale, DOOR_WIDTH)
+        if len(heights):
+            c += miss(float(np.median(heights)) * scale, TEXT_HEIGHT)
+        return round(c, 6), abs(np.log(extent * scale / TYPICAL_EXTENT))
+
+    name = min(GUESSED_UNITS, key=lambda n: cost(GUESSED_UNITS[n]))
+    return name, GUESSED_UNITS[name]
+
+
+def _sizes(doc) -> tuple[float, np.ndarray, np.ndarray]:
+    """The drawing's extent (larger side, 1st-99th percentile of its entities' boxes), door widths and
+    text heights, in drawing units."""
+    from ezdxf import bbox
+
+    msp = doc.modelspace()
+    boxes = [b for b in bbox.multi_flat((e for e in msp if e.dxftype() not in TEXTS | {"DIMENSION"}), fast=True)
+             if b.has_data]
+    extent = 0.0
+    if boxes:
+        corners = np.array([(*b.extmin.vec2, *b.extmax.vec2) for b in boxes])
+        lo, hi = np.percentile(corners[:, :2], 1, axis=0), np.percentile(corners[:, 2:], 99, axis=0)
+        extent = float(max(hi - lo))
+    doors = [e.dxf.radius for e in msp.query("ARC") if _swing(e)]
+    for e in msp.query("INSERT"):
+        if _matches(e.dxf.name, OPENING_WORDS) or _matches(e.dxf.layer, OPENING_WORDS):
+            b = bbox.extents(doc.blocks.get(e.dxf.name) or [], fast=True)
+            if b.has_data:
+                doors.append(max(b.size.x * abs(e.dxf.xscale), b.size.y * abs(e.dxf.yscale)))
+    heights = [e.dxf.height for e in msp.query("TEXT")] + [e.dxf.char_height for e in msp.query("MTEXT")]
+    return extent, np.array(doors, float), np.array([v for v in heights if v > 0], float)
+
+
+def _words(name: str) -> list[str]:
+    """A layer or block name's words: letters only, camelCase split, lower case."""
+    return re.findall(r"[^\W\d_]+", re.sub(r"([a-z])([A-Z])", r"\1 \2", name).lower())
+
+
+# a word is a stem with one of these endings (plurals, inflections), so "porteur" is not "porte"
+_ENDINGS = ("", "s", "es", "e", "en", "n", "er", "ern", "t", "a", "as", "i", "o", "os", "ing", "ings", "age", "ages",
+            "ы", "а", "и", "е", "ей", "ами")
+
+
+def _matches(name: str, stems: tuple[str, ...]) -> bool:
+    """Whether a layer or block name has a word that is one of ``stems`` (with an ending)."""
+    words = _words(name)
+    return any(w[len(s):] in _ENDINGS for w in words for s in stems if w.startswith(s)) or \
+        any(s in name for s in stems if s > "\u2e80")           # CJK: no word boundaries
+
+
+def _swing(e) -> bool:
+    """An ARC turning a door swing's angle (its radius is checked against door widths by the caller)."""
+    if e.dxftype() != "ARC":
+        return False
+    return DOOR_SWING[0] <= (e.dxf.end_angle - e.dxf.start_angle) % 360 <= DOOR_SWING[1]
+
+
+def _is_opening(e, layer: str, blocks: tuple[str, ...], scale: float) -> bool:
+    if _matches(layer, OPENING_WORDS) or any(_matches(b, OPENING_WORDS) for b in blocks):
+        return True
+    return _swing(e) and DOOR_WIDTH[0] <= e.dxf.radius * scale <= DOOR_WIDTH[1]
+
+
+def _is_room(e, layer: str) -> bool:
+    if e.dxftype() == "LWPOLYLINE":
+        closed = e.closed
+    elif e.dxftype() == "POLYLINE":
+        closed = e.is_closed
+    else:
+        return False
+    return closed and len(e) >= 3 and _matches(layer, ROOM_WORDS) and not _matches(layer, WALL_WORDS)
+
+
+def _lineweight(e, doc) -> int:
+    """An entity's line weight in 1/100 mm, BYLAYER resolved, defaults as AutoCAD's 0.25 mm."""
+    w = e.dxf.get("lineweight", -1)
+    if w == -1 and doc.layers.has_entry(e.dxf.layer):
+        w = doc.layers.get(e.dxf.layer).dxf.get("lineweight", -3)
+    return 25 if w < 0 else int(w)
+
+
+def _wall_entities(items, layers: str | None, scale: float, doc) -> tuple[list, str]:
+    """The wall entities and a note saying how they were chosen (see the module docstring)."""
+    geometry = [(e, layer) for e, layer, blocks in items
+                if e.dxftype() in ENTITIES and not _is_opening(e, layer, blocks, scale) and not _is_room(e, layer)]
+    if layers is not None:
+        pattern = re.compile(layers, re.IGNORECASE)
+        walls = [e for e, layer in geometry if pattern.search(layer)]
+        return walls, f"walls: layers matching {layers!r}"
+    named = [(e, layer) for e, layer in geometry if _matches(layer, WALL_WORDS)]
+    if named:
+        return [e for e, _ in named], f"walls: layers {', '.join(sorted({layer for _, layer in named}))} (by name)"
+    rest = [(e, layer) for e, layer in geometry
+            if not _matches(layer, OTHER_WORDS) and not _matches(layer, ROOM_WORDS)]
+    if not rest:
+        return [], "no wall layers"
+    weights = np.array([_lineweight(e, doc) for e, _ in rest])
+    if len(set(weights.tolist())) > 1:
+        heavy = weights == weights.max()
+        chosen = [rest[i] for i in np.flatnonzero(heavy)]
+        how = f"the heaviest line weight, {weights.max() / 100:g} mm"
+    else:
+        chosen, how = rest, "every layer not named as something else"
+    return [e for e, _ in chosen], (f"walls: layers {', '.join(sorted({layer for _, layer in chosen}))} "
+                                    f"(no layer named as walls: {how}; --dxf-layers to choose)")
+
+
+def _flatten(space, layer: str | None = None, blocks: tuple[str, ...] = ()):
+    """(entity, effective layer, enclosing block names) of a layout, block references expanded.
+
+    An entity on layer "0" inside a block is drawn on the reference's layer (AutoCAD's rule).
+    """
+    from ezdxf import DXFError
+
     for e in space:
-        if e.dxftype() == "INSERT":
-            yield from _flatten(e.virtual_entities())
-        elif e.dxftype() in ENTITIES:
-            yield e
+        own = e.dxf.layer if layer is None or e.dxf.layer != "0" else layer
+        kind = e.dxftype()
+        if kind == "INSERT":
+            for attrib in e.attribs:
+                yield attrib, own, blocks + (e.dxf.name,)
+            try:
+                inner = list(e.virtual_entities())
+            except (DXFError, ValueError, TypeError, ZeroDivisionError):  # a degenerate reference: nothing drawn
+                continue
+            yield from _flatten(inner, own, blocks + (e.dxf.name,))
+        elif kind in ENTITIES or kind in TEXTS:
+            yield e, own, blocks
+
+
+def _path_points(e, tol: float) -> np.ndarray:
+    from ezdxf import path as dxfpath
+
+    try:
+        return np.array([(v.x, v.y) for v in dxfpath.make_path(e).flattening(tol)], float).reshape(-1, 2)
+    except (TypeError, ValueError):
+        return np.zeros((0, 2))
+
+
+def _polylines(entities, tol: float) -> list[np.ndarray]:
+    """Entities flattened to polylines in drawing units, to within ``tol`` drawing units."""
+    return [p for p in (_path_points(e, tol) for e in entities) if len(p) >= 2]
+
+
+def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np.ndarray:
+    """A mask of polylines given in px."""
+    mask = np.zeros(shape, np.uint8)
+    cv2.polylines(mask, [np.round(p * 16).astype(np.int32) for p in polylines], False, 1, width, cv2.LINE_8, shift=4)
+    return mask.view(bool)
+
+
+def _without_cavities(inside: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """``inside`` without its components narrower than ``width`` px (the gaps between a wall's lines)."""
+    from scipy.ndimage import maximum
+
+    count, comp = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
+    if count <= 1:
+        return inside, np.zeros_like(inside)
+    dist = cv2.distanceTransform(inside.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    widest = np.asarray(maximum(dist, comp, np.arange(1, count)))       # inscribed radius per component
+    thin = np.flatnonzero(2 * widest < width) + 1
+    cavities = np.isin(comp, thin)
+    return inside & ~cavities, cavities
+
+
+def _labels(items, px) -> list[tuple[object, tuple[float, float]]]:
+    """The room labels among the drawing's texts (model-space TEXT and MTEXT, block attributes) at their
+    anchors in px (``px`` maps drawing units to px). A block's own TEXT is the same in every reference
+    (a symbol's lettering), not a label."""
+    from meshmap.layouts.texts import parse_label
+
+    out = []
+    for e, _, blocks in items:
+        kind = e.dxftype()
+        if kind not in TEXTS or (blocks and kind != "ATTRIB"):
+            continue
+        label = parse_label(e.plain_text() if kind == "MTEXT" else e.dxf.text)
+        if label:
+            aligned = kind != "MTEXT" and (e.dxf.get("halign", 0) or e.dxf.get("valign", 0)) and e.dxf.hasattr("align_point")
+            anchor = e.dxf.align_point if aligned else e.dxf.insert
+            x, y = px(np.array([anchor.x, anchor.y]))
+            out.append((label, (float(x), float(y))))
+    return out
+
+
+def _text(label) -> str:
+    """A room label as one line: "A002 Salle TD"."""
+    return " ".join(p for p in (label.number, label.name) if p)
+
+
+def _name_rooms(rooms: list[Room], texts) -> None:
+    """Name and number each room from the labels inside it: the smallest room holding a label takes it;
+    a room's first name and first number are kept."""
+    if not rooms:
+        return
+    contours = [r.polygon.astype(np.float32) for r in rooms]
+    areas = np.array([abs(cv2.contourArea(c)) for c in contours])
+    for label, xy in texts:
+        holding = [i for i, c in enumerate(contours) if cv2.pointPolygonTest(c, xy, False) >= 0]
+        if holding:
+            room = rooms[min(holding, key=lambda i: areas[i])]
+            room.name, room.number = room.name or label.name, room.number or label.number

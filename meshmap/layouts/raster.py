@@ -115,7 +115,7 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if not inside.any():
         raise MeshmapError(path, "the drawing has no free space inside a building (no bright region away from "
                                  "the page); if it is a robot map, read it with --layout-reading ros")
-    surface = cv2.dilate(inside.view(np.uint8), cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))).view(bool) & ~inside
+    surface = surface_of(inside)
     if not surface.any():
         raise MeshmapError(path, "the drawing's free space has no walls around it")
     walls = ~inside & ~outside | surface
@@ -142,6 +142,12 @@ def free_threshold(hist: np.ndarray) -> tuple[float, int]:
     half_width = bright - (int(below[-1]) if len(below) else 0)
     darker = modes[modes < bright - MODE_WIDTHS * half_width]
     return (bright + (int(darker[-1]) if len(darker) else 0)) / 2, bright
+
+
+def surface_of(inside: np.ndarray) -> np.ndarray:
+    """The wall surface of an inside: the pixels outside it 4-adjacent to it (what a sensor sees of a wall)."""
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    return cv2.dilate(inside.view(np.uint8), cross).view(bool) & ~inside
 
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:

@@ -77,7 +77,7 @@ def dxf_labels(path: str | Path, world_to_pixel: Callable[[np.ndarray], np.ndarr
 
     Each name sits at its insertion point, in drawing units times the header's
     $INSUNITS (or ``unit``, metres per drawing unit), which is the metric frame
-    :func:`meshmap.layouts.dxf.rasterise_dxf` gives its map.
+    :func:`meshmap.layouts.dxf.read_dxf_layout` gives its map.
     """
     from meshmap.layouts.dxf import read_dxf
 

@@ -1,0 +1,193 @@
+"""DXF layouts: units, wall layers, doors and windows, room polygons and their labels."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from meshmap.cli import main
+from meshmap.errors import MeshmapError
+from meshmap.layouts import LayoutOptions, read_layout
+from meshmap.layouts.dxf import guess_unit
+
+ezdxf = pytest.importorskip("ezdxf")
+RES = 0.05
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real_plans" / "dxf"
+
+
+def _rect(msp, x0, y0, x1, y1, layer):
+    msp.add_lwpolyline([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], close=True, dxfattribs={"layer": layer})
+
+
+def _house(path, units: int | None = None):
+    """A 12 x 8 m house in millimetres, no $INSUNITS: 200 mm walls as two lines on layer "Murs", a
+    900 mm door block between its two rooms (7 m and 5 m wide) and another as the front door, a
+    window on "Fenster", room polygons on "Räume" labelled by MTEXT and TEXT, dimension texts,
+    a table on "Möbel"."""
+    doc = ezdxf.new()
+    if units is None:
+        del doc.header["$INSUNITS"]
+    else:
+        doc.header["$INSUNITS"] = units
+    msp = doc.modelspace()
+    door = doc.blocks.new("PORTE_90")                     # leaf and swing, on layer 0: the reference's layer
+    door.add_line((0, 0), (0, 900))
+    door.add_arc((0, 0), 900, 0, 90)
+    wall = "Murs"
+    # outer walls: outer face 0..12000 x 0..8000, inner face 200 mm in; the front door at x 2000-2900 (bottom),
+    # the window at x 9500-10700 (top)
+    for a, b in [((0, 0), (2000, 0)), ((2900, 0), (12000, 0)), ((12000, 0), (12000, 8000)), ((12000, 8000), (10700, 8000)),
+                 ((9500, 8000), (0, 8000)), ((0, 8000), (0, 0)),
+                 ((200, 200), (2000, 200)), ((2900, 200), (11800, 200)), ((11800, 200), (11800, 7800)),
+                 ((11800, 7800), (10700, 7800)), ((9500, 7800), (200, 7800)), ((200, 7800), (200, 200)),
+                 ((2000, 0), (2000, 200)), ((2900, 0), (2900, 200)), ((9500, 7800), (9500, 8000)), ((10700, 7800), (10700, 8000)),
+                 # the partition at x 7000-7200 with a door at y 3000-3900
+                 ((7000, 200), (7000, 3000)), ((7200, 200), (7200, 3000)), ((7000, 3000), (7200, 3000)),
+                 ((7000, 3900), (7000, 7800)), ((7200, 3900), (7200, 7800)), ((7000, 3900), (7200, 3900))]:
+        msp.add_line(a, b, dxfattribs={"layer": wall})
+    msp.add_blockref("PORTE_90", (7100, 3000), dxfattribs={"layer": "0"})
+    msp.add_blockref("PORTE_90", (2000, 100), dxfattribs={"layer": "0", "rotation": -90})
+    msp.add_line((9500, 7900), (10700, 7900), dxfattribs={"layer": "Fenster"})
+    _rect(msp, 200, 200, 7000, 7800, "Räume")
+    _rect(msp, 7200, 200, 11800, 7800, "Räume")
+    msp.add_mtext("A002\\PSalle TD\\P71.25 m²", dxfattribs={"layer": "Texte", "insert": (3500, 4000)})
+    msp.add_text("B-204", dxfattribs={"layer": "Texte", "insert": (9000, 4500), "height": 250})
+    msp.add_text("Office", dxfattribs={"layer": "Texte", "insert": (9000, 4000), "height": 250})
+    msp.add_text("3400 x 2100", dxfattribs={"layer": "Bemaßung", "insert": (9000, 1000), "height": 250})
+    msp.add_text("120640", dxfattribs={"layer": "Bemaßung", "insert": (4000, 1000), "height": 250})
+    _rect(msp, 2000, 5000, 3600, 5800, "Möbel")
+    doc.saveas(path)
+    return path
+
+
+def _px(plan, x, y):
+    """Drawing units -> the (row, col) of the layout pixel."""
+    p = plan.drawing_to_pixel @ np.array([x, y, 1.0])
+    return int(round(p[1])), int(round(p[0]))
+
+
+def test_house_without_units_is_read_in_millimetres(tmp_path):
+    plan = read_layout(_house(tmp_path / "house.dxf"), LayoutOptions(RES))
+    assert plan.metres_per_unit == 0.001
+    assert any("no $INSUNITS" in n and "mm" in n for n in plan.notes)
+    assert plan.shape == (int(round(10.8 / RES)), int(round(14 / RES)))      # 12 x 8 m, the front door's swing, margins
+    given = read_layout(tmp_path / "house.dxf", LayoutOptions(RES, dxf_unit=0.0005))
+    assert given.shape[1] == int(round(8 / RES)) and any("given" in n for n in given.notes)
+
+
+def test_house_walls_doors_window_and_furniture(tmp_path):
+    plan = read_layout(_house(tmp_path / "house.dxf"), LayoutOptions(RES))
+    assert plan.walls[_px(plan, 5000, 100)] and not plan.inside[_px(plan, 5000, 100)]      # the cavity is wall
+    assert plan.map.occupied[_px(plan, 5000, 200)]                                       # the inner face
+    assert not plan.map.occupied[_px(plan, 5000, 0)]                                     # the outer face faces out
+    assert plan.openings[_px(plan, 7100, 3450)] and not plan.walls[_px(plan, 7100, 3450)]  # door leaf, not wall
+    assert plan.openings[_px(plan, 10000, 7900)] and not plan.walls[_px(plan, 10000, 7900)]  # window
+    assert not plan.walls[_px(plan, 2000, 5400)]                                         # furniture
+    # the two rooms are one inside through their door; the page stays out through the front door
+    count, _ = cv2.connectedComponents(plan.inside.astype(np.uint8), connectivity=4)
+    assert count - 1 == 1
+    assert plan.inside.sum() * RES * RES == pytest.approx(6.8 * 7.6 + 4.6 * 7.6, rel=0.03)
+    assert plan.outside[_px(plan, 2450, -500)] and not plan.outside[_px(plan, 2450, 500)]
+
+
+def test_house_room_polygons_are_named_and_numbered_and_dimensions_are_not_labels(tmp_path):
+    plan = read_layout(_house(tmp_path / "house.dxf"), LayoutOptions(RES))
+    rooms = sorted(plan.rooms, key=lambda r: r.polygon[:, 0].min())
+    assert [(r.number, r.name) for r in rooms] == [("A002", "Salle TD"), ("B-204", "Office")]
+    assert all(r.kind == "Räume" for r in rooms)
+    corner = plan.drawing_to_pixel @ np.array([200, 200, 1.0])
+    assert np.abs(rooms[0].polygon - corner[:2]).sum(1).min() < 1e-6                       # polygons in layout px
+    area = abs(cv2.contourArea(rooms[0].polygon.astype(np.float32))) * RES * RES
+    assert area == pytest.approx(6.8 * 7.6, rel=1e-3)
+    assert not any("3400" in t or "120640" in t for t in plan.texts)
+    assert "A002 Salle TD" in plan.texts and "B-204 Office" not in plan.texts               # one label a text
+
+
+def test_segment_reads_a_dxf_house_without_units(tmp_path):
+    out = tmp_path / "rooms.png"
+    assert main(["segment", str(_house(tmp_path / "house.dxf")), "-o", str(out), "--resolution", str(RES)]) == 0
+    rooms = json.loads(out.with_suffix(".json").read_text())["rooms"]
+    assert sum(r["area_m2"] for r in rooms) == pytest.approx(6.8 * 7.6 + 4.6 * 7.6, rel=0.05)
+    assert main(["segment", str(tmp_path / "house.dxf"), "-o", str(out), "--dxf-unit", "-1"]) == 2
+
+
+def _weighted(path, layer_names=("L1", "L2")):
+    """A 10 x 6 m room (m) drawn on two anonymous layers: heavy outer walls, a light hatch-like grid."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    doc.layers.add(layer_names[0], lineweight=50)
+    doc.layers.add(layer_names[1], lineweight=13)
+    msp = doc.modelspace()
+    _rect(msp, 0, 0, 10, 6, layer_names[0])
+    for x in range(1, 10):
+        msp.add_line((x, 0.5), (x, 5.5), dxfattribs={"layer": layer_names[1]})
+    doc.saveas(path)
+    return path
+
+
+def test_walls_by_line_weight_when_no_layer_says_wall_and_by_choice(tmp_path):
+    plan = read_layout(_weighted(tmp_path / "w.dxf"), LayoutOptions(RES))
+    assert any("line weight" in n and "L1" in n for n in plan.notes)
+    assert not plan.walls[_px(plan, 3, 3)] and plan.walls[_px(plan, 0, 3)]
+    chosen = read_layout(tmp_path / "w.dxf", LayoutOptions(RES, dxf_layers="^L2$"))
+    assert chosen.walls[_px(chosen, 3, 3)]
+
+
+def test_aia_wall_layer_and_a_door_swing_drawn_on_it(tmp_path):
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    _rect(msp, 0, 0, 8, 5, "A-WALL-FULL")
+    msp.add_arc((4, 0), 0.9, 0, 90, dxfattribs={"layer": "A-WALL-FULL"})        # a 0.9 m door swing
+    msp.add_circle((2, 2), 0.3, dxfattribs={"layer": "A-FURN"})
+    doc.saveas(tmp_path / "a.dxf")
+    plan = read_layout(tmp_path / "a.dxf", LayoutOptions(RES))
+    swing = (4 + 0.9 * np.cos(np.radians(45)), 0.9 * np.sin(np.radians(45)))
+    assert plan.openings[_px(plan, *swing)] and not plan.walls[_px(plan, *swing)]
+    assert plan.walls[_px(plan, 0, 2)] and not plan.walls[_px(plan, 2, 2.3)]
+
+
+@pytest.mark.parametrize("extent, doors, heights, unit", [
+    (12000, [900], [], "mm"), (12000, [], [], "mm"), (1200, [90], [], "cm"), (13000, [], [25], "cm"),
+    (12, [0.9], [0.25], "m"), (40, [3], [], "ft"), (470, [36], [], "in")])
+def test_guess_unit_makes_the_building_plausible(extent, doors, heights, unit):
+    assert guess_unit(extent, doors, heights)[0] == unit
+
+
+def test_empty_dxf_is_refused(tmp_path):
+    doc = ezdxf.new()
+    del doc.header["$INSUNITS"]
+    doc.saveas(tmp_path / "e.dxf")
+    with pytest.raises(MeshmapError, match="empty"):
+        read_layout(tmp_path / "e.dxf", LayoutOptions(RES))
+
+
+@pytest.mark.skipif(not (REAL / "openindoor6_school_zones.dxf").is_file(), reason="real plans (../shared) not available")
+def test_school_zones_are_rooms_named_and_numbered():
+    plan = read_layout(REAL / "openindoor6_school_zones.dxf", LayoutOptions(RES))
+    assert plan.metres_per_unit == 0.01 and len(plan.rooms) == 60
+    named, numbered = sum(1 for r in plan.rooms if r.name), sum(1 for r in plan.rooms if r.number)
+    assert named >= 50 and numbered >= 45                      # measured 55 and 52; 106 labels for 60 zones
+    assert {r.number: r.name for r in plan.rooms}["A007"] == "Accueil"
+    assert not any(t.replace(" ", "").isdigit() for t in plan.texts)
+    assert plan.map.occupied.any() and plan.inside.sum() * RES * RES > 3000
+
+
+@pytest.mark.skipif(not (REAL / "barcelona_pavilion_plan.dxf").is_file(), reason="real plans (../shared) not available")
+def test_barcelona_pavilion_reads_walls_columns_and_glass_as_openings():
+    doc = ezdxf.readfile(str(REAL / "barcelona_pavilion_plan.dxf"))
+    plan = read_layout(REAL / "barcelona_pavilion_plan.dxf", LayoutOptions(RES))
+    assert plan.metres_per_unit == 1.0
+    def on(layer):  # the layout pixels at the midpoints of a layer's lines
+        lines = [e for e in doc.modelspace().query("LINE") if e.dxf.layer == layer]
+        mid = np.array([[(e.dxf.start.x + e.dxf.end.x) / 2, (e.dxf.start.y + e.dxf.end.y) / 2, 1] for e in lines])
+        p = np.round(mid @ plan.drawing_to_pixel.T).astype(int)
+        return p[:, 1], p[:, 0]
+    assert plan.walls[on("Walls")].mean() > 0.9 and plan.walls[on("Columns")].mean() > 0.9
+    assert plan.openings[on("Crystal")].mean() > 0.9 and not plan.walls[on("Crystal")].any()
+    assert not plan.walls[on("Furniture")].mean() > 0.1
+    assert plan.inside.sum() * RES * RES > 150
