@@ -342,15 +342,10 @@ def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np
 
 def _without_cavities(inside: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
     """``inside`` without its components narrower than ``width`` px (the gaps between a wall's lines)."""
-    from scipy.ndimage import maximum
-
     count, comp = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
-    if count <= 1:
-        return inside, np.zeros_like(inside)
-    dist = cv2.distanceTransform(inside.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    widest = np.asarray(maximum(dist, comp, np.arange(1, count)))       # inscribed radius per component
-    thin = np.flatnonzero(2 * widest < width) + 1
-    cavities = np.isin(comp, thin)
+    wide = np.zeros(count, bool)
+    wide[comp[cv2.distanceTransform(inside.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE) > width / 2]] = True
+    cavities = inside & ~wide[comp]
     return inside & ~cavities, cavities
 
 

@@ -153,15 +153,24 @@ def surface_of(inside: np.ndarray) -> np.ndarray:
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:
     """The free space reaching the image border through gaps wider than ``door`` px.
 
-    A disk of that diameter rolled in from beyond the border (a morphological opening) stays out
-    of the doorways in the outer walls; the page's corners it cannot reach join it.
+    A disk of that diameter rolled in from beyond the border (a morphological opening, as two
+    distance transforms) stays out of the doorways in the outer walls; the page's corners it
+    cannot reach join it.
     """
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (int(door) | 1, int(door) | 1))
-    page = cv2.dilate(_reaches_border(cv2.erode(free.view(np.uint8), k)).view(np.uint8), k).view(bool) & free
+    r = door / 2
+    core = _reaches_border(_distance(free) > r)                # where the disk's centre can go
+    page = (_distance(~core) <= r) & free                      # all the disk covers
     count, comp, stats, _ = cv2.connectedComponentsWithStats((free & ~page).view(np.uint8), connectivity=4)
-    touching = np.unique(comp[cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)])
-    corners = touching[(touching > 0) & (stats[touching, cv2.CC_STAT_AREA] < door * door)]
-    return page | np.isin(comp, corners)
+    touching = np.zeros(count, bool)
+    touching[comp[cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)]] = True
+    corner = touching & (stats[:, cv2.CC_STAT_AREA] < door * door)
+    corner[0] = False
+    return page | corner[comp]
+
+
+def _distance(mask: np.ndarray) -> np.ndarray:
+    """Distance (px) of every pixel of ``mask`` to the nearest pixel outside it; the image's edge is no obstacle."""
+    return cv2.distanceTransform(mask.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
 
 
 def _smooth(hist: np.ndarray) -> np.ndarray:
@@ -210,6 +219,8 @@ def _border(image: np.ndarray) -> np.ndarray:
 
 def _reaches_border(mask: np.ndarray) -> np.ndarray:
     """The 4-connected components of ``mask`` that touch the image border."""
-    _, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=4)
-    edge = np.unique(_border(comp))
-    return np.isin(comp, edge[edge > 0])
+    count, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=4)
+    edge = np.zeros(count, bool)
+    edge[_border(comp)] = True
+    edge[0] = False
+    return edge[comp]
