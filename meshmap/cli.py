@@ -14,7 +14,7 @@ from pathlib import Path
 
 from meshmap.align.commands import add_commands as add_align_commands
 from meshmap.errors import MeshmapError
-from meshmap.layouts import add_svg_options
+from meshmap.layouts import add_reading_options, add_svg_options
 
 
 def _convert(args: argparse.Namespace) -> None:
@@ -33,11 +33,9 @@ def _segment(args: argparse.Namespace) -> None:
     from meshmap.transfer.pipeline import segment_file
     from meshmap.transfer.segment import SegmentConfig
 
-    from meshmap.layouts import LayoutOptions
-
     cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
     result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels,
-                          layout=LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls))
+                          layout=_layout_options(args))
     for line in result.warnings:
         print(f"meshmap segment: warning: {line}", file=sys.stderr)
     for line in result.summary():
@@ -63,16 +61,21 @@ def _label(args: argparse.Namespace) -> None:
     from meshmap.label import label_file
 
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
-    from meshmap.layouts import LayoutOptions
-
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet, glb=args.glb,
-                         layout_options=LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls))
+                         progress=not args.quiet, glb=args.glb, layout_options=_layout_options(args))
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
         print(line)
+
+
+def _layout_options(args: argparse.Namespace):
+    """How segment and label read the layout, from their options (the resolution is their own)."""
+    from meshmap.layouts import LayoutOptions
+
+    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, layout_reading=args.layout_reading,
+                         dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
 
 
 def _report(args: argparse.Namespace) -> None:
@@ -156,6 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="use your own room label image (16/8-bit grey or palette PNG, 0 = no room, same size as "
                    "the map) instead of segmenting; its ids are kept")
     add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_segment)
 
     p = sub.add_parser(
@@ -205,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_label)
 
     p = sub.add_parser(

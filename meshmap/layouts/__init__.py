@@ -8,7 +8,8 @@ the drawing's own coordinates to the raster.
 Formats (:mod:`meshmap.layouts.raster`, :mod:`~meshmap.layouts.svg`, :mod:`~meshmap.layouts.dxf`):
 
 * ROS map YAML + image: a robot map, read with its own thresholds;
-* a bare image (PNG, PGM, ...): read with the ROS trinary rule;
+* a bare image (PNG, PGM, JPEG, ...): a drawing: the bright free space is the inside, the
+  grey reaching the border the outside, whatever bounds the inside the walls;
 * SVG and DXF drawings: rasterised; the blank page around the building is outside.
 
 Coordinates: as everywhere in meshmap, pixel points are ``(x, y) = (col, row)`` with the
@@ -40,6 +41,7 @@ class LayoutOptions:
     svg_flip_y: bool = False  # turn the SVG picture upside down (the Halmstad SVGs are stored flipped)
     dxf_unit: float | None = None  # m per DXF drawing unit; None: from $INSUNITS
     dxf_layers: str | None = None  # regular expression of the DXF wall layers
+    layout_reading: str | None = None  # "ros" or "drawing"; None: ROS for a map YAML, drawing for a bare image
 
 
 @dataclass
@@ -137,6 +139,20 @@ def add_svg_options(parser) -> None:
                         help="SVG wall shapes: a regular expression their class, id or layer label (or a group's) "
                         "matches whole, case-insensitive (default: Wall, Walls, Mur, Wand, A-WALL...; without any, "
                         "every dark shape)")
+
+
+def add_reading_options(parser) -> None:
+    """``--layout-reading``, ``--dxf-unit`` and ``--dxf-layers`` on an argparse parser (align, segment, label)."""
+    parser.add_argument("--layout-reading", choices=["ros", "drawing"],
+                        help="read a layout image as a robot map (its ROS thresholds) or as a drawing (bright inside, "
+                        "the border's grey outside, walls whatever bounds the inside); default: ros for a map YAML, "
+                        "drawing for a bare image")
+    parser.add_argument("--dxf-unit", type=float, metavar="M",
+                        help="metres per DXF drawing unit (default: $INSUNITS, else the unit that makes the "
+                        "drawing's size, doors and texts those of a building)")
+    parser.add_argument("--dxf-layers", metavar="REGEX",
+                        help="DXF wall layers, a regular expression (default: wall and column layer names in several "
+                        "languages, else the heaviest line weight)")
 
 
 def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:
