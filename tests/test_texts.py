@@ -30,6 +30,8 @@ def test_room_numbers_go_to_number(text):
     ("A002 Salle TD 71.25 m²", RoomLabel("Salle TD", "A002")),           # one MTEXT: number, name, area
     ("Cuisine\nA-12\n8,4 m²", RoomLabel("Cuisine", "A-12")),            # the same on three lines
     ("R2.14 Labor", RoomLabel("Labor", "R2.14")),
+    ("B015 a Sanitaires F", RoomLabel("Sanitaires F", "B015a")),          # a sub-room letter after the number
+    ("Salle à manger", RoomLabel("Salle à manger", "")),
     ("Küche 12,5 m²", RoomLabel("Küche", "")),
     ("Living room 25.3m2", RoomLabel("Living room", "")),
     ('KITCHEN 11\'6" x 9\'2"', RoomLabel("KITCHEN", "")),

@@ -95,17 +95,22 @@ def parse_label(text: str) -> RoomLabel:
             continue
         words = _NOT_A_NAME.sub(" ", line).replace("²", " ").split()
         name: list[str] = []
+        last = ""  # the number the previous token was, if it was one
         for word in words:
             token = word.strip(",;:()[]")
             after_word = bool(name) and not _NUMBER_WORD.fullmatch(name[-1])
             if token.isdigit() and len(token) <= 2 and after_word:
                 name.append(token)  # "Bedroom 2": a short count after a word stays in the name
             elif _is_number(token):
-                number = number or token
+                number, last = number or token, token
                 if name and not after_word:  # "Room 101", "Nr. 12": the word belongs to the number
                     name.pop()
+                continue
+            elif last and number == last and re.fullmatch(r"[a-z]", token):
+                number += token  # "B015 a Sanitaires F": room B015a
             elif _LETTER.search(token) and not _UNITS_ONLY.fullmatch(token):
                 name.append(token)
+            last = ""
         if name and not _LEVEL.fullmatch(" ".join(name)):
             names.append(" ".join(name).strip(" -–,:;"))
     return RoomLabel(" ".join(n for n in names if n), number)
