@@ -202,7 +202,7 @@ def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: 
         elif isinstance(node, se.Text) and node.text and node.text.strip():
             xy = np.array(_matrix(node.transform)) @ [_length(node.x, node), _length(node.y, node), 1.0]
             drawing.texts.append((" ".join(node.text.split()), (to_user @ xy)[:2], group))
-        if isinstance(node, (se.Group, se.Use)) or isinstance(node, se.SVG):
+        if isinstance(node, (se.Group, se.Use, se.SVG)):
             for child in node:
                 walk(child, role, group)
 

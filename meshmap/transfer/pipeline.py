@@ -13,7 +13,7 @@ from meshmap.transfer.layout_rooms import layout_rooms
 from meshmap.transfer.names import name_rooms, read_names
 from meshmap.transfer.rooms import (load_rooms_image, preview, read_room_names, room_table, rooms_paths,
                                     save_rooms)
-from meshmap.transfer.segment import SegmentConfig, segment_rooms
+from meshmap.transfer.segment import SegmentConfig
 from meshmap.transfer.transfer import TransferConfig, transfer_rooms
 
 
