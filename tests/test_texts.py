@@ -31,6 +31,9 @@ def test_room_numbers_go_to_number(text):
     ("Cuisine\nA-12\n8,4 m²", RoomLabel("Cuisine", "A-12")),            # the same on three lines
     ("R2.14 Labor", RoomLabel("Labor", "R2.14")),
     ("B015 a Sanitaires F", RoomLabel("Sanitaires F", "B015a")),          # a sub-room letter after the number
+    ("A018 Salle projets 24 places", RoomLabel("Salle projets", "A018")),  # a capacity
+    ("A016 Ingénieur place", RoomLabel("Ingénieur", "A016")),
+    ("Placette Interconnexion", RoomLabel("Placette Interconnexion", "")),
     ("Salle à manger", RoomLabel("Salle à manger", "")),
     ("Küche 12,5 m²", RoomLabel("Küche", "")),
     ("Living room 25.3m2", RoomLabel("Living room", "")),

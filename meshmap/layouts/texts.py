@@ -42,6 +42,9 @@ _PATTERNS = [  # what is not a name nor a number, matched anywhere in a text (ca
     rf"\b(?:okff|okrf|ffl|sfl|brh|elev)\.?\s*[:=]?\s*{_DEC}(?:\s*m\b)?",
     rf"\b(?:h|uk|ok)\s*[:=]\s*{_DEC}(?:\s*m\b)?",  # H=2.50, UK: 0,85 (heights)
     _LENGTH,  # a single length with its unit: 4'8", 3.20 m
+    # a capacity: 40 places, 12 Plätze, 20 seats; a trailing "places" whose count the drawing's field left out
+    r"\b\d+\s*(?:places?|pl(?:ä|a)tze|seats?|si(?:è|e)ges|postes?|pers\.?|personnes|pax)\b",
+    r"(?<=\s)(?:places?|pl(?:ä|a)tze|seats?|si(?:è|e)ges)\s*$",
 ]
 _NOT_A_NAME = re.compile("|".join(f"(?:{p})" for p in _PATTERNS), re.IGNORECASE)
 # a whole text that names a level, not a room: EG, OG 1, 1.OG, UG, KG, DG, RDC, R+1, Level 2, Floor 1, Niveau -1
