@@ -187,3 +187,19 @@ def test_furniture_and_dimensions_are_not_walls_even_untagged(tmp_path):
     plan = read_layout(path, LayoutOptions(resolution=0.05))
     assert plan.inside[int(230 * 0.4), int(250 * 0.4)] and plan.inside[int(300 * 0.4), int(500 * 0.4)]
     assert plan.walls[int(100 * 0.4), int(500 * 0.4)]
+
+
+@pytest.mark.parametrize("cm_per_unit, expected", [(1, 0.01), (2.5, 0.025)])
+def test_printed_room_dimensions_check_and_overrule_the_unit(tmp_path, cm_per_unit, expected):
+    # a CubiCasa-style flat whose user unit is 1 cm (agrees) or 2.5 cm (the structure's cm would be wrong)
+    k = 1 / cm_per_unit
+    rooms = [((0, 0, 420, 300), "13'9&quot; x 9'10&quot;"), ((430, 0, 730, 300), "3.00 m x 3.00 m")]
+    body = "".join(f'<g class="Space Bedroom"><polygon points="{x0 * k},{y0 * k} {x1 * k},{y0 * k} {x1 * k},{y1 * k} '
+                   f'{x0 * k},{y1 * k}"/><text x="{x0 * k + 10}" y="{y0 * k + 50}">{dims}</text></g>'
+                   for (x0, y0, x1, y1), dims in rooms)
+    wall = (f'<g class="Wall"><rect width="{740 * k}" height="{310 * k}" fill="none" stroke="#000" '
+            f'stroke-width="{5 * k}"/></g>')
+    path = _write(tmp_path, f'<g class="Floorplan">{body}{wall}</g>', f'viewBox="0 0 {800 * k} {400 * k}"')
+    plan = read_layout(path, LayoutOptions(resolution=0.05))
+    assert plan.metres_per_unit == pytest.approx(expected, rel=0.02)
+    assert any("printed dimensions of 2 rooms" in n for n in plan.notes)

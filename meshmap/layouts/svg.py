@@ -32,7 +32,9 @@ Units (metres per user unit), first that applies: ``unit`` given (``--svg-unit``
 structure (``Floorplan`` with ``Space``/``Wall`` classes: centimetres); a physical width/height
 (mm, cm, m, in, pt, pc; a ``px`` page only with a printed scale) over the viewBox, times N when
 the drawing prints a scale ``1:N`` (a page under 2 m without one is taken as 1:100); otherwise
-``DEFAULT_UNIT``. The choice is said in ``Layout.notes``.
+``DEFAULT_UNIT``. Rooms that print their dimensions (``13'9" x 10'1"``, ``4.19 m x 3.06 m``) check
+the choice: they overrule it when they disagree by more than 10 % (or when nothing else gives a
+unit). The choice is said in ``Layout.notes``.
 """
 
 from __future__ import annotations
@@ -280,13 +282,28 @@ def _length(value, node) -> float:
 
 
 def svg_unit(drawing: Drawing, unit: float | None) -> tuple[float, list[str]]:
-    """Metres per user unit and what was assumed, in the order of the module docstring."""
-    from meshmap.layouts.texts import scale_of
-
+    """Metres per user unit and what was assumed, in the order of the module docstring; the rooms' printed
+    dimensions (``13'9" x 10'1"`` in a room group) check the choice and overrule one they contradict."""
     if unit is not None:
         if not unit > 0:
             raise MeshmapError(None, f"--svg-unit must be a positive number of metres per unit, got {unit}")
         return unit, [f"{unit:g} m per SVG unit (given)"]
+    chosen, notes = _unit_from_structure(drawing)
+    printed = _printed_unit(drawing)
+    if printed is None:
+        return (DEFAULT_UNIT if chosen is None else chosen), notes
+    per_unit, rooms = printed
+    if chosen is not None and abs(per_unit / chosen - 1) <= 0.1:
+        return chosen, [*notes, f"the printed dimensions of {rooms} rooms agree to "
+                                f"{abs(per_unit / chosen - 1) * 100:.1f} %"]
+    return per_unit, [f"{per_unit:.4g} m per unit from the printed dimensions of {rooms} rooms"
+                      + (f" (not {chosen:g}: {'; '.join(notes)})" if chosen is not None else "")]
+
+
+def _unit_from_structure(drawing: Drawing) -> tuple[float | None, list[str]]:
+    """Metres per user unit from the drawing's structure or page size; None with the default's note."""
+    from meshmap.layouts.texts import scale_of
+
     if drawing.cubicasa:
         return CUBICASA_UNIT, ["CubiCasa5K structure: 1 unit = 1 cm assumed (--svg-unit to override)"]
     m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*", drawing.width)
@@ -302,7 +319,30 @@ def svg_unit(drawing: Drawing, unit: float | None) -> tuple[float, list[str]]:
             return per_unit, [f"page {drawing.width} wide at 1:1: {per_unit:g} m per unit"]
         return per_unit * 100, [f"page {drawing.width} wide and no printed scale: 1:100 assumed, "
                                 f"{per_unit * 100:g} m per unit (--svg-unit to override)"]
-    return DEFAULT_UNIT, [f"no physical size: {DEFAULT_UNIT:g} m per unit assumed (--svg-unit to override)"]
+    return None, [f"no physical size: {DEFAULT_UNIT:g} m per unit assumed (--svg-unit to override)"]
+
+
+def _printed_unit(drawing: Drawing) -> tuple[float, int] | None:
+    """Metres per user unit the rooms' printed dimensions give (median over the rooms' sides, each room's outline
+    measured by its smallest enclosing rectangle) and the number of rooms, when at least two agree to 10 %."""
+    from meshmap.layouts.texts import room_dimensions
+
+    ratios = []
+    for g in range(len(drawing.groups)):
+        printed = next((d for d in (room_dimensions(t) for t, _, group in drawing.texts if group == g) if d), None)
+        rings = [p for s in drawing.shapes if s.group == g and s.role == "room" for p, _ in s.rings if len(p) > 2]
+        if printed is None or not rings:
+            continue
+        box = np.asarray(Polygon(max(rings, key=lambda p: Polygon(p).area)).minimum_rotated_rectangle.exterior.coords)
+        sides = np.sort(np.hypot(*np.diff(box[:3], axis=0).T))
+        if sides[0] > 0:
+            ratios.append(np.sort(printed) / sides)
+    if len(ratios) < 2:
+        return None
+    ratios = np.concatenate(ratios)
+    per_unit = float(np.median(ratios))
+    agree = np.abs(ratios / per_unit - 1) <= 0.1
+    return (per_unit, int(agree.sum() // 2)) if agree.mean() >= 0.5 else None
 
 
 def _page(viewbox: tuple[float, float, float, float], k: float, flip_y: bool,

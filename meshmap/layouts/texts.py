@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass
 from typing import Iterable, Literal
 
-__all__ = ["RoomLabel", "parse_label", "room_label", "scale_of", "text_kind"]
+__all__ = ["RoomLabel", "parse_label", "room_dimensions", "room_label", "scale_of", "text_kind"]
 
 Kind = Literal["name", "number", "other"]
 
@@ -143,6 +143,29 @@ def scale_of(text: str) -> float | None:
     m = re.fullmatch(r"\s*(?:(?:scale|m|maßstab|massstab|échelle|echelle|escala|scala|schaal|mittakaava|skala)\.?\s*)?"
                      r"1\s*:\s*(\d+(?:[.,]\d+)?)\s*", text, re.IGNORECASE)
     return float(m.group(1).replace(",", ".")) if m and float(m.group(1).replace(",", ".")) > 0 else None
+
+
+_FEET = re.compile(r"(\d+)\s*['′]\s*-?\s*(?:(\d+)\s*[\"″])?")
+_METRIC = re.compile(r"(\d+(?:[.,]\d+)?)\s*(mm|cm|m)\b", re.IGNORECASE)
+
+
+def room_dimensions(text: str) -> tuple[float, float] | None:
+    """The two sides in metres of a printed room dimension ``A x B`` with units (``13'9" x 10'1"``,
+    ``4.19 m x 3.06 m``, ``419 cm x 306 cm``); None for anything else (a bare ``3400 x 2100`` has no unit)."""
+    parts = re.split(r"\s*(?:[x×*]|by)\s*", text.strip(), maxsplit=1)
+    if len(parts) != 2:
+        return None
+    sides = []
+    for part in parts:
+        feet, metric = _FEET.fullmatch(part), _METRIC.fullmatch(part)
+        if feet:
+            sides.append((int(feet.group(1)) * 12 + int(feet.group(2) or 0)) * 0.0254)
+        elif metric:
+            sides.append(float(metric.group(1).replace(",", ".")) * {"mm": 1e-3, "cm": 1e-2, "m": 1.0}[
+                metric.group(2).lower()])
+        else:
+            return None
+    return (sides[0], sides[1]) if min(sides) > 0 else None
 
 
 def _is_number(token: str) -> bool:
