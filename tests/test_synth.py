@@ -267,3 +267,22 @@ def test_no_furniture_side_faces_a_wall():
     ij = np.floor(layout.world_to_pixel(front) + 0.5).astype(int)
     assert furniture.any()
     assert not plan.walls[ij[:, 1], ij[:, 0]].any()
+
+
+def test_real_scan_defects_follow_their_config(apartment):
+    base = dict(seed=6, face_size=0.3, noise=0.0, strays=0)
+    low = generate_scan(apartment, ScanConfig(**base, scan_top=1.37, ceiling_fraction=0.0))
+    assert low.true_z.max() == pytest.approx(1.37) and not (low.kind == CEILING).any()
+    upper = generate_scan(apartment, ScanConfig(**base, scan_bottom=1.3))
+    assert upper.true_z.min() == pytest.approx(1.3) and not (upper.kind == FLOOR).any()
+    two = generate_scan(apartment, ScanConfig(**base, storeys=2))
+    assert set(np.unique(two.storey)) == {0, 1} and two.storey_height == pytest.approx(two.ceiling_height + 0.3)
+    assert np.allclose(two.mesh.vertices, two.layout_to_mesh(two.true_xy, two.true_z + two.storey * two.storey_height))
+    cm = generate_scan(apartment, ScanConfig(**base, unit=100.0))
+    metres = generate_scan(apartment, ScanConfig(**base))
+    assert np.allclose(cm.mesh.vertices, 100 * metres.mesh.vertices)
+    flipped = generate_scan(apartment, ScanConfig(**base, flip_fraction=0.5))
+    same = (flipped.mesh.faces == metres.mesh.faces).all(axis=1)
+    assert 0.45 < 1 - same.mean() < 0.55
+    doubled = generate_scan(apartment, ScanConfig(**base, double_walls=0.03))
+    assert (doubled.kind == WALL).sum() > 1.8 * (metres.kind == WALL).sum()

@@ -41,6 +41,29 @@ class Quads:
         n = np.cross(self.u, self.v)
         return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
+    def shifted(self, dz: float) -> "Quads":
+        """The quads raised by ``dz``."""
+        return Quads(self.o + [0.0, 0.0, dz], self.u, self.v)
+
+    def clip_z(self, bottom: float, top: float | None) -> "Quads":
+        """The parts between heights ``bottom`` and ``top`` (None: no limit).
+
+        Horizontal quads are kept or dropped whole; the others must have their
+        height along ``v`` (walls, box sides), which is cut to the range.
+        """
+        top = np.inf if top is None else top
+        z0 = self.o[:, 2]
+        z1 = z0 + self.v[:, 2]
+        flat = (self.u[:, 2] == 0) & (self.v[:, 2] == 0)
+        if not np.all(flat | ((self.u[:, 2] == 0) & (self.v[:, 2] > 0))):
+            raise ValueError("clip_z needs horizontal quads or quads rising along v")
+        lo, hi = np.maximum(z0, bottom), np.minimum(z1, top)
+        keep = np.where(flat, (z0 >= bottom) & (z0 <= top), hi > lo + 1e-9)
+        cut = ~flat & ((lo > z0) | (hi < z1))  # the others stay bit for bit as they were
+        o, v = self.o.copy(), self.v.copy()
+        o[cut, 2], v[cut, 2] = lo[cut], hi[cut] - lo[cut]
+        return Quads(o[keep], self.u[keep], v[keep])
+
     def mesh(self, face_size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Triangulate with cells of at most ``face_size`` metres a side.
 

@@ -58,6 +58,14 @@ class ScanConfig:
     translation: tuple[float, float, float] | None = None  # m, None: random
     tilt_deg: float = 1.5  # gravity tilt about a random horizontal axis
     up: Literal["z", "y"] = "z"  # mesh axis closest to true up (+Y as in OBJ / glTF exports)
+    # Real scans as they come (issue #9):
+    scan_top: float | None = None  # m; nothing above is scanned (hand-held scans stop at ~1.2-1.4 m); None: all
+    scan_bottom: float = 0.0  # m; nothing below is scanned (0.8 or more: the upper half of rooms, no floor)
+    storeys: int = 1  # copies of the scanned rooms stacked, each with its own furniture
+    slab: float = 0.3  # m, ceiling of one storey to floor of the next
+    flip_fraction: float = 0.0  # share of faces whose winding (normal) is reversed at random
+    double_walls: float = 0.0  # m; > 0: a second layer of every wall this far behind it (fused scans)
+    unit: float = 1.0  # mesh units per metre (100: centimetres)
 
 
 @dataclass
@@ -68,7 +76,7 @@ class ScanPose:
     ``t = (p - centre) . perp(axis)``. Heading drifts as ``theta(s) = k s`` and scale as
     ``m(s) = 1 + beta s``; the point moves to ``gamma(s) + t m(s) n(s)`` where
     ``gamma(s) = int_0^s m e^{i theta}`` is the bent axis and ``n(s)`` its normal.
-    Height is kept; then ``mesh = rotation @ (x, y, z) + translation``.
+    Height is kept; then ``mesh = scale (rotation @ (x, y, z) + translation)``.
     """
 
     centre: np.ndarray  # (2,) m
@@ -77,6 +85,7 @@ class ScanPose:
     drift: float  # beta, 1 per m
     rotation: np.ndarray  # (3, 3)
     translation: np.ndarray  # (3,)
+    scale: float = 1.0  # mesh units per metre
 
     def bend_xy(self, xy: np.ndarray) -> np.ndarray:
         """Apply the bend and scale drift to layout points (N, 2); returns (N, 2)."""
@@ -100,7 +109,7 @@ class ScanPose:
         xy = np.atleast_2d(np.asarray(xy, float))
         z = np.broadcast_to(np.asarray(z, float), (len(xy),))
         p = np.column_stack([self.bend_xy(xy), z])
-        return p @ np.asarray(self.rotation).T + np.asarray(self.translation)
+        return self.scale * (p @ np.asarray(self.rotation).T + np.asarray(self.translation))
 
     @property
     def up(self) -> np.ndarray:
@@ -138,6 +147,11 @@ class SyntheticScan:
     ceiling_height : float
         Metres.
     config : ScanConfig
+    storey : (V,) int8
+        Storey of each vertex, 0 = lowest; ``true_z`` is the height above that storey's floor,
+        which lies ``storey * storey_height`` above the lowest floor.
+    storey_height : float
+        Metres, floor to floor (ceiling height plus slab).
     """
 
     mesh: trimesh.Trimesh
@@ -152,9 +166,15 @@ class SyntheticScan:
     pose: ScanPose
     ceiling_height: float
     config: ScanConfig = field(default_factory=ScanConfig)
+    storey: np.ndarray | None = None
+    storey_height: float = 0.0
+
+    def __post_init__(self):
+        if self.storey is None:
+            self.storey = np.zeros(len(self.true_z), np.int8)
 
     def layout_to_mesh(self, xy_m: np.ndarray, z: np.ndarray | float = 0.0) -> np.ndarray:
-        """Map layout-frame points (N, 2, metres) at heights ``z`` above the floor into the mesh frame (N, 3)."""
+        """Map layout-frame points (N, 2, metres) at heights ``z`` above the lowest floor into the mesh frame (N, 3)."""
         return self.pose.apply(xy_m, z)
 
     def save(self, directory: str | Path) -> tuple[Path, Path]:
@@ -172,7 +192,8 @@ class SyntheticScan:
                 scanned_rooms=np.asarray(self.scanned_rooms, np.uint16),
                 centre=self.pose.centre, axis=self.pose.axis, bend=self.pose.bend, drift=self.pose.drift,
                 rotation=self.pose.rotation, translation=self.pose.translation,
-                ceiling_height=self.ceiling_height, config=np.array(repr(cfg)))
+                scale=self.pose.scale, ceiling_height=self.ceiling_height, storey=self.storey,
+                storey_height=self.storey_height, config=np.array(repr(cfg)))
         return ply, npz
 
     @classmethod
@@ -185,9 +206,12 @@ class SyntheticScan:
                 raise MeshmapError(p, "no such file")
         mesh = trimesh.load(ply, process=False)
         g = np.load(npz)
-        pose = ScanPose(g["centre"], g["axis"], float(g["bend"]), float(g["drift"]), g["rotation"], g["translation"])
+        pose = ScanPose(g["centre"], g["axis"], float(g["bend"]), float(g["drift"]), g["rotation"], g["translation"],
+                        float(g["scale"]) if "scale" in g else 1.0)
+        storey = g["storey"] if "storey" in g else None
         return cls(mesh, g["true_xy"], g["true_z"], g["kind"], g["face_kind"], g["room"], g["up"], g["scanned"],
-                   tuple(int(r) for r in g["scanned_rooms"]), pose, float(g["ceiling_height"]))
+                   tuple(int(r) for r in g["scanned_rooms"]), pose, float(g["ceiling_height"]), storey=storey,
+                   storey_height=float(g["storey_height"]) if "storey_height" in g else 0.0)
 
 
 def _write_npz(path: Path, **arrays: np.ndarray) -> None:
@@ -358,35 +382,50 @@ def generate_scan(plan: FloorPlan, cfg: ScanConfig | None = None) -> SyntheticSc
     scanned_ids = choose_rooms(plan, cfg, rng)
     scanned = np.isin(plan.rooms, scanned_ids)
     doors = _doors_of(plan, scanned)
-    furniture = place_furniture(plan, scanned_ids, rng) if cfg.furniture else []
-    parts = _surfaces(plan, scanned, doors, furniture, ceiling, cfg, rng)
-    parts.append((_lamps(plan, scanned_ids, ceiling, cfg, rng), CLUTTER))
+    storey_height = ceiling + cfg.slab
+    parts = []  # (quads, kind, storey)
+    for k in range(cfg.storeys):  # each storey: the same rooms, its own furniture and lamps
+        furniture = place_furniture(plan, scanned_ids, rng) if cfg.furniture else []
+        storey = _surfaces(plan, scanned, doors, furniture, ceiling, cfg, rng)
+        storey.append((_lamps(plan, scanned_ids, ceiling, cfg, rng), CLUTTER))
+        if cfg.double_walls > 0:
+            walls = Quads.concat([q for q, kind in storey if kind == WALL])
+            vertical = walls.normals[:, 2] == 0
+            behind = Quads(walls.o[vertical] - cfg.double_walls * walls.normals[vertical], walls.u[vertical],
+                           walls.v[vertical])
+            storey.append((behind, WALL))
+        parts += [(q.clip_z(cfg.scan_bottom, cfg.scan_top).shifted(k * storey_height), kind, k)
+                  for q, kind in storey]
 
-    quads = Quads.concat([q for q, _ in parts])
-    quad_kind = np.concatenate([np.full(len(q), k, np.int8) for q, k in parts])
+    quads = Quads.concat([q for q, _, _ in parts])
+    quad_kind = np.concatenate([np.full(len(q), kind, np.int8) for q, kind, _ in parts])
+    quad_storey = np.concatenate([np.full(len(q), k, np.int8) for q, _, k in parts])
     verts, faces, vq, fq = quads.mesh(cfg.face_size)
-    kind, face_kind, normals = quad_kind[vq], quad_kind[fq], quads.normals[vq]
+    kind, face_kind, normals, storey = quad_kind[vq], quad_kind[fq], quads.normals[vq], quad_storey[vq]
     probe = _room_probe(verts, vq, quads, plan.resolution)
-
     faces, keep_v, keep_f = _holes(verts, faces, cfg, rng)
-    verts, normals, kind, probe = verts[keep_v], normals[keep_v], kind[keep_v], probe[keep_v]
+    verts, normals, kind, probe, storey = verts[keep_v], normals[keep_v], kind[keep_v], probe[keep_v], storey[keep_v]
     face_kind = face_kind[keep_f]
 
     sv, sf, sn = _strays(plan, scanned | doors, ceiling, cfg, rng)
     faces = np.concatenate([faces, sf + len(verts)])
     verts, normals, probe = (np.concatenate(p) for p in ((verts, sv), (normals, sn), (probe, sv[:, :2])))
     kind = np.concatenate([kind, np.full(len(sv), CLUTTER, np.int8)])
+    storey = np.concatenate([storey, np.zeros(len(sv), np.int8)])
     face_kind = np.concatenate([face_kind, np.full(len(sf), CLUTTER, np.int8)])
 
     room = _lookup(plan.rooms, probe, plan.resolution)
-    true_xy, true_z = _local_to_layout(verts[:, :2], plan.origin), verts[:, 2].copy()
+    true_xy, true_z = _local_to_layout(verts[:, :2], plan.origin), verts[:, 2] - storey * storey_height
     noise = rng.normal(0.0, cfg.noise, (len(verts), 3)) if cfg.noise > 0 else np.zeros((len(verts), 3))
     pose = _pose(plan, cfg, rng)
-    mesh_v = pose.apply(true_xy + noise[:, :2], true_z + noise[:, 2])
+    mesh_v = pose.apply(true_xy + noise[:, :2], verts[:, 2] + noise[:, 2])
+    if cfg.flip_fraction > 0:  # last, so the same seed gives the same scan but for the flips
+        flip = rng.random(len(faces)) < cfg.flip_fraction
+        faces[flip] = faces[flip][:, ::-1]
     layout_normals = np.column_stack([_local_to_layout(normals[:, :2], (0.0, 0.0, plan.origin[2])), normals[:, 2]])
     mesh = trimesh.Trimesh(mesh_v, faces, vertex_colors=_colours(kind, room, layout_normals, rng), process=False)
     return SyntheticScan(mesh, true_xy, true_z, kind, face_kind, room, pose.up, scanned, scanned_ids, pose,
-                         ceiling, cfg)
+                         ceiling, cfg, storey, storey_height)
 
 
 def _doors_of(plan: FloorPlan, scanned: np.ndarray) -> np.ndarray:
@@ -581,7 +620,7 @@ def _pose(plan: FloorPlan, cfg: ScanConfig, rng: np.random.Generator) -> ScanPos
         t = np.asarray(cfg.translation, float)
     else:
         t = swap @ np.array([rng.uniform(-10, 10), rng.uniform(-10, 10), -rng.uniform(1.0, 1.6)])
-    return ScanPose(centre, axis, float(bend), float(drift), swap @ r_tilt @ r_yaw, t)
+    return ScanPose(centre, axis, float(bend), float(drift), swap @ r_tilt @ r_yaw, t, float(cfg.unit))
 
 
 def _colours(kind: np.ndarray, room: np.ndarray, normals: np.ndarray, rng: np.random.Generator) -> np.ndarray:
