@@ -19,13 +19,13 @@ from meshmap.errors import MeshmapError
 def _convert(args: argparse.Namespace) -> None:
     from meshmap.convert import ConvertConfig, convert_file
 
-    cfg = ConvertConfig(heights=args.heights, up=args.up)
+    cfg = ConvertConfig(heights=args.heights, up=args.up, unit=args.unit, storey=args.storey)
     if args.resolution is not None:
         cfg = dataclasses.replace(cfg, resolution=args.resolution)
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + ".png")
-    result = convert_file(args.mesh, out, cfg, preview=args.preview, progress=not args.quiet)
-    for line in result.summary():
-        print(line)
+    for result in convert_file(args.mesh, out, cfg, preview=args.preview, progress=not args.quiet):
+        for line in result.summary():
+            print(line)
 
 
 def _segment(args: argparse.Namespace) -> None:
@@ -105,9 +105,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "convert",
         help="triangle mesh -> 2D occupancy map (PNG/PGM + ROS map_server YAML)",
-        description="Convert an indoor triangle mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres) into a 2D "
-        "occupancy map. The up axis, floor and ceiling are detected from the mesh; the mesh is sliced "
-        "at several heights between clutter and ceiling and a cell is occupied where most slices hit; "
+        description="Convert an indoor triangle mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres or --unit) into a 2D "
+        "occupancy map. The up axis, floors (storeys) and ceiling are detected from the mesh; the mesh is sliced "
+        "at several heights between clutter and the top of the scanned walls and a cell is occupied where most "
+        "slices hit (a map without walls is an error); "
         "free space is ray-cast from viewpoints along the medial axis of the scanned floor. Writes "
         "OUT (0 = occupied, 254 = free, 205 = unknown) and OUT's .yaml in ROS map_server format, "
         "including mesh_to_map, the 4x4 matrix from mesh coordinates to the map frame.",
@@ -116,7 +117,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="output image (.png or .pgm); default: ./<mesh stem>.png")
     p.add_argument("--resolution", type=float, help="metres per cell (default 0.05)")
     p.add_argument("--heights", type=float, nargs="+", metavar="H",
-                   help="slice heights in metres above the floor (default: derived from floor and ceiling)")
+                   help="slice heights in metres above the floor (default: from the scan's walls, floor and ceiling)")
+    p.add_argument("--unit", metavar="UNIT", help="mesh unit: m, cm, mm, in, or metres per unit (default: metres, "
+                   "or a guess said out loud when the scan is obviously not in metres)")
+    p.add_argument("--storey", type=int, metavar="N", help="convert storey N only (0 = lowest), written as OUT; "
+                   "default: every storey, a scan of several written as OUT_storey0, OUT_storey1, ...")
     p.add_argument("--up", choices=["auto", "x", "y", "z", "-x", "-y", "-z"], default="auto",
                    help="coordinate axis closest to up (default auto: +Y or +Z, as scanning apps "
                    "export; the tilt is always detected)")

@@ -17,12 +17,14 @@ choosing ray-casting spots interactively. This pipeline is automatic:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from meshmap.errors import MeshmapError
 from meshmap.geometry import dilate, face_normals
@@ -31,7 +33,9 @@ from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
 from meshmap.mesh_io import load_mesh
 from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.raycast import RayCaster
-from meshmap.slicing import rasterise_segments, rasterise_triangles, slice_segments, vote
+from meshmap.slicing import (WallHeights, rasterise_segments, rasterise_triangles, slice_segments, vote_bands,
+                             wall_heights)
+from meshmap.units import mesh_scale
 from meshmap.progress import Clock, stage_bar
 from meshmap.viewpoints import medial_axis_viewpoints, scanned_floor
 
@@ -42,13 +46,23 @@ MAX_CELLS = 100_000_000  # a 500 x 500 m floor at 0.05 m; beyond that the mesh i
 @dataclass(frozen=True)
 class ConvertConfig:
     resolution: float = 0.05  # m per cell
-    heights: tuple[float, ...] | None = None  # m above floor; None: derived from floor and ceiling
+    heights: tuple[float, ...] | None = None  # m above floor; None: derived from the scan's walls
     up: str = "auto"  # "auto" | "x" | "y" | "z"
-    n_heights: int = 5  # slices when heights are derived
+    unit: str | float | None = None  # mesh unit: "m", "cm", "mm", "in" or metres per unit; None: m, or a guess
+    storey: int | None = None  # which storey of a multi-storey scan; None: all (convert(): the lowest)
+    n_heights: int = 5  # slices per band when heights are derived
     clutter_top: float = 1.1  # m, tables, counters and sofas stay below the lowest slice
     lamp_clearance: float = 0.7  # m below the ceiling, hanging lamps stay above the highest slice
     lintel_height: float = 1.95  # m, highest slice stays below door lintels
     default_ceiling: float = 2.6  # m, assumed where no ceiling was scanned
+    wall_top_margin: float = 0.1  # m, highest slice at least this far below the top of the scanned wall
+    wall_bottom_margin: float = 0.1  # m, lowest slice at least this far above the bottom of the scanned wall
+    min_band: float = 0.25  # m, a band lower than this is lowered (towards the clutter) to keep this much wall
+    wall_column: float = 0.25  # m, columns of the wall-height histogram
+    wall_bin: float = 0.1  # m, height bins of the wall-height histogram
+    wall_reach: float = 0.5  # m, a column's wall top is the highest within this reach (holes at the top)
+    min_wall_top: float = 1.1  # m, vertical surfaces ending lower are furniture, not walls
+    min_wall_length: float = 1.0  # m of occupied cells, fewer is a map without walls (an error)
     vote_fraction: float = 0.5  # occupied where at least this share of slices cut
     floor_close: float = 0.15  # m, gaps in the scanned floor closed before finding viewpoints
     min_floor_area: float = 1.0  # m^2, smaller floor islands are strays
@@ -61,23 +75,44 @@ class ConvertConfig:
     gravity: GravityConfig = field(default_factory=GravityConfig)
 
 
+@dataclass(frozen=True)
+class SliceBand:
+    """Slice heights (m above the floor) for the cells of one region, and why."""
+
+    heights: tuple[float, ...]
+    share: float  # of the scan's wall columns voting with this band
+    reason: str
+
+    def describe(self) -> str:
+        return (f"slices {min(self.heights):.2f}-{max(self.heights):.2f} m ({len(self.heights)}) over "
+                f"{self.share:.0%} of the walls: {self.reason}")
+
+
 @dataclass
 class ConvertResult:
     map: OccupancyMap
     gravity: Gravity
-    heights: tuple[float, ...]
+    heights: tuple[float, ...]  # every slice height, all bands
     viewpoints: np.ndarray  # (N, 2) pixels (x, y)
     n_faces: int
     seconds: dict[str, float]
+    bands: tuple[SliceBand, ...] = ()
+    storey: int = 0
+    notes: tuple[str, ...] = ()  # what was guessed or estimated (unit, floor height), said out loud
 
     def summary(self) -> list[str]:
         up = ", ".join(f"{v:+.3f}" for v in self.gravity.up)
         ceiling = "not scanned" if self.gravity.ceiling is None else f"{self.gravity.ceiling:.2f} m above floor"
         occ, free = int(self.map.occupied.sum()), int(self.map.free.sum())
         area = self.map.resolution ** 2
+        storeys = (f"; storey {self.storey} of {len(self.gravity.storeys)}, floor at {self.gravity.floor:.2f} m"
+                   if len(self.gravity.storeys) > 1 else "")
         return [
-            f"mesh: {self.n_faces} faces; up = ({up}); ceiling {ceiling}",
-            f"slices at {', '.join(f'{h:.2f}' for h in self.heights)} m; {len(self.viewpoints)} viewpoints",
+            f"mesh: {self.n_faces} faces; up = ({up}); ceiling {ceiling}{storeys}",
+            *self.notes,
+            *(band.describe() for band in self.bands),
+            f"{len(self.heights)} slices at {', '.join(f'{h:.2f}' for h in self.heights)} m; "
+            f"{len(self.viewpoints)} viewpoints",
             f"map: {self.map.shape[1]} x {self.map.shape[0]} cells at {self.map.resolution} m; "
             f"{occ * area:.1f} m^2 occupied, {free * area:.1f} m^2 free",
             f"time: {sum(self.seconds.values()):.1f} s ("
@@ -87,7 +122,13 @@ class ConvertResult:
 
 def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = ConvertConfig(),
             progress: Callable[[str], None] | None = None, path=None) -> ConvertResult:
-    """Convert a triangle mesh (metres) to an occupancy map."""
+    """Convert a triangle mesh to an occupancy map (of storey ``cfg.storey``, the lowest by default)."""
+    return convert_storeys(vertices, faces, dataclasses.replace(cfg, storey=cfg.storey or 0), progress, path)[0]
+
+
+def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = ConvertConfig(),
+                    progress: Callable[[str], None] | None = None, path=None) -> list[ConvertResult]:
+    """Convert a triangle mesh to occupancy maps, one per storey (only ``cfg.storey`` if set)."""
     if cfg.resolution <= 0:
         raise MeshmapError(None, f"resolution must be positive, got {cfg.resolution} m")
     if cfg.heights is not None and min(cfg.heights) <= 0:
@@ -95,23 +136,56 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     step = progress or (lambda _: None)
     clock = Clock()
     step("gravity")
+    scale, unit_note = mesh_scale(vertices, cfg.unit, path)                       # before anything costly
+    vertices = vertices * scale if scale != 1.0 else vertices
     gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path)
     level = vertices @ gravity.rotation.T
-    level[:, 2] -= gravity.floor
-    front = gravity.winding * face_normals(level, faces)[0]  # normals towards where each face was seen from
-    heights = cfg.heights or slice_heights(gravity.ceiling, cfg)
+    normals, area = face_normals(level, faces)
+    storeys = range(len(gravity.storeys)) if cfg.storey is None else [cfg.storey]
+    if cfg.storey is not None and not 0 <= cfg.storey < len(gravity.storeys):
+        raise MeshmapError(path, f"no storey {cfg.storey}: the scan has {len(gravity.storeys)} "
+                                 f"(floors at {', '.join(f'{f:.2f}' for f, _ in gravity.storeys)} m)")
+    clock("gravity")
+    results = []
+    for k in storeys:
+        floor, ceiling = gravity.storeys[k]
+        top = gravity.storeys[k + 1][0] - 0.3 if k + 1 < len(gravity.storeys) else np.inf
+        z = level[:, 2][faces]
+        inside = (z.max(axis=1) > floor - 0.3) & (z.min(axis=1) < top)
+        storey = dataclasses.replace(gravity, floor=floor, ceiling=ceiling)
+        notes = [unit_note] if unit_note else []
+        if gravity.floor_source != "scanned":
+            notes.append(f"floor at {floor:.2f} m {gravity.floor_source}")
+        results.append(_convert_storey(level - [0.0, 0.0, floor], faces[inside], normals[inside], area[inside],
+                                       storey, cfg, step, clock, path, k, tuple(notes), scale))
+        clock = Clock()
+    return results
+
+
+def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertConfig, step, clock, path,
+                    storey: int, notes: tuple[str, ...], scale: float) -> ConvertResult:
+    """One storey: ``level`` is levelled with z = height above this storey's floor."""
+    front = gravity.winding * normals                                  # towards where each face was seen from
+    walls = wall_heights(level, faces, normals, area, cfg.wall_column, cfg.wall_bin, min_top=cfg.min_wall_top)
+    bands, column_band = slice_bands(walls, gravity.ceiling, cfg, path)
+    heights = sorted({h for band in bands for h in band.heights})
     frame = _map_frame(level, heights, cfg, path)
+    region = _cell_regions(walls, column_band, frame)
     clock("gravity")
 
     step("slices")
     slices = np.stack([rasterise_segments(slice_segments(level, faces, h), frame.world_to_pixel, frame.shape)
                        for h in heights])
-    occupied = vote(slices, cfg.vote_fraction)
+    members = [np.searchsorted(heights, band.heights) for band in bands]
+    occupied = vote_bands(slices, members, region, cfg.vote_fraction)
+    _check_walls(occupied, frame, walls, bands, cfg, path)
     clock("slices")
 
     step("viewpoints")
-    floor = scanned_floor(_upward_cells(level, faces, front, frame, cfg, -0.1, 0.1),
-                          round(frame.metres_to_pixels(cfg.floor_close)),
+    seen_above = _horizontal_cells(level, faces, front, frame, cfg, -0.1, 0.1, up=True)
+    if gravity.floor_source != "scanned":  # no floor: the rooms' extent is what the scan saw overhead
+        seen_above |= _horizontal_cells(level, faces, front, frame, cfg, 1.8, np.inf, up=False)
+    floor = scanned_floor(seen_above, round(frame.metres_to_pixels(cfg.floor_close)),
                           round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
     if not floor.any():
         raise MeshmapError(path, "no floor found at the detected floor height")
@@ -121,21 +195,123 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
     clock("viewpoints")
 
     step("ray casting")
-    seen = free_space(RayCaster(level, faces), front, frame, viewpoints, heights, occupied, cfg)
-    seen &= dilate(floor | _upward_cells(level, faces, front, frame, cfg, 0.1, cfg.clutter_top),
-                    round(frame.metres_to_pixels(cfg.support_reach)))
+    caster = RayCaster(level, faces)
+    vp_region = region[np.clip(np.rint(viewpoints[:, 1]).astype(int), 0, frame.shape[0] - 1),
+                       np.clip(np.rint(viewpoints[:, 0]).astype(int), 0, frame.shape[1] - 1)]
+    seen = np.zeros(frame.shape, bool)
+    for b, band in enumerate(bands):  # each viewpoint looks at the heights of its region's band
+        mine = vp_region == b if len(bands) > 1 else np.ones(len(viewpoints), bool)
+        if mine.any():
+            seen |= free_space(caster, front, frame, viewpoints[mine], band.heights, occupied, cfg)
+    seen &= dilate(floor | _horizontal_cells(level, faces, front, frame, cfg, 0.1, cfg.clutter_top, up=True),
+                   round(frame.metres_to_pixels(cfg.support_reach)))
     clock("rays")
 
     frame.grid = OccupancyMap.from_masks(occupied, seen | floor, cfg.resolution).grid
-    frame.mesh_to_map = gravity.mesh_to_level
-    return ConvertResult(frame, gravity, tuple(heights), viewpoints, len(faces), clock.laps)
+    frame.mesh_to_map = gravity.mesh_to_level @ np.diag([scale, scale, scale, 1.0])  # mesh units -> levelled metres
+    return ConvertResult(frame, gravity, tuple(heights), viewpoints, len(faces), clock.laps, tuple(bands), storey,
+                         notes)
 
 
 def slice_heights(ceiling: float | None, cfg: ConvertConfig = ConvertConfig()) -> tuple[float, ...]:
-    """Slice heights between clutter and ceiling, below lintels and lamps."""
+    """Slice heights between clutter and ceiling, below lintels and lamps, where walls reach the ceiling."""
     top = min((ceiling or cfg.default_ceiling) - cfg.lamp_clearance, cfg.lintel_height)
     top = max(top, cfg.clutter_top + 0.2)
     return tuple(float(h) for h in np.linspace(cfg.clutter_top, top, cfg.n_heights))
+
+
+def slice_bands(walls: WallHeights, ceiling: float | None, cfg: ConvertConfig = ConvertConfig(),
+                path=None) -> tuple[list[SliceBand], np.ndarray]:
+    """The slice band of every wall column: from above the clutter to below the top of its scanned wall.
+
+    Where walls reach the ceiling this is :func:`slice_heights`; where the scan
+    stops lower (hand-held scans stop at the height the phone was held) the
+    band ends ``wall_top_margin`` below the wall's top, and is lowered towards
+    the clutter to keep ``min_band`` of wall; where the scan starts higher (no
+    floor) it begins ``wall_bottom_margin`` above the wall's bottom. Each
+    column takes the highest top and lowest bottom within ``wall_reach``, so
+    a hole at the top of one column does not lower it.
+
+    Returns the distinct bands and, per wall column, the index of its band
+    (-1 for no wall). With ``cfg.heights`` every column has that one band.
+    """
+    if cfg.heights is not None:
+        band = SliceBand(tuple(float(h) for h in sorted(cfg.heights)), 1.0, "given (--heights)")
+        return [band], np.zeros(walls.top.shape, int)
+    if not walls.walls.any():
+        if walls.vertical_area < 0.5:
+            raise MeshmapError(path, f"no walls: the scan has {walls.vertical_area:.2f} m^2 of vertical surface")
+        raise MeshmapError(path, f"no walls: vertical surfaces ({walls.vertical_area:.1f} m^2) end at "
+                           f"{walls.vertical_top:.2f} m, none stands {cfg.min_wall_top:.2f} m tall: try --heights "
+                           + _suggest_heights(walls.vertical_top))
+    near = 2 * round(cfg.wall_reach / walls.column) + 1
+    top = np.where(walls.walls, ndimage.maximum_filter(np.nan_to_num(walls.top, nan=-np.inf), size=near), np.nan)
+    bottom = np.where(walls.walls, ndimage.minimum_filter(np.nan_to_num(walls.bottom, nan=np.inf), size=near), np.nan)
+    standard = slice_heights(ceiling, cfg)
+    limit = "ceiling" if ceiling is not None else f"assumed ceiling {cfg.default_ceiling:.2f} m"
+    hi = np.minimum(np.floor((top - cfg.wall_top_margin) / 0.05 + 1e-6) * 0.05, standard[-1])
+    lo = np.maximum(cfg.clutter_top, bottom + cfg.wall_bottom_margin)
+    short = hi - lo < cfg.min_band
+    lo = np.where(short, np.maximum(hi - cfg.min_band, bottom + cfg.wall_bottom_margin), lo)
+    usable = walls.walls & (hi - lo >= cfg.min_band / 2)
+    if not usable.any():
+        raise MeshmapError(path, f"no walls to slice: walls stand {np.nanmedian(walls.bottom):.2f}-"
+                           f"{np.nanmedian(walls.top):.2f} m above the floor: try --heights")
+    keys = np.stack([lo, hi], axis=-1)[usable]
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    column_band = np.full(walls.top.shape, -1)
+    column_band[usable] = inverse.ravel()
+    counts = np.bincount(inverse.ravel(), minlength=len(unique))
+    bands = []
+    for (b_lo, b_hi), count in zip(unique, counts):
+        if b_lo == standard[0] and b_hi == standard[-1]:
+            heights, why = standard, (f"walls reach the {limit}; clutter below {cfg.clutter_top:.2f} m, lamps "
+                                      f"{cfg.lamp_clearance:.2f} m below the ceiling, door lintels above "
+                                      f"{cfg.lintel_height:.2f} m")
+        else:
+            heights = tuple(float(h) for h in np.linspace(b_lo, b_hi, cfg.n_heights))
+            why = []
+            if b_hi < standard[-1]:
+                why.append(f"walls scanned up to {b_hi + cfg.wall_top_margin:.2f} m")
+            if b_lo > cfg.clutter_top:
+                why.append(f"walls scanned from {b_lo - cfg.wall_bottom_margin:.2f} m")
+            elif b_lo < cfg.clutter_top:
+                why.append(f"lowered into the clutter to keep {cfg.min_band:.2f} m of wall")
+            why = "; ".join(why)
+        bands.append(SliceBand(heights, count / usable.sum(), why))
+    order = np.argsort([-b.share for b in bands], kind="stable")
+    rank = np.empty(len(order), int)
+    rank[order] = np.arange(len(order))
+    return [bands[i] for i in order], np.where(column_band >= 0, rank[np.maximum(column_band, 0)], -1)
+
+
+def _cell_regions(walls: WallHeights, column_band: np.ndarray, frame: OccupancyMap) -> np.ndarray:
+    """Band index per map cell: the band of the nearest wall column."""
+    if (column_band >= 0).all():
+        nearest = column_band
+    else:
+        rows, cols = ndimage.distance_transform_edt(column_band < 0, return_distances=False, return_indices=True)
+        nearest = column_band[rows, cols]
+    h, w = frame.shape
+    centres = frame.pixel_to_world(np.stack(np.meshgrid(np.arange(w), np.arange(h)), -1).reshape(-1, 2))
+    return nearest[walls.index(centres)].reshape(h, w)
+
+
+def _check_walls(occupied: np.ndarray, frame: OccupancyMap, walls: WallHeights, bands, cfg: ConvertConfig,
+                 path) -> None:
+    """A map without walls is an error that says what the scan has, not a result."""
+    if occupied.sum() * cfg.resolution >= cfg.min_wall_length:
+        return
+    top = float(np.nanmedian(walls.top)) if walls.walls.any() else walls.vertical_top
+    lo, hi = min(min(b.heights) for b in bands), max(max(b.heights) for b in bands)
+    found = f"only {occupied.sum() * cfg.resolution:.1f} m" if occupied.any() else "nothing"
+    raise MeshmapError(path, f"no walls in the map: walls end at {top:.2f} m; {found} between {lo:.2f} and {hi:.2f} m: "
+                       "try --heights " + _suggest_heights(top))
+
+
+def _suggest_heights(top: float) -> str:
+    """Three slice heights below ``top`` for the error messages (0.2 to 0.6 m below it)."""
+    return " ".join(f"{h:.1f}" for h in np.round(np.linspace(max(0.3, top - 0.6), max(0.4, top - 0.2), 3), 1))
 
 
 def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, viewpoints: np.ndarray, heights,
@@ -178,21 +354,32 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
 
 
 def convert_file(mesh_path: str | Path, out: str | Path, cfg: ConvertConfig = ConvertConfig(),
-                 preview: bool = False, progress: bool = True) -> ConvertResult:
-    """Read a mesh file, convert it, and write OUT (+ .yaml, + _preview.png) atomically."""
+                 preview: bool = False, progress: bool = True) -> list[ConvertResult]:
+    """Read a mesh file, convert it, and write OUT (+ .yaml, + _preview.png) atomically.
+
+    A scan of several storeys gives ``OUT_storey0``, ``OUT_storey1``, ... (all
+    or none), unless ``cfg.storey`` picks one, which is written as OUT.
+    """
     out = Path(out)
     if out.suffix.lower() not in {".png", ".pgm"}:
         raise MeshmapError(out, "output must end in .png or .pgm")
     with stage_bar(["load", "gravity", "slices", "viewpoints", "ray casting", "write"], progress) as step:
         step("load")
         mesh = load_mesh(mesh_path)
-        result = convert(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), cfg, step, path=mesh_path)
+        results = convert_storeys(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), cfg, step, path=mesh_path)
         step("write")
         with atomic_group() as staged:
-            result.map.save_staged(staged, out)
-            if preview:
-                write_image(stage(staged, out.with_name(out.stem + "_preview.png")), preview_image(result))
-    return result
+            for result in results:
+                target = out if len(results) == 1 else out.with_name(f"{out.stem}_storey{result.storey}{out.suffix}")
+                if len(result.gravity.storeys) > 1 or result.gravity.floor_source != "scanned":
+                    lowest = result.gravity.storeys[0][0]
+                    result.map.extra = {"storey": result.storey,
+                                        "floor_height": round(result.gravity.floor - lowest, 4),
+                                        "floor_source": result.gravity.floor_source}
+                result.map.save_staged(staged, target)
+                if preview:
+                    write_image(stage(staged, target.with_name(target.stem + "_preview.png")), preview_image(result))
+    return results
 
 
 def preview_image(result: ConvertResult) -> np.ndarray:
@@ -215,14 +402,16 @@ def _map_frame(level, heights, cfg: ConvertConfig, path=None) -> OccupancyMap:
     w, h = np.ceil((hi - lo) / cfg.resolution).astype(int)
     if w * h > MAX_CELLS:
         raise MeshmapError(path, f"the scan spans {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} m, a map of {w} x {h} "
-                           f"cells at {cfg.resolution} m; is the mesh in metres?")
+                           f"cells at {cfg.resolution} m; is the mesh in metres? (pass --unit)")
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 
-def _upward_cells(level, faces, front, frame: OccupancyMap, cfg: ConvertConfig, bottom: float, top: float) -> np.ndarray:
-    """Cells under upward-facing horizontal faces lying between heights ``bottom`` and ``top``."""
+def _horizontal_cells(level, faces, front, frame: OccupancyMap, cfg: ConvertConfig, bottom: float, top: float,
+                      up: bool) -> np.ndarray:
+    """Cells under horizontal faces seen from above (``up``) or below, lying between heights ``bottom`` and ``top``."""
     z = level[:, 2][faces]
-    keep = (front[:, 2] > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z.min(axis=1) > bottom) & (z.max(axis=1) < top)
+    facing = front[:, 2] if up else -front[:, 2]
+    keep = (facing > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z.min(axis=1) > bottom) & (z.max(axis=1) < top)
     return rasterise_triangles(level[faces[keep]][:, :, :2], frame.world_to_pixel, frame.shape)
 
 

@@ -28,6 +28,10 @@ class GravityConfig:
     min_floor_area: float = 2.0  # m^2, smaller than this is not a floor
     min_ceiling_fraction: float = 0.05  # of the floor area; door lintels' undersides stay below it
     min_ceiling_height: float = 2.15  # m above the floor, above door lintels
+    door_head: float = 2.05  # m above the floor: the undersides of door lintels, when no floor was scanned
+    assumed_ceiling: float = 2.6  # m above the floor, when neither floor nor door heads were scanned
+    min_storey_height: float = 2.2  # m, floor to floor of storeys
+    min_storey_fraction: float = 0.3  # of the lowest floor's area, for another storey's floor
 
 
 @dataclass(frozen=True)
@@ -47,12 +51,20 @@ class Gravity:
     winding : float
         +1 if face normals (right-handed winding) point into the space the
         surfaces were seen from, as scanners export them; -1 if inverted.
+    floor_source : str
+        How the floor height was found: "scanned", or how it was estimated
+        where the scan has no floor (the upper half of rooms).
+    storeys : tuple of (float, float or None)
+        Floor height (levelled frame) and ceiling height (above that floor) of
+        each storey, lowest first; the first is ``(floor, ceiling)``.
     """
 
     rotation: np.ndarray
     floor: float
     ceiling: float | None
     winding: float = 1.0
+    floor_source: str = "scanned"
+    storeys: tuple[tuple[float, float | None], ...] = ()
 
     @property
     def up(self) -> np.ndarray:
@@ -99,16 +111,72 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
     up_vec = sign * direction
 
     floor_mask, floor, winding = _floor_faces(normals, area, centroids, up_vec, cos_h, cfg)
-    if area[floor_mask].sum() < cfg.min_floor_area:
-        raise MeshmapError(path, "no floor found (no large horizontal plane below the walls)")
+    offset, source = 0.0, "scanned"
+    if area[floor_mask].sum() < cfg.min_floor_area:  # the plane found is the ceiling, the floor lies below it
+        floor_mask, offset, winding, source = _floor_from_above(normals, area, centroids, up_vec, cos_h, cfg, path)
     normals = normals * winding
     up_vec = _fit_plane_normal(tri[floor_mask].reshape(-1, 3), up_vec)
-    floor = float(np.median(centroids[floor_mask] @ up_vec))
+    floor = float(np.median(centroids[floor_mask] @ up_vec)) + offset
 
-    ceiling = _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg,
-                              min_area=max(1.0, cfg.min_ceiling_fraction * area[floor_mask].sum()))
+    floors = _storey_floors(normals, area, centroids, up_vec, floor, cos_h, cfg,
+                            min_area=cfg.min_storey_fraction * area[floor_mask].sum()) if source == "scanned" else [floor]
+    storeys = []
+    for k, f in enumerate(floors):
+        below_next = centroids @ up_vec < (floors[k + 1] - cfg.plane_bin if k + 1 < len(floors) else np.inf)
+        storeys.append((f, _ceiling_height(normals[below_next], area[below_next], centroids[below_next], up_vec, f,
+                                           cos_h, cfg, min_area=max(1.0, cfg.min_ceiling_fraction
+                                                                    * area[floor_mask].sum()))))
     rotation = _levelling_rotation(up_vec, normals, area)
-    return Gravity(rotation, floor, ceiling, winding)
+    return Gravity(rotation, floor, storeys[0][1], winding, source, tuple(storeys))
+
+
+def _floor_from_above(normals, area, centroids, up_vec, cos_h, cfg, path):
+    """A scan without a floor (the upper half of rooms): the floor from the door heads or the ceiling.
+
+    The largest downward plane is the ceiling; the undersides of door lintels
+    are the most common downward height a little below it, ``door_head``
+    above the floor. Returns the ceiling's faces (for the tilt), the floor's
+    offset from their plane, the winding and how the floor was found.
+    """
+    h = centroids @ up_vec
+    dots = normals @ up_vec
+    horizontal = np.abs(dots) > cos_h
+    if area[horizontal].sum() < cfg.min_floor_area:
+        raise MeshmapError(path, "no floor found (no large horizontal plane below the walls)")
+    pair, lo = _plane_histogram(h[horizontal], area[horizontal], cfg.plane_bin)
+    ceiling = lo + (int(np.argmax(pair)) + 1) * cfg.plane_bin
+    mask = horizontal & (np.abs(h - ceiling) < 2 * cfg.plane_bin)
+    if area[mask].sum() < cfg.min_floor_area:
+        raise MeshmapError(path, "no floor found (no large horizontal plane below the walls)")
+    winding = 1.0 if (area[mask] * dots[mask]).sum() <= 0 else -1.0  # a ceiling faces down
+    heads = horizontal & (dots * winding < 0) & (h < ceiling - 0.15) & (h > ceiling - 1.2)
+    if heads.any():
+        head_pair, head_lo = _plane_histogram(h[heads], area[heads], cfg.plane_bin)
+        i = int(np.argmax(head_pair))
+        if head_pair[i] >= 0.1:  # m^2, a door or two
+            head = head_lo + (i + 1) * cfg.plane_bin
+            return mask, head - ceiling - cfg.door_head, winding, (
+                f"estimated {cfg.door_head:.2f} m below the door heads ({head - ceiling:+.2f} m from the ceiling): "
+                "the scan has no floor")
+    return mask, -cfg.assumed_ceiling, winding, (
+        f"estimated {cfg.assumed_ceiling:.2f} m below the ceiling (no door heads found): the scan has no floor")
+
+
+def _storey_floors(normals, area, centroids, up_vec, floor, cos_h, cfg, min_area) -> list[float]:
+    """Floor heights of the storeys: the floor and large upward planes a storey or more above it."""
+    up = normals @ up_vec > cos_h
+    h = centroids[up] @ up_vec
+    floors = [floor]
+    above = h > floor + cfg.min_storey_height
+    if not above.any():
+        return floors
+    pair, lo = _plane_histogram(h[above], area[up][above], cfg.plane_bin)
+    heights = lo + (np.arange(len(pair)) + 1) * cfg.plane_bin
+    for i in np.flatnonzero(pair >= max(min_area, cfg.min_floor_area)):
+        if heights[i] > floors[-1] + cfg.min_storey_height:
+            mask = np.abs(h - heights[i]) < 2 * cfg.plane_bin
+            floors.append(float(np.median(h[mask])))
+    return floors
 
 
 def _refine_direction(normals, area, direction, cos_h, iterations: int = 3) -> np.ndarray:

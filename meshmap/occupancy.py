@@ -38,6 +38,8 @@ class OccupancyMap:
     mesh_to_map : (4, 4) float or None
         For maps made from a mesh: takes mesh coordinates (metres) to the map
         frame (x, y as ``origin``; z = height above the floor).
+    extra : dict
+        More YAML keys to write (a storey's ``floor_height``, ...).
     """
 
     grid: np.ndarray
@@ -45,6 +47,7 @@ class OccupancyMap:
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mesh_to_map: np.ndarray | None = None
     path: Path | None = field(default=None, compare=False)
+    extra: dict = field(default_factory=dict, compare=False)
 
     @classmethod
     def from_masks(cls, occupied: np.ndarray, free: np.ndarray, resolution: float, **kw) -> "OccupancyMap":
@@ -137,7 +140,7 @@ class OccupancyMap:
         }
         if self.mesh_to_map is not None:
             meta["mesh_to_map"] = [[float(v) for v in row] for row in self.mesh_to_map]
-        return meta
+        return {**meta, **self.extra}
 
     def preview(self) -> np.ndarray:
         """A BGR picture of the map: black walls, white free, grey unknown."""

@@ -2,10 +2,14 @@
 
 The paper (sec. IV, data collection) slices each mesh at several heights and
 keeps the "most frequently sliced" cells: walls cross every slice between
-clutter and ceiling, furniture and hanging lamps cross only some.
+clutter and ceiling, furniture and hanging lamps cross only some. Where the
+scan's walls stand, and how high, comes from the scan itself (the wall-height
+histogram of :func:`wall_heights`), so the slices stay on scanned wall.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -61,6 +65,25 @@ def rasterise_segments(segments: np.ndarray, world_to_pixel, shape: tuple[int, i
     return mask
 
 
+def vote_bands(slices: np.ndarray, bands: list[np.ndarray], region: np.ndarray, min_fraction: float = 0.5,
+               tolerance_cells: int = 1) -> np.ndarray:
+    """:func:`vote` per region: cells where ``region == b`` vote with the slices ``bands[b]`` only.
+
+    Parameters
+    ----------
+    slices : (K, H, W) bool
+    bands : list of int arrays, indices into ``slices``
+    region : (H, W) int, index into ``bands`` (-1: no band, never occupied)
+    """
+    structure = np.ones((2 * tolerance_cells + 1,) * 2, bool)
+    near = np.stack([ndimage.binary_dilation(s, structure) for s in slices]).astype(np.uint8)
+    occupied = np.zeros(region.shape, bool)
+    for b, members in enumerate(bands):
+        need = max(1, int(np.ceil(min_fraction * len(members) - 1e-9)))
+        occupied |= (region == b) & (near[members].sum(axis=0) >= need) & slices[members].any(axis=0)
+    return occupied
+
+
 def vote(slices: np.ndarray, min_fraction: float = 0.5, tolerance_cells: int = 1) -> np.ndarray:
     """Occupied cells: hit by at least ``min_fraction`` of the slices.
 
@@ -72,11 +95,115 @@ def vote(slices: np.ndarray, min_fraction: float = 0.5, tolerance_cells: int = 1
     ----------
     slices : (K, H, W) bool
     """
-    k = len(slices)
-    structure = np.ones((2 * tolerance_cells + 1,) * 2, bool)
-    near = np.stack([ndimage.binary_dilation(s, structure) for s in slices])
-    need = max(1, int(np.ceil(min_fraction * k - 1e-9)))
-    return (near.sum(axis=0) >= need) & slices.any(axis=0)
+    return vote_bands(slices, [np.arange(len(slices))], np.zeros(slices.shape[1:], int), min_fraction, tolerance_cells)
+
+
+@dataclass(frozen=True)
+class WallHeights:
+    """Where a scan's walls begin and end, per square column of the levelled floor.
+
+    ``bottom[i, j]`` and ``top[i, j]`` (metres above the floor, NaN where no
+    wall stands) belong to the column ``x in x0 + [j, j + 1) * column``,
+    ``y in y0 + [i, i + 1) * column`` (rows grow with y).
+    """
+
+    bottom: np.ndarray
+    top: np.ndarray
+    origin: tuple[float, float]  # (x0, y0), m
+    column: float  # m
+    vertical_area: float  # m^2 of vertical surface in the scan
+    vertical_top: float  # m, 95 % of that area lies below this height
+
+    @property
+    def walls(self) -> np.ndarray:
+        return np.isfinite(self.top)
+
+    def index(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(row, col) of the columns holding metric points (N, 2), clipped to the grid."""
+        ij = np.floor((np.asarray(xy) - self.origin) / self.column).astype(np.int64)
+        return (np.clip(ij[:, 1], 0, self.top.shape[0] - 1), np.clip(ij[:, 0], 0, self.top.shape[1] - 1))
+
+
+def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, area: np.ndarray,
+                 column: float = 0.25, bin_size: float = 0.1, min_share: float = 0.5, min_run: float = 0.3,
+                 min_top: float = 1.1, max_gap: float = 0.6) -> WallHeights:
+    """The wall-height histogram: vertical surface area per column and height bin, and each column's wall.
+
+    A column holds wall at a height bin when its vertical surfaces there
+    cover at least ``min_share`` of a wall crossing it (``column * bin_size``);
+    gaps up to ``max_gap`` (holes) are closed. Its wall is the highest run of
+    such bins at least ``min_run`` tall, if that run reaches ``min_top``
+    (table and cabinet sides stay lower; lamp shades are shorter); its
+    bottom is the lowest vertical surface in the column.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float, levelled (z = height above the floor).
+    faces : (F, 3) int
+    normals, area : (F, 3), (F,) unit normals and areas of the faces.
+    """
+    vertical = np.abs(normals[:, 2]) < 0.2
+    points, owner = sample_triangles(vertices[faces[vertical]], bin_size)
+    weight = area[vertical][owner] / np.bincount(owner, minlength=vertical.sum())[owner]
+    keep = points[:, 2] >= 0
+    points, weight = points[keep], weight[keep]
+    if len(points) == 0:
+        empty = np.full((1, 1), np.nan)
+        return WallHeights(empty, empty, (0.0, 0.0), column, 0.0, 0.0)
+    lo = points[:, :2].min(axis=0)
+    shape = tuple(np.floor((points[:, :2].max(axis=0) - lo) / column).astype(int)[::-1] + 1)
+    n_bins = int(np.floor(points[:, 2].max() / bin_size)) + 1
+    cell = np.floor((points[:, :2] - lo) / column).astype(np.int64)
+    flat = (cell[:, 1] * shape[1] + cell[:, 0]) * n_bins + np.floor(points[:, 2] / bin_size).astype(np.int64)
+    hist = np.bincount(flat, weights=weight, minlength=shape[0] * shape[1] * n_bins).reshape(-1, n_bins)
+    present = hist >= min_share * column * bin_size
+    gap = max(1, int(round(max_gap / bin_size)))  # holes in the wall: the wall goes on above them
+    closed = ndimage.binary_closing(np.pad(present, ((0, 0), (gap, gap))), np.ones((1, gap + 1), bool))
+    closed = closed[:, gap:-gap] | present
+    run = max(1, int(round(min_run / bin_size)))
+    filled = np.cumsum(np.pad(closed, ((0, 0), (1, 0))), axis=1)
+    full = np.zeros_like(closed)
+    full[:, run - 1:] = (filled[:, run:] - filled[:, :-run]) == run  # a run of ``run`` bins ends here
+    top_bin = n_bins - 1 - np.argmax(full[:, ::-1], axis=1)
+    last_gap = np.maximum.accumulate(np.where(closed, -1, np.arange(n_bins)), axis=1)
+    bottom_bin = last_gap[np.arange(len(top_bin)), top_bin] + 1
+    top = np.where(full.any(axis=1), (top_bin + 1) * bin_size, np.nan)
+    top[top < min_top] = np.nan
+    # the lowest wall seen in the column, also under furniture in front of it
+    lowest = np.where(present.any(axis=1), np.argmax(present, axis=1), bottom_bin)
+    bottom = np.where(np.isfinite(top), np.minimum(bottom_bin, lowest) * bin_size, np.nan)
+    order = np.argsort(points[:, 2])
+    share = np.cumsum(weight[order]) / weight.sum()
+    vertical_top = float(points[order[min(np.searchsorted(share, 0.95), len(order) - 1)], 2])
+    return WallHeights(bottom.reshape(shape), top.reshape(shape), (float(lo[0]), float(lo[1])), column,
+                       float(weight.sum()), vertical_top)
+
+
+def sample_triangles(triangles: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points on triangles about ``spacing`` apart (their corners included), and the triangle of each.
+
+    Parameters
+    ----------
+    triangles : (N, 3, D) float
+
+    Returns
+    -------
+    points : (M, D) float
+    owner : (M,) int, index of each point's triangle.
+    """
+    if len(triangles) == 0:
+        return np.zeros((0, triangles.shape[2])), np.zeros(0, np.int64)
+    edge = np.linalg.norm(triangles - np.roll(triangles, 1, axis=1), axis=2).max(axis=1)
+    n = np.clip(np.ceil(edge / spacing).astype(np.int64), 1, 64)
+    points, owners = [], []
+    for k in np.unique(n):
+        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
+        keep = i + j <= k
+        bary = np.stack([i[keep], j[keep], k - i[keep] - j[keep]], axis=1) / k  # (B, 3)
+        which = np.flatnonzero(n == k)
+        points.append(np.einsum("bv,nvc->nbc", bary, triangles[which]).reshape(-1, triangles.shape[2]))
+        owners.append(np.repeat(which, len(bary)))
+    return np.concatenate(points), np.concatenate(owners)
 
 
 def rasterise_triangles(triangles: np.ndarray, world_to_pixel, shape: tuple[int, int]) -> np.ndarray:
@@ -90,14 +217,7 @@ def rasterise_triangles(triangles: np.ndarray, world_to_pixel, shape: tuple[int,
     if len(triangles) == 0:
         return mask
     px = world_to_pixel(triangles.reshape(-1, 2)).reshape(-1, 3, 2)
-    edge = np.linalg.norm(px - np.roll(px, 1, axis=1), axis=2).max(axis=1)
-    n = np.clip(np.ceil(2.0 * edge).astype(np.int64), 1, 64)
-    for k in np.unique(n):
-        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
-        keep = i + j <= k
-        bary = np.stack([i[keep], j[keep], k - i[keep] - j[keep]], axis=1) / k  # (B, 3)
-        pts = np.einsum("bv,nvc->nbc", bary, px[n == k]).reshape(-1, 2)
-        pts = np.rint(pts).astype(np.int64)
-        inside = (pts[:, 0] >= 0) & (pts[:, 0] < shape[1]) & (pts[:, 1] >= 0) & (pts[:, 1] < shape[0])
-        mask[pts[inside, 1], pts[inside, 0]] = True
+    pts = np.rint(sample_triangles(px, 0.5)[0]).astype(np.int64)
+    inside = (pts[:, 0] >= 0) & (pts[:, 0] < shape[1]) & (pts[:, 1] >= 0) & (pts[:, 1] < shape[0])
+    mask[pts[inside, 1], pts[inside, 0]] = True
     return mask

@@ -69,17 +69,6 @@ def test_nan_vertices(tmp_path, capsys):
     assert "NaN" in _run(tmp_path, capsys, path)
 
 
-def test_mesh_without_floor(tmp_path, capsys):
-    # the upper half of a room, as tablets that run out of memory leave it: walls and ceiling only
-    room = trimesh.creation.box((4.0, 3.0, 1.2))
-    room.apply_translation((0, 0, 1.9))
-    room.invert()
-    room.update_faces(room.triangles_center[:, 2] > 1.4)  # drop the floor
-    path = tmp_path / "upper_half.ply"
-    room.subdivide_to_size(0.5).export(path)
-    assert "no floor" in _run(tmp_path, capsys, path)
-
-
 def test_point_cloud(tmp_path, capsys):
     path = tmp_path / "cloud.ply"
     trimesh.PointCloud(np.random.default_rng(0).random((100, 3))).export(path)
@@ -113,12 +102,12 @@ def test_impossible_options(tmp_path, capsys, option):
     assert not out.parent.exists()
 
 
-def test_mesh_in_millimetres_is_refused(tmp_path, capsys):
+def test_mesh_in_no_plausible_unit_is_refused(tmp_path, capsys):
     mesh = trimesh.load(_box_room(tmp_path / "room.ply"), process=False)
-    mesh.apply_scale(1000.0)
-    path = tmp_path / "room_mm.ply"
+    mesh.apply_scale(1e6)  # a 4 km room in millimetres
+    path = tmp_path / "room_um.ply"
     mesh.export(path)
-    assert "in metres" in _run(tmp_path, capsys, path)
+    assert "--unit" in _run(tmp_path, capsys, path)
 
 
 def test_output_where_a_file_stands_is_one_line_error(tmp_path, capsys):

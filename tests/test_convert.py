@@ -7,7 +7,7 @@ import pytest
 import trimesh
 from scipy import ndimage
 
-from meshmap.convert import convert
+from meshmap.convert import convert, convert_storeys
 from meshmap.synth import FLOOR, TALL_FURNITURE, WALL, ScanConfig, apartment_plan, generate_scan, office_plan
 
 CASES = {
@@ -137,3 +137,168 @@ def test_inverted_winding_gives_the_same_map():
     assert straight.gravity.winding == 1.0 and inverted.gravity.winding == -1.0
     assert inverted.gravity.ceiling == pytest.approx(straight.gravity.ceiling)
     assert (inverted.map.grid != straight.map.grid).mean() < 0.001
+
+
+# ------------------------------------------------------------------ real scans as they come (issue #9)
+SCANS = {
+    # hand-held RGB-D scan: walls only up to the height the phone was held, no ceiling
+    "low walls": (apartment_plan, 21, ScanConfig(seed=21, scan_top=1.37, ceiling_fraction=0.0)),
+    # spatial-mapping mesh: 8 cm triangles, normals flipped at random, two layers of every wall, +Y up
+    "coarse flipped doubled": (apartment_plan, 22, ScanConfig(seed=22, up="y", face_size=0.08, flip_fraction=0.5,
+                                                             double_walls=0.03)),
+    "two storeys": (office_plan, 23, ScanConfig(seed=23, storeys=2)),
+    "upper half only": (apartment_plan, 24, ScanConfig(seed=24, scan_bottom=1.3, ceiling_fraction=1.0)),
+    "centimetres": (apartment_plan, 25, ScanConfig(seed=25, up="y", unit=100.0)),
+}
+
+
+@pytest.fixture(scope="module", params=list(SCANS), ids=list(SCANS))
+def scan_case(request):
+    make_plan, plan_seed, cfg = SCANS[request.param]
+    scan = generate_scan(make_plan(plan_seed), cfg)
+    return request.param, scan, convert_storeys(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+
+
+def _storey_points(scan, kinds, storey, per_m2=2000):
+    """Points on the faces of the given kinds of one storey, in mesh coordinates."""
+    keep = np.isin(scan.face_kind, kinds) & (scan.storey[scan.mesh.faces[:, 0]] == storey)
+    if not keep.any():
+        return np.zeros((0, 3))
+    sub = trimesh.Trimesh(scan.mesh.vertices, scan.mesh.faces[keep], process=False)
+    points, _ = trimesh.sample.sample_surface(sub, int(sub.area / scan.pose.scale ** 2 * per_m2), seed=0)
+    return points
+
+
+def test_every_storey_is_mapped_at_its_floor(scan_case):
+    name, scan, results = scan_case
+    assert [r.storey for r in results] == list(range(scan.config.storeys))
+    for r in results:
+        true_floor = scan.layout_to_mesh(scan.true_xy[:100], r.storey * scan.storey_height)
+        _, z = _to_map(r, true_floor)
+        assert abs(np.median(z)) < (0.1 if name == "upper half only" else 0.03)
+
+
+def test_scanned_walls_land_on_occupied_cells(scan_case):
+    name, scan, results = scan_case
+    for r in results:
+        px, z = _to_map(r, _storey_points(scan, [WALL], r.storey))
+        near_occupied = ndimage.binary_dilation(r.map.occupied, np.ones((3, 3), bool))
+        assert _lookup(near_occupied, px[_in_band(r, z)])[0].mean() >= 0.90
+        assert _lookup(near_occupied, px)[0].mean() >= 0.80  # every wall the scan saw, at any height
+
+
+def test_occupied_cells_lie_on_scanned_walls(scan_case):
+    _, scan, results = scan_case
+    for r in results:
+        px, z = _to_map(r, _storey_points(scan, [WALL, TALL_FURNITURE], r.storey))
+        truth = np.zeros(r.map.shape, bool)
+        ij = np.rint(px).astype(int)
+        ok = (ij[:, 0] >= 0) & (ij[:, 0] < truth.shape[1]) & (ij[:, 1] >= 0) & (ij[:, 1] < truth.shape[0])
+        truth[ij[ok, 1], ij[ok, 0]] = True
+        assert (ndimage.distance_transform_edt(~truth)[r.map.occupied] <= 2.0).mean() >= 0.95
+
+
+def test_scanned_floor_is_free_whatever_the_normals(scan_case):
+    name, scan, results = scan_case
+    for r in results:
+        points = _storey_points(scan, [FLOOR], r.storey, per_m2=400)
+        if len(points):  # the upper half has no floor
+            assert _lookup(r.map.free, _to_map(r, points)[0])[0].mean() >= 0.90
+
+
+def test_band_stays_on_the_scanned_walls_and_says_why(scan_case):
+    name, scan, results = scan_case
+    top = scan.config.scan_top or scan.ceiling_height
+    for r in results:
+        assert scan.config.scan_bottom < min(r.heights) and max(r.heights) < top
+        assert all(band.reason for band in r.bands)
+    if name == "low walls":
+        assert "walls scanned up to" in results[0].bands[0].reason
+    if name == "upper half only":
+        assert any("no floor" in note for note in results[0].notes)
+    if name == "centimetres":
+        assert any("centimetres, guessed" in note for note in results[0].notes)
+
+
+def test_centimetres_give_the_metres_map():
+    metres = generate_scan(apartment_plan(25), ScanConfig(seed=25, up="y"))
+    cm = generate_scan(apartment_plan(25), ScanConfig(seed=25, up="y", unit=100.0))
+    a = convert(np.asarray(metres.mesh.vertices), np.asarray(metres.mesh.faces)).map
+    b = convert(np.asarray(cm.mesh.vertices), np.asarray(cm.mesh.faces)).map
+    assert a.shape == b.shape and (a.grid != b.grid).mean() < 0.002
+    points = np.asarray(metres.mesh.vertices[:100])
+    ma, mb = a.mesh_to_map, b.mesh_to_map
+    assert np.allclose(points @ ma[:3, :3].T + ma[:3, 3], 100 * points @ mb[:3, :3].T + mb[:3, 3], atol=1e-6)
+
+
+def _write(tmp_path, scan, name="scan.ply"):
+    path = tmp_path / name
+    scan.mesh.export(path)
+    return path
+
+
+def test_map_without_walls_is_an_error_that_keeps_the_previous_map(tmp_path, capsys):
+    from meshmap.cli import main
+
+    scan = generate_scan(apartment_plan(21), ScanConfig(seed=21, scan_top=1.37, ceiling_fraction=0.0))
+    path, out = _write(tmp_path, scan), tmp_path / "map.png"
+    assert main(["convert", str(path), "-o", str(out), "-q"]) == 0
+    before = out.read_bytes(), out.with_suffix(".yaml").read_bytes()
+    capsys.readouterr()
+    assert main(["convert", str(path), "-o", str(out), "-q", "--heights", "1.5", "1.7", "1.9"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "walls end at 1.4" in err and "try --heights 0.8 1.0 1.2" in err
+    assert (out.read_bytes(), out.with_suffix(".yaml").read_bytes()) == before
+
+
+def test_one_vertical_rectangle_is_no_map(tmp_path, capsys):
+    from meshmap.cli import main
+
+    path = tmp_path / "rectangle.ply"
+    trimesh.Trimesh([[0, 0, 0], [5, 0, 0], [5, 0, 3], [0, 0, 3]], [[0, 1, 2], [0, 2, 3]]).export(path)
+    assert main(["convert", str(path), "-o", str(tmp_path / "map.png"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and ("no walls" in err or "no floor" in err)
+    assert not (tmp_path / "map.png").exists()
+
+
+def test_storeys_are_written_one_map_each_with_their_floor_height(tmp_path, capsys):
+    import yaml
+
+    from meshmap.cli import main
+
+    scan = generate_scan(apartment_plan(26), ScanConfig(seed=26, storeys=2, up="y"))
+    path = _write(tmp_path, scan)
+    assert main(["convert", str(path), "-o", str(tmp_path / "map.png"), "-q"]) == 0
+    assert sorted(p.name for p in tmp_path.glob("map*")) == ["map_storey0.png", "map_storey0.yaml",
+                                                             "map_storey1.png", "map_storey1.yaml"]
+    heights = [yaml.safe_load((tmp_path / f"map_storey{k}.yaml").read_text())["floor_height"] for k in (0, 1)]
+    assert heights[0] == 0.0 and heights[1] == pytest.approx(scan.storey_height, abs=0.03)
+    assert main(["convert", str(path), "-o", str(tmp_path / "upper.png"), "-q", "--storey", "1"]) == 0
+    assert (tmp_path / "upper.png").exists() and not (tmp_path / "upper_storey1.png").exists()
+    assert main(["convert", str(path), "-o", str(tmp_path / "x.png"), "-q", "--storey", "2"]) == 2
+    assert "no storey 2" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("unit, scale", [("mm", 1000.0), ("in", 1 / 0.0254), ("0.01", 100.0)])
+def test_unit_option(tmp_path, unit, scale):
+    from meshmap.cli import main
+    from meshmap.occupancy import OccupancyMap
+
+    scan = generate_scan(apartment_plan(27), ScanConfig(seed=27, unit=scale, face_size=0.3))
+    path = _write(tmp_path, scan)
+    assert main(["convert", str(path), "-o", str(tmp_path / "map.png"), "-q", "--unit", unit]) == 0
+    m = OccupancyMap.load(tmp_path / "map.yaml")
+    assert 50 < m.shape[0] * m.resolution * m.shape[1] * m.resolution < 400  # m^2: an apartment, not a city
+
+
+def test_upper_half_of_a_box_room_is_mapped_and_says_so():
+    # the upper half of a room, as tablets that run out of memory leave it: walls and ceiling only
+    room = trimesh.creation.box((4.0, 3.0, 1.2))
+    room.apply_translation((0, 0, 1.9))
+    room.invert()
+    room.update_faces(room.triangles_center[:, 2] > 1.4)  # drop the floor
+    room = room.subdivide_to_size(0.2)
+    result = convert(np.asarray(room.vertices), np.asarray(room.faces))
+    assert any("no floor" in note for note in result.notes)
+    assert result.map.occupied.sum() * result.map.resolution > 0.8 * 2 * (4.0 + 3.0)
