@@ -63,6 +63,7 @@ class ConvertConfig:
     wall_reach: float = 0.5  # m, a column's wall top is the highest within this reach (holes at the top)
     min_wall_top: float = 1.1  # m, vertical surfaces ending lower are furniture, not walls
     min_wall_length: float = 1.0  # m of occupied cells, fewer is a map without walls (an error)
+    max_flipped: float = 0.1  # share of the floor facing down beyond which faces are taken as two-sided
     vote_fraction: float = 0.5  # occupied where at least this share of slices cut
     floor_close: float = 0.15  # m, gaps in the scanned floor closed before finding viewpoints
     min_floor_area: float = 1.0  # m^2, smaller floor islands are strays
@@ -166,8 +167,12 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
                     storey: int, notes: tuple[str, ...], scale: float) -> ConvertResult:
     """One storey: ``level`` is levelled with z = height above this storey's floor."""
     front = gravity.winding * normals                                  # towards where each face was seen from
+    flipped = _flipped_share(level, faces, front, area, cfg)
+    if flipped > cfg.max_flipped:  # normals flip from face to face: which side was seen is unknown
+        front = None
+        notes += (f"normals: {flipped:.0%} of the floor's faces point down; every face taken as two-sided",)
     walls = wall_heights(level, faces, normals, area, cfg.wall_column, cfg.wall_bin, min_top=cfg.min_wall_top)
-    bands, column_band = slice_bands(walls, gravity.ceiling, cfg, path)
+    bands, column_band = slice_bands(walls, gravity.ceiling, gravity.floor_source == "scanned", cfg, path)
     heights = sorted({h for band in bands for h in band.heights})
     frame = _map_frame(level, heights, cfg, path)
     region = _cell_regions(walls, column_band, frame)
@@ -182,9 +187,9 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     clock("slices")
 
     step("viewpoints")
-    seen_above = _horizontal_cells(level, faces, front, frame, cfg, -0.1, 0.1, up=True)
+    seen_above = _horizontal_cells(level, faces, front, normals, frame, cfg, -0.1, 0.1, up=True)
     if gravity.floor_source != "scanned":  # no floor: the rooms' extent is what the scan saw overhead
-        seen_above |= _horizontal_cells(level, faces, front, frame, cfg, 1.8, np.inf, up=False)
+        seen_above |= _horizontal_cells(level, faces, front, normals, frame, cfg, 1.8, np.inf, up=False)
     floor = scanned_floor(seen_above, round(frame.metres_to_pixels(cfg.floor_close)),
                           round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
     if not floor.any():
@@ -203,7 +208,7 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
         mine = vp_region == b if len(bands) > 1 else np.ones(len(viewpoints), bool)
         if mine.any():
             seen |= free_space(caster, front, frame, viewpoints[mine], band.heights, occupied, cfg)
-    seen &= dilate(floor | _horizontal_cells(level, faces, front, frame, cfg, 0.1, cfg.clutter_top, up=True),
+    seen &= dilate(floor | _horizontal_cells(level, faces, front, normals, frame, cfg, 0.1, cfg.clutter_top, up=True),
                    round(frame.metres_to_pixels(cfg.support_reach)))
     clock("rays")
 
@@ -220,17 +225,19 @@ def slice_heights(ceiling: float | None, cfg: ConvertConfig = ConvertConfig()) -
     return tuple(float(h) for h in np.linspace(cfg.clutter_top, top, cfg.n_heights))
 
 
-def slice_bands(walls: WallHeights, ceiling: float | None, cfg: ConvertConfig = ConvertConfig(),
-                path=None) -> tuple[list[SliceBand], np.ndarray]:
+def slice_bands(walls: WallHeights, ceiling: float | None, floor_scanned: bool = True,
+                cfg: ConvertConfig = ConvertConfig(), path=None) -> tuple[list[SliceBand], np.ndarray]:
     """The slice band of every wall column: from above the clutter to below the top of its scanned wall.
 
     Where walls reach the ceiling this is :func:`slice_heights`; where the scan
     stops lower (hand-held scans stop at the height the phone was held) the
     band ends ``wall_top_margin`` below the wall's top, and is lowered towards
-    the clutter to keep ``min_band`` of wall; where the scan starts higher (no
-    floor) it begins ``wall_bottom_margin`` above the wall's bottom. Each
-    column takes the highest top and lowest bottom within ``wall_reach``, so
-    a hole at the top of one column does not lower it.
+    the clutter to keep ``min_band`` of wall. Where the floor was scanned,
+    walls stand on it (what is missing lower down was hidden by furniture);
+    a scan without a floor begins higher, and the band ``wall_bottom_margin``
+    above the median bottom of its walls. Each
+    column takes the highest top within ``wall_reach``, so a hole at the top
+    of one column does not lower it.
 
     Returns the distinct bands and, per wall column, the index of its band
     (-1 for no wall). With ``cfg.heights`` every column has that one band.
@@ -246,7 +253,7 @@ def slice_bands(walls: WallHeights, ceiling: float | None, cfg: ConvertConfig = 
                            + _suggest_heights(walls.vertical_top))
     near = 2 * round(cfg.wall_reach / walls.column) + 1
     top = np.where(walls.walls, ndimage.maximum_filter(np.nan_to_num(walls.top, nan=-np.inf), size=near), np.nan)
-    bottom = np.where(walls.walls, ndimage.minimum_filter(np.nan_to_num(walls.bottom, nan=np.inf), size=near), np.nan)
+    bottom = 0.0 if floor_scanned else float(np.nanmedian(walls.bottom))
     standard = slice_heights(ceiling, cfg)
     limit = "ceiling" if ceiling is not None else f"assumed ceiling {cfg.default_ceiling:.2f} m"
     hi = np.minimum(np.floor((top - cfg.wall_top_margin) / 0.05 + 1e-6) * 0.05, standard[-1])
@@ -297,6 +304,14 @@ def _cell_regions(walls: WallHeights, column_band: np.ndarray, frame: OccupancyM
     return nearest[walls.index(centres)].reshape(h, w)
 
 
+def _flipped_share(level, faces, front, area, cfg: ConvertConfig) -> float:
+    """Share of the floor's area (horizontal faces within 10 cm of it) whose front faces down."""
+    z = level[:, 2][faces].mean(axis=1)
+    floor = (np.abs(front[:, 2]) > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (np.abs(z) < 0.1)
+    total = area[floor].sum()
+    return float(area[floor & (front[:, 2] < 0)].sum() / total) if total > 0 else 0.0
+
+
 def _check_walls(occupied: np.ndarray, frame: OccupancyMap, walls: WallHeights, bands, cfg: ConvertConfig,
                  path) -> None:
     """A map without walls is an error that says what the scan has, not a result."""
@@ -326,7 +341,7 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     the back of a face, or slips through a hole in a wall, has left the
     scanned space; one that hits nothing or only a stray fragment proves
     nothing either. Such rays contribute their viewpoint only.
-    ``normals`` point to the front of each face.
+    ``normals`` point to the front of each face; None: faces are two-sided.
     """
     azimuth = np.linspace(0.0, 2.0 * np.pi, cfg.n_rays, endpoint=False)
     directions = np.stack([np.cos(azimuth), np.sin(azimuth), np.zeros_like(azimuth)], axis=1)
@@ -341,7 +356,8 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     col = np.clip(hit[:, 0].astype(np.int64), 0, frame.shape[1] - 1)
     row = np.clip(hit[:, 1].astype(np.int64), 0, frame.shape[0] - 1)
     confirmed = (dist <= cfg.max_range) & dilate(occupied, 1)[row, col]
-    confirmed &= np.einsum("ij,ij->i", normals[face], dirs) < 0  # the front of the face
+    if normals is not None:
+        confirmed &= np.einsum("ij,ij->i", normals[face], dirs) < 0  # the front of the face
     wall = np.tile(_first_occupied(occupied, frame, centres, directions, cfg.max_range).ravel(), n_h)
     confirmed &= wall >= dist - 1.5 * cfg.resolution  # no wall crossed on the way, e.g. through a hole
     dist = np.where(confirmed, np.maximum(dist - 0.5 * cfg.resolution, 0.0), 0.0)
@@ -406,11 +422,14 @@ def _map_frame(level, heights, cfg: ConvertConfig, path=None) -> OccupancyMap:
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 
-def _horizontal_cells(level, faces, front, frame: OccupancyMap, cfg: ConvertConfig, bottom: float, top: float,
-                      up: bool) -> np.ndarray:
-    """Cells under horizontal faces seen from above (``up``) or below, lying between heights ``bottom`` and ``top``."""
+def _horizontal_cells(level, faces, front, normals, frame: OccupancyMap, cfg: ConvertConfig, bottom: float,
+                      top: float, up: bool) -> np.ndarray:
+    """Cells under horizontal faces seen from above (``up``) or below, lying between heights ``bottom`` and ``top``.
+
+    ``front`` None: the faces are two-sided (``normals`` either way).
+    """
     z = level[:, 2][faces]
-    facing = front[:, 2] if up else -front[:, 2]
+    facing = np.abs(normals[:, 2]) if front is None else front[:, 2] if up else -front[:, 2]
     keep = (facing > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z.min(axis=1) > bottom) & (z.max(axis=1) < top)
     return rasterise_triangles(level[faces[keep]][:, :, :2], frame.world_to_pixel, frame.shape)
 

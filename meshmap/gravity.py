@@ -163,10 +163,23 @@ def _floor_from_above(normals, area, centroids, up_vec, cos_h, cfg, path):
 
 
 def _storey_floors(normals, area, centroids, up_vec, floor, cos_h, cfg, min_area) -> list[float]:
-    """Floor heights of the storeys: the floor and large upward planes a storey or more above it."""
-    up = normals @ up_vec > cos_h
-    h = centroids[up] @ up_vec
+    """Floor heights of the storeys: the floor and large upward planes a storey or more above it.
+
+    A storey's floor has walls standing on it (as much wall in the metre
+    above it as above the lowest floor, within ``min_storey_fraction``); the
+    ceiling of a mesh whose normals flip at random looks up too, but nothing
+    stands on it.
+    """
+    h_all = centroids @ up_vec
+    dots = normals @ up_vec
+    up = dots > cos_h
+    wall_h, wall_area = h_all[np.abs(dots) < 0.5], area[np.abs(dots) < 0.5]
+
+    def walls_on(f: float) -> float:
+        return float(wall_area[(wall_h > f + 0.3) & (wall_h < f + 1.3)].sum())
+
     floors = [floor]
+    h = h_all[up]
     above = h > floor + cfg.min_storey_height
     if not above.any():
         return floors
@@ -174,8 +187,9 @@ def _storey_floors(normals, area, centroids, up_vec, floor, cos_h, cfg, min_area
     heights = lo + (np.arange(len(pair)) + 1) * cfg.plane_bin
     for i in np.flatnonzero(pair >= max(min_area, cfg.min_floor_area)):
         if heights[i] > floors[-1] + cfg.min_storey_height:
-            mask = np.abs(h - heights[i]) < 2 * cfg.plane_bin
-            floors.append(float(np.median(h[mask])))
+            f = float(np.median(h[np.abs(h - heights[i]) < 2 * cfg.plane_bin]))
+            if walls_on(f) >= cfg.min_storey_fraction * walls_on(floor):
+                floors.append(f)
     return floors
 
 

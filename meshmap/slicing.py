@@ -133,8 +133,7 @@ def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, a
     cover at least ``min_share`` of a wall crossing it (``column * bin_size``);
     gaps up to ``max_gap`` (holes) are closed. Its wall is the highest run of
     such bins at least ``min_run`` tall, if that run reaches ``min_top``
-    (table and cabinet sides stay lower; lamp shades are shorter); its
-    bottom is the lowest vertical surface in the column.
+    (table and cabinet sides stay lower; lamp shades are shorter).
 
     Parameters
     ----------
@@ -142,7 +141,7 @@ def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, a
     faces : (F, 3) int
     normals, area : (F, 3), (F,) unit normals and areas of the faces.
     """
-    vertical = np.abs(normals[:, 2]) < 0.2
+    vertical = np.abs(normals[:, 2]) < 0.5  # within 30 degrees of vertical: small noisy faces tilt
     points, owner = sample_triangles(vertices[faces[vertical]], bin_size)
     weight = area[vertical][owner] / np.bincount(owner, minlength=vertical.sum())[owner]
     keep = points[:, 2] >= 0
@@ -169,9 +168,7 @@ def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, a
     bottom_bin = last_gap[np.arange(len(top_bin)), top_bin] + 1
     top = np.where(full.any(axis=1), (top_bin + 1) * bin_size, np.nan)
     top[top < min_top] = np.nan
-    # the lowest wall seen in the column, also under furniture in front of it
-    lowest = np.where(present.any(axis=1), np.argmax(present, axis=1), bottom_bin)
-    bottom = np.where(np.isfinite(top), np.minimum(bottom_bin, lowest) * bin_size, np.nan)
+    bottom = np.where(np.isfinite(top), bottom_bin * bin_size, np.nan)
     order = np.argsort(points[:, 2])
     share = np.cumsum(weight[order]) / weight.sum()
     vertical_top = float(points[order[min(np.searchsorted(share, 0.95), len(order) - 1)], 2])

@@ -210,8 +210,8 @@ def test_band_stays_on_the_scanned_walls_and_says_why(scan_case):
     name, scan, results = scan_case
     top = scan.config.scan_top or scan.ceiling_height
     for r in results:
-        assert scan.config.scan_bottom < min(r.heights) and max(r.heights) < top
-        assert all(band.reason for band in r.bands)
+        assert scan.config.scan_bottom < min(r.bands[0].heights) and max(r.heights) < top  # bands[0]: most walls
+        assert all(band.reason for band in r.bands) and sum(band.share for band in r.bands) == pytest.approx(1.0)
     if name == "low walls":
         assert "walls scanned up to" in results[0].bands[0].reason
     if name == "upper half only":
