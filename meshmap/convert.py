@@ -27,7 +27,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import dilate, face_normals
+from meshmap.geometry import corner_range, dilate, face_normals
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
 from meshmap.mesh_io import load_mesh
@@ -139,9 +139,11 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
     step("gravity")
     scale, unit_note = mesh_scale(vertices, cfg.unit, path)                       # before anything costly
     vertices = vertices * scale if scale != 1.0 else vertices
-    gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path)
+    normals, area = face_normals(vertices, faces)
+    gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path, normals=(normals, area))
     level = vertices @ gravity.rotation.T
-    normals, area = face_normals(level, faces)
+    normals = normals @ gravity.rotation.T
+    z_lo, z_hi = corner_range(level[:, 2][faces])
     storeys = range(len(gravity.storeys)) if cfg.storey is None else [cfg.storey]
     if cfg.storey is not None and not 0 <= cfg.storey < len(gravity.storeys):
         raise MeshmapError(path, f"no storey {cfg.storey}: the scan has {len(gravity.storeys)} "
@@ -151,14 +153,16 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
     for k in storeys:
         floor, ceiling = gravity.storeys[k]
         top = gravity.storeys[k + 1][0] - 0.3 if k + 1 < len(gravity.storeys) else np.inf
-        z = level[:, 2][faces]
-        inside = (z.max(axis=1) > floor - 0.3) & (z.min(axis=1) < top)
+        inside = (z_hi > floor - 0.3) & (z_lo < top)
+        inside = slice(None) if inside.all() else inside  # no copies of a one-storey mesh
         storey = dataclasses.replace(gravity, floor=floor, ceiling=ceiling)
         notes = [unit_note] if unit_note else []
         if gravity.floor_source != "scanned":
             notes.append(f"floor at {floor:.2f} m {gravity.floor_source}")
-        results.append(_convert_storey(level - [0.0, 0.0, floor], faces[inside], normals[inside], area[inside],
-                                       storey, cfg, step, clock, path, k, tuple(notes), scale))
+        storey_level = level.copy()
+        storey_level[:, 2] -= floor
+        results.append(_convert_storey(storey_level, faces[inside], normals[inside], area[inside], storey, cfg, step,
+                                       clock, path, k, tuple(notes), scale))
         clock = Clock()
     return results
 
@@ -167,7 +171,8 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
                     storey: int, notes: tuple[str, ...], scale: float) -> ConvertResult:
     """One storey: ``level`` is levelled with z = height above this storey's floor."""
     front = gravity.winding * normals                                  # towards where each face was seen from
-    flipped = _flipped_share(level, faces, front, area, cfg)
+    z_range = corner_range(level[:, 2][faces])                         # of each face
+    flipped = _flipped_share(z_range, front, area, cfg)
     if flipped > cfg.max_flipped:  # normals flip from face to face: which side was seen is unknown
         front = None
         notes += (f"normals: {flipped:.0%} of the floor's faces point down; every face taken as two-sided",)
@@ -179,7 +184,11 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     clock("gravity")
 
     step("slices")
-    slices = np.stack([rasterise_segments(slice_segments(level, faces, h), frame.world_to_pixel, frame.shape)
+    later = np.searchsorted(heights, z_range[0] - 1e-4)  # faces spanning a slice height: the others are not cut
+    spans = np.flatnonzero((later < len(heights)) & (np.asarray(heights)[np.minimum(later, len(heights) - 1)]
+                                                     <= z_range[1] + 1e-4))
+    cut = faces[spans], (z_range[0][spans], z_range[1][spans])
+    slices = np.stack([rasterise_segments(slice_segments(level, cut[0], h, cut[1]), frame.world_to_pixel, frame.shape)
                        for h in heights])
     members = [np.searchsorted(heights, band.heights) for band in bands]
     occupied = vote_bands(slices, members, region, cfg.vote_fraction)
@@ -187,9 +196,9 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     clock("slices")
 
     step("viewpoints")
-    seen_above = _horizontal_cells(level, faces, front, normals, frame, cfg, -0.1, 0.1, up=True)
+    seen_above = _horizontal_cells(level, faces, z_range, front, normals, frame, cfg, -0.1, 0.1, up=True)
     if gravity.floor_source != "scanned":  # no floor: the rooms' extent is what the scan saw overhead
-        seen_above |= _horizontal_cells(level, faces, front, normals, frame, cfg, 1.8, np.inf, up=False)
+        seen_above |= _horizontal_cells(level, faces, z_range, front, normals, frame, cfg, 1.8, np.inf, up=False)
     floor = scanned_floor(seen_above, round(frame.metres_to_pixels(cfg.floor_close)),
                           round(frame.metres_to_pixels(cfg.min_floor_area ** 0.5) ** 2))
     if not floor.any():
@@ -200,15 +209,16 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     clock("viewpoints")
 
     step("ray casting")
-    caster = RayCaster(level, faces)
+    # horizontal rays only meet faces spanning their height
+    caster, ray_front = RayCaster(level, faces[spans]), None if front is None else front[spans]
     vp_region = region[np.clip(np.rint(viewpoints[:, 1]).astype(int), 0, frame.shape[0] - 1),
                        np.clip(np.rint(viewpoints[:, 0]).astype(int), 0, frame.shape[1] - 1)]
     seen = np.zeros(frame.shape, bool)
     for b, band in enumerate(bands):  # each viewpoint looks at the heights of its region's band
         mine = vp_region == b if len(bands) > 1 else np.ones(len(viewpoints), bool)
         if mine.any():
-            seen |= free_space(caster, front, frame, viewpoints[mine], band.heights, occupied, cfg)
-    seen &= dilate(floor | _horizontal_cells(level, faces, front, normals, frame, cfg, 0.1, cfg.clutter_top, up=True),
+            seen |= free_space(caster, ray_front, frame, viewpoints[mine], band.heights, occupied, cfg)
+    seen &= dilate(floor | _horizontal_cells(level, faces, z_range, front, normals, frame, cfg, 0.1, cfg.clutter_top, up=True),
                    round(frame.metres_to_pixels(cfg.support_reach)))
     clock("rays")
 
@@ -304,10 +314,10 @@ def _cell_regions(walls: WallHeights, column_band: np.ndarray, frame: OccupancyM
     return nearest[walls.index(centres)].reshape(h, w)
 
 
-def _flipped_share(level, faces, front, area, cfg: ConvertConfig) -> float:
+def _flipped_share(z_range, front, area, cfg: ConvertConfig) -> float:
     """Share of the floor's area (horizontal faces within 10 cm of it) whose front faces down."""
-    z = level[:, 2][faces].mean(axis=1)
-    floor = (np.abs(front[:, 2]) > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (np.abs(z) < 0.1)
+    floor = ((np.abs(front[:, 2]) > np.cos(np.radians(cfg.gravity.horizontal_deg)))
+             & (z_range[0] > -0.1) & (z_range[1] < 0.1))
     total = area[floor].sum()
     return float(area[floor & (front[:, 2] < 0)].sum() / total) if total > 0 else 0.0
 
@@ -358,8 +368,9 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     confirmed = (dist <= cfg.max_range) & dilate(occupied, 1)[row, col]
     if normals is not None:
         confirmed &= np.einsum("ij,ij->i", normals[face], dirs) < 0  # the front of the face
-    wall = np.tile(_first_occupied(occupied, frame, centres, directions, cfg.max_range).ravel(), n_h)
-    confirmed &= wall >= dist - 1.5 * cfg.resolution  # no wall crossed on the way, e.g. through a hole
+    reach = dist - 1.5 * cfg.resolution  # no wall crossed on the way, e.g. through a hole
+    limit = np.where(confirmed, reach, -1.0).reshape(n_h, n_vp, cfg.n_rays).max(axis=0)
+    confirmed &= np.tile(_first_occupied(occupied, frame, centres, directions, limit).ravel(), n_h) >= reach
     dist = np.where(confirmed, np.maximum(dist - 0.5 * cfg.resolution, 0.0), 0.0)
     ends = origins[:, :2] + dist[:, None] * dirs[:, :2]
     polygons = np.rint(frame.world_to_pixel(ends) * 16).astype(np.int32).reshape(-1, cfg.n_rays, 1, 2)
@@ -422,33 +433,50 @@ def _map_frame(level, heights, cfg: ConvertConfig, path=None) -> OccupancyMap:
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 
-def _horizontal_cells(level, faces, front, normals, frame: OccupancyMap, cfg: ConvertConfig, bottom: float,
-                      top: float, up: bool) -> np.ndarray:
+def _horizontal_cells(level, faces, z_range, front, normals, frame: OccupancyMap, cfg: ConvertConfig,
+                      bottom: float, top: float, up: bool) -> np.ndarray:
     """Cells under horizontal faces seen from above (``up``) or below, lying between heights ``bottom`` and ``top``.
 
     ``front`` None: the faces are two-sided (``normals`` either way).
     """
-    z = level[:, 2][faces]
+    z_lo, z_hi = z_range
     facing = np.abs(normals[:, 2]) if front is None else front[:, 2] if up else -front[:, 2]
-    keep = (facing > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z.min(axis=1) > bottom) & (z.max(axis=1) < top)
+    keep = (facing > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z_lo > bottom) & (z_hi < top)
     return rasterise_triangles(level[faces[keep]][:, :, :2], frame.world_to_pixel, frame.shape)
 
 
 def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarray, directions: np.ndarray,
-                    max_range: float) -> np.ndarray:
-    """Distance from each centre along each 2D direction to the first occupied cell (inf if none).
+                    limit: np.ndarray) -> np.ndarray:
+    """Distance from each centre along each 2D direction to the first occupied cell, if within ``limit``.
 
-    Returns (n_centres, n_directions), marched every half cell.
+    Returns (n_centres, n_directions), marched every half cell; inf where no
+    occupied cell lies within ``limit`` (metres, (n_centres, n_directions);
+    below 0: not asked). The centres are cell centres (viewpoints), so every
+    centre shares one table of cell offsets into a raster padded by the
+    range; all rays march together, a block of steps at a time, and stop at
+    their first wall or their limit.
     """
-    t = np.arange(1, int(2 * frame.metres_to_pixels(max_range)) + 2, dtype=np.float32) * 0.5  # pixels
+    t = np.arange(1, int(2 * frame.metres_to_pixels(max(limit.max(), 0.0))) + 2, dtype=np.float32) * 0.5  # pixels
     step = np.stack([directions[:, 0], -directions[:, 1]], 1).astype(np.float32)  # rows grow downwards
-    padded = np.pad(occupied, 1)  # out-of-map samples land on the empty border
-    limit = np.array([occupied.shape[1] + 1, occupied.shape[0] + 1])
-    out = np.full((len(centres), len(directions)), np.inf)
-    for i, c in enumerate(frame.world_to_pixel(centres)):
-        cols = np.clip(np.rint(c[0] + 1 + step[:, :1] * t), 0, limit[0]).astype(np.intp)
-        rows = np.clip(np.rint(c[1] + 1 + step[:, 1:] * t), 0, limit[1]).astype(np.intp)
-        hit = padded[rows, cols]
-        first = hit.argmax(axis=1)
-        out[i] = np.where(hit[np.arange(len(first)), first], t[first] * frame.resolution, np.inf)
-    return out
+    pad = int(np.ceil(t[-1])) + 1  # out-of-map samples land on the empty border
+    padded = np.pad(occupied, pad)
+    width = padded.shape[1]
+    offsets = (np.floor(step[:, 1:] * t + 0.5).astype(np.intp) * width
+               + np.floor(step[:, :1] * t + 0.5).astype(np.intp))  # (directions, steps)
+    pixels = np.floor(frame.world_to_pixel(centres) + 0.5).astype(np.intp) + pad
+    base = pixels[:, 1] * width + pixels[:, 0]
+    flat, t_m = padded.ravel(), t * frame.resolution
+    out = np.full(limit.size, np.inf)
+    rays = np.flatnonzero(limit.ravel() >= 0)
+    start, heading, reach = base[rays // len(directions)], rays % len(directions), limit.ravel()[rays]
+    block = 32  # steps marched at once
+    for k in range(0, len(t), block):
+        hit = flat[start[:, None] + offsets[heading, k:k + block]]
+        met = hit.any(axis=1)
+        first = t_m[k + hit[met].argmax(axis=1)]
+        out[rays[met]] = np.where(first <= reach[met], first, np.inf)  # a wall beyond the limit does not count
+        go = ~met & (reach > t_m[min(k + block, len(t) - 1)])
+        rays, start, heading, reach = rays[go], start[go], heading[go], reach[go]
+        if len(rays) == 0:
+            break
+    return out.reshape(limit.shape)

@@ -1,4 +1,4 @@
-"""Small geometry shared by the stages: triangle normals, raster dilation."""
+"""Small geometry shared by the stages: triangle normals, per-face corner reductions, raster dilation."""
 
 from __future__ import annotations
 
@@ -14,11 +14,30 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
     normals : (F, 3) float
     areas : (F,) float, square metres.
     """
-    tri = vertices[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    double_area = np.linalg.norm(cross, axis=1)
+    v0, v1, v2 = (vertices[faces[:, k]] for k in range(3))
+    a, b = v1 - v0, v2 - v0
+    cross = np.empty_like(a)  # np.cross, written out: several times faster on (F, 3)
+    cross[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    cross[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    cross[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    double_area = np.sqrt(np.einsum("ij,ij->i", cross, cross))
     normals = cross / np.where(double_area > 0, double_area, 1.0)[:, None]
     return normals, 0.5 * double_area
+
+
+def corner_range(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest and largest of each face's three corner values, ``values`` (F, 3, ...).
+
+    Three element-wise minima: a reduction along a length-3 axis is several
+    times slower in numpy.
+    """
+    a, b, c = values[:, 0], values[:, 1], values[:, 2]
+    return np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
+
+
+def corner_mean(values: np.ndarray) -> np.ndarray:
+    """Mean of each face's three corner values (centroids of ``vertices[faces]``)."""
+    return (values[:, 0] + values[:, 1] + values[:, 2]) / 3.0
 
 
 def dilate(mask: np.ndarray, radius: int) -> np.ndarray:

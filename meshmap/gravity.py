@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import face_normals
+from meshmap.geometry import corner_mean, face_normals
 
 AXES = {"x": 0, "y": 1, "z": 2}
 AUTO_AXES = ("y", "z")  # what scanning apps export; x only when asked for
@@ -32,6 +32,7 @@ class GravityConfig:
     assumed_ceiling: float = 2.6  # m above the floor, when neither floor nor door heads were scanned
     min_storey_height: float = 2.2  # m, floor to floor of storeys
     min_storey_fraction: float = 0.3  # of the lowest floor's area, for another storey's floor
+    search_faces: int = 300_000  # the up-axis search looks at every k-th face of larger meshes
 
 
 @dataclass(frozen=True)
@@ -80,7 +81,8 @@ class Gravity:
 
 
 def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
-                     cfg: GravityConfig = GravityConfig(), path=None) -> Gravity:
+                     cfg: GravityConfig = GravityConfig(), path=None,
+                     normals: tuple[np.ndarray, np.ndarray] | None = None) -> Gravity:
     """Detect up axis (with its tilt), floor height, ceiling height, wall yaw and face winding.
 
     Parameters
@@ -90,22 +92,30 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
     up : {"auto", "x", "y", "z", "-x", "-y", "-z"}
         The coordinate axis closest to up; "auto" chooses between +Y and +Z.
         The tilt is always detected.
+    normals : ((F, 3), (F,)), optional
+        :func:`~meshmap.geometry.face_normals` of the mesh, if the caller has them.
     """
-    normals, area = face_normals(vertices, faces)
+    normals, area = face_normals(vertices, faces) if normals is None else normals
     keep = area > 1e-12
-    tri, normals, area = vertices[faces[keep]], normals[keep], area[keep]
-    centroids = tri.mean(axis=1)
+    if not keep.all():
+        faces, normals, area = faces[keep], normals[keep], area[keep]
+    centroids = corner_mean(vertices[faces])
     cos_h = np.cos(np.radians(cfg.horizontal_deg))
 
     sign = -1.0 if up.startswith("-") else 1.0
     candidates = [up.lstrip("-")] if up.lstrip("-") in AXES else AUTO_AXES
     best = None
-    for name in candidates:
+    every = -(-len(area) // cfg.search_faces) if len(candidates) > 1 else 1
+    for name in candidates:  # which axis: every k-th face of a large mesh tells
+        direction = _refine_direction(normals[::every], area[::every], np.eye(3)[AXES[name]], cos_h)
+        plane_area = every * _largest_plane(normals[::every], area[::every], centroids[::every], direction, cos_h,
+                                            cfg.plane_bin)
+        if best is None or plane_area > best[2]:
+            best = (name, direction, plane_area)
+    name, direction, plane_area = best
+    if every > 1:
         direction = _refine_direction(normals, area, np.eye(3)[AXES[name]], cos_h)
         plane_area = _largest_plane(normals, area, centroids, direction, cos_h, cfg.plane_bin)
-        if best is None or plane_area > best[1]:
-            best = (direction, plane_area)
-    direction, plane_area = best
     if plane_area < cfg.min_floor_area:
         raise MeshmapError(path, f"no floor found (largest horizontal plane is {plane_area:.2f} m^2)")
     up_vec = sign * direction
@@ -115,7 +125,7 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
     if area[floor_mask].sum() < cfg.min_floor_area:  # the plane found is the ceiling, the floor lies below it
         floor_mask, offset, winding, source = _floor_from_above(normals, area, centroids, up_vec, cos_h, cfg, path)
     normals = normals * winding
-    up_vec = _fit_plane_normal(tri[floor_mask].reshape(-1, 3), up_vec)
+    up_vec = _fit_plane_normal(vertices[faces[floor_mask]].reshape(-1, 3), up_vec)
     floor = float(np.median(centroids[floor_mask] @ up_vec)) + offset
 
     floors = _storey_floors(normals, area, centroids, up_vec, floor, cos_h, cfg,
@@ -293,8 +303,11 @@ def _levelling_rotation(up_vec, normals, area) -> np.ndarray:
     wall = np.abs(n[:, 2]) < 0.2
     if wall.any():
         # walls meet at right angles: the angle of sum(a * exp(4i theta)) / 4 is their yaw
-        theta = np.arctan2(n[wall, 1], n[wall, 0])
-        yaw = np.angle(np.sum(area[wall] * np.exp(4j * theta))) / 4.0
+        c1, s1 = n[wall, 0], n[wall, 1]
+        r2 = c1 * c1 + s1 * s1
+        c2, s2 = (c1 * c1 - s1 * s1) / r2, 2 * c1 * s1 / r2  # cos, sin of 2 theta: no trigonometry on every wall
+        a = area[wall]
+        yaw = np.arctan2(a @ (2 * c2 * s2), a @ (c2 * c2 - s2 * s2)) / 4.0
         c, s = np.cos(yaw), np.sin(yaw)
         basis = np.stack([c * x + s * y, -s * x + c * y, z])
     return basis

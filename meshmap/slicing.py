@@ -14,25 +14,29 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from meshmap.geometry import corner_mean, corner_range
 
-def slice_segments(vertices: np.ndarray, faces: np.ndarray, height: float) -> np.ndarray:
+
+def slice_segments(vertices: np.ndarray, faces: np.ndarray, height: float,
+                   z_range: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Line segments where the plane ``z = height`` cuts the mesh.
 
     Parameters
     ----------
     vertices : (V, 3) float, levelled (z up).
     faces : (F, 3) int
+    z_range : ((F,), (F,)) float, optional
+        Lowest and highest z of each face, if the caller has them.
 
     Returns
     -------
     (S, 2, 2) float
         Segment end points (x, y) in metres.
     """
-    z = vertices[:, 2][faces]
-    above = z > height
-    crossing = above.any(axis=1) & ~above.all(axis=1)
+    z_lo, z_hi = corner_range(vertices[:, 2][faces]) if z_range is None else z_range
+    crossing = (z_hi > height) & (z_lo <= height)
     tri = vertices[faces[crossing]]
-    above = above[crossing]
+    above = tri[:, :, 2] > height
     ends = []
     # each crossing triangle has exactly two edges with one end on each side
     for a, b in ((0, 1), (1, 2), (2, 0)):
@@ -141,19 +145,36 @@ def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, a
     faces : (F, 3) int
     normals, area : (F, 3), (F,) unit normals and areas of the faces.
     """
-    vertical = np.abs(normals[:, 2]) < 0.5  # within 30 degrees of vertical: small noisy faces tilt
-    points, owner = sample_triangles(vertices[faces[vertical]], bin_size)
-    weight = area[vertical][owner] / np.bincount(owner, minlength=vertical.sum())[owner]
+    vertical = np.flatnonzero(np.abs(normals[:, 2]) < 0.5)  # within 30 degrees of vertical: small noisy faces tilt
+    tri = vertices[faces[vertical]]
+    corner_lo, corner_hi = corner_range(tri)
+    extent = corner_hi - corner_lo
+    # a face narrower than a column counts at its centroid, its area spread over the height bins it spans;
+    # wider ones are sampled
+    narrow = (np.maximum(extent[:, 0], extent[:, 1]) <= column) & (extent[:, 2] <= 4 * bin_size)
+    points, owner = sample_triangles(tri[~narrow], bin_size)
     keep = points[:, 2] >= 0
-    points, weight = points[keep], weight[keep]
-    if len(points) == 0:
+    share = area[vertical[~narrow]][owner] / np.bincount(owner, minlength=(~narrow).sum())[owner]
+    counted = np.flatnonzero(narrow & (corner_hi[:, 2] >= 0))  # narrow faces (partly) above the floor
+    z_lo, z_hi, a = np.maximum(corner_lo[counted, 2], 0.0), corner_hi[counted, 2], area[vertical[counted]]
+    first = np.floor(z_lo / bin_size).astype(np.int64)
+    count = np.floor(z_hi / bin_size).astype(np.int64) - first + 1
+    face = np.repeat(np.arange(len(first)), count)
+    bins = first[face] + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    overlap = np.minimum(z_hi[face], (bins + 1) * bin_size) - np.maximum(z_lo[face], bins * bin_size)
+    height = (z_hi - z_lo)[face]
+    weight = np.concatenate([a[face] * np.where(height > 0, overlap / np.maximum(height, 1e-12), count[face] == 1),
+                             share[keep]])
+    xy = np.concatenate([corner_mean(tri[counted, :, :2])[face], points[keep, :2]])
+    z_bin = np.concatenate([bins, np.floor(points[keep, 2] / bin_size).astype(np.int64)])
+    if len(z_bin) == 0:
         empty = np.full((1, 1), np.nan)
         return WallHeights(empty, empty, (0.0, 0.0), column, 0.0, 0.0)
-    lo = points[:, :2].min(axis=0)
-    shape = tuple(np.floor((points[:, :2].max(axis=0) - lo) / column).astype(int)[::-1] + 1)
-    n_bins = int(np.floor(points[:, 2].max() / bin_size)) + 1
-    cell = np.floor((points[:, :2] - lo) / column).astype(np.int64)
-    flat = (cell[:, 1] * shape[1] + cell[:, 0]) * n_bins + np.floor(points[:, 2] / bin_size).astype(np.int64)
+    lo = xy.min(axis=0)
+    shape = tuple(np.floor((xy.max(axis=0) - lo) / column).astype(int)[::-1] + 1)
+    n_bins = int(z_bin.max()) + 1
+    cell = np.floor((xy - lo) / column).astype(np.int64)
+    flat = (cell[:, 1] * shape[1] + cell[:, 0]) * n_bins + z_bin
     hist = np.bincount(flat, weights=weight, minlength=shape[0] * shape[1] * n_bins).reshape(-1, n_bins)
     present = hist >= min_share * column * bin_size
     gap = max(1, int(round(max_gap / bin_size)))  # holes in the wall: the wall goes on above them
@@ -169,9 +190,8 @@ def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, a
     top = np.where(full.any(axis=1), (top_bin + 1) * bin_size, np.nan)
     top[top < min_top] = np.nan
     bottom = np.where(np.isfinite(top), bottom_bin * bin_size, np.nan)
-    order = np.argsort(points[:, 2])
-    share = np.cumsum(weight[order]) / weight.sum()
-    vertical_top = float(points[order[min(np.searchsorted(share, 0.95), len(order) - 1)], 2])
+    share = np.cumsum(hist.sum(axis=0)) / weight.sum()
+    vertical_top = float((min(np.searchsorted(share, 0.95), n_bins - 1) + 1) * bin_size)
     return WallHeights(bottom.reshape(shape), top.reshape(shape), (float(lo[0]), float(lo[1])), column,
                        float(weight.sum()), vertical_top)
 
@@ -190,7 +210,8 @@ def sample_triangles(triangles: np.ndarray, spacing: float) -> tuple[np.ndarray,
     """
     if len(triangles) == 0:
         return np.zeros((0, triangles.shape[2])), np.zeros(0, np.int64)
-    edge = np.linalg.norm(triangles - np.roll(triangles, 1, axis=1), axis=2).max(axis=1)
+    sides = [triangles[:, (i + 1) % 3] - triangles[:, i] for i in range(3)]
+    edge = np.sqrt(np.maximum.reduce([np.einsum("ij,ij->i", d, d) for d in sides]))
     n = np.clip(np.ceil(edge / spacing).astype(np.int64), 1, 64)
     points, owners = [], []
     for k in np.unique(n):
