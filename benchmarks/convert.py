@@ -1,17 +1,23 @@
-"""Wall time and peak memory of `meshmap convert` on a ~500k-face synthetic scan.
+"""Speed and peak memory of `meshmap convert` at three mesh sizes, against a process that only loads the mesh.
 
-Target (issue #2): <= 10 s and <= 2 GiB on a 2-core machine. The scan is made
-by the generator (office plan, +Y up, tilt, bend, noise, holes), written as
-binary PLY, and converted by the real command in a child process, so the
-numbers include reading the file and writing the map.
+Targets (issue #9): at most 1.5 s for 600k faces and 4 s for 1.7 M faces on a
+2-core machine, at most 1 GiB. Each scan is made by the generator (office
+plan, +Y up, tilt, bend, noise, holes, all rooms), written as binary PLY, and
+converted by the real command in a child process, so the numbers include
+starting Python, reading the file and writing the map. The same child
+process that only imports meshmap and loads the mesh is the floor: the
+ratio says how much convert adds to it. ``stages`` is the convert's own
+``time:`` line (gravity, slices, viewpoints, rays; no start-up, no loading).
+Times are medians of ``--repeat`` runs, one at a time.
 
-    python benchmarks/convert.py [--faces 500000] [--repeat 3]
+    python benchmarks/convert.py [--faces 200000 600000 1700000] [--repeat 3]
 """
 
 from __future__ import annotations
 
 import argparse
-import resource
+import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -20,42 +26,68 @@ from pathlib import Path
 
 from meshmap.synth import ScanConfig, generate_scan, office_plan
 
+TARGET_S = {600_000: 1.5, 1_700_000: 4.0}
+TARGET_GIB = 1.0
+
 
 def make_scan(target_faces: int, directory: Path) -> tuple[Path, int]:
-    """Generate an office scan with about ``target_faces`` faces (face size found by bisection)."""
+    """An office scan with about ``target_faces`` faces: faces go as 1 / face size^2, corrected once."""
     plan = office_plan(seed=1, width=30.0, depth=16.0)
-    lo, hi = 0.02, 0.5
-    for _ in range(12):
-        size = (lo * hi) ** 0.5
+    size = 0.1
+    for _ in range(3):
         scan = generate_scan(plan, ScanConfig(seed=1, up="y", tilt_deg=1.5, face_size=size, scanned_rooms="all"))
         n = len(scan.mesh.faces)
         if abs(n - target_faces) < 0.05 * target_faces:
             break
-        lo, hi = (lo, size) if n < target_faces else (size, hi)
-    path = directory / "scan.ply"
+        size *= (n / target_faces) ** 0.5
+    path = directory / f"scan_{target_faces}.ply"
     scan.mesh.export(path)
     return path, n
 
 
+def run(command: list[str]) -> tuple[float, float, str]:
+    """Wall seconds, peak resident GiB and stdout of one child process."""
+    t0 = time.perf_counter()
+    child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    out = child.stdout.read()
+    _, status, usage = os.wait4(child.pid, 0)
+    seconds = time.perf_counter() - t0
+    if status != 0:
+        raise SystemExit(f"{' '.join(command)} failed")
+    return seconds, usage.ru_maxrss / 2**20, out  # KiB -> GiB
+
+
+def median(values: list[float]) -> float:
+    return sorted(values)[len(values) // 2]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--faces", type=int, default=500_000)
+    parser.add_argument("--faces", type=int, nargs="+", default=[200_000, 600_000, 1_700_000])
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
+    load = "import sys; from meshmap.mesh_io import load_mesh; load_mesh(sys.argv[1])"
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        mesh, n = make_scan(args.faces, tmp)
-        print(f"scan: {n} faces, {mesh.stat().st_size / 2**20:.1f} MiB PLY")
-        times = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "meshmap.cli", "convert", str(mesh), "-o", str(tmp / "map.png"), "-q"],
-                           check=True, stdout=subprocess.DEVNULL)
-            times.append(time.perf_counter() - t0)
-        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 2**20  # KiB -> GiB
-        print(f"convert wall time: best {min(times):.2f} s, median {sorted(times)[len(times) // 2]:.2f} s "
-              f"(target <= 10 s)")
-        print(f"convert peak memory: {peak:.2f} GiB (target <= 2 GiB)")
+        for target in args.faces:
+            mesh, n = make_scan(target, Path(tmp))
+            loads, converts, peak, stages = [], [], 0.0, ""
+            for _ in range(args.repeat):
+                loads.append(run([sys.executable, "-c", load, str(mesh)])[0])
+                seconds, gib, out = run([sys.executable, "-m", "meshmap.cli", "convert", str(mesh), "-o",
+                                         str(Path(tmp) / "map.png"), "-q"])
+                converts.append(seconds)
+                peak = max(peak, gib)
+                stages = re.search(r"^time: (.*)$", out, re.M).group(1)
+            rows.append((target, n, mesh.stat().st_size / 2**20, median(loads), median(converts), peak, stages))
+    print(f"{'faces':>9} {'MiB':>6} {'load s':>7} {'convert s':>9} {'ratio':>6} {'faces/s':>9} {'peak GiB':>8} "
+          f"{'target':>7}  stages")
+    for target, n, mib, t_load, t_convert, peak, stages in rows:
+        goal = TARGET_S.get(target)
+        verdict = "-" if goal is None else f"{'ok' if t_convert <= goal and peak <= TARGET_GIB else 'MISS'} {goal:.1f}"
+        print(f"{n:9d} {mib:6.1f} {t_load:7.2f} {t_convert:9.2f} {t_convert / t_load:6.2f} {n / t_convert:9.0f} "
+              f"{peak:8.2f} {verdict:>7}  {stages}")
+    print(f"(median of {args.repeat}; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f})")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import pytest
 import trimesh
 from scipy import ndimage
 
-from meshmap.convert import convert, convert_storeys
+from meshmap.convert import convert, convert_storeys, slice_heights
 from meshmap.synth import FLOOR, TALL_FURNITURE, WALL, ScanConfig, apartment_plan, generate_scan, office_plan
 
 CASES = {
@@ -146,6 +146,9 @@ SCANS = {
     # spatial-mapping mesh: 8 cm triangles, normals flipped at random, two layers of every wall, +Y up
     "coarse flipped doubled": (apartment_plan, 22, ScanConfig(seed=22, up="y", face_size=0.08, flip_fraction=0.5,
                                                              double_walls=0.03)),
+    # walls scanned to 1.3 m in the bedrooms and the bathroom only: each region gets its own band
+    "low walls in some rooms": (apartment_plan, 30, ScanConfig(seed=30, scanned_rooms="all", scan_top=1.3,
+                                                              scan_top_rooms=(4, 5, 6))),
     "two storeys": (office_plan, 23, ScanConfig(seed=23, storeys=2)),
     "upper half only": (apartment_plan, 24, ScanConfig(seed=24, scan_bottom=1.3, ceiling_fraction=1.0)),
     "centimetres": (apartment_plan, 25, ScanConfig(seed=25, up="y", unit=100.0)),
@@ -208,12 +211,15 @@ def test_scanned_floor_is_free_whatever_the_normals(scan_case):
 
 def test_band_stays_on_the_scanned_walls_and_says_why(scan_case):
     name, scan, results = scan_case
-    top = scan.config.scan_top or scan.ceiling_height
+    top = scan.ceiling_height if scan.config.scan_top is None or scan.config.scan_top_rooms else scan.config.scan_top
     for r in results:
         assert scan.config.scan_bottom < min(r.bands[0].heights) and max(r.heights) < top  # bands[0]: most walls
         assert all(band.reason for band in r.bands) and sum(band.share for band in r.bands) == pytest.approx(1.0)
     if name == "low walls":
         assert "walls scanned up to" in results[0].bands[0].reason
+    if name == "low walls in some rooms":  # furniture stays out where walls are tall: the standard band there
+        assert results[0].bands[0].heights == slice_heights(results[0].gravity.ceiling)
+        assert any(max(band.heights) < scan.config.scan_top for band in results[0].bands)
     if name == "upper half only":
         assert any("no floor" in note for note in results[0].notes)
     if name == "centimetres":

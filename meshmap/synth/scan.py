@@ -60,6 +60,7 @@ class ScanConfig:
     up: Literal["z", "y"] = "z"  # mesh axis closest to true up (+Y as in OBJ / glTF exports)
     # Real scans as they come (issue #9):
     scan_top: float | None = None  # m; nothing above is scanned (hand-held scans stop at ~1.2-1.4 m); None: all
+    scan_top_rooms: Sequence[int] | None = None  # rooms scanned only up to scan_top (None: all), the others whole
     scan_bottom: float = 0.0  # m; nothing below is scanned (0.8 or more: the upper half of rooms, no floor)
     storeys: int = 1  # copies of the scanned rooms stacked, each with its own furniture
     slab: float = 0.3  # m, ceiling of one storey to floor of the next
@@ -394,8 +395,7 @@ def generate_scan(plan: FloorPlan, cfg: ScanConfig | None = None) -> SyntheticSc
             behind = Quads(walls.o[vertical] - cfg.double_walls * walls.normals[vertical], walls.u[vertical],
                            walls.v[vertical])
             storey.append((behind, WALL))
-        parts += [(q.clip_z(cfg.scan_bottom, cfg.scan_top).shifted(k * storey_height), kind, k)
-                  for q, kind in storey]
+        parts += [(_clip(q, plan, cfg).shifted(k * storey_height), kind, k) for q, kind in storey]
 
     quads = Quads.concat([q for q, _, _ in parts])
     quad_kind = np.concatenate([np.full(len(q), kind, np.int8) for q, kind, _ in parts])
@@ -426,6 +426,17 @@ def generate_scan(plan: FloorPlan, cfg: ScanConfig | None = None) -> SyntheticSc
     mesh = trimesh.Trimesh(mesh_v, faces, vertex_colors=_colours(kind, room, layout_normals, rng), process=False)
     return SyntheticScan(mesh, true_xy, true_z, kind, face_kind, room, pose.up, scanned, scanned_ids, pose,
                          ceiling, cfg, storey, storey_height)
+
+
+def _clip(quads: Quads, plan: FloorPlan, cfg: ScanConfig) -> Quads:
+    """What the scanner saw of ``quads``: from ``scan_bottom`` up to ``scan_top`` (in ``scan_top_rooms``)."""
+    if cfg.scan_top_rooms is None or cfg.scan_top is None:
+        return quads.clip_z(cfg.scan_bottom, cfg.scan_top)
+    # the room a quad belongs to: the cell a quarter cell in front of its centre
+    probe = (quads.o + (quads.u + quads.v) / 2)[:, :2] + 0.25 * plan.resolution * quads.normals[:, :2]
+    low = np.isin(_lookup(plan.rooms, probe, plan.resolution), list(cfg.scan_top_rooms))
+    return Quads.concat([Quads(quads.o[low], quads.u[low], quads.v[low]).clip_z(cfg.scan_bottom, cfg.scan_top),
+                         Quads(quads.o[~low], quads.u[~low], quads.v[~low]).clip_z(cfg.scan_bottom, None)])
 
 
 def _doors_of(plan: FloorPlan, scanned: np.ndarray) -> np.ndarray:
