@@ -6,7 +6,8 @@ plan, +Y up, tilt, bend, noise, holes, all rooms), written as binary PLY, and
 converted by the real command in a child process, so the numbers include
 starting Python, reading the file and writing the map. The same child
 process that only imports meshmap and loads the mesh is the floor: the
-ratio says how much convert adds to it. ``stages`` is the convert's own
+ratio says how much convert adds to it; ``cpu s`` is the convert's user +
+system time (what a busy machine does not inflate as much). ``stages`` is the convert's own
 ``time:`` line (gravity, slices, viewpoints, rays; no start-up, no loading).
 Times are medians of ``--repeat`` runs, one at a time.
 
@@ -45,8 +46,8 @@ def make_scan(target_faces: int, directory: Path) -> tuple[Path, int]:
     return path, n
 
 
-def run(command: list[str]) -> tuple[float, float, str]:
-    """Wall seconds, peak resident GiB and stdout of one child process."""
+def run(command: list[str]) -> tuple[float, float, float, str]:
+    """Wall seconds, CPU seconds (user + system), peak resident GiB and stdout of one child process."""
     t0 = time.perf_counter()
     child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     out = child.stdout.read()
@@ -54,7 +55,7 @@ def run(command: list[str]) -> tuple[float, float, str]:
     seconds = time.perf_counter() - t0
     if status != 0:
         raise SystemExit(f"{' '.join(command)} failed")
-    return seconds, usage.ru_maxrss / 2**20, out  # KiB -> GiB
+    return seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 2**20, out  # KiB -> GiB
 
 
 def median(values: list[float]) -> float:
@@ -71,22 +72,24 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for target in args.faces:
             mesh, n = make_scan(target, Path(tmp))
-            loads, converts, peak, stages = [], [], 0.0, ""
+            loads, converts, cpus, peak, stages = [], [], [], 0.0, ""
             for _ in range(args.repeat):
                 loads.append(run([sys.executable, "-c", load, str(mesh)])[0])
-                seconds, gib, out = run([sys.executable, "-m", "meshmap.cli", "convert", str(mesh), "-o",
-                                         str(Path(tmp) / "map.png"), "-q"])
+                seconds, cpu, gib, out = run([sys.executable, "-m", "meshmap.cli", "convert", str(mesh), "-o",
+                                              str(Path(tmp) / "map.png"), "-q"])
                 converts.append(seconds)
+                cpus.append(cpu)
                 peak = max(peak, gib)
                 stages = re.search(r"^time: (.*)$", out, re.M).group(1)
-            rows.append((target, n, mesh.stat().st_size / 2**20, median(loads), median(converts), peak, stages))
-    print(f"{'faces':>9} {'MiB':>6} {'load s':>7} {'convert s':>9} {'ratio':>6} {'faces/s':>9} {'peak GiB':>8} "
-          f"{'target':>7}  stages")
-    for target, n, mib, t_load, t_convert, peak, stages in rows:
+            rows.append((target, n, mesh.stat().st_size / 2**20, median(loads), median(converts), median(cpus), peak,
+                         stages))
+    print(f"{'faces':>9} {'MiB':>6} {'load s':>7} {'convert s':>9} {'cpu s':>6} {'ratio':>6} {'faces/s':>9} "
+          f"{'peak GiB':>8} {'target':>8}  stages")
+    for target, n, mib, t_load, t_convert, cpu, peak, stages in rows:
         goal = TARGET_S.get(target)
         verdict = "-" if goal is None else f"{'ok' if t_convert <= goal and peak <= TARGET_GIB else 'MISS'} {goal:.1f}"
-        print(f"{n:9d} {mib:6.1f} {t_load:7.2f} {t_convert:9.2f} {t_convert / t_load:6.2f} {n / t_convert:9.0f} "
-              f"{peak:8.2f} {verdict:>7}  {stages}")
+        print(f"{n:9d} {mib:6.1f} {t_load:7.2f} {t_convert:9.2f} {cpu:6.2f} {t_convert / t_load:6.2f} "
+              f"{n / t_convert:9.0f} {peak:8.2f} {verdict:>8}  {stages}")
     print(f"(median of {args.repeat}; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f})")
 
 
