@@ -461,9 +461,10 @@ def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarr
     pad = int(np.ceil(t[-1])) + 1  # out-of-map samples land on the empty border
     padded = np.pad(occupied, pad)
     width = padded.shape[1]
-    offsets = (np.floor(step[:, 1:] * t + 0.5).astype(np.intp) * width
-               + np.floor(step[:, :1] * t + 0.5).astype(np.intp))  # (directions, steps)
-    pixels = np.floor(frame.world_to_pixel(centres) + 0.5).astype(np.intp) + pad
+    index = np.int32 if padded.size < 2**31 else np.int64  # half the memory traffic of 64-bit indices
+    offsets = (np.floor(step[:, 1:] * t + 0.5).astype(index) * width
+               + np.floor(step[:, :1] * t + 0.5).astype(index))  # (directions, steps)
+    pixels = np.floor(frame.world_to_pixel(centres) + 0.5).astype(index) + pad
     base = pixels[:, 1] * width + pixels[:, 0]
     flat, t_m = padded.ravel(), t * frame.resolution
     out = np.full(limit.size, np.inf)

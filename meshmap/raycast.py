@@ -24,7 +24,8 @@ class RayCaster:
 
         Returns ``(distance, face)``; ``inf`` and -1 where nothing is hit.
         """
-        out = self._scene.run(origins.astype(np.float32), directions.astype(np.float32), output=1)
+        out = self._scene.run(np.ascontiguousarray(origins, np.float32), np.ascontiguousarray(directions, np.float32),
+                              output=1)
         missed = out["geomID"] < 0
         dist = out["tfar"].astype(np.float64)
         face = out["primID"].astype(np.int64)
