@@ -14,6 +14,7 @@ from pathlib import Path
 
 from meshmap.align.commands import add_commands as add_align_commands
 from meshmap.errors import MeshmapError
+from meshmap.layouts import add_reading_options, add_svg_options
 
 
 def _convert(args: argparse.Namespace) -> None:
@@ -33,7 +34,8 @@ def _segment(args: argparse.Namespace) -> None:
     from meshmap.transfer.segment import SegmentConfig
 
     cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
-    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels)
+    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels,
+                          layout=_layout_options(args))
     for line in result.warnings:
         print(f"meshmap segment: warning: {line}", file=sys.stderr)
     for line in result.summary():
@@ -61,36 +63,42 @@ def _label(args: argparse.Namespace) -> None:
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet)
+                         progress=not args.quiet, glb=args.glb, layout_options=_layout_options(args))
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
         print(line)
 
 
+def _layout_options(args: argparse.Namespace):
+    """How segment and label read the layout, from their options (the resolution is their own)."""
+    from meshmap.layouts import LayoutOptions
+
+    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, layout_reading=args.layout_reading,
+                         dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
+
+
+def _report(args: argparse.Namespace) -> None:
+    from meshmap.report import write_report
+
+    print(f"wrote {write_report(args.labelled, args.output)}")
+
+
 def _demo(args: argparse.Namespace) -> None:
+    from importlib.resources import as_file, files
+
     from meshmap.label import label_file
 
-    samples = Path(args.samples) if args.samples else _find_samples()
-    scan = samples / "apartment"
     out = Path(args.output) / "apartment_labeled.ply"
-    print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
-    outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
-                         intermediate=True, per_room=True, progress=not args.quiet)
+    with as_file(files("meshmap") / "samples" / "apartment") as scan:  # package data: runs from any folder
+        print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
+        outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
+                             intermediate=True, per_room=True, progress=not args.quiet, glb=True)
     for line in outcome.lines():
         print(line)
-    print(f"look at {out.with_name(out.stem + '_overlay.png')} (sensor map on the layout), "
-          f"{out.with_name(out.stem + '_preview.png')} (every vertex in its room's colour), "
-          f"and open {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
-
-
-def _find_samples() -> Path:
-    """The bundled samples: beside the package in a checkout, else ./samples."""
-    for candidate in (Path(__file__).resolve().parents[1] / "samples", Path.cwd() / "samples"):
-        if (candidate / "apartment" / "scan.ply").is_file():
-            return candidate
-    raise MeshmapError(Path.cwd() / "samples", "bundled samples not found; run from the meshmap checkout or "
-                       "pass --samples DIR")
+    print(f"open {out.with_suffix('.html')} in a browser (the labelled mesh in 3D, the rooms, the pictures), "
+          f"{out.with_suffix('.glb')} in Blender or any glTF viewer (one node per room), "
+          f"and {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -133,9 +141,10 @@ def build_parser() -> argparse.ArgumentParser:
         "segment",
         help="occupancy map or layout -> room label image (+ ROOMS.json, preview)",
         description="Segment a map's free space into rooms (Bormann et al., ICRA 2016: morphological or "
-        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill). Writes OUT "
-        "(16-bit PNG, 0 = no room), OUT's .json (per room: id, name, area_m2, centroid [x, y] px, colour) "
-        "and OUT_preview.png, all or nothing.",
+        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill); a layout that "
+        "outlines its rooms (SVG Space polygons, DXF room zones) gives those, segmentation fills what they leave. "
+        "Writes OUT (16-bit PNG, 0 = no room), OUT's .json (per room: id, name, number, area_m2, centroid "
+        "[x, y] px, colour), OUT_preview.png and OUT's .geojson (room polygons in metres), all or nothing.",
     )
     p.add_argument("map", help="map: ROS map YAML, an image with --resolution, or an SVG/DXF layout "
                    "(rasterised; an SVG's <text> labels name the rooms)")
@@ -154,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--labels", metavar="IMAGE",
                    help="use your own room label image (16/8-bit grey or palette PNG, 0 = no room, same size as "
                    "the map) instead of segmenting; its ids are kept")
+    add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_segment)
 
     p = sub.add_parser(
@@ -185,7 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
         "then take each vertex through mesh_to_map and the warp to its layout room. Writes OUT.ply (the "
         "input's vertices and faces in the same order and number, plus per-vertex room_id (int32, 0 = none), "
         "layout_x, layout_y (float32, layout pixels) and colours by room), OUT.json (legend, alignment "
-        "summary, fitness and verdict) and OUT_preview.png. Refuses a rejected alignment unless --force.",
+        "summary, fitness and verdict), OUT_preview.png and OUT.html (the report page: the labelled mesh in 3D, "
+        "legend, pictures, verdict). Refuses a rejected alignment unless --force.",
     )
     p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
@@ -194,20 +206,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": "m"})')
     p.add_argument("-o", "--output", help="labelled PLY to write; default ./<mesh stem>_labeled.ply")
     p.add_argument("--per-room", action="store_true", help="also write OUT_rooms/ID_NAME.ply, one mesh per room")
+    p.add_argument("--glb", action="store_true",
+                   help="also write OUT.glb (glTF binary): one node per room named after it, vertex colours, "
+                   "room id as the vertex attribute _ROOM_ID")
     p.add_argument("--intermediate", action="store_true",
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_label)
+
+    p = sub.add_parser(
+        "report",
+        help="rebuild the report page (OUT.html) of a labelled PLY from meshmap label's outputs",
+        description="Write the self-contained report page of LABELED.ply (what 'meshmap label' writes as "
+        "OUT.html): the labelled mesh in 3D with the room legend, the pictures found beside it (OUT_overlay.png, "
+        "OUT_preview.png, OUT_layout_rooms.png), the verdict and the timings from OUT.json.",
+    )
+    p.add_argument("labelled", metavar="LABELED.ply", help="labelled PLY from 'meshmap label' (OUT.json beside it)")
+    p.add_argument("-o", "--output", help="page to write; default LABELED.html")
+    p.set_defaults(func=_report)
 
     p = sub.add_parser(
         "demo",
         help="label the bundled sample scan into ./meshmap-demo/ and say where to look",
-        description="Run 'meshmap label' on samples/apartment (a synthetic Tango-style scan with its floor "
+        description="Run 'meshmap label' on the bundled sample apartment (a synthetic Tango-style scan with its floor "
         "plan and room names) and write everything, intermediate maps included, into OUTPUT.",
     )
     p.add_argument("-o", "--output", default="meshmap-demo", help="output directory (default ./meshmap-demo)")
-    p.add_argument("--samples", help="samples directory (default: the checkout's samples/)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_demo)
 

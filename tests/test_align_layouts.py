@@ -8,10 +8,16 @@ import numpy as np
 import pytest
 
 from meshmap.align import align
-from meshmap.align.layouts import load_layout
+from meshmap.layouts import LayoutOptions, read_layout
+from meshmap.layouts.svg import rasterise_svg
 from meshmap.cli import main
 from meshmap.errors import MeshmapError
 from test_align_synthetic import scan
+
+def load_layout(path, resolution=None, **options):
+    """The map align sees of a layout read with these options."""
+    return read_layout(path, LayoutOptions(resolution, **options)).map
+
 
 HALMSTAD = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "halmstad"
 
@@ -44,7 +50,7 @@ def test_svg_rect_edges_land_on_pixel_boundaries(tmp_path, x0, y0):
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0} {y0} 100 80">'
         f'<rect x="{x0 + 10}" y="{y0 + 20}" width="30" height="40" fill="#000"/>'
         f'<rect x="{x0 + 70}" y="{y0 - 5}" width="50" height="15" style="fill:#000000"/></svg>')
-    m = load_layout(tmp_path / "r.svg", 0.05, svg_unit=0.05)  # one pixel per unit
+    m = rasterise_svg(tmp_path / "r.svg", 0.05, unit=0.05)  # one pixel per unit; the page as drawn
     expected = np.zeros((80, 100), bool)
     expected[20:60, 10:40] = True
     expected[0:10, 70:100] = True
@@ -113,9 +119,12 @@ def test_sensor_map_aligns_to_a_dxf_layout_from_the_command_line(tmp_path, capsy
     assert '"accepted": true' in capsys.readouterr().out
 
 
-def test_dxf_without_units_or_walls_is_refused(tmp_path):
-    with pytest.raises(MeshmapError, match="no units"):
-        load_layout(_dxf(tmp_path / "a.dxf", units=0), 0.05)
+def test_dxf_without_units_is_read_in_the_unit_its_size_says_and_without_walls_is_refused(tmp_path):
+    from meshmap.layouts import LayoutOptions, read_layout
+
+    plan = read_layout(_dxf(tmp_path / "a.dxf", units=0), LayoutOptions(0.05))
+    assert plan.metres_per_unit == 0.001 and plan.shape == (300, 360)       # 16 000 units: a 16 m plan in mm
+    assert any("taken as mm" in n for n in plan.notes)
     with pytest.raises(MeshmapError, match="no wall lines"):
         load_layout(_dxf(tmp_path / "b.dxf"), 0.05, dxf_layers="^NOPE$")
     (tmp_path / "c.dxf").write_text("garbage")

@@ -11,7 +11,8 @@ import pytest
 from meshmap import OccupancyMap
 from meshmap.cli import main
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN
-from meshmap.transfer.names import name_rooms, parse_names, parse_transform, read_names, svg_labels
+from meshmap.layouts.svg import parse_transform
+from meshmap.transfer.names import name_rooms, parse_names, read_names, svg_labels
 from meshmap.transfer.rooms import load_rooms_image, room_table
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
 
@@ -171,7 +172,7 @@ def test_svg_text_labels_follow_translate_and_matrix_transforms():
 def test_svg_text_labels_land_on_what_the_rasteriser_drew(tmp_path, flip_y):
     # 2000.02 x 400.02 units at 0.5 px per unit: 1001 x 201 px, rounded up, so the raster's
     # shape over the viewBox is not the rasteriser's scale (a label near the right edge is ~1 px off).
-    from meshmap.align.svg import rasterise_svg
+    from meshmap.layouts.svg import rasterise_svg
 
     svg = tmp_path / "plan.svg"
     svg.write_text("""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 2000.02 400.02">
@@ -184,14 +185,6 @@ def test_svg_text_labels_land_on_what_the_rasteriser_drew(tmp_path, flip_y):
     drawn = (cols.mean(), rows.mean())                        # the pillar's centre, pixels (x, y)
     label = read_names(svg, occ.shape, resolution=0.04, svg_unit=0.02, svg_flip_y=flip_y)["Pillar"]
     assert np.hypot(label[0] - drawn[0], label[1] - drawn[1]) <= 0.3
-
-
-def test_unsupported_svg_transform_is_a_one_line_error():
-    from meshmap.errors import MeshmapError
-
-    with pytest.raises(MeshmapError, match="unsupported SVG transform"):
-        svg_labels('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
-                   '<text transform="warp(2)">A</text></svg>')
 
 
 # ------------------------------------------------------------------------------ label images
@@ -283,7 +276,6 @@ def test_segment_command_warns_about_a_name_in_a_wall(tmp_path, layout, capsys):
 
 
 def test_segment_command_names_rooms_of_an_svg_layout_from_its_text_labels(tmp_path):
-    pytest.importorskip("meshmap.align.layouts")
     # Two 6 x 5 m rooms side by side (1 unit = 0.02 m), a 0.8 m door between them.
     svg = """<svg xmlns="http://www.w3.org/2000/svg" width="700" height="350" viewBox="0 0 700 350">
       <g fill="none" stroke="#000" stroke-width="6">

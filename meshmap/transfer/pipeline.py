@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import cv2
-import numpy as np
-
 from meshmap.errors import MeshmapError
-from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap
+from meshmap.layouts import LayoutOptions, read_layout
+from meshmap.occupancy import OccupancyMap
+from meshmap.transfer.geojson import rooms_geojson
+from meshmap.transfer.layout_rooms import layout_rooms
 from meshmap.transfer.names import name_rooms, read_names
 from meshmap.transfer.rooms import (load_rooms_image, preview, read_room_names, room_table, rooms_paths,
                                     save_rooms)
@@ -34,34 +34,34 @@ class Outcome:
 
 def segment_file(map_path: str | Path, out: str | Path, resolution: float | None = None,
                  cfg: SegmentConfig = SegmentConfig(), names: str | Path | None = None,
-                 labels: str | Path | None = None) -> Outcome:
-    """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png.
+                 labels: str | Path | None = None, layout: LayoutOptions = LayoutOptions()) -> Outcome:
+    """Segment a map (or take the user's own label image) and write ROOMS.png, ROOMS.json, ROOMS_preview.png
+    and ROOMS.geojson.
 
-    An SVG or DXF layout is rasterised (``meshmap.align.layouts``; the blank page around the
-    building is taken as outside) and, unless ``names`` is given, the drawing's text labels
-    (SVG ``<text>``, DXF TEXT/MTEXT) name the rooms.
+    A layout that outlines its rooms (SVG ``Space`` polygons, DXF room zones) gives those rooms; the inside
+    they leave is segmented with the openings closed (:func:`~meshmap.transfer.layout_rooms.layout_rooms`).
+    Unless ``names`` is given, the drawing's texts name and number the rooms (dimensions, areas, scales and
+    level marks name nothing).
     """
     _check_bounds(cfg)
-    occ = _load_map(map_path, resolution)
-    if names is None and Path(map_path).suffix.lower() in {".svg", ".dxf"}:
-        names = map_path                                                   # the drawing's own text labels
+    plan = read_layout(map_path, replace(layout, resolution=resolution) if resolution is not None else layout)
+    occ = plan.map
     _check_output(out)
-    if labels is not None:
-        rooms = load_rooms_image(labels, occ.shape)                        # the user's ids are kept
-    else:
-        rooms = segment_rooms(occ.free, occ.resolution, cfg)
-    warnings: list[str] = []
-    room_names: dict[int, str] = read_room_names(labels) if labels is not None else {}
-    if names is not None:
-        drawn = Path(map_path).suffix.lower() == ".svg"                   # names in the SVG we rasterised
-        points = read_names(names, occ.shape, occ.world_to_pixel, resolution=occ.resolution if drawn else None)
-        given, warnings = name_rooms(rooms, points)
+    user = load_rooms_image(labels, occ.shape) if labels is not None else None    # the user's ids are kept
+    found = layout_rooms(plan, cfg, user)
+    room_names = {**(read_room_names(labels) if labels is not None else {}), **found.names}
+    warnings = list(found.warnings)
+    if names is not None:  # NAMES.json (or another drawing's texts) over the drawing's own
+        given, warnings = name_rooms(found.labels, read_names(names, occ.shape, occ.world_to_pixel))
         room_names.update(given)
-    table = room_table(rooms, occ.resolution, room_names)
+    table = room_table(found.labels, occ.resolution, room_names, found.numbers)
+    outlines = {i: room for i, room in enumerate(plan.rooms, start=1)} if user is None else {}
     meta = {"map": str(map_path), "resolution": occ.resolution,
-            "method": "user labels" if labels is not None else cfg.method}
-    paths = save_rooms(out, rooms, table, preview(rooms, occ.grid, table), meta)
-    return Outcome(paths, table, warnings)
+            "method": "user labels" if labels is not None else cfg.method,
+            "rooms_from_drawing": found.from_drawing}
+    paths = save_rooms(out, found.labels, table, preview(found.labels, occ.grid, table, plan.openings), meta,
+                       rooms_geojson(found.labels, table, plan, outlines))
+    return Outcome(paths, table, warnings, [f"read {plan.summary()}", found.summary()])
 
 
 def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_path: str | Path, out: str | Path,
@@ -99,27 +99,6 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     paths = save_rooms(out, result.labels, table, preview(result.labels, sensor.grid, table), meta)
     notes.append(f"{len(result.points)} transition points, {int((result.radii > 0).sum())} inside the sensor map")
     return Outcome(paths, table, [], notes)
-
-
-def _load_map(path: str | Path, resolution: float | None) -> OccupancyMap:
-    """A ROS map or image as it is; an SVG or DXF layout rasterised by meshmap.align (default 0.02 m/px)."""
-    if Path(path).suffix.lower() in {".svg", ".dxf"}:
-        from meshmap.align.layouts import load_layout
-
-        occ = load_layout(path, resolution)
-        occ.grid = _page_is_outside(occ.grid)
-        return occ
-    return OccupancyMap.load(path, resolution)
-
-
-def _page_is_outside(grid: np.ndarray) -> np.ndarray:
-    """A drawing's blank page around the building is not a room: free space touching the edge -> unknown."""
-    free = (grid == FREE).astype(np.uint8)
-    _, comp = cv2.connectedComponents(free, connectivity=4)
-    edge = np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]))
-    out = grid.copy()
-    out[np.isin(comp, edge[edge > 0])] = UNKNOWN
-    return out
 
 
 def _check_output(out: str | Path) -> None:
