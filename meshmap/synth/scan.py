@@ -185,6 +185,10 @@ class SyntheticScan:
         ply, npz = directory / "scan.ply", directory / "ground_truth.npz"
         cfg = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.config).items()}
         cfg["scanned_rooms"] = str(cfg["scanned_rooms"])
+        # only what a scan in metres of one storey does not have, so such scans keep their bytes
+        extra = {} if self.pose.scale == 1.0 else {"scale": self.pose.scale}
+        if self.storey.any():
+            extra |= {"storey": self.storey, "storey_height": self.storey_height}
         with atomic_group() as staged:
             stage(staged, ply).write_bytes(trimesh.exchange.ply.export_ply(self.mesh, encoding="binary"))
             _write_npz(
@@ -193,8 +197,7 @@ class SyntheticScan:
                 scanned_rooms=np.asarray(self.scanned_rooms, np.uint16),
                 centre=self.pose.centre, axis=self.pose.axis, bend=self.pose.bend, drift=self.pose.drift,
                 rotation=self.pose.rotation, translation=self.pose.translation,
-                scale=self.pose.scale, ceiling_height=self.ceiling_height, storey=self.storey,
-                storey_height=self.storey_height, config=np.array(repr(cfg)))
+                ceiling_height=self.ceiling_height, config=np.array(repr(cfg)), **extra)
         return ply, npz
 
     @classmethod
