@@ -203,3 +203,15 @@ def test_printed_room_dimensions_check_and_overrule_the_unit(tmp_path, cm_per_un
     plan = read_layout(path, LayoutOptions(resolution=0.05))
     assert plan.metres_per_unit == pytest.approx(expected, rel=0.02)
     assert any("printed dimensions of 2 rooms" in n for n in plan.notes)
+
+
+def test_use_references_and_css_classes_are_drawn(tmp_path):
+    # a CSS-styled outline (no stroke attribute of its own) and a pillar placed twice through <use>
+    path = _write(tmp_path, '<defs><g id="pillar"><rect width="20" height="20" fill="#000"/></g>'
+                  '<style>.w { stroke: #000; stroke-width: 8; fill: none }</style></defs>'
+                  '<rect class="w" x="100" y="100" width="800" height="400"/>'
+                  '<use href="#pillar" x="480" y="280"/><use href="#pillar" transform="translate(300 200) rotate(45)"/>')
+    plan = read_layout(path, LayoutOptions(resolution=0.05))
+    at = lambda x, y: (int(y * 0.4), int(x * 0.4))  # noqa: E731
+    assert plan.walls[at(500, 100)] and plan.walls[at(490, 290)] and plan.walls[at(300, 210)]
+    assert plan.inside[at(150, 300)] and not plan.walls[at(315, 205)]   # rotated: its corner, not its box
