@@ -51,6 +51,7 @@ from shapely import Polygon
 from meshmap.errors import MeshmapError
 from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room
 from meshmap.layouts.raster import _reaches_border  # the one flood from the image border
+from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
 __all__ = ["read_svg", "rasterise_svg", "parse_svg", "parse_transform", "svg_unit", "MAX_SIDE", "DEFAULT_UNIT"]
@@ -98,8 +99,6 @@ class Drawing:
 
 def read_svg(path: Path, options: LayoutOptions) -> Layout:
     """An SVG floor plan as a layout: walls, openings, inside, room polygons and texts."""
-    from meshmap.layouts.texts import room_label
-
     res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
     drawing = parse_svg(path, options.svg_walls)
     unit, notes = svg_unit(drawing, options.svg_unit)
@@ -122,7 +121,7 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     openings = _openings(walls, _coverage(drawn, to_px, shape) >= 0.5, MAX_OPENING / res)  # the gap, not the swing
     swing = _coverage(drawn, to_px, shape, filled=True) > 0  # a door's leaf and arc, however thin, close its doorway
     walls &= ~openings
-    rooms = _rooms(drawing, to_px, room_label)
+    rooms = _rooms(drawing, to_px)
     room_mask = np.zeros(shape, np.uint8)
     for room in rooms:
         cv2.fillPoly(room_mask, [np.round(room.polygon * 16).astype(np.int32)], 1, cv2.LINE_8, shift=4)
@@ -302,8 +301,6 @@ def svg_unit(drawing: Drawing, unit: float | None) -> tuple[float, list[str]]:
 
 def _unit_from_structure(drawing: Drawing) -> tuple[float | None, list[str]]:
     """Metres per user unit from the drawing's structure or page size; None with the default's note."""
-    from meshmap.layouts.texts import scale_of
-
     if drawing.cubicasa:
         return CUBICASA_UNIT, ["CubiCasa5K structure: 1 unit = 1 cm assumed (--svg-unit to override)"]
     m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*", drawing.width)
@@ -325,8 +322,6 @@ def _unit_from_structure(drawing: Drawing) -> tuple[float | None, list[str]]:
 def _printed_unit(drawing: Drawing) -> tuple[float, int] | None:
     """Metres per user unit the rooms' printed dimensions give (median over the rooms' sides, each room's outline
     measured by its smallest enclosing rectangle) and the number of rooms, when at least two agree to 10 %."""
-    from meshmap.layouts.texts import room_dimensions
-
     ratios = []
     for g in range(len(drawing.groups)):
         printed = next((d for d in (room_dimensions(t) for t, _, group in drawing.texts if group == g) if d), None)
@@ -467,7 +462,7 @@ def _openings(walls: np.ndarray, drawn: np.ndarray, length: float) -> np.ndarray
     return out
 
 
-def _rooms(drawing: Drawing, to_px: np.ndarray, room_label) -> list[Room]:
+def _rooms(drawing: Drawing, to_px: np.ndarray) -> list[Room]:
     """The room groups' outlines in layout px, named by their texts, else by their class."""
     rooms = []
     for g, kind in enumerate(drawing.groups):
