@@ -23,7 +23,8 @@ case-insensitive, in several languages; block references expanded, an entity on 
 The raster covers what was read plus ``MARGIN`` at ``resolution``; its ROS origin makes
 ``pixel_to_world`` give drawing coordinates in metres and ``Layout.drawing_to_pixel`` takes
 drawing units to px. Inside is the free space the page cannot reach through gaps narrower
-than a door (and every room polygon); the gap between a wall's two lines is wall, not room.
+than a door (and every room polygon); free space narrower than ``CAVITY`` outside the room polygons
+(between a wall's two lines, between room zones drawn on the walls' faces) is wall, not room.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
 DOOR_SWING = (60.0, 100.0)  # degrees an arc of a door swing turns
-CAVITY = 0.6  # m: enclosed free space narrower than this (between a wall's two lines) is wall, not room
+CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is wall, not room
 EXTENT = (3.0, 500.0)  # m, plausible building extents
 TEXT_HEIGHT = (0.05, 1.5)  # m, plausible model-space text heights of a plan
 TYPICAL_EXTENT = 30.0  # m: the tie-break between units that all look plausible
@@ -111,12 +112,12 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     cv2.fillPoly(filled, [np.round(r.polygon * 16).astype(np.int32) for r in rooms], 1, cv2.LINE_8, shift=4)
     # doors and windows are gaps for a sensor but still close the building off from the page
     outside = blank_page(~wall & ~openings_mask, DOOR_WIDTH[1] / res) & ~filled.view(bool)
-    inside, cavities = _without_cavities(~wall & ~outside, CAVITY / res)
+    inside, cavities = _without_cavities(~wall & ~outside, CAVITY / res, filled.view(bool))
     texts = _labels(items, px)
     _name_rooms(rooms, texts)
     m = OccupancyMap.from_masks(surface_of(inside), inside, res, origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
-    return Layout(m, wall | cavities, inside, outside, openings_mask & ~wall, rooms=rooms,
+    return Layout(m, wall | cavities & ~openings_mask, inside, outside, openings_mask & ~wall, rooms=rooms,
                   texts={_text(label): xy for label, xy in texts}, drawing_to_pixel=to_px, metres_per_unit=scale,
                   format="dxf", notes=notes)
 
@@ -340,12 +341,12 @@ def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np
     return mask.view(bool)
 
 
-def _without_cavities(inside: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
-    """``inside`` without its components narrower than ``width`` px (the gaps between a wall's lines)."""
-    count, comp = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
-    wide = np.zeros(count, bool)
-    wide[comp[cv2.distanceTransform(inside.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE) > width / 2]] = True
-    cavities = inside & ~wide[comp]
+def _without_cavities(inside: np.ndarray, width: float, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``inside`` without the parts narrower than ``width`` px outside ``keep`` (the room polygons): the
+    gap between a wall's two lines, the strips between room zones drawn on a wall's two faces."""
+    from meshmap.layouts.raster import opening
+
+    cavities = inside & ~opening(inside, width) & ~keep
     return inside & ~cavities, cavities
 
 

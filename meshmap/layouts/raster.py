@@ -157,15 +157,22 @@ def blank_page(free: np.ndarray, door: float) -> np.ndarray:
     distance transforms) stays out of the doorways in the outer walls; the page's corners it
     cannot reach join it.
     """
-    r = door / 2
-    core = _reaches_border(_distance(free) > r)                # where the disk's centre can go
-    page = (_distance(~core) <= r) & free                      # all the disk covers
+    page = opening(free, door, _reaches_border)
     count, comp, stats, _ = cv2.connectedComponentsWithStats((free & ~page).view(np.uint8), connectivity=4)
     touching = np.zeros(count, bool)
     touching[comp[cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)]] = True
     corner = touching & (stats[:, cv2.CC_STAT_AREA] < door * door)
     corner[0] = False
     return page | corner[comp]
+
+
+def opening(mask: np.ndarray, width: float, keep=None) -> np.ndarray:
+    """The morphological opening of ``mask`` by a disk ``width`` px across (two distance transforms):
+    what the disk covers rolling inside it; ``keep`` (a function of the centres' mask) selects centres."""
+    centres = _distance(mask) > width / 2
+    if keep is not None:
+        centres = keep(centres)
+    return (_distance(~centres) <= width / 2) & mask
 
 
 def _distance(mask: np.ndarray) -> np.ndarray:
