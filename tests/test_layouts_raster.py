@@ -162,3 +162,23 @@ def test_drawing_without_free_space_is_one_line_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "plan.png" in err and "--layout-reading ros" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "r.png").exists()
+
+
+@pytest.mark.parametrize("outside", [0, 190], ids=["black-outside", "grey-outside"])
+def test_scan_aligns_to_a_grey_wall_drawing(tmp_path, outside):
+    """Read with ROS thresholds the same image is refused (grey outside: no occupied cells) or placed
+    326 px wrong and rejected (black outside: every outside cell a wall)."""
+    from meshmap.align import align
+    from test_align_synthetic import office_layout, scan
+
+    truth = office_layout()
+    img = np.where(truth.free, 255, outside).astype(np.uint8)
+    walls = cv2.dilate(truth.occupied.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)  # thick, grey
+    img[walls] = 130
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    s = scan(truth, 25.0, scale=1.1, keep_x=(0.0, 0.7), clutter=5)
+    a = align(s.sensor, plan.map)
+    assert a.accepted
+    ys, xs = np.nonzero(s.sensor.occupied)
+    pts = np.c_[xs, ys][:: max(1, len(xs) // 300)].astype(float)
+    assert np.median(np.linalg.norm(a.forward(pts) - s.truth(pts), axis=1)) < 2.0   # px, 0.1 m
