@@ -191,3 +191,23 @@ def test_barcelona_pavilion_reads_walls_columns_and_glass_as_openings():
     assert plan.openings[on("Crystal")].mean() > 0.9 and not plan.walls[on("Crystal")].any()
     assert not plan.walls[on("Furniture")].mean() > 0.1
     assert plan.inside.sum() * RES * RES > 150
+
+
+def test_room_stamp_attributes_name_a_room_and_a_blocks_own_lettering_does_not(tmp_path):
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    _rect(msp, 0, 0, 9, 6, "A-WALL")
+    _rect(msp, 0.1, 0.1, 5, 5.9, "A-AREA")
+    _rect(msp, 5.2, 0.1, 8.9, 5.9, "A-AREA")
+    msp.add_line((5.1, 0), (5.1, 6), dxfattribs={"layer": "A-WALL"})
+    stamp = doc.blocks.new("ROOMSTAMP")
+    stamp.add_text("ROOM", dxfattribs={"insert": (0, 0.4), "height": 0.2})          # the same in every stamp
+    stamp.add_attdef("NAME", (0, 0), dxfattribs={"height": 0.25})
+    for x, name in [(2.5, "Küche"), (7, "Bad")]:
+        msp.add_blockref("ROOMSTAMP", (x, 3)).add_attrib("NAME", name, (x, 3))
+    doc.saveas(tmp_path / "s.dxf")
+    plan = read_layout(tmp_path / "s.dxf", LayoutOptions(RES))
+    assert sorted(r.name for r in plan.rooms) == ["Bad", "Küche"]
+    assert "ROOM" not in plan.texts and set(plan.texts) == {"Bad", "Küche"}
+    assert [t for t, _ in plan.text_anchors] == ["Küche", "Bad"]

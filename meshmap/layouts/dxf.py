@@ -118,7 +118,8 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     m = OccupancyMap.from_masks(surface_of(inside), inside, res, origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
     return Layout(m, wall | cavities & ~openings_mask, inside, outside, openings_mask & ~wall, rooms=rooms,
-                  texts={_text(label): xy for label, xy in texts}, drawing_to_pixel=to_px, metres_per_unit=scale,
+                  texts={_text(label): xy for _, label, xy in reversed(texts)},
+                  text_anchors=[(text, xy) for text, _, xy in texts], drawing_to_pixel=to_px, metres_per_unit=scale,
                   format="dxf", notes=notes)
 
 
@@ -350,10 +351,10 @@ def _without_cavities(inside: np.ndarray, width: float, keep: np.ndarray) -> tup
     return inside & ~cavities, cavities
 
 
-def _labels(items, px) -> list[tuple[object, tuple[float, float]]]:
-    """The room labels among the drawing's texts (model-space TEXT and MTEXT, block attributes) at their
-    anchors in px (``px`` maps drawing units to px). A block's own TEXT is the same in every reference
-    (a symbol's lettering), not a label."""
+def _labels(items, px) -> list[tuple[str, object, tuple[float, float]]]:
+    """(text, its room label, anchor px) of the drawing's texts that label a room (model-space TEXT and
+    MTEXT, block attributes), in drawing order; ``px`` maps drawing units to px. A block's own TEXT
+    is the same in every reference (a symbol's lettering), not a label."""
     from meshmap.layouts.texts import parse_label
 
     out = []
@@ -361,13 +362,23 @@ def _labels(items, px) -> list[tuple[object, tuple[float, float]]]:
         kind = e.dxftype()
         if kind not in TEXTS or (blocks and kind != "ATTRIB"):
             continue
-        label = parse_label(e.plain_text() if kind == "MTEXT" else e.dxf.text)
+        text = (e.plain_text() if kind == "MTEXT" else e.dxf.text).strip()
+        label = parse_label(text)
         if label:
             aligned = kind != "MTEXT" and (e.dxf.get("halign", 0) or e.dxf.get("valign", 0)) and e.dxf.hasattr("align_point")
             anchor = e.dxf.align_point if aligned else e.dxf.insert
             x, y = px(np.array([anchor.x, anchor.y]))
-            out.append((label, (float(x), float(y))))
+            out.append((text, label, (float(x), float(y))))
     return out
+
+
+def dxf_labels(path: str | Path, world_to_pixel, unit: float | None = None) -> dict[str, tuple[float, float]]:
+    """A DXF drawing's room labels ("A002 Salle TD") at their anchors, through ``world_to_pixel``
+    (metres -> px, the frame :func:`read_dxf_layout` gives its map)."""
+    doc = open_dxf(path)
+    scale = drawing_unit(doc, unit, Path(path))[0]
+    found = _labels(_flatten(doc.modelspace()), lambda p: np.asarray(world_to_pixel(p[None] * scale))[0])
+    return {_text(label): xy for _, label, xy in reversed(found)}  # the first of equal labels
 
 
 def _text(label) -> str:
@@ -382,7 +393,7 @@ def _name_rooms(rooms: list[Room], texts) -> None:
         return
     contours = [r.polygon.astype(np.float32) for r in rooms]
     areas = np.array([abs(cv2.contourArea(c)) for c in contours])
-    for label, xy in texts:
+    for _, label, xy in texts:
         holding = [i for i, c in enumerate(contours) if cv2.pointPolygonTest(c, xy, False) >= 0]
         if holding:
             room = rooms[min(holding, key=lambda i: areas[i])]

@@ -60,36 +60,10 @@ def read_names(path: str | Path, shape: tuple[int, int] | None = None,
     if path.suffix.lower() == ".dxf":
         if world_to_pixel is None:
             raise MeshmapError(path, "DXF room names need the map the drawing was rasterised to")
+        from meshmap.layouts.dxf import dxf_labels
+
         return dxf_labels(path, world_to_pixel, dxf_unit)
     return parse_names(read_json(path), world_to_pixel, source=path)
-
-
-def dxf_labels(path: str | Path, world_to_pixel: Callable[[np.ndarray], np.ndarray],
-               unit: float | None = None) -> Points:
-    """TEXT and MTEXT entities of a DXF drawing (model space, blocks expanded) as room names.
-
-    Each name sits at its insertion point, in drawing units times the header's
-    $INSUNITS (or ``unit``, metres per drawing unit), which is the metric frame
-    :func:`meshmap.layouts.dxf.read_dxf_layout` gives its map.
-    """
-    from meshmap.layouts.dxf import read_dxf
-
-    doc, scale = read_dxf(path, unit)
-    out: Points = {}
-    for e in _texts(doc.modelspace()):
-        text = (e.plain_text() if e.dxftype() == "MTEXT" else e.dxf.text).strip()
-        if text and text not in out:
-            x, y = world_to_pixel(np.array([[e.dxf.insert.x * scale, e.dxf.insert.y * scale]]))[0]
-            out[text] = (float(x), float(y))
-    return out
-
-
-def _texts(space):
-    for e in space:
-        if e.dxftype() == "INSERT":
-            yield from _texts(e.virtual_entities())
-        elif e.dxftype() in ("TEXT", "MTEXT"):
-            yield e
 
 
 def parse_names(data: object, world_to_pixel: Callable[[np.ndarray], np.ndarray] | None = None,
