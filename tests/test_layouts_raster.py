@@ -182,3 +182,11 @@ def test_scan_aligns_to_a_grey_wall_drawing(tmp_path, outside):
     ys, xs = np.nonzero(s.sensor.occupied)
     pts = np.c_[xs, ys][:: max(1, len(xs) // 300)].astype(float)
     assert np.median(np.linalg.norm(a.forward(pts) - s.truth(pts), axis=1)) < 2.0   # px, 0.1 m
+
+
+def test_transparent_outside_of_an_rgba_drawing_is_outside(tmp_path):
+    img, inside, outside = _plan(120, 0)
+    img[outside] = 255                                                   # white, but transparent
+    rgba = np.dstack([img, img, img, np.where(outside, 0, 255).astype(np.uint8)])
+    plan = read_layout(_write(tmp_path, rgba), LayoutOptions(RES))
+    _check_reading(plan, inside, outside)
