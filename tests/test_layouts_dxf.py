@@ -211,3 +211,13 @@ def test_room_stamp_attributes_name_a_room_and_a_blocks_own_lettering_does_not(t
     assert sorted(r.name for r in plan.rooms) == ["Bad", "Küche"]
     assert "ROOM" not in plan.texts and set(plan.texts) == {"Bad", "Küche"}
     assert [t for t, _ in plan.text_anchors] == ["Küche", "Bad"]
+
+
+def test_dxf_whose_walls_enclose_nothing_is_refused(tmp_path):
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    for x in range(0, 15, 3):
+        doc.modelspace().add_line((x, 0), (x, 8), dxfattribs={"layer": "Walls"})   # parallel lines, 3 m apart
+    doc.saveas(tmp_path / "open.dxf")
+    with pytest.raises(MeshmapError, match="enclose no space"):
+        read_layout(tmp_path / "open.dxf", LayoutOptions(RES))

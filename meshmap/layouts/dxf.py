@@ -113,6 +113,9 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     # doors and windows are gaps for a sensor but still close the building off from the page
     outside = blank_page(~wall & ~openings_mask, DOOR_WIDTH[1] / res) & ~filled.view(bool)
     inside, cavities = _without_cavities(~wall & ~outside, CAVITY / res, filled.view(bool))
+    if not inside.any():
+        raise MeshmapError(path, f"the drawing's walls enclose no space ({how}); choose the wall layers with "
+                                 "--dxf-layers")
     texts = _labels(items, px)
     _name_rooms(rooms, texts)
     m = OccupancyMap.from_masks(surface_of(inside), inside, res, origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
