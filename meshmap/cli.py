@@ -14,18 +14,19 @@ from pathlib import Path
 
 from meshmap.align.commands import add_commands as add_align_commands
 from meshmap.errors import MeshmapError
+from meshmap.layouts import add_reading_options, add_svg_options
 
 
 def _convert(args: argparse.Namespace) -> None:
     from meshmap.convert import ConvertConfig, convert_file
 
-    cfg = ConvertConfig(heights=args.heights, up=args.up)
+    cfg = ConvertConfig(heights=args.heights, up=args.up, unit=args.unit, storey=args.storey)
     if args.resolution is not None:
         cfg = dataclasses.replace(cfg, resolution=args.resolution)
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + ".png")
-    result = convert_file(args.mesh, out, cfg, preview=args.preview, progress=not args.quiet)
-    for line in result.summary():
-        print(line)
+    for result in convert_file(args.mesh, out, cfg, preview=args.preview, progress=not args.quiet):
+        for line in result.summary():
+            print(line)
 
 
 def _segment(args: argparse.Namespace) -> None:
@@ -33,7 +34,8 @@ def _segment(args: argparse.Namespace) -> None:
     from meshmap.transfer.segment import SegmentConfig
 
     cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
-    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels)
+    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels,
+                          layout=_layout_options(args))
     for line in result.warnings:
         print(f"meshmap segment: warning: {line}", file=sys.stderr)
     for line in result.summary():
@@ -61,11 +63,19 @@ def _label(args: argparse.Namespace) -> None:
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet, glb=args.glb)
+                         progress=not args.quiet, glb=args.glb, layout_options=_layout_options(args))
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
         print(line)
+
+
+def _layout_options(args: argparse.Namespace):
+    """How segment and label read the layout, from their options (the resolution is their own)."""
+    from meshmap.layouts import LayoutOptions
+
+    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, layout_reading=args.layout_reading,
+                         dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
 
 
 def _batch(args: argparse.Namespace) -> None:
@@ -114,9 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "convert",
         help="triangle mesh -> 2D occupancy map (PNG/PGM + ROS map_server YAML)",
-        description="Convert an indoor triangle mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres) into a 2D "
-        "occupancy map. The up axis, floor and ceiling are detected from the mesh; the mesh is sliced "
-        "at several heights between clutter and ceiling and a cell is occupied where most slices hit; "
+        description="Convert an indoor triangle mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres or --unit) into a 2D "
+        "occupancy map. The up axis, floors (storeys) and ceiling are detected from the mesh; the mesh is sliced "
+        "at several heights between clutter and the top of the scanned walls and a cell is occupied where most "
+        "slices hit (a map without walls is an error); "
         "free space is ray-cast from viewpoints along the medial axis of the scanned floor. Writes "
         "OUT (0 = occupied, 254 = free, 205 = unknown) and OUT's .yaml in ROS map_server format, "
         "including mesh_to_map, the 4x4 matrix from mesh coordinates to the map frame.",
@@ -125,7 +136,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="output image (.png or .pgm); default: ./<mesh stem>.png")
     p.add_argument("--resolution", type=float, help="metres per cell (default 0.05)")
     p.add_argument("--heights", type=float, nargs="+", metavar="H",
-                   help="slice heights in metres above the floor (default: derived from floor and ceiling)")
+                   help="slice heights in metres above the floor (default: from the scan's walls, floor and ceiling)")
+    p.add_argument("--unit", metavar="UNIT", help="mesh unit: m, cm, mm, in, or metres per unit (default: metres, "
+                   "or a guess said out loud when the scan is obviously not in metres)")
+    p.add_argument("--storey", type=int, metavar="N", help="convert storey N only (0 = lowest), written as OUT; "
+                   "default: every storey, a scan of several written as OUT_storey0, OUT_storey1, ...")
     p.add_argument("--up", choices=["auto", "x", "y", "z", "-x", "-y", "-z"], default="auto",
                    help="coordinate axis closest to up (default auto: +Y or +Z, as scanning apps "
                    "export; the tilt is always detected)")
@@ -137,9 +152,10 @@ def build_parser() -> argparse.ArgumentParser:
         "segment",
         help="occupancy map or layout -> room label image (+ ROOMS.json, preview)",
         description="Segment a map's free space into rooms (Bormann et al., ICRA 2016: morphological or "
-        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill). Writes OUT "
-        "(16-bit PNG, 0 = no room), OUT's .json (per room: id, name, area_m2, centroid [x, y] px, colour) "
-        "and OUT_preview.png, all or nothing.",
+        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill); a layout that "
+        "outlines its rooms (SVG Space polygons, DXF room zones) gives those, segmentation fills what they leave. "
+        "Writes OUT (16-bit PNG, 0 = no room), OUT's .json (per room: id, name, number, area_m2, centroid "
+        "[x, y] px, colour), OUT_preview.png and OUT's .geojson (room polygons in metres), all or nothing.",
     )
     p.add_argument("map", help="map: ROS map YAML, an image with --resolution, or an SVG/DXF layout "
                    "(rasterised; an SVG's <text> labels name the rooms)")
@@ -158,6 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--labels", metavar="IMAGE",
                    help="use your own room label image (16/8-bit grey or palette PNG, 0 = no room, same size as "
                    "the map) instead of segmenting; its ids are kept")
+    add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_segment)
 
     p = sub.add_parser(
@@ -206,6 +224,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_label)
 
     p = sub.add_parser(
