@@ -69,11 +69,12 @@ def run_batch(manifest: str | Path, out_dir: str | Path, workers: int | None = N
     todo = [job for job in jobs if records[job.id] is None]
     log(f"meshmap batch: {len(jobs)} scans, {len(skipped)} done by an earlier run, {len(todo)} to do")
     dashboard = None
-    with _client(workers, scheduler) as client:
-        dashboard = client.dashboard_link
-        log(f"meshmap batch: Dask dashboard at {dashboard}")
-        for record in _run(client, todo, out, keys, progress):
-            records[record["id"]] = record
+    if todo:  # else no cluster to start: the floors and the page are made again from the records
+        with _client(workers, scheduler) as client:
+            dashboard = client.dashboard_link
+            log(f"meshmap batch: Dask dashboard at {dashboard}")
+            for record in _run(client, todo, out, keys, progress):
+                records[record["id"]] = record
     floors = fuse_floors(out, jobs, records)
     result = BatchResult([records[job.id] for job in jobs], skipped, dashboard, 0.0, floors)
     result.seconds = round(time.perf_counter() - t0, 2)
