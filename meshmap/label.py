@@ -204,8 +204,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
     ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room; ``glb`` OUT.glb,
-    one node per room (:mod:`meshmap.glb`). OUT.html is the report page. ``plan`` is the
-    layout already read from ``layout_path`` (a batch worker reads each once).
+    one node per room (:mod:`meshmap.glb`). OUT.html is the report page.
     """
     import time
 

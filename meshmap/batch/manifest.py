@@ -27,9 +27,11 @@ from meshmap.layouts import LayoutOptions
 
 # per-scan options of ``meshmap label`` a row may set, with their types
 OPTIONS = {"force": bool, "per_room": bool, "resolution": float, "up": str}
-# how the layout is read (LayoutOptions); ``layout_resolution`` is its ``resolution``
-LAYOUT_COLUMNS = {"layout_resolution": float, "svg_unit": float, "svg_flip_y": bool, "dxf_unit": float,
-                  "dxf_layers": str}
+# how the layout is read: every LayoutOptions field (the command line's options), its ``resolution`` as
+# ``layout_resolution``
+LAYOUT_COLUMNS = {("layout_resolution" if f.name == "resolution" else f.name):
+                  next((t for t in (bool, float) if t.__name__ in str(f.type)), str)
+                  for f in dataclasses.fields(LayoutOptions)}
 PATH_COLUMNS = ("mesh", "layout", "rooms", "names")
 COLUMNS = ("id", *PATH_COLUMNS, "floor", "options", *LAYOUT_COLUMNS)
 ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")  # a folder name on every system, never a hidden file
@@ -133,9 +135,8 @@ def _parse_row(path: Path, where: str, row: dict, base: Path) -> dict:
     parsed: dict = {k: None if row.get(k) in (None, "") else (base / str(row[k])).resolve() for k in PATH_COLUMNS}
     parsed["id"] = None if row.get("id") in (None, "") else str(row["id"])
     parsed["floor"] = None if row.get("floor") in (None, "") else str(row["floor"])
-    layout = {k: _value(path, where, k, row[k], t) for k, t in LAYOUT_COLUMNS.items() if row.get(k) not in (None, "")}
-    if "layout_resolution" in layout:
-        layout["resolution"] = layout.pop("layout_resolution")
+    layout = {("resolution" if k == "layout_resolution" else k): _value(path, where, k, row[k], t)
+              for k, t in LAYOUT_COLUMNS.items() if row.get(k) not in (None, "")}
     parsed["layout_options"] = LayoutOptions(**layout)
     options = row.get("options") or {}
     if not isinstance(options, dict):
