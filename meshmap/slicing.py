@@ -189,6 +189,10 @@ def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, a
     bottom_bin = last_gap[np.arange(len(top_bin)), top_bin] + 1
     top = np.where(full.any(axis=1), (top_bin + 1) * bin_size, np.nan)
     top[top < min_top] = np.nan
+    # a wall runs on: a column with no wall beside it is a stray fragment or a lamp cord
+    wall = np.isfinite(top).reshape(shape)
+    lone = wall & (ndimage.convolve(wall.astype(np.uint8), np.ones((3, 3), np.uint8), mode="constant") < 2)
+    top[lone.ravel()] = np.nan
     bottom = np.where(np.isfinite(top), bottom_bin * bin_size, np.nan)
     share = np.cumsum(hist.sum(axis=0)) / weight.sum()
     vertical_top = float((min(np.searchsorted(share, 0.95), n_bins - 1) + 1) * bin_size)

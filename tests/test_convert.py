@@ -308,3 +308,15 @@ def test_upper_half_of_a_box_room_is_mapped_and_says_so():
     result = convert(np.asarray(room.vertices), np.asarray(room.faces))
     assert any("no floor" in note for note in result.notes)
     assert result.map.occupied.sum() * result.map.resolution > 0.8 * 2 * (4.0 + 3.0)
+
+
+def test_walls_lower_than_furniture_ask_for_heights_that_then_work(tmp_path, capsys):
+    from meshmap.cli import main
+
+    scan = generate_scan(apartment_plan(40), ScanConfig(seed=40, scan_top=1.0, ceiling_fraction=0.0))
+    path, out = _write(tmp_path, scan), tmp_path / "map.png"
+    assert main(["convert", str(path), "-o", str(out), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "end at 1.00 m" in err and not out.exists()
+    heights = err.split("try --heights ")[1].split()
+    assert main(["convert", str(path), "-o", str(out), "-q", "--heights", *heights]) == 0
