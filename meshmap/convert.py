@@ -179,7 +179,9 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     walls = wall_heights(level, faces, normals, area, cfg.wall_column, cfg.wall_bin, min_top=cfg.min_wall_top)
     bands, column_band = slice_bands(walls, gravity.ceiling, gravity.floor_source == "scanned", cfg, path)
     heights = sorted({h for band in bands for h in band.heights})
-    frame = _map_frame(level, heights, cfg, path)
+    # the scanned floor's extent, or the ceiling's where no floor was scanned
+    seen_at = 0.0 if gravity.floor_source == "scanned" else gravity.ceiling
+    frame = _map_frame(level, heights, cfg, path, seen_at)
     region = _cell_regions(walls, column_band, frame)
     clock("gravity")
 
@@ -418,11 +420,11 @@ def preview_image(result: ConvertResult) -> np.ndarray:
     return image
 
 
-def _map_frame(level, heights, cfg: ConvertConfig, path=None) -> OccupancyMap:
-    """An all-unknown map covering the scanned floor plus a margin."""
+def _map_frame(level, heights, cfg: ConvertConfig, path=None, seen_at: float | None = 0.0) -> OccupancyMap:
+    """An all-unknown map covering the scanned floor (the surface at height ``seen_at``) plus a margin."""
     band = level[(level[:, 2] > -0.1) & (level[:, 2] < max(heights) + 0.1)]
     band = band if len(band) else level
-    floor_v = level[np.abs(level[:, 2]) < 0.1]
+    floor_v = level[np.abs(level[:, 2] - seen_at) < 0.1] if seen_at is not None else band
     floor_v = floor_v if len(floor_v) else band
     lo = np.maximum(floor_v[:, :2].min(axis=0) - 1.0, band[:, :2].min(axis=0)) - cfg.margin
     hi = np.minimum(floor_v[:, :2].max(axis=0) + 1.0, band[:, :2].max(axis=0)) + cfg.margin

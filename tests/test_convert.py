@@ -305,6 +305,9 @@ def test_upper_half_of_a_box_room_is_mapped_and_says_so():
     room.invert()
     room.update_faces(room.triangles_center[:, 2] > 1.4)  # drop the floor
     room = room.subdivide_to_size(0.2)
+    # a stray fragment where the floor is taken to be (2.6 m below the ceiling) must not be taken for it
+    stray = trimesh.Trimesh([[1.0, 1.0, -0.1], [1.1, 1.0, -0.1], [1.0, 1.1, -0.08]], [[0, 1, 2]])
+    room = trimesh.util.concatenate([room, stray])
     result = convert(np.asarray(room.vertices), np.asarray(room.faces))
     assert any("no floor" in note for note in result.notes)
     assert result.map.occupied.sum() * result.map.resolution > 0.8 * 2 * (4.0 + 3.0)
