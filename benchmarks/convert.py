@@ -67,7 +67,7 @@ def main() -> None:
     parser.add_argument("--faces", type=int, nargs="+", default=[200_000, 600_000, 1_700_000])
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
-    load = "import sys; from meshmap.mesh_io import load_mesh; load_mesh(sys.argv[1])"
+    load = "import sys; from meshmap.mesh_io import load_arrays; load_arrays(sys.argv[1])"
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for target in args.faces:

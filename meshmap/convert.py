@@ -30,7 +30,7 @@ from meshmap.errors import MeshmapError
 from meshmap.geometry import corner_range, dilate, face_normals
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
-from meshmap.mesh_io import load_mesh
+from meshmap.mesh_io import load_arrays
 from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.raycast import RayCaster
 from meshmap.slicing import (WallHeights, rasterise_segments, rasterise_triangles, slice_segments, vote_bands,
@@ -394,8 +394,8 @@ def convert_file(mesh_path: str | Path, out: str | Path, cfg: ConvertConfig = Co
         raise MeshmapError(out, "output must end in .png or .pgm")
     with stage_bar(["load", "gravity", "slices", "viewpoints", "ray casting", "write"], progress) as step:
         step("load")
-        mesh = load_mesh(mesh_path)
-        results = convert_storeys(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), cfg, step, path=mesh_path)
+        vertices, faces = load_arrays(mesh_path)
+        results = convert_storeys(vertices, faces, cfg, step, path=mesh_path)
         step("write")
         with atomic_group() as staged:
             for result in results:

@@ -323,3 +323,21 @@ def test_walls_lower_than_furniture_ask_for_heights_that_then_work(tmp_path, cap
     assert "end at 1.00 m" in err and not out.exists()
     heights = err.split("try --heights ")[1].split()
     assert main(["convert", str(path), "-o", str(out), "-q", "--heights", *heights]) == 0
+
+
+def test_fast_ply_reader_reads_what_trimesh_reads(tmp_path):
+    from meshmap.mesh_io import load_arrays, load_mesh
+
+    scan = generate_scan(apartment_plan(8), ScanConfig(seed=8, face_size=0.4))
+    triangles = tmp_path / "triangles.ply"
+    scan.mesh.export(triangles, encoding="binary")
+    quads = tmp_path / "quads.ply"  # a binary PLY of quads: trimesh splits them, the fast reader gives way
+    header = ("ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n")
+    corners = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], "<f4")
+    quads.write_bytes(header.encode() + corners.tobytes() + bytes([4]) + np.arange(4, dtype="<i4").tobytes())
+    for path in (triangles, quads):
+        vertices, faces = load_arrays(path)
+        mesh = load_mesh(path)
+        assert np.array_equal(vertices, mesh.vertices) and np.array_equal(faces, mesh.faces)
+    assert len(load_arrays(quads)[1]) == 2
