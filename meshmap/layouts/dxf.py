@@ -23,7 +23,8 @@ case-insensitive, in several languages; block references expanded, an entity on 
 The raster covers what was read plus ``MARGIN`` at ``resolution``; its ROS origin makes
 ``pixel_to_world`` give drawing coordinates in metres and ``Layout.drawing_to_pixel`` takes
 drawing units to px. Inside is the free space the page cannot reach through gaps narrower
-than a door (and every room polygon); the gap between a wall's two lines is wall, not room.
+than a door (and every room polygon); free space narrower than ``CAVITY`` outside the room polygons
+(between a wall's two lines, between room zones drawn on the walls' faces) is wall, not room.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
 DOOR_SWING = (60.0, 100.0)  # degrees an arc of a door swing turns
-CAVITY = 0.6  # m: enclosed free space narrower than this (between a wall's two lines) is wall, not room
+CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is wall, not room
 EXTENT = (3.0, 500.0)  # m, plausible building extents
 TEXT_HEIGHT = (0.05, 1.5)  # m, plausible model-space text heights of a plan
 TYPICAL_EXTENT = 30.0  # m: the tie-break between units that all look plausible
@@ -111,13 +112,17 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     cv2.fillPoly(filled, [np.round(r.polygon * 16).astype(np.int32) for r in rooms], 1, cv2.LINE_8, shift=4)
     # doors and windows are gaps for a sensor but still close the building off from the page
     outside = blank_page(~wall & ~openings_mask, DOOR_WIDTH[1] / res) & ~filled.view(bool)
-    inside, cavities = _without_cavities(~wall & ~outside, CAVITY / res)
+    inside, cavities = _without_cavities(~wall & ~outside, CAVITY / res, filled.view(bool))
+    if not inside.any():
+        raise MeshmapError(path, f"the drawing's walls enclose no space ({how}); choose the wall layers with "
+                                 "--dxf-layers")
     texts = _labels(items, px)
     _name_rooms(rooms, texts)
     m = OccupancyMap.from_masks(surface_of(inside), inside, res, origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
-    return Layout(m, wall | cavities, inside, outside, openings_mask & ~wall, rooms=rooms,
-                  texts={_text(label): xy for label, xy in texts}, drawing_to_pixel=to_px, metres_per_unit=scale,
+    return Layout(m, wall | cavities & ~openings_mask, inside, outside, openings_mask & ~wall, rooms=rooms,
+                  texts={_text(label): xy for _, label, xy in reversed(texts)},
+                  text_anchors=[(text, xy) for text, _, xy in texts], drawing_to_pixel=to_px, metres_per_unit=scale,
                   format="dxf", notes=notes)
 
 
@@ -340,19 +345,19 @@ def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np
     return mask.view(bool)
 
 
-def _without_cavities(inside: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
-    """``inside`` without its components narrower than ``width`` px (the gaps between a wall's lines)."""
-    count, comp = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
-    wide = np.zeros(count, bool)
-    wide[comp[cv2.distanceTransform(inside.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE) > width / 2]] = True
-    cavities = inside & ~wide[comp]
+def _without_cavities(inside: np.ndarray, width: float, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``inside`` without the parts narrower than ``width`` px outside ``keep`` (the room polygons): the
+    gap between a wall's two lines, the strips between room zones drawn on a wall's two faces."""
+    from meshmap.layouts.raster import opening
+
+    cavities = inside & ~opening(inside, width) & ~keep
     return inside & ~cavities, cavities
 
 
-def _labels(items, px) -> list[tuple[object, tuple[float, float]]]:
-    """The room labels among the drawing's texts (model-space TEXT and MTEXT, block attributes) at their
-    anchors in px (``px`` maps drawing units to px). A block's own TEXT is the same in every reference
-    (a symbol's lettering), not a label."""
+def _labels(items, px) -> list[tuple[str, object, tuple[float, float]]]:
+    """(text, its room label, anchor px) of the drawing's texts that label a room (model-space TEXT and
+    MTEXT, block attributes), in drawing order; ``px`` maps drawing units to px. A block's own TEXT
+    is the same in every reference (a symbol's lettering), not a label."""
     from meshmap.layouts.texts import parse_label
 
     out = []
@@ -360,13 +365,23 @@ def _labels(items, px) -> list[tuple[object, tuple[float, float]]]:
         kind = e.dxftype()
         if kind not in TEXTS or (blocks and kind != "ATTRIB"):
             continue
-        label = parse_label(e.plain_text() if kind == "MTEXT" else e.dxf.text)
+        text = (e.plain_text() if kind == "MTEXT" else e.dxf.text).strip()
+        label = parse_label(text)
         if label:
             aligned = kind != "MTEXT" and (e.dxf.get("halign", 0) or e.dxf.get("valign", 0)) and e.dxf.hasattr("align_point")
             anchor = e.dxf.align_point if aligned else e.dxf.insert
             x, y = px(np.array([anchor.x, anchor.y]))
-            out.append((label, (float(x), float(y))))
+            out.append((text, label, (float(x), float(y))))
     return out
+
+
+def dxf_labels(path: str | Path, world_to_pixel, unit: float | None = None) -> dict[str, tuple[float, float]]:
+    """A DXF drawing's room labels ("A002 Salle TD") at their anchors, through ``world_to_pixel``
+    (metres -> px, the frame :func:`read_dxf_layout` gives its map)."""
+    doc = open_dxf(path)
+    scale = drawing_unit(doc, unit, Path(path))[0]
+    found = _labels(_flatten(doc.modelspace()), lambda p: np.asarray(world_to_pixel(p[None] * scale))[0])
+    return {_text(label): xy for _, label, xy in reversed(found)}  # the first of equal labels
 
 
 def _text(label) -> str:
@@ -381,7 +396,7 @@ def _name_rooms(rooms: list[Room], texts) -> None:
         return
     contours = [r.polygon.astype(np.float32) for r in rooms]
     areas = np.array([abs(cv2.contourArea(c)) for c in contours])
-    for label, xy in texts:
+    for _, label, xy in texts:
         holding = [i for i, c in enumerate(contours) if cv2.pointPolygonTest(c, xy, False) >= 0]
         if holding:
             room = rooms[min(holding, key=lambda i: areas[i])]

@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass
 from typing import Iterable, Literal
 
-__all__ = ["RoomLabel", "parse_label", "room_label", "scale_of", "text_kind"]
+__all__ = ["RoomLabel", "parse_label", "room_dimensions", "room_label", "scale_of", "text_kind"]
 
 Kind = Literal["name", "number", "other"]
 
@@ -42,6 +42,9 @@ _PATTERNS = [  # what is not a name nor a number, matched anywhere in a text (ca
     rf"\b(?:okff|okrf|ffl|sfl|brh|elev)\.?\s*[:=]?\s*{_DEC}(?:\s*m\b)?",
     rf"\b(?:h|uk|ok)\s*[:=]\s*{_DEC}(?:\s*m\b)?",  # H=2.50, UK: 0,85 (heights)
     _LENGTH,  # a single length with its unit: 4'8", 3.20 m
+    # a capacity: 40 places, 12 Plätze, 20 seats; a trailing "places" whose count the drawing's field left out
+    r"\b\d+\s*(?:places?|pl(?:ä|a)tze|seats?|si(?:è|e)ges|postes?|pers\.?|personnes|pax)\b",
+    r"(?<=\s)(?:places?|pl(?:ä|a)tze|seats?|si(?:è|e)ges)\s*$",
 ]
 _NOT_A_NAME = re.compile("|".join(f"(?:{p})" for p in _PATTERNS), re.IGNORECASE)
 # a whole text that names a level, not a room: EG, OG 1, 1.OG, UG, KG, DG, RDC, R+1, Level 2, Floor 1, Niveau -1
@@ -95,17 +98,22 @@ def parse_label(text: str) -> RoomLabel:
             continue
         words = _NOT_A_NAME.sub(" ", line).replace("²", " ").split()
         name: list[str] = []
+        last = ""  # the number the previous token was, if it was one
         for word in words:
             token = word.strip(",;:()[]")
             after_word = bool(name) and not _NUMBER_WORD.fullmatch(name[-1])
             if token.isdigit() and len(token) <= 2 and after_word:
                 name.append(token)  # "Bedroom 2": a short count after a word stays in the name
             elif _is_number(token):
-                number = number or token
+                number, last = number or token, token
                 if name and not after_word:  # "Room 101", "Nr. 12": the word belongs to the number
                     name.pop()
+                continue
+            elif last and number == last and re.fullmatch(r"[a-z]", token):
+                number += token  # "B015 a Sanitaires F": room B015a
             elif _LETTER.search(token) and not _UNITS_ONLY.fullmatch(token):
                 name.append(token)
+            last = ""
         if name and not _LEVEL.fullmatch(" ".join(name)):
             names.append(" ".join(name).strip(" -–,:;"))
     return RoomLabel(" ".join(n for n in names if n), number)
@@ -135,6 +143,29 @@ def scale_of(text: str) -> float | None:
     m = re.fullmatch(r"\s*(?:(?:scale|m|maßstab|massstab|échelle|echelle|escala|scala|schaal|mittakaava|skala)\.?\s*)?"
                      r"1\s*:\s*(\d+(?:[.,]\d+)?)\s*", text, re.IGNORECASE)
     return float(m.group(1).replace(",", ".")) if m and float(m.group(1).replace(",", ".")) > 0 else None
+
+
+_FEET = re.compile(r"(\d+)\s*['′]\s*-?\s*(?:(\d+)\s*[\"″])?")
+_METRIC = re.compile(r"(\d+(?:[.,]\d+)?)\s*(mm|cm|m)\b", re.IGNORECASE)
+
+
+def room_dimensions(text: str) -> tuple[float, float] | None:
+    """The two sides in metres of a printed room dimension ``A x B`` with units (``13'9" x 10'1"``,
+    ``4.19 m x 3.06 m``, ``419 cm x 306 cm``); None for anything else (a bare ``3400 x 2100`` has no unit)."""
+    parts = re.split(r"\s*(?:[x×*]|by)\s*", text.strip(), maxsplit=1)
+    if len(parts) != 2:
+        return None
+    sides = []
+    for part in parts:
+        feet, metric = _FEET.fullmatch(part), _METRIC.fullmatch(part)
+        if feet:
+            sides.append((int(feet.group(1)) * 12 + int(feet.group(2) or 0)) * 0.0254)
+        elif metric:
+            sides.append(float(metric.group(1).replace(",", ".")) * {"mm": 1e-3, "cm": 1e-2, "m": 1.0}[
+                metric.group(2).lower()])
+        else:
+            return None
+    return (sides[0], sides[1]) if min(sides) > 0 else None
 
 
 def _is_number(token: str) -> bool:
