@@ -29,7 +29,7 @@ from meshmap.layouts import LayoutOptions
 OPTIONS = {"force": bool, "per_room": bool, "resolution": float, "up": str}
 # how the layout is read (LayoutOptions); ``layout_resolution`` is its ``resolution``
 LAYOUT_COLUMNS = {"layout_resolution": float, "svg_unit": float, "svg_flip_y": bool, "dxf_unit": float,
-                  "dxf_layers": str}
+                  "dxf_layers": str, "layout_reading": str}
 PATH_COLUMNS = ("mesh", "layout", "rooms", "names")
 COLUMNS = ("id", *PATH_COLUMNS, "floor", "options", *LAYOUT_COLUMNS)
 ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")  # a folder name on every system, never a hidden file
