@@ -38,7 +38,7 @@ def _plan(wall: int, outside: int, thick: int = 4, pillar: int | None = None, co
         c = int(5 / RES), int(7 / RES)
         img[c[1] - 10:c[1] + 10, c[0] - 10:c[0] + 10] = pillar
     if courtyard is not None:
-        cx, cy = int(13 / RES), int(7 / RES)
+        cx, cy = int(14 / RES), int(7 / RES)
         img[cy - 30 - thick:cy + 30 + thick, cx - 30 - thick:cx + 30 + thick] = wall
         img[cy - 30:cy + 30, cx - 30:cx + 30] = courtyard
     truth_outside = np.ones((h, w), bool)
@@ -97,7 +97,7 @@ def test_thick_walls_and_pillars_are_wall_mass_but_only_their_faces_are_surfaces
     assert plan.walls[block(5, 7, 10)].all()                           # the 1 m pillar is wall, whole,
     assert not plan.map.occupied[block(5, 7, 8)].any()                 # its surface its outline only
     assert 4 * 18 <= plan.map.occupied[block(5, 7, 12)].sum() <= 4 * 24
-    yard = block(13, 7, 25)
+    yard = block(14, 7, 25)
     assert plan.walls[yard].all() and not plan.map.occupied[yard].any() and not plan.outside[yard].any()
     mid_wall = plan.map.occupied[int(7 / RES), int(2 / RES) + 8]        # the middle of the 16 px outer wall
     assert plan.walls[int(7 / RES), int(2 / RES) + 8] and not mid_wall
@@ -190,3 +190,14 @@ def test_transparent_outside_of_an_rgba_drawing_is_outside(tmp_path):
     rgba = np.dstack([img, img, img, np.where(outside, 0, 255).astype(np.uint8)])
     plan = read_layout(_write(tmp_path, rgba), LayoutOptions(RES))
     _check_reading(plan, inside, outside)
+
+
+def test_white_between_a_walls_two_lines_is_wall_and_room_corners_stay_inside(tmp_path):
+    img, inside, outside = _plan(0, 190, thick=6)
+    x0, y0, x1, y1 = (int(v / RES) for v in (2, 2, 18, 12))
+    img[y0 + 1:y1 - 1, x0 + 1:x0 + 5] = 255                            # the outer walls drawn as two lines,
+    img[y0 + 1:y0 + 5, x0 + 1:x1 - 1] = 255                            # white between them
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    _check_reading(plan, inside, outside)
+    assert plan.walls[y0 + 50, x0 + 3] and plan.walls[y0 + 3, x0 + 50]
+    assert plan.inside[y0 + 7, x0 + 7]                                 # a room's very corner

@@ -62,7 +62,6 @@ WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
 DOOR_SWING = (60.0, 100.0)  # degrees an arc of a door swing turns
-CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is wall, not room
 EXTENT = (3.0, 500.0)  # m, plausible building extents
 TEXT_HEIGHT = (0.05, 1.5)  # m, plausible model-space text heights of a plan
 TYPICAL_EXTENT = 30.0  # m: the tie-break between units that all look plausible
@@ -78,7 +77,7 @@ TEXTS = {"TEXT", "MTEXT", "ATTRIB"}
 
 def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     """A DXF floor plan as a layout (see the module docstring)."""
-    from meshmap.layouts.raster import blank_page, surface_of
+    from meshmap.layouts.raster import CAVITY, blank_page, surface_of, without_cavities
 
     res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
     doc = open_dxf(path)
@@ -112,7 +111,7 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     cv2.fillPoly(filled, [np.round(r.polygon * 16).astype(np.int32) for r in rooms], 1, cv2.LINE_8, shift=4)
     # doors and windows are gaps for a sensor but still close the building off from the page
     outside = blank_page(~wall & ~openings_mask, DOOR_WIDTH[1] / res) & ~filled.view(bool)
-    inside, cavities = _without_cavities(~wall & ~outside, CAVITY / res, filled.view(bool))
+    inside, cavities = without_cavities(~wall & ~outside, CAVITY / res, filled.view(bool))
     if not inside.any():
         raise MeshmapError(path, f"the drawing's walls enclose no space ({how}); choose the wall layers with "
                                  "--dxf-layers")
@@ -343,15 +342,6 @@ def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np
     mask = np.zeros(shape, np.uint8)
     cv2.polylines(mask, [np.round(p * 16).astype(np.int32) for p in polylines], False, 1, width, cv2.LINE_8, shift=4)
     return mask.view(bool)
-
-
-def _without_cavities(inside: np.ndarray, width: float, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``inside`` without the parts narrower than ``width`` px outside ``keep`` (the room polygons): the
-    gap between a wall's two lines, the strips between room zones drawn on a wall's two faces."""
-    from meshmap.layouts.raster import opening
-
-    cavities = inside & ~opening(inside, width) & ~keep
-    return inside & ~cavities, cavities
 
 
 def _labels(items, px) -> list[tuple[str, object, tuple[float, float]]]:

@@ -10,7 +10,8 @@ a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots s
   (the histogram basin around it), whatever that grey is: mid grey, black, transparent;
   a white page around the building (most of the border free) is outside too;
 * **walls** are whatever bounds the inside, in any grey: lines, solid thick walls, filled
-  pillars and courtyards, all kept whole in ``Layout.walls``; the map's wall *surface*
+  pillars and courtyards, and free slivers narrower than ``CAVITY`` (between a wall's two
+  lines), all kept whole in ``Layout.walls``; the map's wall *surface*
   (``Layout.map.occupied``) is only the one-pixel boundary facing the inside, which is all
   a sensor can see of a wall (a scan's wall must not fit anywhere inside a solid mass).
 
@@ -36,6 +37,7 @@ HISTOGRAM_SIGMA = 1.0  # grey levels: smoothing of the histogram before its mode
 MODE_MASS = 0.002  # share of the pixels a histogram mode needs (thin lines hold ~0.3 %)
 MODE_WIDTHS = 4  # a darker mode counts only beyond this many half-widths of the bright mode
 PAGE_BORDER = 0.5  # share of free border pixels above which the free space at the border is a blank page
+CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is wall, not room
 DOOR_WIDTH = 1.2  # m, the widest gap in an outer wall that still closes the building off from a blank page
 READINGS = ("ros", "drawing")
 
@@ -111,7 +113,7 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         notes.append(f"outside = grey {lo}-{hi} reaching the image border")
     elif not paper.all():
         outside |= _reaches_border(~paper)
-    inside = free & ~outside
+    inside, _ = without_cavities(free & ~outside, CAVITY / resolution)
     if not inside.any():
         raise MeshmapError(path, "the drawing has no free space inside a building (no bright region away from "
                                  "the page); if it is a robot map, read it with --layout-reading ros")
@@ -151,19 +153,30 @@ def surface_of(inside: np.ndarray) -> np.ndarray:
 
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:
-    """The free space reaching the image border through gaps wider than ``door`` px.
+    """The free space reaching the image border through gaps wider than ``door`` px: a disk of that
+    diameter rolled in from beyond the border stays out of the doorways in the outer walls."""
+    return rolled(free, door, _reaches_border)
 
-    A disk of that diameter rolled in from beyond the border (a morphological opening, as two
-    distance transforms) stays out of the doorways in the outer walls; the page's corners it
-    cannot reach join it.
-    """
-    page = opening(free, door, _reaches_border)
-    count, comp, stats, _ = cv2.connectedComponentsWithStats((free & ~page).view(np.uint8), connectivity=4)
-    touching = np.zeros(count, bool)
-    touching[comp[cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)]] = True
-    corner = touching & (stats[:, cv2.CC_STAT_AREA] < door * door)
+
+def without_cavities(inside: np.ndarray, width: float, keep: np.ndarray | None = None):
+    """``inside`` without its parts narrower than ``width`` px (outside ``keep``): the gap between a
+    wall's two lines, strips between rooms drawn on a wall's two faces. Returns (inside, cavities)."""
+    cavities = inside & ~rolled(inside, width)
+    if keep is not None:
+        cavities &= ~keep
+    return inside & ~cavities, cavities
+
+
+def rolled(mask: np.ndarray, width: float, centres=None) -> np.ndarray:
+    """What a disk ``width`` px across covers rolling inside ``mask`` (a morphological opening), with the
+    corners it cannot reach: pieces of ``mask`` beside what it covers, smaller than ``width``^2."""
+    covered = opening(mask, width, centres)
+    count, comp, stats, _ = cv2.connectedComponentsWithStats((mask & ~covered).view(np.uint8), connectivity=4)
+    corner = np.zeros(count, bool)
+    corner[comp[cv2.dilate(covered.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)]] = True
+    corner &= stats[:, cv2.CC_STAT_AREA] < width * width
     corner[0] = False
-    return page | corner[comp]
+    return covered | corner[comp]
 
 
 def opening(mask: np.ndarray, width: float, keep=None) -> np.ndarray:
