@@ -18,7 +18,7 @@ import numpy as np
 from scipy import fft, ndimage
 
 from meshmap.align.config import SearchConfig
-from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
+from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness
 from meshmap.align.similarity import Similarity
 
 
@@ -137,7 +137,7 @@ def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: f
     whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness)."""
     for _ in range(max_iteration):
         y = sim(pts)
-        new = Similarity.fit(pts, y + step * sample(M_g, y), scale_bounds=scale_bounds)
+        new = Similarity.fit(pts, y + step * M_g(y), scale_bounds=scale_bounds)
         if np.abs(new(pts) - y).max() < min_motion:
             return new
         sim = new
@@ -154,13 +154,16 @@ class _Duplicates:
 
     def drop(self, hyps: list[Hypothesis]) -> list[Hypothesis]:
         """Best first, each hypothesis kept only if it differs from every better one."""
-        kept, placed = [], []
-        for h in sorted(hyps, key=lambda h: -h.score):
-            p = h.similarity(self.probe)
-            if all(np.abs(p - q).max() > self.tolerance for q in placed):
-                kept.append(h)
-                placed.append(p)
-        return kept
+        hyps = sorted(hyps, key=lambda h: -h.score)
+        if not hyps:
+            return []
+        M = np.stack([h.similarity.matrix for h in hyps])
+        placed = np.einsum("nij,pj->npi", M[:, :2, :2], self.probe) + M[:, None, :2, 2]  # (N, probes, 2)
+        kept = [0]
+        for i in range(1, len(hyps)):
+            if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
+                kept.append(i)
+        return [hyps[i] for i in kept]
 
 
 def _subsample(xy: np.ndarray, n: int) -> np.ndarray:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshmap.align.fitness import FAR, sample
+from meshmap.align.fitness import FAR, GradientMap, sample
 
 
 def coherency_weights(X: np.ndarray, sigma: float) -> np.ndarray:
@@ -23,7 +23,7 @@ class Ascent:
     converged: bool  # the largest motion fell below min_motion before max_iteration
 
 
-def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, min_motion: float,
+def coherent_ascent(X: np.ndarray, M_g: GradientMap, W: np.ndarray, step: float, min_motion: float,
                     max_iteration: int) -> Ascent:
     """Alg. 1: dX = step * M_g(X'); dX' = W @ dX; X' += dX' until max |dx'| < min_motion (px).
 
@@ -31,7 +31,7 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
     """
     X = np.array(X, float)
     for iteration in range(1, max_iteration + 1):
-        dX = W @ (step * sample(M_g, X))
+        dX = W @ (step * M_g(X))
         X += dX
         if np.sqrt((dX * dX).sum(1).max(initial=0.0)) < min_motion:
             return Ascent(X, iteration, True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict
+from typing import Callable
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -10,7 +11,7 @@ from threadpoolctl import threadpool_limits
 from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
-from meshmap.align.fitness import distance_map, fitness_map, gradient_map
+from meshmap.align.fitness import GradientMap, distance_map, fitness_map, gradient_map
 from meshmap.align.global_search import Hypothesis, global_search
 from meshmap.align.optimize import Ascent, coherency_weights, coherent_ascent, with_counterpart
 from meshmap.align.similarity import Similarity
@@ -54,7 +55,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     return best
 
 
-def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: GradientMap, sensor: OccupancyMap,
                           sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
     S = h.similarity
@@ -62,13 +63,34 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
                   ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents])
     sigma = sensor.metres_to_pixels(cfg.verdict.sigma)  # the sensor's metres: shrinking a map must not loosen it
-    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, a.forward, a.inverse,
+    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, a.forward, _inverse_near(a),
                 sigma_layout=sigma * S.scale, sigma_sensor=sigma, cfg=cfg.verdict)
     a.fitness_forward, a.fitness_reverse, a.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
     return a
 
 
-def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, src_shape: tuple[int, int],
+def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
+    """``a.inverse`` for the points that can land on the sensor image, the similarity's inverse for the rest.
+
+    The warp moves no point farther than its largest node displacement, so a point whose similarity
+    inverse is farther than that (in sensor px) off the image is off it under the exact inverse too,
+    and the verdict drops it either way; Newton's method runs only for the others.
+    """
+    S_inv = Similarity(a.similarity).inverse()
+    reach = np.abs(a.warp.displacements).max(initial=0.0) * np.sqrt(2) / Similarity(a.similarity).scale + 2.0
+    hi = np.array(a.src_shape[::-1]) - 1 + reach
+
+    def inverse(q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, float).reshape(-1, 2)
+        p = S_inv(q)
+        near = np.all((p >= -reach) & (p <= hi), axis=1)
+        p[near] = a.inverse(q[near])
+        return p
+
+    return inverse
+
+
+def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: GradientMap, src_shape: tuple[int, int],
               layout: OccupancyMap, opt: OptimizeConfig,
               enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, list[Ascent]]:
     """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp.
@@ -90,7 +112,7 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sr
     return X, warp, ascents
 
 
-def _ascend(Y: np.ndarray, M_g: np.ndarray, layout: OccupancyMap, opt: OptimizeConfig) -> Ascent:
+def _ascend(Y: np.ndarray, M_g: GradientMap, layout: OccupancyMap, opt: OptimizeConfig) -> Ascent:
     """Alg. 1 from positions Y (destination px), with the coherency weights of Y."""
     px = layout.metres_to_pixels
     W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent

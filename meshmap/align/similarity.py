@@ -24,18 +24,18 @@ class Similarity:
             scale_bounds: tuple[float, float] = (0.0, np.inf)) -> "Similarity":
         """Least-squares similarity taking ``src`` onto ``dst`` (Umeyama), optionally weighted, its scale
         clamped to ``scale_bounds``."""
-        w = np.ones(len(src)) if weights is None else np.asarray(weights, float)
-        w = w / w.sum()
+        src, dst = np.asarray(src, float), np.asarray(dst, float)
+        w = np.full(len(src), 1.0 / len(src)) if weights is None else np.asarray(weights, float) / np.sum(weights)
         mu_s, mu_d = w @ src, w @ dst
         a, b = src - mu_s, dst - mu_d
-        var = w @ (a * a).sum(1)
-        # complex form: dst ~ z * src with z = scale * exp(i angle)
-        za, zb = a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]
-        z = (w * np.conj(za) * zb).sum() / var
+        wa = a * w[:, None]
+        var = float(wa.ravel() @ a.ravel())
+        # complex form: dst ~ z * src with z = scale * exp(i angle), z = sum w conj(a) b / var
+        z = complex(wa.ravel() @ b.ravel(), wa[:, 0] @ b[:, 1] - wa[:, 1] @ b[:, 0]) / var
         z = z / abs(z) * np.clip(abs(z), *scale_bounds) if abs(z) > 0 else complex(scale_bounds[0], 0.0)
         m = np.array([[z.real, -z.imag], [z.imag, z.real]])
         t = mu_d - m @ mu_s
-        return cls(np.block([[m, t[:, None]], [np.zeros((1, 2)), np.ones((1, 1))]]))
+        return cls(np.array([[m[0, 0], m[0, 1], t[0]], [m[1, 0], m[1, 1], t[1]], [0.0, 0.0, 1.0]]))
 
     @property
     def scale(self) -> float:
