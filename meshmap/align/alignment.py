@@ -40,6 +40,7 @@ class Alignment:
     parameters: dict = field(default_factory=dict)
     hypotheses: list = field(default_factory=list)  # [{'similarity': 3x3, 'score': float}], best first
     ascents: list = field(default_factory=list)  # [{'iterations': int, 'converged': bool}] of the nonrigid stage
+    nonrigid: dict = field(default_factory=dict)  # {'kept': share of the warp kept, 'summary': what and why, ...}
 
     @property
     def destinations(self) -> np.ndarray:
@@ -71,6 +72,7 @@ class Alignment:
             "hypotheses": len(self.hypotheses),
             "ascent_iterations": [a["iterations"] for a in self.ascents],
             "ascent_converged": all(a["converged"] for a in self.ascents),
+            "nonrigid": self.nonrigid.get("summary", ""),
             "seconds": round(float(sum(self.timings.values())), 3),
         }
 
@@ -90,6 +92,7 @@ class Alignment:
             "accepted": self.accepted,
             "hypotheses": self.hypotheses,
             "ascents": self.ascents,
+            "nonrigid": self.nonrigid,
             "timings": self.timings,
             "parameters": self.parameters,
         }
@@ -143,6 +146,7 @@ class Alignment:
                 parameters=data.get("parameters", {}),
                 hypotheses=data.get("hypotheses", []),
                 ascents=data.get("ascents", []),
+                nonrigid=data.get("nonrigid", {}),
             )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())

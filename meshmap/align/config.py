@@ -47,6 +47,11 @@ class OptimizeConfig:
     # first ascent have no counterpart in the layout (furniture, glass, noise) and are dropped before the final
     # ascent; None keeps them all
     max_iteration: int = 10_000  # max_iteration
+    folds: int = 4  # the warp is cross-validated: each fold of the control points is held out of one more ascent,
+    # in which it only follows its neighbours, and says whether the warp brought it closer to the layout's walls
+    # (distances capped at ``counterpart``) than the similarity; below 2 the warp is always kept
+    region: float | None = 2.0  # m: the warp is kept where the held-out points within about this came closer,
+    # the similarity elsewhere; None decides for the whole map at once
 
 
 @dataclass(frozen=True)

@@ -9,11 +9,18 @@ import numpy as np
 from meshmap.align.fitness import FAR, GradientMap, sample
 
 
-def coherency_weights(X: np.ndarray, sigma: float) -> np.ndarray:
-    """W with w_ij = exp(-|x_i - x_j|^2 / 2 sigma_n^2), rows normalised to sum 1 (sigma in px)."""
+def coherency_weights(X: np.ndarray, sigma: float, columns: np.ndarray | None = None) -> np.ndarray:
+    """W with w_ij = exp(-|x_i - x_j|^2 / 2 sigma_n^2), rows normalised to sum 1 (sigma in px).
+
+    ``columns`` (B, K) bool gives a batch (B, K, K): row i of batch b averages only the points j
+    with ``columns[b, j]``, so a point outside the columns moves with its neighbours but never
+    pulls them (held out of the ascent).
+    """
     d2 = ((X[:, None, :] - X[None, :, :]) ** 2).sum(-1)
     W = np.exp(-d2 / (2.0 * sigma * sigma))
-    return W / W.sum(1, keepdims=True)
+    if columns is not None:
+        W = W[None] * columns[:, None, :]
+    return W / np.maximum(W.sum(-1, keepdims=True), 1e-300)
 
 
 @dataclass(frozen=True)
@@ -24,20 +31,85 @@ class Ascent:
 
 
 def coherent_ascent(X: np.ndarray, M_g: GradientMap, W: np.ndarray, step: float, min_motion: float,
-                    max_iteration: int) -> Ascent:
+                    max_iteration: int) -> list[Ascent]:
     """Alg. 1: dX = step * M_g(X'); dX' = W @ dX; X' += dX' until max |dx'| < min_motion (px).
 
+    ``W`` (K, K) is one ascent, (B, K, K) a batch of B ascents of the same points X (K, 2) with
+    their own weights, each stopped on its own; one ``Ascent`` per batch.
     ``step`` (px^2) turns the gradient (fitness per px) into a motion in px.
     """
-    X = np.array(X, float)
+    W = W[None] if W.ndim == 2 else W
+    B, K = len(W), len(X)
+    Xb = np.repeat(np.asarray(X, float)[None], B, axis=0)
+    iterations, converged = np.full(B, max_iteration), np.zeros(B, bool)
+    running = np.arange(B)
     for iteration in range(1, max_iteration + 1):
-        dX = W @ (step * M_g(X))
-        X += dX
-        if np.sqrt((dX * dX).sum(1).max(initial=0.0)) < min_motion:
-            return Ascent(X, iteration, True)
-    return Ascent(X, max_iteration, False)
+        g = step * M_g(Xb[running].reshape(-1, 2)).reshape(len(running), K, 2)
+        dX = np.stack([W[b] @ g_b for b, g_b in zip(running, g)])
+        Xb[running] += dX
+        done = np.sqrt((dX * dX).sum(-1).max(-1, initial=0.0)) < min_motion
+        iterations[running[done]], converged[running[done]] = iteration, True
+        running = running[~done]
+        if not len(running):
+            break
+    return [Ascent(x, int(n), bool(c)) for x, n, c in zip(Xb, iterations, converged)]
 
 
 def with_counterpart(X: np.ndarray, M_d: np.ndarray, max_distance: float) -> np.ndarray:
     """Mask of points within ``max_distance`` px of an occupied cell of the target (M_d sampled at X)."""
     return sample(M_d, X, outside=FAR) <= max_distance
+
+
+def cross_validation_folds(count: int, folds: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Random folds of ``count`` points: (fold (count,) int, columns (1 + folds, count) bool).
+
+    Row 0 of ``columns`` takes every point, row 1 + f every point but those of fold f, as
+    ``coherency_weights`` takes them.
+    """
+    fold = np.random.default_rng(seed).permutation(count) % max(folds, 1)
+    return fold, np.vstack([np.ones(count, bool), fold[None, :] != np.arange(folds)[:, None]])
+
+
+def held_out_gain(M_d: np.ndarray, Y: np.ndarray, Y_held_out: np.ndarray, cap: float) -> np.ndarray:
+    """How much closer (px) each held-out point came to the target's walls under the warp than under the
+    similarity: distances capped at ``cap`` px, so points without a counterpart (furniture) weigh nothing."""
+    d = [np.minimum(sample(M_d, p, outside=FAR), cap) for p in (Y, Y_held_out)]
+    return d[0] - d[1]
+
+
+def free_space_gain(depth: np.ndarray, Y: np.ndarray, free_before: np.ndarray, free_after: np.ndarray,
+                    cap: float) -> tuple[np.ndarray, np.ndarray]:
+    """The sensor's free cells against the layout's free space, per point of Y (px): the sum over the free
+    cells nearest to it of how much shallower (px, capped at ``cap``) they land in the layout's walls or
+    outside under the warp (``free_after``) than under the similarity (``free_before``), and how many of
+    them land off its free space either way. ``depth`` is the distance to the layout's free space. The
+    ascent never looks at free space, so this is a measure it cannot have fitted."""
+    from scipy.spatial import cKDTree
+
+    d = [np.minimum(sample(depth, p, outside=FAR), cap) for p in (free_before, free_after)]
+    off = (d[0] > 0) | (d[1] > 0)
+    if not off.any() or not len(Y):
+        return np.zeros(len(Y)), np.zeros(len(Y))
+    nearest = cKDTree(Y).query(free_before[off])[1]
+    return (np.bincount(nearest, weights=d[0][off] - d[1][off], minlength=len(Y)),
+            np.bincount(nearest, minlength=len(Y)).astype(float))
+
+
+def warp_share(Y: np.ndarray, gain: np.ndarray, free_gain: np.ndarray, free_off: np.ndarray, nodes: np.ndarray,
+               region: float | None) -> np.ndarray:
+    """Share (0 to 1) of the warp's motion to keep at each of ``nodes`` (px): 1 where, around it (Gaussian
+    of ``region`` px at ``Y``), the held-out points' mean ``gain`` plus the free cells' mean ``free_gain``
+    (over the ``free_off`` cells off the layout's free space) is positive, else 0, smoothed with the same
+    Gaussian so that the kept and the dropped parts join without folds. ``region`` None decides for the
+    whole map at once."""
+    if region is None:
+        better = gain.mean() + free_gain.sum() / max(free_off.sum(), 1.0) > 0
+        return np.full(len(nodes), float(better))
+
+    def gaussian(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.exp(-((a[:, None, :] - b[None, :, :]) ** 2).sum(-1) / (2.0 * region * region))
+
+    G = gaussian(Y, Y)
+    better = (G @ gain / G.sum(1) + G @ free_gain / np.maximum(G @ free_off, 1e-9) > 0).astype(float)
+    K = gaussian(nodes, Y)
+    return (K @ better) / np.maximum(K.sum(1), 1e-300)

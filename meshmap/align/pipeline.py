@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict
+import dataclasses
 from typing import Callable
 
 import numpy as np
@@ -13,7 +13,8 @@ from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import GradientMap, distance_map, fitness_map, gradient_map
 from meshmap.align.global_search import Hypothesis, global_search
-from meshmap.align.optimize import Ascent, coherency_weights, coherent_ascent, with_counterpart
+from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
+                                    free_space_gain, held_out_gain, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import verdict
 from meshmap.align.warp import PiecewiseAffine
@@ -25,6 +26,7 @@ __all__ = ["align"]
 
 MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
+FREE_CELLS = 20_000  # sensor free cells sampled to check the warp against the layout's free space
 
 
 def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Alignment:
@@ -51,7 +53,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score} for h in hypotheses]
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
-    best.parameters = asdict(cfg)
+    best.parameters = dataclasses.asdict(cfg)
     return best
 
 
@@ -59,11 +61,15 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: Gr
                           sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
     S = h.similarity
-    X, warp, ascents = _nonrigid(S, X, M_d, M_g, sensor.shape, layout, cfg.optimize, cfg.nonrigid)
+    X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
-                  ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents])
+                  ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents], nonrigid=kept)
+    # the verdict judges the placement with the whole warp, as it was calibrated: on a wrong building the
+    # ascent drifts and shows it, where the similarity the cross-validation keeps would hide it
+    placement = dataclasses.replace(a, warp=whole)
     sigma = sensor.metres_to_pixels(cfg.verdict.sigma)  # the sensor's metres: shrinking a map must not loosen it
-    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, a.forward, _inverse_near(a),
+    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, placement.forward,
+                _inverse_near(placement),
                 sigma_layout=sigma * S.scale, sigma_sensor=sigma, cfg=cfg.verdict)
     a.fitness_forward, a.fitness_reverse, a.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
     return a
@@ -90,34 +96,81 @@ def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
     return inverse
 
 
-def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: GradientMap, src_shape: tuple[int, int],
+def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: GradientMap, sensor: OccupancyMap,
               layout: OccupancyMap, opt: OptimizeConfig,
-              enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, list[Ascent]]:
-    """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp.
+              enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
+    """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp,
+    kept only where control points held out of the ascent say it brought them closer to the layout's walls
+    and no more of the sensor's free space lands off the layout's.
 
-    Returns the control points kept (source px), the warp (identity when ``enabled`` is False) and the ascents run.
+    Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
+    warp before the cross-validation, the ascents run with every point and what was kept of the warp and
+    why (``nonrigid`` of ALIGNMENT.json).
     """
     px = layout.metres_to_pixels
     Y = S(X)
-    X_opt, ascents = Y, []
-    if enabled and len(X):
-        ascents.append(_ascend(Y, M_g, layout, opt))
-        if opt.counterpart is not None:
-            keep = with_counterpart(ascents[-1].X, M_d, px(opt.counterpart))  # the rest would pull to wrong walls
-            if not keep.all():
-                X, Y = X[keep], Y[keep]
-                ascents.append(_ascend(Y, M_g, layout, opt))
-        X_opt = ascents[-1].X
-    warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, src_shape, layout.shape), sigma=px(opt.sigma_n))
-    return X, warp, ascents
+    box = _box(S, sensor.shape, layout.shape)
+    if not (enabled and len(X)):
+        why = "the nonrigid stage is off" if not enabled else "there are no control points"
+        none = PiecewiseAffine.from_control_points(Y, Y, box, sigma=px(opt.sigma_n))
+        return X, none, none, [], {"kept": 0.0, "summary": f"similarity kept, because {why}"}
+    fold, columns = cross_validation_folds(len(X), opt.folds)  # every point, then each fold left out
+    runs = [_ascend(Y, M_g, columns, layout, opt)]
+    if opt.counterpart is not None:  # the rest would pull to wrong walls
+        gated = columns & np.stack([with_counterpart(a.X, M_d, px(opt.counterpart)) for a in runs[-1]])
+        if not np.array_equal(gated, columns):
+            columns = gated
+            runs.append(_ascend(Y, M_g, columns, layout, opt))
+    final = runs[-1]
+    kept = columns[0]
+    full = PiecewiseAffine.from_control_points(Y[kept], final[0].X[kept], box, sigma=px(opt.sigma_n))
+    if opt.folds < 2:
+        return X[kept], full, full, [r[0] for r in runs], {"kept": 1.0, "summary": "nonrigid kept (not cross-validated)"}
+    held_out = np.stack([a.X for a in final[1:]])[fold, np.arange(len(X))]  # each point from its fold's ascent
+    cap = px(opt.counterpart or opt.sigma_f)  # m: farther has no counterpart
+    gain = held_out_gain(M_d, Y, held_out, cap=cap)
+    free = S(_sample_cells(sensor.free, FREE_CELLS))
+    free_gain, free_off = free_space_gain(distance_map(layout.free), Y, free, full.forward(free), cap=cap)
+    share = warp_share(Y, gain, free_gain, free_off, Y[kept], None if opt.region is None else px(opt.region))
+    warp = full if share.min() == 1.0 else PiecewiseAffine.from_control_points(
+        Y[kept], Y[kept] + share[:, None] * (final[0].X[kept] - Y[kept]), box, sigma=px(opt.sigma_n))
+    decision = _decision(share, gain, free_gain.sum() / max(free_off.sum(), 1.0), layout.resolution)
+    return X[kept], warp, full, [r[0] for r in runs], decision
 
 
-def _ascend(Y: np.ndarray, M_g: GradientMap, layout: OccupancyMap, opt: OptimizeConfig) -> Ascent:
-    """Alg. 1 from positions Y (destination px), with the coherency weights of Y."""
+def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, res: float) -> dict:
+    """What of the warp was kept and why, for ALIGNMENT.json and the summary."""
+    mean = float(share.mean()) if len(share) else 0.0
+
+    def closer(px: float, what: str) -> str:
+        return f"{what} {abs(px) * res * 1000:.0f} mm {'closer to' if px > 0 else 'farther from'}"
+
+    evidence = (f"{closer(gain.mean(), 'control points held out of the ascent came')} the layout's walls, "
+                f"{closer(free_gain, 'free cells off its free space landed')} it")
+    if mean == 1.0:
+        text = f"nonrigid kept: {evidence}"
+    elif mean == 0.0:
+        text = f"similarity kept, because under the warp {evidence}"
+    else:
+        text = f"nonrigid kept on {100 * mean:.0f} % of the map, similarity elsewhere: under the warp {evidence}"
+    return {"kept": round(mean, 4), "held_out_wall_gain_m": round(float(gain.mean()) * res, 5),
+            "held_out_points": int(len(gain)), "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
+
+
+def _ascend(Y: np.ndarray, M_g: GradientMap, columns: np.ndarray, layout: OccupancyMap,
+            opt: OptimizeConfig) -> list[Ascent]:
+    """Alg. 1 from positions Y (destination px), with the coherency weights of Y: one ascent per row of
+    ``columns`` (the points that pull)."""
     px = layout.metres_to_pixels
-    W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent
+    W = coherency_weights(Y, sigma=px(opt.sigma_n), columns=columns)  # w_ij, fixed during the ascent
     return coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
                            max_iteration=opt.max_iteration)
+
+
+def _sample_cells(mask: np.ndarray, n: int) -> np.ndarray:
+    """Up to ``n`` of the mask's cells (x, y), a fixed random choice."""
+    xy = np.argwhere(mask)[:, ::-1].astype(float)
+    return xy if len(xy) <= n else xy[np.random.default_rng(0).choice(len(xy), n, replace=False)]
 
 
 def _box(S: Similarity, src_shape: tuple[int, int], dst_shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,78 @@
+"""The nonrigid stage keeps its warp only where a measure the ascent did not use says it improved."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import cv2
+import numpy as np
+import pytest
+
+from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align.fitness import gradient_map
+from meshmap.align.optimize import coherency_weights, coherent_ascent, cross_validation_folds
+from meshmap.align.similarity import Similarity
+from meshmap.occupancy import OccupancyMap
+from test_align_synthetic import Scan, office_layout, scan
+
+ALWAYS = AlignConfig(optimize=dataclasses.replace(AlignConfig().optimize, folds=0))  # the warp, unchecked
+
+
+@pytest.fixture(scope="module")
+def office():
+    return office_layout()
+
+
+def rms_error(mapping, s: Scan) -> float:
+    p = np.argwhere(s.sensor.occupied)[:, ::-1].astype(float)
+    return float(np.sqrt(np.mean(np.sum((mapping(p) - s.truth(p)) ** 2, 1))))
+
+
+def with_shelves(s: Scan, layout: OccupancyMap, seed: int) -> OccupancyMap:
+    """The scan with furniture along every wall, 0.2-0.35 m in front of it: walls the ascent is drawn to."""
+    M_d = cv2.distanceTransform((~layout.occupied).astype(np.uint8), cv2.DIST_L2, 5)
+    ly, lx = np.nonzero((M_d > 4) & (M_d < 7) & layout.free)
+    pick = np.random.default_rng(seed).choice(len(ly), 1500, replace=False)
+    ij = np.rint(s.similarity.inverse()(np.c_[lx[pick], ly[pick]].astype(float))).astype(int)
+    h, w = s.sensor.shape
+    ij = ij[(ij >= 0).all(1) & (ij[:, 0] < w) & (ij[:, 1] < h)]
+    occupied, free = s.sensor.occupied.copy(), s.sensor.free.copy()
+    ij = ij[free[ij[:, 1], ij[:, 0]]]
+    occupied[ij[:, 1], ij[:, 0]] = True
+    return OccupancyMap.from_masks(occupied, free & ~occupied, s.sensor.resolution)
+
+
+def test_nonrigid_stage_never_worse_than_similarity_on_unbent_map_with_shelves_along_the_walls(office):
+    s = scan(office, 30.0, scale=1.0, clutter=10)  # no bend: the similarity is the truth
+    sensor = with_shelves(s, office, seed=0)
+    unchecked = align(sensor, office, ALWAYS)
+    assert rms_error(unchecked.forward, s) > 3 * rms_error(Similarity(unchecked.similarity), s)  # the warp hurts
+    a = align(sensor, office)
+    assert rms_error(a.forward, s) <= rms_error(Similarity(a.similarity), s) + 0.05
+    assert a.nonrigid["kept"] == 0.0
+    assert a.summary()["nonrigid"].startswith("similarity kept, because")
+
+
+def test_nonrigid_stage_is_kept_on_a_bent_map(office, tmp_path):
+    s = scan(office, 250.0, scale=0.9, bend=20.0, clutter=10)  # 1 m at the far ends
+    a = align(s.sensor, office)
+    p = np.argwhere(s.sensor.occupied)[:, ::-1].astype(float)
+    best = Similarity.fit(p, s.truth(p))  # the best any similarity can do
+    assert a.nonrigid["kept"] == 1.0 and a.summary()["nonrigid"].startswith("nonrigid kept")
+    assert rms_error(a.forward, s) < 0.5 * rms_error(best, s)
+    assert Alignment.load(a.save(tmp_path / "a.json")).nonrigid == a.nonrigid
+
+
+def test_held_out_points_follow_their_neighbours_but_never_pull_them():
+    rng = np.random.default_rng(0)
+    X = rng.uniform(20, 80, (30, 2))
+    yy, xx = np.mgrid[0:100, 0:100].astype(np.float32)
+    M_g = gradient_map(0.01 * xx - 0.001 * (yy - 50) ** 2)  # a drift right, a pull to row 50
+    fold, columns = cross_validation_folds(len(X), 3)
+    W = coherency_weights(X, 20.0, columns=columns)
+    batch = coherent_ascent(X, M_g, W, step=1.0, min_motion=1e-4, max_iteration=500)
+    for f in range(3):
+        rest = fold != f
+        alone = coherent_ascent(X[rest], M_g, coherency_weights(X[rest], 20.0), 1.0, 1e-4, 500)[0]
+        assert np.allclose(batch[1 + f].X[rest], alone.X, atol=1e-3)
+    assert np.allclose(batch[0].X, coherent_ascent(X, M_g, coherency_weights(X, 20.0), 1.0, 1e-4, 500)[0].X)
