@@ -1,6 +1,7 @@
 """Benchmark ``meshmap align`` on the Halmstad maps (E5 office, HIH apartment), paper Table I style.
 
-    python benchmarks/halmstad.py [--data ../shared/data/halmstad] [--cross] [--only E5_0]
+    python benchmarks/halmstad.py [--data ../shared/data/halmstad] [--cross] [--only E5_0] [--repeat 3]
+                                  [--baseline ../main]
 
 Every sensor map is aligned to its building's layout by the whole command
 (``meshmap align``, timed as a subprocess) and scored with the hand-annotated keypoints
@@ -12,13 +13,17 @@ the map's annotations exceeds the 99th percentile of a Rayleigh distribution sca
 the residuals' median (2.58 x median), refitting until stable; sensor-to-sensor pairs
 use the same rule on their residuals under both maps' annotation-fitted similarities.
 ``--cross`` also aligns every sensor map to the other building's layout and reports
-the ROC AUC of the verdict's fitness and the threshold that separates best.
+the ROC AUC of the verdict's fitness and the threshold that separates best. Last, the
+median seconds per alignment: the whole command (wall and CPU, each map's median of
+``--repeat`` runs) and align() by stage, with the load average (the machine is shared);
+``--baseline DIR`` also times another checkout's command, interleaved, and prints the ratio.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -46,11 +51,13 @@ class MapResult:
     name: str
     env: str
     alignment: Alignment
-    seconds: float
+    seconds: float  # the whole command, wall
+    cpu: float  # the whole command, user + system
     src: np.ndarray  # associated sensor keypoints (px), outliers dropped
     dst: np.ndarray  # their layout keypoints (px)
     reference: Similarity  # the best similarity fitted to the annotations
     errors: dict = field(default_factory=dict)  # row -> per-keypoint errors (m)
+    baseline: tuple[float, float] | None = None  # wall, CPU seconds of the baseline's command (--baseline)
 
     def mapper(self, row: str):
         return {"rigid reference": self.reference, "global stage": Similarity(self.alignment.similarity),
@@ -92,17 +99,23 @@ def rms(e: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(e)))) if len(e) else float("nan")
 
 
-def run_command(sensor: Path, layout: Path, out: Path) -> float:
-    t = time.perf_counter()
+def run_command(sensor: Path, layout: Path, out: Path, code: Path = REPO) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system) of one ``meshmap align`` process, of the meshmap in ``code``."""
+    t, cpu = time.perf_counter(), _children_cpu()
     proc = subprocess.run([sys.executable, "-m", "meshmap.cli", "align", str(sensor), str(layout), "-o", str(out),
                            "--src-resolution", str(RES), "--dst-resolution", str(RES)],
-                          capture_output=True, text=True, cwd=REPO)
+                          capture_output=True, text=True, cwd=code, env={**os.environ, "PYTHONPATH": str(code)})
     if proc.returncode:
         raise SystemExit(f"meshmap align {sensor.name} failed: {proc.stderr.strip()}")
-    return time.perf_counter() - t
+    return time.perf_counter() - t, _children_cpu() - cpu
 
 
-def align_all(data: Path, only: str, tmp: Path) -> list[MapResult]:
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def align_all(data: Path, only: str, tmp: Path, repeat: int = 1, baseline: Path | None = None) -> list[MapResult]:
     results = []
     for env, n in ENVS.items():
         layout_path = data / "maps" / env / "layout" / f"{env}_layout.png"
@@ -113,18 +126,22 @@ def align_all(data: Path, only: str, tmp: Path) -> list[MapResult]:
             if only not in name:
                 continue
             sensor_path = data / "maps" / env / "pseudo_occupancy" / f"{name}.png"
-            seconds = run_command(sensor_path, layout_path, tmp / f"{name}.json")
+            runs = [[run_command(sensor_path, layout_path, tmp / f"{name}.json")]
+                    + ([run_command(sensor_path, layout_path, tmp / "baseline.json", baseline)] if baseline else [])
+                    for _ in range(repeat)]  # interleaved with the baseline: both see the same load
+            (seconds, cpu), *before = np.median(runs, axis=0)
             A = Alignment.load(tmp / f"{name}.json")
             ks = keypoints(data, name, A.src_shape[0])
             a = associations(data, name, f"{env}_layout")
             ref, keep = robust_similarity(ks[a[:, 0]], kl[a[:, 1]])
-            r = MapResult(name, env, A, seconds, ks[a[keep, 0]], kl[a[keep, 1]], ref)
+            r = MapResult(name, env, A, seconds, cpu, ks[a[keep, 0]], kl[a[keep, 1]], ref,
+                          baseline=tuple(before[0]) if before else None)
             for row in ROWS:
                 r.errors[row] = np.linalg.norm(r.mapper(row)(r.src) - r.dst, axis=1) * RES
             results.append(r)
             print(f"  {name}: {rms(r.errors['global stage']):.3f} m -> {rms(r.errors['nonrigid stage']):.3f} m "
                   f"(reference {rms(r.errors['rigid reference']):.3f}), {seconds:.2f} s, "
-                  f"{'accepted' if A.accepted else 'REJECTED'}", flush=True)
+                  f"{'accepted' if A.accepted else 'REJECTED'}, {A.nonrigid.get('summary', '')[:40]}", flush=True)
     return results
 
 
@@ -179,6 +196,25 @@ def print_table(data: Path, results: list[MapResult]) -> None:
               f"{_pct(pair_ok):>8s} {rms(np.concatenate(pairs)) if pairs else float('nan'):8.3f} "
               f"{secs[0]:>8s} {secs[1]:>7s}")
     print("(global-stage seconds: the global search inside the command; nonrigid: the whole command)")
+    print_seconds(results)
+
+
+def print_seconds(results: list[MapResult]) -> None:
+    """Median seconds per alignment: the whole command (wall, CPU) and align() by stage (wall, in the command)."""
+    stages = list(results[0].alignment.timings)
+    rows = {"command, wall": [r.seconds for r in results], "command, CPU": [r.cpu for r in results],
+            "align(), wall": [sum(r.alignment.timings.values()) for r in results]}
+    rows.update({f"  {k}": [r.alignment.timings.get(k, 0.0) for r in results] for k in stages})
+    print(f"\nSeconds per alignment ({len(results)} maps, serial; load average {os.getloadavg()[0]:.2f} now)")
+    print(f"{'':22s} {'median':>7s} {'min':>6s} {'max':>6s}")
+    for name, v in rows.items():
+        print(f"{name:22s} {np.median(v):7.2f} {min(v):6.2f} {max(v):6.2f}")
+    if results[0].baseline is not None:
+        for k, what in enumerate(("wall", "CPU")):
+            base = [r.baseline[k] for r in results]
+            ratio = np.median([(r.seconds, r.cpu)[k] / b for r, b in zip(results, base)])
+            print(f"{'baseline, ' + what:22s} {np.median(base):7.2f} {min(base):6.2f} {max(base):6.2f}   "
+                  f"(this / baseline, median per map: {ratio:.2f})")
 
 
 def cross_check(data: Path, results: list[MapResult]) -> None:
@@ -224,13 +260,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=REPO / ".." / "shared" / "data" / "halmstad")
     parser.add_argument("--only", default="", help="only maps whose name contains this")
+    parser.add_argument("--repeat", type=int, default=1, help="run each command this often, keep the median seconds")
+    parser.add_argument("--baseline", type=Path, help="another meshmap checkout (e.g. main) timed in the same run")
     parser.add_argument("--cross", action="store_true", help="also align to the other building (ROC AUC of the verdict)")
     args = parser.parse_args()
     if not (args.data / "maps").is_dir():
         raise SystemExit(f"no Halmstad data at {args.data}")
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory() as tmp:
-        results = align_all(args.data, args.only, Path(tmp))
+        results = align_all(args.data, args.only, Path(tmp), args.repeat, args.baseline)
     print_table(args.data, results)
     if args.cross:
         cross_check(args.data, results)

@@ -20,29 +20,12 @@ def fitness_map(occupied: np.ndarray, sigma: float, M_d: np.ndarray | None = Non
     return np.exp(-(d * d) / np.float32(2.0 * sigma * sigma)).astype(np.float32)
 
 
-class GradientMap:
-    """M_g = (dM_f/dx, dM_f/dy) (central differences), computed only where it is sampled: ``M_g(xy)``.
-
-    Bilinear sampling commutes with one-pixel shifts, so the central difference of the sampled
-    M_f at (x +- 1, y) and (x, y +- 1) is exactly the bilinear sample of the per-pixel central
-    differences (beyond the image M_f is 0), without the two full-size gradient images.
-    """
-
-    STEPS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-
-    def __init__(self, M_f: np.ndarray):
-        self.M_f = np.asarray(M_f, np.float32)
-
-    def __call__(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 2) gradient (fitness per px) at points (x, y)."""
-        xy = np.asarray(xy, float).reshape(-1, 2)
-        f = sample(self.M_f, (xy[None] + self.STEPS[:, None, :]).reshape(-1, 2)).reshape(4, len(xy))
-        return 0.5 * np.c_[f[0] - f[1], f[2] - f[3]]
-
-
-def gradient_map(M_f: np.ndarray) -> GradientMap:
-    """M_g of M_f, sampled where needed (see ``GradientMap``)."""
-    return GradientMap(M_f)
+def gradient_map(M_f: np.ndarray) -> np.ndarray:
+    """M_g = (dM_f/dx, dM_f/dy) per pixel (central differences; half the one-sided one at the border),
+    shape (H, W, 2) float32."""
+    M_f = np.asarray(M_f, np.float32)
+    k = dict(ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
+    return cv2.merge([cv2.Sobel(M_f, cv2.CV_32F, 1, 0, **k), cv2.Sobel(M_f, cv2.CV_32F, 0, 1, **k)])
 
 
 CV_MAX = 32767  # cv2.remap: fields and point blocks below SHRT_MAX per side

@@ -18,7 +18,7 @@ import numpy as np
 from scipy import fft, ndimage
 
 from meshmap.align.config import SearchConfig
-from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness
+from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
 from meshmap.align.similarity import Similarity
 
 
@@ -137,7 +137,7 @@ def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: f
     whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness)."""
     for _ in range(max_iteration):
         y = sim(pts)
-        new = Similarity.fit(pts, y + step * M_g(y), scale_bounds=scale_bounds)
+        new = Similarity.fit(pts, y + step * sample(M_g, y), scale_bounds=scale_bounds)
         if np.abs(new(pts) - y).max() < min_motion:
             return new
         sim = new

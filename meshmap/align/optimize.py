@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshmap.align.fitness import FAR, GradientMap, sample
+from meshmap.align.fitness import FAR, distance_map, sample
 
 
 def coherency_weights(X: np.ndarray, sigma: float, columns: np.ndarray | None = None) -> np.ndarray:
@@ -30,7 +30,7 @@ class Ascent:
     converged: bool  # the largest motion fell below min_motion before max_iteration
 
 
-def coherent_ascent(X: np.ndarray, M_g: GradientMap, W: np.ndarray, step: float, min_motion: float,
+def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, min_motion: float,
                     max_iteration: int) -> list[Ascent]:
     """Alg. 1: dX = step * M_g(X'); dX' = W @ dX; X' += dX' until max |dx'| < min_motion (px).
 
@@ -42,15 +42,13 @@ def coherent_ascent(X: np.ndarray, M_g: GradientMap, W: np.ndarray, step: float,
     B, K = len(W), len(X)
     Xb = np.repeat(np.asarray(X, float)[None], B, axis=0)
     iterations, converged = np.full(B, max_iteration), np.zeros(B, bool)
-    running = np.arange(B)
     for iteration in range(1, max_iteration + 1):
-        g = step * M_g(Xb[running].reshape(-1, 2)).reshape(len(running), K, 2)
-        dX = np.stack([W[b] @ g_b for b, g_b in zip(running, g)])
-        Xb[running] += dX
-        done = np.sqrt((dX * dX).sum(-1).max(-1, initial=0.0)) < min_motion
-        iterations[running[done]], converged[running[done]] = iteration, True
-        running = running[~done]
-        if not len(running):
+        dX = W @ (step * sample(M_g, Xb.reshape(-1, 2)).reshape(B, K, 2))  # one product for the batch ...
+        dX[converged] = 0.0  # ... whose stopped ascents stay where they stopped
+        Xb += dX
+        done = ~converged & (np.sqrt((dX * dX).sum(-1).max(-1, initial=0.0)) < min_motion)
+        iterations[done], converged[done] = iteration, True
+        if converged.all():
             break
     return [Ascent(x, int(n), bool(c)) for x, n, c in zip(Xb, iterations, converged)]
 
@@ -77,18 +75,27 @@ def held_out_gain(M_d: np.ndarray, Y: np.ndarray, Y_held_out: np.ndarray, cap: f
     return d[0] - d[1]
 
 
-def free_space_gain(depth: np.ndarray, Y: np.ndarray, free_before: np.ndarray, free_after: np.ndarray,
+def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndarray, free_after: np.ndarray,
                     cap: float) -> tuple[np.ndarray, np.ndarray]:
     """The sensor's free cells against the layout's free space, per point of Y (px): the sum over the free
     cells nearest to it of how much shallower (px, capped at ``cap``) they land in the layout's walls or
     outside under the warp (``free_after``) than under the similarity (``free_before``), and how many of
-    them land off its free space either way. ``depth`` is the distance to the layout's free space. The
-    ascent never looks at free space, so this is a measure it cannot have fitted."""
+    them land off its free space either way. The ascent never looks at free space, so this is a measure
+    it cannot have fitted."""
     from scipy.spatial import cKDTree
 
-    d = [np.minimum(sample(depth, p, outside=FAR), cap) for p in (free_before, free_after)]
+    if not len(free_before) or not len(Y):
+        return np.zeros(len(Y)), np.zeros(len(Y))
+    both = np.vstack([free_before, free_after])
+    (c0, r0), (c1, r1) = (np.clip(np.floor(both.min(0) - cap - 2), 0, None).astype(int),
+                          np.ceil(both.max(0) + cap + 3).astype(int))
+    crop = layout_free[r0:r1, c0:c1]
+    if not crop.size:  # everything lands beyond the layout either way
+        return np.zeros(len(Y)), np.zeros(len(Y))
+    depth = distance_map(crop)  # the distance to free space, exact up to ``cap`` there
+    d = [np.minimum(sample(depth, p - [c0, r0], outside=FAR), cap) for p in (free_before, free_after)]
     off = (d[0] > 0) | (d[1] > 0)
-    if not off.any() or not len(Y):
+    if not off.any():
         return np.zeros(len(Y)), np.zeros(len(Y))
     nearest = cKDTree(Y).query(free_before[off])[1]
     return (np.bincount(nearest, weights=d[0][off] - d[1][off], minlength=len(Y)),

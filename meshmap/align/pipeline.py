@@ -11,7 +11,7 @@ from threadpoolctl import threadpool_limits
 from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
-from meshmap.align.fitness import GradientMap, distance_map, fitness_map, gradient_map
+from meshmap.align.fitness import distance_map, fitness_map, gradient_map
 from meshmap.align.global_search import Hypothesis, global_search
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_space_gain, held_out_gain, warp_share, with_counterpart)
@@ -26,6 +26,7 @@ __all__ = ["align"]
 
 MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
+SENSOR_MARGIN = 0.5  # m kept around the sensor's known cells (more than the verdict's and the corners' reach)
 FREE_CELLS = 20_000  # sensor free cells sampled to check the warp against the layout's free space
 
 
@@ -33,6 +34,20 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it."""
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
+    # both maps cut to what they hold (the layout with the reach of its widest fitness map): every image-wide
+    # step (distance and fitness maps, FFTs, corners) costs by the pixel, and most of a plan's image is empty
+    s0, sensor_part = _content(sensor, sensor.metres_to_pixels(SENSOR_MARGIN),
+                               step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
+    l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, cfg.optimize.sigma_f)),
+                               step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
+    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
+        best = _moved(_align(sensor_part, layout_part, cfg), s0, l0, sensor.shape, layout.shape)
+    best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
+                          "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
+    return best
+
+
+def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     clock = Clock()
     px = layout.metres_to_pixels
     cells = np.argwhere(sensor.occupied)[:, ::-1].astype(float)
@@ -45,19 +60,45 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
                        sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
     contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
     sensor_M_d = distance_map(sensor.occupied)  # for the reverse fitness
-    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
-        results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
+    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
     best = max(results, key=lambda r: cfg.verdict.score(r.fitness_forward, r.fitness_reverse))
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
     best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score} for h in hypotheses]
-    best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
-                          "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
     best.parameters = dataclasses.asdict(cfg)
     return best
 
 
-def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: GradientMap, sensor: OccupancyMap,
+def _content(m: OccupancyMap, margin: float, step: int = 1) -> tuple[np.ndarray, OccupancyMap]:
+    """The map cut to the bounding box of its known cells grown by ``margin`` px, its corner (x, y) moved
+    back to a multiple of ``step`` px, and that corner."""
+    rows, cols = np.flatnonzero((~m.unknown).any(1)), np.flatnonzero((~m.unknown).any(0))
+    pad = int(np.ceil(margin))
+    r0, c0 = max(rows[0] - pad, 0) // step * step, max(cols[0] - pad, 0) // step * step
+    part = np.ascontiguousarray(m.grid[r0:rows[-1] + pad + 1, c0:cols[-1] + pad + 1])
+    return np.array([c0, r0], float), OccupancyMap(part, m.resolution, path=m.path)
+
+
+def _moved(a: Alignment, src_corner: np.ndarray, dst_corner: np.ndarray, src_shape: tuple[int, int],
+           dst_shape: tuple[int, int]) -> Alignment:
+    """The alignment of two cut maps as that of the whole ones, whose pixels are the cut ones' plus the corners."""
+    def shift_by(corner: np.ndarray) -> np.ndarray:
+        m = np.eye(3)
+        m[:2, 2] = corner
+        return m
+
+    def moved(matrix) -> np.ndarray:
+        return shift_by(dst_corner) @ np.asarray(matrix) @ shift_by(-src_corner)
+
+    a.similarity = moved(a.similarity)
+    a.warp = PiecewiseAffine(a.warp.nodes + dst_corner, a.warp.displacements)
+    a.control_points = a.control_points + src_corner
+    a.src_shape, a.dst_shape = src_shape, dst_shape
+    a.hypotheses = [{**h, "similarity": moved(h["similarity"]).tolist()} for h in a.hypotheses]
+    return a
+
+
+def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
                           sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
     S = h.similarity
@@ -96,7 +137,7 @@ def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
     return inverse
 
 
-def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: GradientMap, sensor: OccupancyMap,
+def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
               layout: OccupancyMap, opt: OptimizeConfig,
               enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
     """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp,
@@ -130,7 +171,7 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: GradientMap, s
     cap = px(opt.counterpart or opt.sigma_f)  # m: farther has no counterpart
     gain = held_out_gain(M_d, Y, held_out, cap=cap)
     free = S(_sample_cells(sensor.free, FREE_CELLS))
-    free_gain, free_off = free_space_gain(distance_map(layout.free), Y, free, full.forward(free), cap=cap)
+    free_gain, free_off = free_space_gain(layout.free, Y, free, full.forward(free), cap=cap)
     share = warp_share(Y, gain, free_gain, free_off, Y[kept], None if opt.region is None else px(opt.region))
     warp = full if share.min() == 1.0 else PiecewiseAffine.from_control_points(
         Y[kept], Y[kept] + share[:, None] * (final[0].X[kept] - Y[kept]), box, sigma=px(opt.sigma_n))
@@ -157,7 +198,7 @@ def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, res: float)
             "held_out_points": int(len(gain)), "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
 
 
-def _ascend(Y: np.ndarray, M_g: GradientMap, columns: np.ndarray, layout: OccupancyMap,
+def _ascend(Y: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
             opt: OptimizeConfig) -> list[Ascent]:
     """Alg. 1 from positions Y (destination px), with the coherency weights of Y: one ascent per row of
     ``columns`` (the points that pull)."""
