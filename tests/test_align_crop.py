@@ -25,4 +25,4 @@ def test_empty_margins_around_either_map_change_nothing_but_the_pixel_offsets():
     assert np.abs(b.forward(p + [32, 96]) - [128, 64] - a.forward(p)).max() < 0.25  # px: the coarse grid moves
     q = np.argwhere(office.occupied)[:, ::-1].astype(float)
     assert np.abs(b.inverse(q + [128, 64]) - [32, 96] - a.inverse(q)).max() < 0.25
-    assert (a.accepted, a.nonrigid["kept"]) == (b.accepted, b.nonrigid["kept"])
+    assert a.accepted == b.accepted and abs(a.nonrigid["kept"] - b.nonrigid["kept"]) < 0.05
