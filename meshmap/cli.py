@@ -14,18 +14,19 @@ from pathlib import Path
 
 from meshmap.align.commands import add_commands as add_align_commands
 from meshmap.errors import MeshmapError
+from meshmap.layouts import add_reading_options, add_svg_options
 
 
 def _convert(args: argparse.Namespace) -> None:
     from meshmap.convert import ConvertConfig, convert_file
 
-    cfg = ConvertConfig(heights=args.heights, up=args.up)
+    cfg = ConvertConfig(heights=args.heights, up=args.up, unit=args.unit, storey=args.storey)
     if args.resolution is not None:
         cfg = dataclasses.replace(cfg, resolution=args.resolution)
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + ".png")
-    result = convert_file(args.mesh, out, cfg, preview=args.preview, progress=not args.quiet)
-    for line in result.summary():
-        print(line)
+    for result in convert_file(args.mesh, out, cfg, preview=args.preview, progress=not args.quiet):
+        for line in result.summary():
+            print(line)
 
 
 def _segment(args: argparse.Namespace) -> None:
@@ -33,7 +34,8 @@ def _segment(args: argparse.Namespace) -> None:
     from meshmap.transfer.segment import SegmentConfig
 
     cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
-    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels)
+    result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels,
+                          layout=_layout_options(args))
     for line in result.warnings:
         print(f"meshmap segment: warning: {line}", file=sys.stderr)
     for line in result.summary():
@@ -61,36 +63,53 @@ def _label(args: argparse.Namespace) -> None:
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet)
+                         progress=not args.quiet, glb=args.glb, layout_options=_layout_options(args))
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
         print(line)
 
 
+def _layout_options(args: argparse.Namespace):
+    """How segment and label read the layout, from their options (the resolution is their own)."""
+    from meshmap.layouts import LayoutOptions
+
+    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, layout_reading=args.layout_reading,
+                         dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
+
+
+def _batch(args: argparse.Namespace) -> None:
+    from meshmap.batch import run_batch
+
+    if args.workers is not None and args.workers < 1:
+        raise MeshmapError(None, f"--workers must be at least 1, got {args.workers}")
+    result = run_batch(args.manifest, args.output, args.workers, args.scheduler, progress=not args.quiet,
+                       log=lambda line: print(line, file=sys.stderr))
+    for line in result.lines():
+        print(line)
+
+
+def _report(args: argparse.Namespace) -> None:
+    from meshmap.report import write_report
+
+    print(f"wrote {write_report(args.labelled, args.output)}")
+
+
 def _demo(args: argparse.Namespace) -> None:
+    from importlib.resources import as_file, files
+
     from meshmap.label import label_file
 
-    samples = Path(args.samples) if args.samples else _find_samples()
-    scan = samples / "apartment"
     out = Path(args.output) / "apartment_labeled.ply"
-    print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
-    outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
-                         intermediate=True, per_room=True, progress=not args.quiet)
+    with as_file(files("meshmap") / "samples" / "apartment") as scan:  # package data: runs from any folder
+        print(f"meshmap demo: labelling {scan / 'scan.ply'} with the rooms of {scan / 'layout.yaml'}")
+        outcome = label_file(scan / "scan.ply", scan / "layout.yaml", out, names_path=scan / "names.json",
+                             intermediate=True, per_room=True, progress=not args.quiet, glb=True)
     for line in outcome.lines():
         print(line)
-    print(f"look at {out.with_name(out.stem + '_overlay.png')} (sensor map on the layout), "
-          f"{out.with_name(out.stem + '_preview.png')} (every vertex in its room's colour), "
-          f"and open {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
-
-
-def _find_samples() -> Path:
-    """The bundled samples: beside the package in a checkout, else ./samples."""
-    for candidate in (Path(__file__).resolve().parents[1] / "samples", Path.cwd() / "samples"):
-        if (candidate / "apartment" / "scan.ply").is_file():
-            return candidate
-    raise MeshmapError(Path.cwd() / "samples", "bundled samples not found; run from the meshmap checkout or "
-                       "pass --samples DIR")
+    print(f"open {out.with_suffix('.html')} in a browser (the labelled mesh in 3D, the rooms, the pictures), "
+          f"{out.with_suffix('.glb')} in Blender or any glTF viewer (one node per room), "
+          f"and {out} in MeshLab or CloudCompare (per-vertex room_id, layout_x, layout_y)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -105,9 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "convert",
         help="triangle mesh -> 2D occupancy map (PNG/PGM + ROS map_server YAML)",
-        description="Convert an indoor triangle mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres) into a 2D "
-        "occupancy map. The up axis, floor and ceiling are detected from the mesh; the mesh is sliced "
-        "at several heights between clutter and ceiling and a cell is occupied where most slices hit; "
+        description="Convert an indoor triangle mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres or --unit) into a 2D "
+        "occupancy map. The up axis, floors (storeys) and ceiling are detected from the mesh; the mesh is sliced "
+        "at several heights between clutter and the top of the scanned walls and a cell is occupied where most "
+        "slices hit (a map without walls is an error); "
         "free space is ray-cast from viewpoints along the medial axis of the scanned floor. Writes "
         "OUT (0 = occupied, 254 = free, 205 = unknown) and OUT's .yaml in ROS map_server format, "
         "including mesh_to_map, the 4x4 matrix from mesh coordinates to the map frame.",
@@ -116,7 +136,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="output image (.png or .pgm); default: ./<mesh stem>.png")
     p.add_argument("--resolution", type=float, help="metres per cell (default 0.05)")
     p.add_argument("--heights", type=float, nargs="+", metavar="H",
-                   help="slice heights in metres above the floor (default: derived from floor and ceiling)")
+                   help="slice heights in metres above the floor (default: from the scan's walls, floor and ceiling)")
+    p.add_argument("--unit", metavar="UNIT", help="mesh unit: m, cm, mm, in, or metres per unit (default: metres, "
+                   "or a guess said out loud when the scan is obviously not in metres)")
+    p.add_argument("--storey", type=int, metavar="N", help="convert storey N only (0 = lowest), written as OUT; "
+                   "default: every storey, a scan of several written as OUT_storey0, OUT_storey1, ...")
     p.add_argument("--up", choices=["auto", "x", "y", "z", "-x", "-y", "-z"], default="auto",
                    help="coordinate axis closest to up (default auto: +Y or +Z, as scanning apps "
                    "export; the tilt is always detected)")
@@ -128,9 +152,10 @@ def build_parser() -> argparse.ArgumentParser:
         "segment",
         help="occupancy map or layout -> room label image (+ ROOMS.json, preview)",
         description="Segment a map's free space into rooms (Bormann et al., ICRA 2016: morphological or "
-        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill). Writes OUT "
-        "(16-bit PNG, 0 = no room), OUT's .json (per room: id, name, area_m2, centroid [x, y] px, colour) "
-        "and OUT_preview.png, all or nothing.",
+        "distance-transform segmentation with room-area bounds in m^2, then a wavefront fill); a layout that "
+        "outlines its rooms (SVG Space polygons, DXF room zones) gives those, segmentation fills what they leave. "
+        "Writes OUT (16-bit PNG, 0 = no room), OUT's .json (per room: id, name, number, area_m2, centroid "
+        "[x, y] px, colour), OUT_preview.png and OUT's .geojson (room polygons in metres), all or nothing.",
     )
     p.add_argument("map", help="map: ROS map YAML, an image with --resolution, or an SVG/DXF layout "
                    "(rasterised; an SVG's <text> labels name the rooms)")
@@ -149,6 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--labels", metavar="IMAGE",
                    help="use your own room label image (16/8-bit grey or palette PNG, 0 = no room, same size as "
                    "the map) instead of segmenting; its ids are kept")
+    add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_segment)
 
     p = sub.add_parser(
@@ -180,7 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
         "then take each vertex through mesh_to_map and the warp to its layout room. Writes OUT.ply (the "
         "input's vertices and faces in the same order and number, plus per-vertex room_id (int32, 0 = none), "
         "layout_x, layout_y (float32, layout pixels) and colours by room), OUT.json (legend, alignment "
-        "summary, fitness and verdict) and OUT_preview.png. Refuses a rejected alignment unless --force.",
+        "summary, fitness and verdict), OUT_preview.png and OUT.html (the report page: the labelled mesh in 3D, "
+        "legend, pictures, verdict). Refuses a rejected alignment unless --force.",
     )
     p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
@@ -189,20 +217,54 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": "m"})')
     p.add_argument("-o", "--output", help="labelled PLY to write; default ./<mesh stem>_labeled.ply")
     p.add_argument("--per-room", action="store_true", help="also write OUT_rooms/ID_NAME.ply, one mesh per room")
+    p.add_argument("--glb", action="store_true",
+                   help="also write OUT.glb (glTF binary): one node per room named after it, vertex colours, "
+                   "room id as the vertex attribute _ROOM_ID")
     p.add_argument("--intermediate", action="store_true",
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
     p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_svg_options(p)
+    add_reading_options(p)
     p.set_defaults(func=_label)
+
+    p = sub.add_parser(
+        "batch",
+        help="label every scan of a manifest on Dask into OUT_DIR, resumable",
+        description="Run 'meshmap label' (with --intermediate) on every scan of MANIFEST (CSV or YAML, one row "
+        "per scan: id, mesh, layout, layout_resolution, rooms, names, floor, options) as Dask tasks: on a "
+        "local cluster of --workers processes, or on the cluster of --scheduler. Each scan's files go "
+        "atomically into OUT_DIR/ID/ with its record _batch.json (status, reason, verdict, seconds); a "
+        "scan that fails (bad mesh, unreadable layout, refused alignment) is recorded with its reason and "
+        "the others go on. Running the same command again skips the scans whose inputs (content SHA-256) "
+        "and options are unchanged and redoes the rest.",
+    )
+    p.add_argument("manifest", help="MANIFEST.csv or MANIFEST.yaml; relative paths are relative to its folder")
+    p.add_argument("-o", "--output", required=True, metavar="OUT_DIR", help="output folder (made if missing)")
+    p.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="use the Dask cluster at ADDRESS (tcp://host:8786) instead of a local one")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_batch)
+
+    p = sub.add_parser(
+        "report",
+        help="rebuild the report page (OUT.html) of a labelled PLY from meshmap label's outputs",
+        description="Write the self-contained report page of LABELED.ply (what 'meshmap label' writes as "
+        "OUT.html): the labelled mesh in 3D with the room legend, the pictures found beside it (OUT_overlay.png, "
+        "OUT_preview.png, OUT_layout_rooms.png), the verdict and the timings from OUT.json.",
+    )
+    p.add_argument("labelled", metavar="LABELED.ply", help="labelled PLY from 'meshmap label' (OUT.json beside it)")
+    p.add_argument("-o", "--output", help="page to write; default LABELED.html")
+    p.set_defaults(func=_report)
 
     p = sub.add_parser(
         "demo",
         help="label the bundled sample scan into ./meshmap-demo/ and say where to look",
-        description="Run 'meshmap label' on samples/apartment (a synthetic Tango-style scan with its floor "
+        description="Run 'meshmap label' on the bundled sample apartment (a synthetic Tango-style scan with its floor "
         "plan and room names) and write everything, intermediate maps included, into OUTPUT.",
     )
     p.add_argument("-o", "--output", default="meshmap-demo", help="output directory (default ./meshmap-demo)")
-    p.add_argument("--samples", help="samples directory (default: the checkout's samples/)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_demo)
 

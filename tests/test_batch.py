@@ -1,0 +1,227 @@
+"""meshmap batch: scans of generated floors on a 2-worker LocalCluster, against serial ``meshmap label``."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed")
+
+from meshmap.batch import read_manifest, run_batch  # noqa: E402
+from meshmap.cli import main  # noqa: E402
+from meshmap.errors import MeshmapError  # noqa: E402
+from meshmap.synth import TALL_FURNITURE, ScanConfig, apartment_plan, generate_scan, office_plan  # noqa: E402
+
+FLAT = dict(seed=5, width=9.0, depth=7.0)  # a small flat: each scan labels in about a second
+SCANS = {"east": ("hall", "living room", "kitchen"), "west": ("hall", "bedroom 1", "bedroom 2", "bathroom"),
+         "all": "all"}
+
+
+@pytest.fixture(scope="module")
+def building(tmp_path_factory):
+    """A flat's layout, three scans of it, and a scan of another building (an office)."""
+    root = tmp_path_factory.mktemp("building")
+    plan = apartment_plan(**FLAT)
+    plan.save(root / "flat")
+    scans = {}
+    for n, (name, rooms) in enumerate(SCANS.items()):
+        scans[name] = generate_scan(plan, ScanConfig(seed=60 + n, up="y", face_size=0.25, scanned_rooms=rooms))
+        scans[name].save(root / name)
+    generate_scan(office_plan(8), ScanConfig(seed=68, face_size=0.25)).save(root / "office")
+    data = (root / "east" / "scan.ply").read_bytes()
+    (root / "truncated.ply").write_bytes(data[: len(data) // 2])
+    return root, plan, scans
+
+
+def manifest(root: Path, rows: list[tuple[str, str]], name: str) -> Path:
+    path = root / name
+    path.write_text("id,mesh,layout,rooms,names,floor\n" + "".join(
+        f"{i},{mesh},flat/layout.yaml,flat/rooms.png,flat/names.json,flat\n" for i, mesh in rows))
+    return path
+
+
+@pytest.fixture(scope="module")
+def batch(building):
+    root, _, _ = building
+    rows = [("east", "east/scan.ply"), ("west", "west/scan.ply"), ("truncated", "truncated.ply"),
+            ("missing", "nowhere/scan.ply"), ("office", "office/scan.ply")]
+    result = run_batch(manifest(root, rows, "survey.csv"), root / "out", workers=2, progress=False, log=lambda _: None)
+    return root / "out", {r["id"]: r for r in result.records}
+
+
+@pytest.mark.parametrize("name", ["east", "west"])
+def test_batch_results_are_those_of_serial_label(building, batch, name):
+    root, _, _ = building
+    out, records = batch
+    serial = root / "serial" / f"{name}.ply"
+    assert main(["label", str(root / name / "scan.ply"), "--layout", str(root / "flat" / "layout.yaml"),
+                 "--rooms", str(root / "flat" / "rooms.png"), "--names", str(root / "flat" / "names.json"),
+                 "-o", str(serial), "--intermediate", "-q"]) == 0
+    assert records[name]["status"] == "labelled" and records[name]["verdict"] == "accepted"
+    for suffix in (".ply", "_map.png", "_map.yaml", "_preview.png"):
+        assert (out / name / f"{name}{suffix}").read_bytes() == serial.with_name(f"{name}{suffix}").read_bytes()
+    batch_json, serial_json = (json.loads(p.read_text()) for p in (out / name / f"{name}.json", serial.with_suffix(".json")))
+    for summary in (batch_json, serial_json):  # all but the clock
+        for timed in (summary, summary["alignment"]):
+            timed.pop("seconds")
+        summary.pop("timings", None)
+    assert batch_json == serial_json
+
+
+def test_bad_scans_are_recorded_and_the_others_finish(batch):
+    out, records = batch
+    assert records["west"]["status"] == "labelled"
+    assert set(records["west"]["rooms"]) >= {"hall", "bedroom 1", "bedroom 2", "bathroom"}
+    truncated, missing, office = records["truncated"], records["missing"], records["office"]
+    assert truncated["status"] == "failed" and "truncated.ply" in truncated["reason"]
+    assert missing["status"] == "failed" and "no such file" in missing["reason"]
+    assert office["status"] == "rejected" and "rejected" in office["reason"] and office["alignment"]["fitness_forward"] < 0.5
+    for record in (truncated, missing, office):
+        assert "\n" not in record["reason"]
+        assert json.loads((out / record["id"] / "_batch.json").read_text())["reason"] == record["reason"]
+        assert not list((out / record["id"]).glob("*.ply"))
+    listed = json.loads((out / "batch.json").read_text())
+    assert [r["id"] for r in listed["scans"]] == ["east", "west", "truncated", "missing", "office"]
+
+
+def test_killed_run_resumes_with_the_unfinished_scans_only(building):
+    root, _, _ = building
+    path = manifest(root, [("one", "east/scan.ply"), ("two", "west/scan.ply"), ("three", "all/scan.ply")], "kill.csv")
+    out = root / "killed"
+    run = subprocess.Popen([sys.executable, "-m", "meshmap.cli", "batch", str(path), "-o", str(out), "--workers", "1",
+                            "-q"], start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not any((out / i / "_batch.json").exists() for i in ("one", "two", "three")):
+            assert run.poll() is None and time.monotonic() < deadline, "the batch ended before any scan finished"
+            time.sleep(0.02)
+    finally:
+        os.killpg(run.pid, signal.SIGKILL)  # the client, its cluster and its workers
+        run.wait()
+    done = {i: json.loads((out / i / "_batch.json").read_text()) for i in ("one", "two", "three")
+            if (out / i / "_batch.json").exists()}
+    assert 1 <= len(done) < 3
+
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:  # --scheduler
+        result = run_batch(path, out, scheduler=cluster.scheduler_address, progress=False, log=lambda _: None)
+    assert sorted(result.skipped) == sorted(done)
+    records = {r["id"]: r for r in result.records}
+    assert all(r["status"] == "labelled" for r in records.values())
+    for i, record in done.items():  # untouched: same run, same worker
+        assert records[i] == record == json.loads((out / i / "_batch.json").read_text())
+    assert not list(out.glob(".*.partial"))
+
+
+def test_manifest_yaml_defaults_and_ids(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    path = tmp_path / "m.yaml"
+    path.write_text("defaults: {layout: plan.yaml, layout_resolution: 0.05, options: {force: true}}\n"
+                    "scans:\n  - mesh: a/scan.ply\n  - mesh: b/scan.ply\n    floor: f2\n"
+                    "    options: {resolution: 0.04}\n")
+    jobs = read_manifest(path)
+    assert [j.id for j in jobs] == ["a_scan", "b_scan"]  # same names: their paths tell them apart
+    assert [j.floor for j in jobs] == ["plan", "f2"]
+    assert jobs[0].layout == (tmp_path / "plan.yaml").resolve() and jobs[1].layout_options.resolution == 0.05
+    assert jobs[0].options == {"force": True} and jobs[1].options == {"force": True, "resolution": 0.04}
+
+
+@pytest.mark.parametrize("text, problem", [
+    ("id,mesh,layout,colour\na,a.ply,p.yaml,red\n", "unknown column(s) colour"),
+    ("id,mesh,layout\na,a.ply,p.yaml\na,b.ply,p.yaml\n", "line 3: id 'a' already used in line 2"),
+    ("id,mesh,layout\na,a.ply,\n", "line 2: no layout"),
+    ("mesh,layout,options\na.ply,p.yaml,force=maybe\n", "force must be true or false"),
+    ("mesh,layout,floor\na.ply,p.yaml,f\nb.ply,q.yaml,f\n", "floor 'f' already has layout"),
+])
+def test_bad_manifest_is_one_error_naming_the_row(tmp_path, text, problem):
+    path = tmp_path / "m.csv"
+    path.write_text(text)
+    with pytest.raises(MeshmapError, match=None) as err:
+        read_manifest(path)
+    assert problem in str(err.value) and str(path) in str(err.value)
+
+
+def test_fused_floor_covers_both_scans_and_its_walls_lie_on_the_layouts(building, batch):
+    from scipy import ndimage
+
+    from meshmap.occupancy import OccupancyMap
+
+    _, plan, scans = building
+    out, _ = batch
+    fused = OccupancyMap.load(out / "flat" / "map.yaml")
+    seen = __import__("cv2").imread(str(out / "flat" / "seen.png"), -1)
+    layout = plan.layout_map()
+    assert fused.shape == layout.shape and fused.resolution == layout.resolution and fused.origin == layout.origin
+    known = ~fused.unknown
+    for name in ("east", "west"):  # each scan's rooms are in the fused map
+        assert known[scans[name].scanned].mean() > 0.9, name
+    both = scans["east"].scanned & scans["west"].scanned  # the hall: seen by both
+    assert (seen[both] == 2).mean() > 0.8
+    assert set(json.loads((out / "flat" / "floor.json").read_text())["scans"]) == {"east", "west"}
+    off_wall = ndimage.distance_transform_edt(~layout.occupied) * layout.resolution
+    furniture = np.zeros(layout.shape, bool)  # wardrobes and shelves are walls to a sensor, not to a plan
+    for scan in scans.values():
+        ij = np.rint(layout.world_to_pixel(scan.true_xy[scan.kind == TALL_FURNITURE])).astype(int)
+        furniture[ij[:, 1], ij[:, 0]] = True
+    walls = fused.occupied & ~ndimage.binary_dilation(furniture, iterations=3)
+    assert np.median(off_wall[walls]) == 0 and np.mean(off_wall[walls] <= 0.2) > 0.95  # the alignment is good to ~0.1 m
+
+
+def test_scan_to_scan_through_the_layout_matches_the_truth(building, batch, tmp_path):
+    """The paper's sensor-to-sensor evaluation: points of the floor in scan A's map -> scan B's, against the truth."""
+    from meshmap.label import mesh_to_pixels
+
+    from meshmap.occupancy import OccupancyMap
+
+    _, plan, scans = building
+    out, _ = batch
+    layout = plan.layout_map()
+    rows, cols = np.nonzero(scans["east"].scanned & scans["west"].scanned)
+    truth_m = layout.pixel_to_world(np.c_[cols, rows][:: max(1, len(rows) // 200)].astype(float))
+    pixels = {n: mesh_to_pixels(OccupancyMap.load(out / n / f"{n}_map.yaml"), scans[n].layout_to_mesh(truth_m, 1.0))
+              for n in ("east", "west")}
+    points = tmp_path / "east.csv"
+    np.savetxt(points, pixels["east"], delimiter=",", header="x,y", comments="")
+    assert main(["map-points", str(out), str(points), "--from", "east", "--to", "west", "-o", str(tmp_path / "w.csv")]) == 0
+    mapped = np.loadtxt(tmp_path / "w.csv", delimiter=",", skiprows=1)
+    error_m = np.linalg.norm(mapped - pixels["west"], axis=1) * 0.05
+    assert np.median(error_m) < 0.25 and error_m.max() < 0.5  # each scan alone is off by ~0.15 m (median)
+    pair = json.loads((out / "flat" / "pairs.json").read_text())["pairs"][0]
+    assert (pair["from"], pair["to"]) == ("east", "west")
+    fitted = pixels["east"] @ np.array(pair["similarity"])[:2, :2].T + np.array(pair["similarity"])[:2, 2]
+    assert np.median(np.linalg.norm(fitted - pixels["west"], axis=1)) * 0.05 < 0.25
+
+
+def test_index_page_lists_every_scan_with_its_reason_and_shows_the_floor(batch):
+    from html import escape
+
+    out, records = batch
+    page = (out / "index.html").read_text()
+    for record in records.values():
+        assert f"<td>{record['id']}</td>" in page and escape(record["reason"]) in page
+        assert f'<span class="{record["status"]}">' in page
+    for link in ('east/east.html', 'east/east.ply', 'east/east_overlay.png', 'flat/preview.png', 'flat/pairs.json'):
+        assert f'"{link}"' in page and (out / link).is_file()
+
+
+def test_a_worker_reads_a_layout_once_while_its_files_stay_the_same(building):
+    from meshmap.batch.tasks import _layout
+
+    root, _, _ = building
+    job = read_manifest(manifest(root, [("one", "east/scan.ply"), ("two", "west/scan.ply")], "cache.csv"))
+    first = _layout(job[0])
+    assert _layout(job[1]) is first
+    image = root / "flat" / "layout.png"  # the image the layout's YAML names
+    os.utime(image, ns=(image.stat().st_atime_ns, image.stat().st_mtime_ns + 1_000_000))
+    second = _layout(job[0])
+    assert second is not first and _layout(job[1]) is second
