@@ -154,13 +154,16 @@ class _Duplicates:
 
     def drop(self, hyps: list[Hypothesis]) -> list[Hypothesis]:
         """Best first, each hypothesis kept only if it differs from every better one."""
-        kept, placed = [], []
-        for h in sorted(hyps, key=lambda h: -h.score):
-            p = h.similarity(self.probe)
-            if all(np.abs(p - q).max() > self.tolerance for q in placed):
-                kept.append(h)
-                placed.append(p)
-        return kept
+        hyps = sorted(hyps, key=lambda h: -h.score)
+        if not hyps:
+            return []
+        M = np.stack([h.similarity.matrix for h in hyps])
+        placed = np.einsum("nij,pj->npi", M[:, :2, :2], self.probe) + M[:, None, :2, 2]  # (N, probes, 2)
+        kept = [0]
+        for i in range(1, len(hyps)):
+            if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
+                kept.append(i)
+        return [hyps[i] for i in kept]
 
 
 def _subsample(xy: np.ndarray, n: int) -> np.ndarray:
