@@ -69,11 +69,12 @@ def run_batch(manifest: str | Path, out_dir: str | Path, workers: int | None = N
     todo = [job for job in jobs if records[job.id] is None]
     log(f"meshmap batch: {len(jobs)} scans, {len(skipped)} done by an earlier run, {len(todo)} to do")
     dashboard = None
-    with _client(workers, scheduler) as client:
-        dashboard = client.dashboard_link
-        log(f"meshmap batch: Dask dashboard at {dashboard}")
-        for record in _run(client, todo, out, keys, progress):
-            records[record["id"]] = record
+    if todo:  # else no cluster to start: the floors and the page are made again from the records
+        with _client(workers, scheduler) as client:
+            dashboard = client.dashboard_link
+            log(f"meshmap batch: Dask dashboard at {dashboard}")
+            for record in _run(client, todo, out, keys, progress):
+                records[record["id"]] = record
     floors = fuse_floors(out, jobs, records)
     result = BatchResult([records[job.id] for job in jobs], skipped, dashboard, 0.0, floors)
     result.seconds = round(time.perf_counter() - t0, 2)
@@ -111,6 +112,7 @@ def _run(client, jobs: list[ScanJob], out: Path, keys: dict[str, str], progress:
 def _client(workers: int | None, scheduler: str | None):
     """A Dask client: of the cluster at ``scheduler``, else of a LocalCluster of ``workers`` processes."""
     try:
+        import dask
         from distributed import Client, LocalCluster
     except ImportError:
         raise MeshmapError(None, "meshmap batch needs Dask: pip install 'meshmap[batch]'") from None
@@ -125,7 +127,12 @@ def _client(workers: int | None, scheduler: str | None):
     n = len(os.sched_getaffinity(0)) if workers is None else workers
     if n < 1:
         raise MeshmapError(None, f"--workers must be at least 1, got {n}")
-    # one thread per worker process; Dask's nanny also sets OMP/MKL/OPENBLAS_NUM_THREADS=1 in each
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":8787") as cluster, \
+    # One thread per worker process; Dask's nanny also sets OMP/MKL/OPENBLAS_NUM_THREADS=1 in each. Not its
+    # MALLOC_TRIM_THRESHOLD_=65536: glibc then hands every freed map-sized array back to the kernel and takes it
+    # again, which cost 80 % more CPU per scan (benchmarks/batch.py); glibc's own thresholds bound memory well.
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), \
+            LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":8787") as cluster, \
             Client(cluster) as client:
         yield client
