@@ -21,9 +21,11 @@ def fitness_map(occupied: np.ndarray, sigma: float, M_d: np.ndarray | None = Non
 
 
 def gradient_map(M_f: np.ndarray) -> np.ndarray:
-    """M_g = (dM_f/dx, dM_f/dy) per pixel (central differences), shape (H, W, 2)."""
-    gy, gx = np.gradient(M_f)
-    return np.dstack([gx, gy]).astype(np.float32)
+    """M_g = (dM_f/dx, dM_f/dy) per pixel (central differences; half the one-sided one at the border),
+    shape (H, W, 2) float32."""
+    M_f = np.asarray(M_f, np.float32)
+    k = dict(ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
+    return cv2.merge([cv2.Sobel(M_f, cv2.CV_32F, 1, 0, **k), cv2.Sobel(M_f, cv2.CV_32F, 0, 1, **k)])
 
 
 CV_MAX = 32767  # cv2.remap: fields and point blocks below SHRT_MAX per side
