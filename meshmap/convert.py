@@ -30,7 +30,7 @@ from meshmap.errors import MeshmapError
 from meshmap.geometry import corner_range, dilate, face_normals
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
-from meshmap.mesh_io import load_mesh
+from meshmap.mesh_io import load_arrays
 from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.raycast import RayCaster
 from meshmap.slicing import (WallHeights, rasterise_segments, rasterise_triangles, slice_segments, vote_bands,
@@ -179,7 +179,9 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     walls = wall_heights(level, faces, normals, area, cfg.wall_column, cfg.wall_bin, min_top=cfg.min_wall_top)
     bands, column_band = slice_bands(walls, gravity.ceiling, gravity.floor_source == "scanned", cfg, path)
     heights = sorted({h for band in bands for h in band.heights})
-    frame = _map_frame(level, heights, cfg, path)
+    # the scanned floor's extent, or the ceiling's where no floor was scanned
+    seen_at = 0.0 if gravity.floor_source == "scanned" else gravity.ceiling
+    frame = _map_frame(level, heights, cfg, path, seen_at)
     region = _cell_regions(walls, column_band, frame)
     clock("gravity")
 
@@ -392,8 +394,8 @@ def convert_file(mesh_path: str | Path, out: str | Path, cfg: ConvertConfig = Co
         raise MeshmapError(out, "output must end in .png or .pgm")
     with stage_bar(["load", "gravity", "slices", "viewpoints", "ray casting", "write"], progress) as step:
         step("load")
-        mesh = load_mesh(mesh_path)
-        results = convert_storeys(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), cfg, step, path=mesh_path)
+        vertices, faces = load_arrays(mesh_path)
+        results = convert_storeys(vertices, faces, cfg, step, path=mesh_path)
         step("write")
         with atomic_group() as staged:
             for result in results:
@@ -418,11 +420,11 @@ def preview_image(result: ConvertResult) -> np.ndarray:
     return image
 
 
-def _map_frame(level, heights, cfg: ConvertConfig, path=None) -> OccupancyMap:
-    """An all-unknown map covering the scanned floor plus a margin."""
+def _map_frame(level, heights, cfg: ConvertConfig, path=None, seen_at: float | None = 0.0) -> OccupancyMap:
+    """An all-unknown map covering the scanned floor (the surface at height ``seen_at``) plus a margin."""
     band = level[(level[:, 2] > -0.1) & (level[:, 2] < max(heights) + 0.1)]
     band = band if len(band) else level
-    floor_v = level[np.abs(level[:, 2]) < 0.1]
+    floor_v = level[np.abs(level[:, 2] - seen_at) < 0.1] if seen_at is not None else band
     floor_v = floor_v if len(floor_v) else band
     lo = np.maximum(floor_v[:, :2].min(axis=0) - 1.0, band[:, :2].min(axis=0)) - cfg.margin
     hi = np.minimum(floor_v[:, :2].max(axis=0) + 1.0, band[:, :2].max(axis=0)) + cfg.margin
