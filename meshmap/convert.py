@@ -27,7 +27,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import corner_range, dilate, face_normals
+from meshmap.geometry import corner_range, dilate, face_normals, transform
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
 from meshmap.mesh_io import load_arrays
@@ -141,8 +141,8 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
     vertices = vertices * scale if scale != 1.0 else vertices
     normals, area = face_normals(vertices, faces)
     gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path, normals=(normals, area))
-    level = vertices @ gravity.rotation.T
-    normals = normals @ gravity.rotation.T
+    level = transform(vertices, gravity.rotation)
+    normals = transform(normals, gravity.rotation)
     z_lo, z_hi = corner_range(level[:, 2][faces])
     storeys = range(len(gravity.storeys)) if cfg.storey is None else [cfg.storey]
     if cfg.storey is not None and not 0 <= cfg.storey < len(gravity.storeys):

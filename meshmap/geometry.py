@@ -25,6 +25,15 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
     return normals, 0.5 * double_area
 
 
+def transform(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """``points @ matrix.T`` for (N, 3) points and a (3, 3) matrix, by einsum, not BLAS.
+
+    OpenBLAS hands a tall (N, 3) x (3, 3) product to all its threads, which
+    stall on a shared machine (0.6 s instead of 0.07 s for 1.7 M rows).
+    """
+    return np.einsum("ij,kj->ik", points, matrix)
+
+
 def corner_range(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Smallest and largest of each face's three corner values, ``values`` (F, 3, ...).
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import corner_mean, face_normals
+from meshmap.geometry import corner_mean, face_normals, transform
 
 AXES = {"x": 0, "y": 1, "z": 2}
 AUTO_AXES = ("y", "z")  # what scanning apps export; x only when asked for
@@ -299,7 +299,7 @@ def _levelling_rotation(up_vec, normals, area) -> np.ndarray:
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     basis = np.stack([x, y, z])
-    n = normals @ basis.T
+    n = transform(normals, basis)
     wall = np.abs(n[:, 2]) < 0.2
     if wall.any():
         # walls meet at right angles: the angle of sum(a * exp(4i theta)) / 4 is their yaw
