@@ -100,6 +100,7 @@ class ConvertResult:
     bands: tuple[SliceBand, ...] = ()
     storey: int = 0
     notes: tuple[str, ...] = ()  # what was guessed or estimated (unit, floor height), said out loud
+    scale: float = 1.0  # metres per mesh unit (given with --unit or guessed)
 
     def summary(self) -> list[str]:
         up = ", ".join(f"{v:+.3f}" for v in self.gravity.up)
@@ -227,7 +228,7 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     frame.grid = OccupancyMap.from_masks(occupied, seen | floor, cfg.resolution).grid
     frame.mesh_to_map = gravity.mesh_to_level @ np.diag([scale, scale, scale, 1.0])  # mesh units -> levelled metres
     return ConvertResult(frame, gravity, tuple(heights), viewpoints, len(faces), clock.laps, tuple(bands), storey,
-                         notes)
+                         notes, scale)
 
 
 def slice_heights(ceiling: float | None, cfg: ConvertConfig = ConvertConfig()) -> tuple[float, ...]:

@@ -89,14 +89,14 @@ def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap
     if rooms is None:
         rooms = segment_rooms(layout.free, layout.resolution, cfg.segment)               # segment the layout
     layout_xy = alignment.forward(mesh_to_pixels(converted.map, vertices))               # vertex -> map -> layout
-    probes = alignment.forward(mesh_to_pixels(converted.map, wall_probes(vertices, faces, converted.gravity,
-                                                                          cfg.wall_probe)))
+    probe = cfg.wall_probe / converted.scale                                             # metres -> mesh units
+    probes = alignment.forward(mesh_to_pixels(converted.map, wall_probes(vertices, faces, converted.gravity, probe)))
     room_id = room_at(rooms, probes, layout.metres_to_pixels(cfg.wall_reach))            # layout room in front
     return Labelling(room_id, layout_xy, rooms, converted, alignment)
 
 
 def wall_probes(vertices: np.ndarray, faces: np.ndarray, gravity: Gravity, distance: float) -> np.ndarray:
-    """Where to look up each vertex's room: ``distance`` in front of wall-like surfaces, else the vertex.
+    """Where to look up each vertex's room: ``distance`` (mesh units) in front of wall-like surfaces, else the vertex.
 
     A wall belongs to the room it faces, and a thin wall's two faces belong to
     two rooms: looking a little in front of the surface keeps the lookup on
@@ -118,7 +118,7 @@ def wall_probes(vertices: np.ndarray, faces: np.ndarray, gravity: Gravity, dista
 
 
 def mesh_to_pixels(sensor: OccupancyMap, vertices: np.ndarray) -> np.ndarray:
-    """Mesh vertices (metres) to sensor-map pixels (x, y) through the map's ``mesh_to_map``."""
+    """Mesh vertices (mesh units) to sensor-map pixels (x, y) through the map's ``mesh_to_map``."""
     m = sensor.mesh_to_map
     return sensor.world_to_pixel(vertices @ m[:2, :3].T + m[:2, 3])
 

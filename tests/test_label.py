@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -173,3 +174,20 @@ def test_inverted_winding_labels_the_same():
     assert inverted.converted.gravity.winding == -1.0
     accuracy, _ = vertex_accuracy(plan, scan, inverted.room_id)
     assert accuracy >= 0.97
+
+
+def test_centimetre_scan_is_labelled_like_a_metre_one():
+    """The wall probe is metres in front of the wall whatever the mesh unit (1-2 mm in a centimetre mesh before)."""
+    make_plan, plan_seed, cfg = CASES["apartment +Y"]
+    plan = make_plan(plan_seed)
+    scan = generate_scan(plan, dataclasses.replace(cfg, unit=100.0))
+    labelling = label_vertices(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces), plan.layout_map(),
+                               plan.rooms)
+    assert labelling.converted.scale == pytest.approx(0.01)
+    accuracy, n = vertex_accuracy(plan, scan, labelling.room_id)
+    metre = generate_scan(plan, cfg)
+    in_metres = label_vertices(np.asarray(metre.mesh.vertices), np.asarray(metre.mesh.faces), plan.layout_map(),
+                               plan.rooms)
+    assert n > 0.5 * len(scan.room)
+    assert accuracy >= 0.97
+    assert accuracy >= vertex_accuracy(plan, metre, in_metres.room_id)[0] - 0.005  # 0.982 against 0.997 before
