@@ -117,8 +117,8 @@ class ConvertResult:
             f"{len(self.viewpoints)} viewpoints",
             f"map: {self.map.shape[1]} x {self.map.shape[0]} cells at {self.map.resolution} m; "
             f"{occ * area:.1f} m^2 occupied, {free * area:.1f} m^2 free",
-            f"time: {sum(self.seconds.values()):.1f} s ("
-            + ", ".join(f"{k} {v:.1f}" for k, v in self.seconds.items()) + ")",
+            f"time: {sum(self.seconds.values()):.2f} s ("
+            + ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items()) + ")",
         ]
 
 
