@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import sys
 import time
 from typing import Callable, Iterator, Sequence
 
@@ -26,9 +27,12 @@ def stage_bar(stages: Sequence[str], enabled: bool = True) -> Iterator[Callable[
 
     The bar goes to stderr, only when it is a terminal, and disappears when done.
     """
+    if not enabled or not sys.stderr.isatty():  # no bar: tqdm is not even imported (a script's start-up)
+        yield lambda _: None
+        return
     from tqdm import tqdm
 
-    with tqdm(total=len(stages), disable=None if enabled else True, leave=False, unit="step") as bar:
+    with tqdm(total=len(stages), leave=False, unit="step") as bar:
         def step(name: str) -> None:
             bar.set_description(name)
             bar.n = list(stages).index(name)
