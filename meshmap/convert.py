@@ -27,7 +27,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import corner_range, dilate, face_normals, transform
+from meshmap.geometry import corner_range, corners, dilate, face_normals, transform
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
 from meshmap.mesh_io import load_arrays
@@ -144,7 +144,7 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
     gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path, normals=(normals, area))
     level = transform(vertices, gravity.rotation)
     normals = transform(normals, gravity.rotation)
-    z_lo, z_hi = corner_range(level[:, 2][faces])
+    z_lo, z_hi = corner_range(corners(level[:, 2], faces))
     storeys = range(len(gravity.storeys)) if cfg.storey is None else [cfg.storey]
     if cfg.storey is not None and not 0 <= cfg.storey < len(gravity.storeys):
         raise MeshmapError(path, f"no storey {cfg.storey}: the scan has {len(gravity.storeys)} "
@@ -162,17 +162,17 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
             notes.append(f"floor at {floor:.2f} m {gravity.floor_source}")
         storey_level = level.copy()
         storey_level[:, 2] -= floor
-        results.append(_convert_storey(storey_level, faces[inside], normals[inside], area[inside], storey, cfg, step,
-                                       clock, path, k, tuple(notes), scale))
+        z_range = (z_lo[inside] - floor, z_hi[inside] - floor)  # exactly corner_range(storey_level[:, 2][faces])
+        results.append(_convert_storey(storey_level, faces[inside], normals[inside], area[inside], z_range, storey,
+                                       cfg, step, clock, path, k, tuple(notes), scale))
         clock = Clock()
     return results
 
 
-def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertConfig, step, clock, path,
+def _convert_storey(level, faces, normals, area, z_range, gravity: Gravity, cfg: ConvertConfig, step, clock, path,
                     storey: int, notes: tuple[str, ...], scale: float) -> ConvertResult:
-    """One storey: ``level`` is levelled with z = height above this storey's floor."""
+    """One storey: ``level`` is levelled with z = height above this storey's floor, ``z_range`` of each face."""
     front = gravity.winding * normals                                  # towards where each face was seen from
-    z_range = corner_range(level[:, 2][faces])                         # of each face
     flipped = _flipped_share(z_range, front, area, cfg)
     if flipped > cfg.max_flipped:  # normals flip from face to face: which side was seen is unknown
         front = None
@@ -445,7 +445,7 @@ def _horizontal_cells(level, faces, z_range, front, normals, frame: OccupancyMap
     z_lo, z_hi = z_range
     facing = np.abs(normals[:, 2]) if front is None else front[:, 2] if up else -front[:, 2]
     keep = (facing > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z_lo > bottom) & (z_hi < top)
-    return rasterise_triangles(level[faces[keep]][:, :, :2], frame.world_to_pixel, frame.shape)
+    return rasterise_triangles(corners(level[:, :2], faces[keep]), frame.world_to_pixel, frame.shape)
 
 
 def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarray, directions: np.ndarray,

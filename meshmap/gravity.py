@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import corner_mean, face_normals, transform
+from meshmap.geometry import corner_mean, corners, face_normals, transform
 
 AXES = {"x": 0, "y": 1, "z": 2}
 AUTO_AXES = ("y", "z")  # what scanning apps export; x only when asked for
@@ -99,7 +99,7 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
     keep = area > 1e-12
     if not keep.all():
         faces, normals, area = faces[keep], normals[keep], area[keep]
-    centroids = corner_mean(vertices[faces])
+    centroids = corner_mean(corners(vertices, faces))
     cos_h = np.cos(np.radians(cfg.horizontal_deg))
 
     sign = -1.0 if up.startswith("-") else 1.0
@@ -132,7 +132,8 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
                             min_area=cfg.min_storey_fraction * area[floor_mask].sum()) if source == "scanned" else [floor]
     storeys = []
     for k, f in enumerate(floors):
-        below_next = centroids @ up_vec < (floors[k + 1] - cfg.plane_bin if k + 1 < len(floors) else np.inf)
+        # the top storey takes every face: no mask, no copies of a one-storey mesh's arrays
+        below_next = centroids @ up_vec < floors[k + 1] - cfg.plane_bin if k + 1 < len(floors) else slice(None)
         storeys.append((f, _ceiling_height(normals[below_next], area[below_next], centroids[below_next], up_vec, f,
                                            cos_h, cfg, min_area=max(1.0, cfg.min_ceiling_fraction
                                                                     * area[floor_mask].sum()))))

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from meshmap.geometry import corner_mean, corner_range
+from meshmap.geometry import corner_mean, corner_range, corners
 
 
 def slice_segments(vertices: np.ndarray, faces: np.ndarray, height: float,
@@ -33,9 +33,9 @@ def slice_segments(vertices: np.ndarray, faces: np.ndarray, height: float,
     (S, 2, 2) float
         Segment end points (x, y) in metres.
     """
-    z_lo, z_hi = corner_range(vertices[:, 2][faces]) if z_range is None else z_range
+    z_lo, z_hi = corner_range(corners(vertices[:, 2], faces)) if z_range is None else z_range
     crossing = (z_hi > height) & (z_lo <= height)
-    tri = vertices[faces[crossing]]
+    tri = corners(vertices, faces[crossing])
     above = tri[:, :, 2] > height
     ends = []
     # each crossing triangle has exactly two edges with one end on each side
@@ -146,7 +146,7 @@ def wall_heights(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, a
     normals, area : (F, 3), (F,) unit normals and areas of the faces.
     """
     vertical = np.flatnonzero(np.abs(normals[:, 2]) < 0.5)  # within 30 degrees of vertical: small noisy faces tilt
-    tri = vertices[faces[vertical]]
+    tri = corners(vertices, faces[vertical])
     corner_lo, corner_hi = corner_range(tri)
     extent = corner_hi - corner_lo
     # a face narrower than a column counts at its centroid, its area spread over the height bins it spans;
