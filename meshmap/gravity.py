@@ -211,8 +211,7 @@ def _refine_direction(normals, area, direction, cos_h, iterations: int = 3) -> n
         near = np.abs(dots) > cos_h
         if not near.any():
             return direction
-        folded = normals[near] * np.sign(dots[near])[:, None]
-        mean = (folded * area[near, None]).sum(axis=0)
+        mean = (normals[near] * (np.sign(dots[near]) * area[near])[:, None]).sum(axis=0)  # folded, area-weighted
         direction = mean / np.linalg.norm(mean)
     return direction
 
