@@ -180,5 +180,5 @@ def test_coarse_search_uses_the_coarse_maps_true_cell_size(monkeypatch):
     sensor_xy = (m + 0.5) * 6.9  # ... as sensor-cell centres, seen at scale 7 / 6.9, shifted by -0.5 px
     monkeypatch.setattr(global_search, "rotation_hypotheses", lambda *a: np.array([0.0]))
     cfg = SearchConfig(coarse_cell=6.9 * 0.05, scale_range=(7 / 6.9, 7 / 6.9 * 1.001), angle_span=0.0)
-    best = max(global_search._coarse_search(sensor_xy, layout, 1.0, 0.05, cfg), key=lambda h: h.score)
+    best = max(global_search._coarse_search(sensor_xy, np.zeros((0, 2)), layout, ~layout, 1.0, 0.05, cfg), key=lambda h: h.score)
     assert np.allclose(best.similarity(sensor_xy), m * 7 + 3, atol=0.05)

@@ -90,3 +90,26 @@ def scan(layout: OccupancyMap, angle_deg: float, scale: float, bend: float = 0.0
         clutter_mask[ys[k]:ys[k] + 4, xs[k]:xs[k] + 4] = True
     s.sensor = OccupancyMap.from_masks((occ | clutter_mask) & inside, free & inside, RES)
     return s
+
+
+def l_flat_layout() -> OccupancyMap:
+    """A 14 m x 10 m flat: an L-shaped living room (top and left), small rooms beside it, a half wall."""
+    h, w = 220, 300
+    grid = np.full((h, w), UNKNOWN, np.uint8)
+    cv2.rectangle(grid, (10, 10), (290, 210), FREE, -1)
+    walls = [((10, 10), (290, 10)), ((290, 10), (290, 210)), ((290, 210), (10, 210)), ((10, 210), (10, 10)),
+             ((170, 10), (170, 90)), ((170, 110), (170, 210)), ((90, 90), (170, 90)), ((90, 90), (90, 210)),
+             ((170, 130), (290, 130)), ((230, 10), (230, 60)), ((230, 80), (230, 130)), ((10, 150), (70, 150))]
+    for a, b in walls:
+        cv2.line(grid, a, b, OCCUPIED, 2)
+    return OccupancyMap(grid, RES)
+
+
+def room_part(layout: OccupancyMap, seed_xy: tuple[int, int], share: float) -> OccupancyMap:
+    """The layout seen from one room only: the top ``share`` of the room's free cells and the walls beside them."""
+    _, labels = cv2.connectedComponents(layout.free.astype(np.uint8), connectivity=4)
+    room = labels == labels[seed_xy[1], seed_xy[0]]
+    rows = np.nonzero(room)[0]
+    kept = room & (np.arange(room.shape[0])[:, None] <= np.quantile(rows, share))
+    near = cv2.dilate(kept.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    return OccupancyMap.from_masks(layout.occupied & near, kept, layout.resolution)

@@ -12,6 +12,7 @@ class SearchConfig:
     scale_range: tuple[float, float] = (0.5, 2.0)  # relative to the resolutions' ratio
     coarse_cell: float = 0.32  # m, cell of the exhaustive FFT level
     sigma: float = 1.0  # m, fitness neighbourhood of the search (the paper's sigma_f)
+    free_weight: float = 1.0  # score = walls' fitness - free_weight * share of sensor free space off the layout's
     angle_step: float = 2.0  # degrees, around each dominant-orientation hypothesis
     angle_span: float = 4.0  # degrees searched either side of each hypothesis
     scale_step: float = 0.05  # relative step between scales (log-spaced)

@@ -4,9 +4,12 @@ Rotation hypotheses come from the maps' wall-orientation spectra (the circular
 cross-correlation of their gradient-orientation histograms, mod 180 deg, each peak
 taken both ways round); around each, a correlative search over angles x log-spaced
 scales finds the best translation of every candidate by one FFT over all
-translations on a coarse fitness map of the layout. The best hypotheses are refined
-at full resolution by a similarity-constrained gradient ascent on finer fitness maps
-and ranked by their fitness.
+translations on a coarse fitness map of the layout. A hypothesis scores the mean
+fitness of the sensor's walls minus ``free_weight`` times the share of the sensor's
+free space that lands on layout walls or outside: walls alone reward a partial scan
+squeezed into any room whose walls it can reach, free space does not fit there. The
+best hypotheses are refined at full resolution by a similarity-constrained gradient
+ascent on finer fitness maps and ranked by the same score.
 """
 
 from __future__ import annotations
@@ -25,25 +28,41 @@ from meshmap.align.similarity import Similarity
 @dataclass(frozen=True)
 class Hypothesis:
     similarity: Similarity
-    score: float  # mean fitness of the sensor's occupied cells at the finest refinement sigma
+    score: float  # walls - free_weight * (1 - free), at the finest refinement sigma
+    walls: float = 0.0  # mean fitness of the sensor's occupied cells
+    free: float = 0.0  # share of the sensor's free cells landing on the layout's free space
 
 
-def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, layout_distance: np.ndarray,
-                  nominal_scale: float, res: float, cfg: SearchConfig) -> list[Hypothesis]:
-    """Best similarity hypotheses, best first, taking sensor pixels ``sensor_xy`` (N, 2) to layout pixels.
+@dataclass(frozen=True)
+class Hints:
+    """What the user knows of the placement, in layout pixels and radians (``meshmap align --near/--rotation``)."""
 
-    ``layout_distance`` is the layout's distance transform M_d (px).
+    near: tuple[float, float] | None = None  # a layout point the sensor map covers (px)
+    rotation: float | None = None  # the similarity's angle (radians) ...
+    tolerance: float = np.deg2rad(10.0)  # ... within this
+
+
+def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,
+                  layout_free: np.ndarray, layout_distance: np.ndarray, nominal_scale: float, res: float,
+                  cfg: SearchConfig, hints: Hints = Hints()) -> list[Hypothesis]:
+    """Best similarity hypotheses, best first, taking sensor pixels to layout pixels.
+
+    ``sensor_xy`` (N, 2) are the sensor's occupied cells, ``sensor_free_xy`` (M, 2) its free
+    cells; ``layout_distance`` is the layout's distance transform M_d (px).
     ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
     ``res`` the layout's metres per pixel.
     """
     pts = _subsample(sensor_xy, cfg.max_points)
+    free_pts = _subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
-    hyps = same.drop(_coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg))[: cfg.hypotheses]
+    coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints)
+    hyps = same.drop(coarse)[: cfg.hypotheses]
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
+    F = layout_free.astype(np.float32)
     for sigma in cfg.refine_sigmas:
         M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
-        hyps = [_refine(h.similarity, pts, M_f, M_g, step, bounds) for h in hyps]
+        hyps = [_refine(h.similarity, pts, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
         hyps = same.drop(hyps)[: cfg.keep]
     return hyps
 
@@ -72,32 +91,43 @@ def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray
     return np.concatenate([angles, angles + np.pi])
 
 
-def _coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg: SearchConfig) -> list[Hypothesis]:
+def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res,
+                   cfg: SearchConfig, hints: Hints = Hints()) -> list[Hypothesis]:
     factor = cfg.coarse_cell / res  # layout px per coarse cell, nominally
     h, w = layout_occupied.shape
     size = (max(1, round(w / factor)), max(1, round(h / factor)))  # (cols, rows)
     small = cv2.resize(layout_occupied.astype(np.float32), size, interpolation=cv2.INTER_AREA) > 0
+    F = cv2.resize(layout_free.astype(np.float32), size, interpolation=cv2.INTER_AREA)  # free share per cell
     ratio = np.array([w / size[0], h / size[1]])  # the coarse map's true layout px per cell, per axis
     M_f = fitness_map(small, cfg.sigma / cfg.coarse_cell)
-    sensor_occupied = _rasterise(sensor_xy)
-    base = rotation_hypotheses(sensor_occupied, layout_occupied, cfg.max_orientations)
-    offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
+    if hints.rotation is None:
+        base = rotation_hypotheses(_rasterise(sensor_xy), layout_occupied, cfg.max_orientations)
+        offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
+    else:
+        base = np.array([hints.rotation])
+        offsets = np.arange(-hints.tolerance, hints.tolerance + 1e-9, np.deg2rad(cfg.angle_step))
     angles = (base[:, None] + offsets[None, :]).ravel()
     lo, hi = cfg.scale_range
     scales = nominal_scale * np.exp(np.arange(np.log(lo), np.log(hi) + 1e-9, np.log1p(cfg.scale_step)))
-    pts = _unique_cells(sensor_xy, nominal_scale / factor)
+    cell = nominal_scale / factor
+    occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
+    near = None if hints.near is None else np.asarray(hints.near, float) / ratio
     found = []
     for scale in scales:
-        found += _correlate(pts, angles, scale, M_f, ratio)
+        found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near)
     return found
 
 
-def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
-               ratio: np.ndarray) -> list[Hypothesis]:
-    """For each angle, the translation maximising the mean coarse fitness of the sensor's cells (one FFT each).
+def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
+               F: np.ndarray, ratio: np.ndarray, free_weight: float, near: np.ndarray | None) -> list[Hypothesis]:
+    """For each angle, the translation maximising the coarse score of the sensor's cells (one FFT each).
 
-    ``scale`` is layout px per sensor px, ``ratio`` the layout px per coarse cell along x and y.
+    The score is linear in the maps, so walls on ``M_f`` and free space on the layout's free
+    share ``F`` are one correlation of the sum of both weighted spectra. ``scale`` is layout
+    px per sensor px, ``ratio`` the layout px per coarse cell along x and y; ``near`` (coarse
+    cells), when given, keeps only translations that put a sensor cell on it.
     """
+    pts = np.vstack([occ, free])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
     x = scale / ratio[0] * (c * pts[:, 0] - s * pts[:, 1])  # coarse cells
     y = scale / ratio[1] * (s * pts[:, 0] + c * pts[:, 1])
@@ -106,28 +136,38 @@ def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarra
     th, tw = iy.max() + 1, ix.max() + 1
     H, W = M_f.shape
     shape = (fft.next_fast_len(H + th), fft.next_fast_len(W + tw, real=True))
-    templates = np.zeros((len(angles), th, tw), np.float32)
-    templates[np.arange(len(angles))[:, None], iy, ix] = 1.0
-    counts = templates.reshape(len(angles), -1).sum(1)
-    F_l = fft.rfft2(M_f, shape)
-    corr = fft.irfft2(np.conj(fft.rfft2(templates, shape, workers=2)) * F_l, shape, workers=2)
+    k = np.arange(len(angles))[:, None]
+    spectra = []
+    for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
+        templates = np.zeros((len(angles), th, tw), np.float32)
+        templates[k, iy[:, part], ix[:, part]] = 1.0
+        counts = np.maximum(templates.reshape(len(angles), -1).sum(1), 1)
+        spectra.append(np.conj(fft.rfft2(templates * (weight / counts)[:, None, None], shape, workers=2)))
+    corr = fft.irfft2(spectra[0] * fft.rfft2(M_f, shape) + spectra[1] * fft.rfft2(F, shape), shape, workers=2)
+    corr = corr.reshape(len(angles), -1)
+    if near is not None:  # translations (dx, dy) with some sensor cell (ix + dx, iy + dy) on the point
+        allowed = np.zeros(corr.shape, bool)
+        dy, dx = np.rint(near[1] - iy) % shape[0], np.rint(near[0] - ix) % shape[1]
+        allowed[k, (dy * shape[1] + dx).astype(int)] = True
+        corr = np.where(allowed, corr, -np.inf)
+    best = np.argmax(corr, axis=1)
     out = []
     for k, angle in enumerate(angles):
-        flat = int(np.argmax(corr[k]))
-        dy, dx = np.unravel_index(flat, shape)
+        dy, dx = np.unravel_index(best[k], shape)
         dy = dy - shape[0] if dy > shape[0] - th else dy
         dx = dx - shape[1] if dx > shape[1] - tw else dx
         # coarse cell (ix + dx, iy + dy) <- sensor point; coarse cell centre k is layout px (k + 0.5) * ratio - 0.5
         sim = Similarity.from_params(scale, angle, (dx - x0[k, 0] + 0.5) * ratio[0] - 0.5,
                                      (dy - y0[k, 0] + 0.5) * ratio[1] - 0.5)
-        out.append(Hypothesis(sim, float(corr[k].flat[flat] / counts[k])))
+        out.append(Hypothesis(sim, float(corr[k, best[k]]) - free_weight))
     return out
 
 
-def _refine(sim: Similarity, pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray, step: float,
-            scale_bounds: tuple[float, float]) -> Hypothesis:
+def _refine(sim: Similarity, pts: np.ndarray, free_pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray,
+            F: np.ndarray, step: float, scale_bounds: tuple[float, float], free_weight: float) -> Hypothesis:
     sim = similarity_ascent(sim, pts, M_g, step, scale_bounds)
-    return Hypothesis(sim, mean_fitness(M_f, sim(pts)))
+    walls, free = mean_fitness(M_f, sim(pts)), mean_fitness(F, sim(free_pts))
+    return Hypothesis(sim, walls - free_weight * (1.0 - free), walls, free)
 
 
 def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: float,

@@ -32,10 +32,10 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     _check_alignable(layout, "layout")
     clock = Clock()
     px = layout.metres_to_pixels
-    cells = np.argwhere(sensor.occupied)[:, ::-1].astype(float)
+    cells, free = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free))
     M_d = distance_map(layout.occupied)  # DT of the layout's occupied cells
-    hypotheses = global_search(cells, layout.occupied, M_d, sensor.resolution / layout.resolution,  # no initial guess
-                               layout.resolution, cfg.search)
+    hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
+                               sensor.resolution / layout.resolution, layout.resolution, cfg.search)
     clock("global")
     M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
     X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),

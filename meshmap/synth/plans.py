@@ -317,3 +317,74 @@ def plan_from_layout(layout: OccupancyMap, door_kernel: float = 1.0, min_room_ar
     names = {rid: f"room {rid}" for rid in range(1, len(order) + 1)}
     return FloorPlan(walls.copy(), doors, rooms, names, float(layout.resolution), tuple(layout.origin),
                      meta={"kind": "layout"})
+
+
+def row_office_plan(offices: int = 8, resolution: float = 0.05, office_width: float = 3.0,
+                    office_depth: float = 4.0, corridor: float = 2.0) -> FloorPlan:
+    """A repetitive floor: a corridor between two rows of identical offices, every door at the same place.
+
+    Any part of one office fits every other office equally well: the test of an aligner
+    that must say "ambiguous" rather than pick one.
+    """
+    width, depth, inner = offices * office_width, 2 * office_depth + corridor, 0.1
+    cv = _Canvas(width, depth, resolution)
+    cv.outline(0.25)
+    y_lo, y_hi = office_depth, office_depth + corridor
+    cv.wall(0, y_lo, width, y_lo, inner), cv.wall(0, y_hi, width, y_hi, inner)
+    seeds = [("corridor", width / 2, depth / 2)]
+    for i in range(offices):
+        x0 = i * office_width
+        if i:
+            cv.wall(x0, 0, x0, y_lo, inner), cv.wall(x0, y_hi, x0, depth, inner)
+        for side, (y, mid) in enumerate(((y_lo, y_lo / 2), (y_hi, (y_hi + depth) / 2))):
+            cv.door(_snap(x0 + 0.7 * office_width, resolution), y, True, 0.9, inner)
+            seeds.append((f"office {2 * i + side + 1}", x0 + office_width / 2, mid))
+    return cv.plan(seeds, resolution, kind="office", style="rows")
+
+
+def mirrored_plan(plan: FloorPlan) -> FloorPlan:
+    """The plan's left half and its mirror image: a floor with a mirror symmetry (rooms renumbered)."""
+    half = plan.shape[1] // 2
+    walls, doors = (np.hstack([m[:, :half], m[:, :half][:, ::-1]]) for m in (plan.walls, plan.doors))
+    inside = np.hstack([plan.inside[:, :half], plan.inside[:, :half][:, ::-1]])
+    return _rooms_of(walls, doors, inside, plan.resolution, kind=plan.meta.get("kind", "office"), style="mirror")
+
+
+def pentagon_plan(resolution: float = 0.05, radius: float = 12.0, core: float = 4.5, wall: float = 0.2) -> FloorPlan:
+    """A five-fold symmetric floor: a pentagonal ring round a courtyard, cut into five equal wings by radial
+    walls and each wing in two by a wall across, all doors at the same places.
+
+    A scan of part of it fits as well 72 degrees round: the aligner must say "ambiguous".
+    """
+    margin = MARGIN + wall
+    n = int(np.ceil(2 * (radius + margin) / resolution))
+    c = np.array([n / 2, n / 2])
+    corner = lambda r, k: c + r / resolution * np.array([np.cos(np.pi / 2 + 2 * np.pi * k / 5),  # noqa: E731
+                                                         -np.sin(np.pi / 2 + 2 * np.pi * k / 5)])
+    t = max(1, int(round(wall / resolution)))
+    walls, doors, outer, inner = (np.zeros((n, n), np.uint8) for _ in range(4))
+    ring = lambda r: np.round([corner(r, k) for k in range(5)]).astype(np.int32)  # noqa: E731
+    cv2.fillPoly(outer, [ring(radius)], 1), cv2.fillPoly(inner, [ring(core)], 1)
+    cv2.polylines(walls, [ring(radius), ring(core)], True, 1, t)
+    mid = (radius + core) / 2
+    for k in range(5):
+        cv2.line(walls, tuple(np.round(corner(core, k)).astype(int)), tuple(np.round(corner(radius, k)).astype(int)), 1, t)
+        a, b = corner(mid, k), corner(mid, k + 1)  # the wall across the wing, at mid-radius
+        cv2.line(walls, tuple(np.round(a).astype(int)), tuple(np.round(b).astype(int)), 1, t)
+        for p, q, at in ((a, b, 0.3), (corner(core, k), corner(radius, k), 0.3), (corner(core, k), corner(radius, k), 0.8)):
+            centre, along = p + at * (q - p), (q - p) / np.linalg.norm(q - p) * 0.45 / resolution
+            cv2.line(doors, tuple(np.round(centre - along).astype(int)), tuple(np.round(centre + along).astype(int)), 1, t + 2)
+    inside = (outer > 0) & (inner == 0)
+    doors = (doors > 0) & (walls > 0) & inside
+    walls = (walls > 0) & ~doors
+    return _rooms_of(walls, doors, inside | walls, resolution, kind="office", style="pentagon")
+
+
+def _rooms_of(walls: np.ndarray, doors: np.ndarray, inside: np.ndarray, resolution: float, **meta) -> FloorPlan:
+    """A plan whose rooms are the 4-connected free components inside, named ``room 1`` ... by decreasing area."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats((inside & ~walls & ~doors).astype(np.uint8), connectivity=4)
+    order = np.argsort(-stats[1:, cv2.CC_STAT_AREA], kind="stable") + 1
+    lut = np.zeros(n, np.uint16)
+    lut[order] = np.arange(1, len(order) + 1)
+    names = {rid: f"room {rid}" for rid in range(1, len(order) + 1)}
+    return FloorPlan(walls, doors, lut[labels], names, resolution, meta=meta)
