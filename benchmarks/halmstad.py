@@ -124,7 +124,7 @@ def align_all(data: Path, only: str, tmp: Path) -> list[MapResult]:
             results.append(r)
             print(f"  {name}: {rms(r.errors['global stage']):.3f} m -> {rms(r.errors['nonrigid stage']):.3f} m "
                   f"(reference {rms(r.errors['rigid reference']):.3f}), {seconds:.2f} s, "
-                  f"{'accepted' if A.accepted else 'REJECTED'}", flush=True)
+                  f"{A.status if A.accepted else A.status.upper()}", flush=True)
     return results
 
 
@@ -153,11 +153,11 @@ def pair_errors(data: Path, results: list[MapResult], row: str) -> list[np.ndarr
 def print_table(data: Path, results: list[MapResult]) -> None:
     print("\nPer map: RMS keypoint error (m); fitness forward / reverse; verdict; seconds (whole command)")
     print(f"{'map':8s} {'keypts':>6s} {'reference':>9s} {'global':>8s} {'nonrigid':>8s} {'fwd':>6s} {'rev':>6s} "
-          f"{'verdict':>8s} {'s':>6s}")
+          f"{'verdict':>9s} {'s':>6s}")
     for r in results:
         print(f"{r.name:8s} {len(r.src):6d} {rms(r.errors['rigid reference']):9.3f} {rms(r.errors['global stage']):8.3f} "
               f"{rms(r.errors['nonrigid stage']):8.3f} {r.alignment.fitness_forward:6.3f} "
-              f"{r.alignment.fitness_reverse:6.3f} {'accept' if r.alignment.accepted else 'reject':>8s} {r.seconds:6.2f}")
+              f"{r.alignment.fitness_reverse:6.3f} {r.alignment.status:>9s} {r.seconds:6.2f}")
     print("\nTable I style (sensor-to-layout per map; sensor-to-sensor pairs through the layout)")
     head = (f"{'method':16s} {'home %':>7s} {'office %':>8s} {'total %':>8s} {'RMS all':>8s} {'median':>7s} "
             f"{'pairs %':>8s} {'pair RMS':>8s} {'s median':>8s} {'s mean':>7s}")
@@ -185,29 +185,19 @@ def cross_check(data: Path, results: list[MapResult]) -> None:
     """Fig. 7b: every sensor map also against the other building's layout; ROC AUC of the verdict's score."""
     layouts = {env: OccupancyMap.load(data / "maps" / env / "layout" / f"{env}_layout.png", RES) for env in ENVS}
     rule = VerdictConfig()
-    right = [(r.alignment.fitness_forward, r.alignment.fitness_reverse) for r in results
-             if rms(r.errors["nonrigid stage"]) < SUCCESS]
-    wrong = [(r.alignment.fitness_forward, r.alignment.fitness_reverse) for r in results
-             if rms(r.errors["nonrigid stage"]) >= SUCCESS]
+    right = [r.alignment.score for r in results if rms(r.errors["nonrigid stage"]) < SUCCESS]
+    wrong = [r.alignment.score for r in results if rms(r.errors["nonrigid stage"]) >= SUCCESS]
     print("\nCross-building alignments (sensor map -> the other building's layout)")
     for r in results:
         other = next(e for e in ENVS if e != r.env)
         sensor = OccupancyMap.load(data / "maps" / r.env / "pseudo_occupancy" / f"{r.name}.png", RES)
         A = align(sensor, layouts[other])
-        wrong.append((A.fitness_forward, A.fitness_reverse))
+        wrong.append(A.score)
         print(f"  {r.name} -> {other}: forward {A.fitness_forward:.3f} reverse {A.fitness_reverse:.3f} "
-              f"{'accepted' if A.accepted else 'rejected'}", flush=True)
-    pos, neg = (np.array([rule.score(f, r) for f, r in fits]) for fits in (right, wrong))
-    cuts = np.sort(np.r_[pos, neg])
-    balanced = [(np.mean(pos > c) + np.mean(neg <= c)) / 2 for c in cuts]
-    best = int(np.argmax(balanced))
-    print(f"score = {rule.forward_weight} forward + {1 - rule.forward_weight} reverse: right {len(pos)} "
-          f"(min {pos.min():.3f}), wrong {len(neg)} (max {neg.max():.3f}); ROC AUC {_auc(pos, neg):.3f}; "
-          f"best threshold {cuts[best]:.3f} (balanced accuracy {balanced[best]:.3f}); midpoint of the gap "
-          f"{(pos.min() + neg.max()) / 2:.3f}; configured threshold {rule.threshold}")
-    for w in (0.0, 0.25, 0.5, 0.75, 1.0):
-        p, n = (np.array([w * f + (1 - w) * r for f, r in fits]) for fits in (right, wrong))
-        print(f"  forward weight {w:.2f}: ROC AUC {_auc(p, n):.3f}, gap between classes {p.min() - n.max():+.3f}")
+              f"score {A.score:.3f} {A.status}", flush=True)
+    pos, neg = np.array(right), np.array(wrong)
+    print(f"verdict score: right {len(pos)} (min {pos.min():.3f}), wrong {len(neg)} (max {neg.max():.3f}); "
+          f"ROC AUC {_auc(pos, neg):.3f}; configured threshold {rule.threshold}")
 
 
 def _auc(pos: np.ndarray, neg: np.ndarray) -> float:

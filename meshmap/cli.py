@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-from meshmap.align.commands import add_commands as add_align_commands
+from meshmap.align.commands import add_commands as add_align_commands, add_hint_arguments
 from meshmap.errors import MeshmapError
 
 
@@ -56,12 +56,14 @@ def _transfer(args: argparse.Namespace) -> None:
 
 
 def _label(args: argparse.Namespace) -> None:
+    from meshmap.align.commands import check_hints
     from meshmap.label import label_file
 
+    check_hints(args)
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet)
+                         progress=not args.quiet, near=args.near, rotation=args.rotation)
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
@@ -191,7 +193,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--per-room", action="store_true", help="also write OUT_rooms/ID_NAME.ply, one mesh per room")
     p.add_argument("--intermediate", action="store_true",
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
-    p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
+    p.add_argument("--force", action="store_true",
+                   help="label even when the alignment's verdict is 'rejected', or take the best of an 'ambiguous' one")
+    add_hint_arguments(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_label)
 

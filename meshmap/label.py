@@ -17,6 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align.global_search import Hints
 from meshmap.convert import ConvertConfig, ConvertResult, convert
 from meshmap.errors import MeshmapError
 from meshmap.geometry import face_normals
@@ -53,7 +54,7 @@ class Labelling:
 
 def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap, rooms: np.ndarray | None = None,
                    cfg: LabelConfig = LabelConfig(), force: bool = False,
-                   progress: Callable[[str], None] | None = None, path=None) -> Labelling:
+                   progress: Callable[[str], None] | None = None, path=None, hints: Hints = Hints()) -> Labelling:
     """Room id of every vertex (paper, sec. IV-C and Fig. 1, carried on to the mesh).
 
     Parameters
@@ -64,17 +65,17 @@ def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap
         Room labels on the layout's grid (0 = no room); segmented from the
         layout when not given.
     force : bool
-        Label even when the alignment's verdict is "rejected".
+        Label even when the alignment's verdict is "rejected" or "ambiguous" (then with the best placement).
+    hints : Hints
+        Where the scan is in the layout, if known (``--near``, ``--rotation``).
     """
     step = progress or (lambda _: None)
     step("convert")
     converted = convert(vertices, faces, cfg.convert, path=path)                         # sensor map + mesh_to_map
     step("align")
-    alignment = align(converted.map, layout, cfg.align)                                  # similarity + coherent warp
-    if not alignment.accepted and not force:
-        raise MeshmapError(path, "alignment to the layout was rejected (forward fitness "
-                           f"{alignment.fitness_forward:.2f}, reverse {alignment.fitness_reverse:.2f}): the scan may "
-                           "not belong to this layout; use --force to label anyway")
+    alignment = align(converted.map, layout, cfg.align, hints)                                # similarity + coherent warp
+    if alignment.refusal() and not force:
+        raise MeshmapError(path, alignment.refusal())
     step("rooms")
     if rooms is None:
         rooms = segment_rooms(layout.free, layout.resolution, cfg.segment)               # segment the layout
@@ -170,7 +171,8 @@ class LabelOutcome:
         rows = [f"  {r['id']:>4}  {r['name'] or '-':<20} {r['vertices']:>8} vertices ({100 * r['vertices'] / total:.1f} %)"
                 for r in self.legend]
         a = self.summary["alignment"]
-        return [f"alignment {'accepted' if a['accepted'] else 'REJECTED (forced)'}: forward fitness "
+        status = a.get("status", "accepted" if a["accepted"] else "rejected")
+        return [f"alignment {status if a['accepted'] else status.upper() + ' (forced)'}: forward fitness "
                 f"{a['fitness_forward']:.3f}, reverse {a['fitness_reverse']:.3f}, scale {a['scale']:.3f}, "
                 f"rotation {a['rotation_deg']:.1f} deg",
                 f"{len(self.legend)} rooms; {self.summary['unlabelled_vertices']} of {total} vertices in no room",
@@ -180,12 +182,14 @@ class LabelOutcome:
 def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, layout_resolution: float | None = None,
                rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
-               progress: bool = True) -> LabelOutcome:
+               progress: bool = True, near: tuple[float, float] | None = None,
+               rotation: tuple[float, ...] | None = None) -> LabelOutcome:
     """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png atomically.
 
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
-    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room.
+    ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room. ``near`` (layout metres) and
+    ``rotation`` (degrees [, tolerance]) narrow the alignment's search.
     """
     import time
 
@@ -209,7 +213,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         rooms = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
         mesh = load_mesh(mesh_path)
         vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
-        labelling = label_vertices(vertices, faces, layout, rooms, cfg, force, step, path=mesh_path)
+        labelling = label_vertices(vertices, faces, layout, rooms, cfg, force, step, path=mesh_path,
+                                   hints=Hints.from_user(layout, near, rotation))
 
         names = read_room_names(rooms_path) if rooms_path is not None else {}
         warnings: list[str] = []
@@ -225,7 +230,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             "mesh": str(mesh_path), "layout": str(layout_path), "vertices": len(vertices), "faces": len(faces),
             "legend": legend, "unlabelled_vertices": int(counts[0]),
             "alignment": labelling.alignment.summary(),
-            "verdict": "accepted" if labelling.alignment.accepted else "rejected", "forced": bool(force),
+            "verdict": labelling.alignment.status, "forced": bool(force),
             "convert": {"up": labelling.converted.gravity.up.round(5).tolist(), "heights": labelling.converted.heights,
                         "ceiling": labelling.converted.gravity.ceiling},
             "seconds": round(time.perf_counter() - t0, 2),

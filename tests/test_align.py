@@ -62,7 +62,10 @@ def test_map_of_another_building_is_rejected(office):
     pavilion = pavilion_layout()
     s = scan(pavilion, 10.0, scale=1.0, keep_x=(0.0, 0.7))
     assert not align(s.sensor, office).accepted
-    assert align(s.sensor, pavilion).accepted
+    a = align(s.sensor, pavilion)  # the pavilion is three-fold symmetric: the right placement is one of those listed
+    assert a.status == "ambiguous" and not a.accepted
+    truth = s.truth(np.argwhere(~s.sensor.unknown).mean(0)[::-1][None])[0]
+    assert min(np.hypot(*(pavilion.pixel_to_world(truth[None])[0] - [p["x"], p["y"]])) for p in a.alternatives) < 0.3
 
 
 def test_mapping_is_defined_everywhere_and_inverse_is_consistent(office):

@@ -164,6 +164,9 @@ class FakeAlignment:
         self.fitness_forward = self.fitness_reverse = 0.5 if accepted else 0.1
         self.inputs = {}
 
+    def refusal(self):
+        return None if self.accepted else "the alignment to the layout was rejected; use --force to go on anyway"
+
     @classmethod
     def load(cls, path):
         from meshmap.fileio import read_json

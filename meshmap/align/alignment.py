@@ -40,6 +40,13 @@ class Alignment:
     parameters: dict = field(default_factory=dict)
     hypotheses: list = field(default_factory=list)  # [{'similarity': 3x3, 'score': float}], best first
     ascents: list = field(default_factory=list)  # [{'iterations': int, 'converged': bool}] of the nonrigid stage
+    status: str = ""  # accepted, ambiguous or rejected ("": from ``accepted``); ``accepted`` is status == accepted
+    score: float = float("nan")  # the verdict's score (VerdictConfig.score of ``terms``)
+    terms: dict = field(default_factory=dict)  # the verdict's terms (meshmap.align.verdict.Terms)
+    alternatives: list = field(default_factory=list)  # when ambiguous: the placements that fit, best first
+
+    def __post_init__(self):
+        self.status = self.status or ("accepted" if self.accepted else "rejected")
 
     @property
     def destinations(self) -> np.ndarray:
@@ -60,7 +67,10 @@ class Alignment:
         k = len(self.control_points)
         motion = np.linalg.norm(self.warp.displacements[:k], axis=1) if k else np.zeros(1)
         return {
+            "status": self.status,
             "accepted": self.accepted,
+            "score": round(self.score, 4),
+            **{k: round(v, 4) for k, v in self.terms.items() if k not in ("forward", "reverse")},
             "fitness_forward": round(self.fitness_forward, 4),
             "fitness_reverse": round(self.fitness_reverse, 4),
             "scale": round(sim.scale, 5),
@@ -72,7 +82,21 @@ class Alignment:
             "ascent_iterations": [a["iterations"] for a in self.ascents],
             "ascent_converged": all(a["converged"] for a in self.ascents),
             "seconds": round(float(sum(self.timings.values())), 3),
+            "alternatives": [{k: v for k, v in a.items() if k not in ("similarity", "terms")} for a in self.alternatives],
         }
+
+    def refusal(self) -> str | None:
+        """Why labelling through this alignment would be a guess (one line), or None when it is accepted."""
+        if self.status == "ambiguous":
+            where = "; ".join(f"({a['x']:.1f}, {a['y']:.1f}) m at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
+            return (f"{len(self.alternatives)} placements fit the layout about equally well ({where}): choose with "
+                    "--near X Y (a layout point the scan covers, metres) or --rotation DEG [TOL], or --force to take "
+                    "the best")
+        if self.status == "rejected":
+            return (f"the alignment to the layout was rejected (verdict score {self.score:.2f}, forward fitness "
+                    f"{self.fitness_forward:.2f}, reverse {self.fitness_reverse:.2f}): the scan may not belong to this "
+                    "layout; use --force to go on anyway")
+        return None
 
     # ------------------------------------------------------------------ I/O
     def to_json(self) -> dict:
@@ -87,7 +111,10 @@ class Alignment:
             "warp": {"nodes": self.warp.nodes.tolist(), "displacements": self.warp.displacements.tolist(),
                      "triangles": self.warp.tri.simplices.tolist()},
             "fitness": {"forward": self.fitness_forward, "reverse": self.fitness_reverse},
+            "status": self.status,
             "accepted": self.accepted,
+            "verdict": {"score": self.score, "terms": self.terms},
+            "alternatives": self.alternatives,
             "hypotheses": self.hypotheses,
             "ascents": self.ascents,
             "timings": self.timings,
@@ -143,10 +170,27 @@ class Alignment:
                 parameters=data.get("parameters", {}),
                 hypotheses=data.get("hypotheses", []),
                 ascents=data.get("ascents", []),
+                status=_status(data),
+                score=float(data.get("verdict", {}).get("score", float("nan"))),
+                terms=dict(data.get("verdict", {}).get("terms", {})),
+                alternatives=list(data.get("alternatives", [])),
             )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())
             raise MeshmapError(path, f"broken {FORMAT} file ({what})") from None
+
+
+STATUSES = ("accepted", "ambiguous", "rejected")
+
+
+def _status(data: dict) -> str:
+    """The file's status; files from before it existed have only ``accepted``."""
+    accepted = bool(data["accepted"])
+    status = data.get("status", "accepted" if accepted else "rejected")
+    if status not in STATUSES or (status == "accepted") != accepted:
+        raise ValueError(f"status {status!r} with accepted {accepted} (status is one of {', '.join(STATUSES)}, "
+                         "accepted is true exactly when it is 'accepted')")
+    return status
 
 
 def _canonical(triangles: np.ndarray) -> np.ndarray:

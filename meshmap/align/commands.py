@@ -22,7 +22,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "LAYOUT (ROS YAML, image, SVG or DXF): a global similarity found without an initial guess "
         "(correlative search over rotations, scales and all translations), then the paper's coherent "
         "gradient ascent of Good-Features-to-Track control points on the layout's fitness map, giving a "
-        "piece-wise affine warp. Prints forward/reverse fitness and the verdict; writes ALIGNMENT.json.",
+        "piece-wise affine warp. Prints the verdict (accepted, ambiguous with the placements that fit, or "
+        "rejected) and its terms; writes ALIGNMENT.json.",
     )
     p.add_argument("sensor", help="sensor map: ROS map YAML or image")
     p.add_argument("layout", help="layout: ROS map YAML, image, .svg or .dxf")
@@ -40,6 +41,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                    help="DXF wall layers (default: names containing wall/mur/wand, else every layer)")
     p.add_argument("--dxf-unit", type=float, help="metres per DXF drawing unit (default: from $INSUNITS)")
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
+    add_hint_arguments(p)
     p.set_defaults(func=_align)
 
     p = sub.add_parser(
@@ -56,10 +58,27 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_map_points)
 
 
+def add_hint_arguments(p: argparse.ArgumentParser) -> None:
+    """``--near`` and ``--rotation``: what the user knows of the placement, for symmetric or repetitive floors."""
+    p.add_argument("--near", type=float, nargs="+", metavar=("X Y", "R"),
+                   help="a layout point (metres, the layout's frame, as the alternatives' centres are printed): only "
+                   "placements putting the middle of the scan within R (default 3) metres of it are searched")
+    p.add_argument("--rotation", type=float, nargs="+", metavar=("DEG", "TOL"),
+                   help="only rotations within TOL (default 10) degrees of DEG (the 'rotation_deg' printed)")
+
+
+def check_hints(args: argparse.Namespace) -> None:
+    if args.near is not None and (len(args.near) not in (2, 3) or (len(args.near) == 3 and args.near[2] <= 0)):
+        raise MeshmapError(None, f"--near takes X Y and an optional positive R, got {args.near}")
+    if args.rotation is not None and (len(args.rotation) > 2 or (len(args.rotation) == 2 and args.rotation[1] <= 0)):
+        raise MeshmapError(None, f"--rotation takes DEG and an optional positive TOL, got {args.rotation}")
+
+
 def _align(args: argparse.Namespace) -> None:
     import dataclasses
 
     from meshmap.align import AlignConfig, align
+    from meshmap.align.global_search import Hints
     from meshmap.layouts import LayoutOptions, read_layout
     from meshmap.align.overlay import render_overlay
     from meshmap.fileio import atomic_group, stage, write_image, write_json
@@ -69,6 +88,7 @@ def _align(args: argparse.Namespace) -> None:
     lo, hi = base.search.scale_range if args.scale_range is None else args.scale_range
     if not 0 < lo < hi:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
+    check_hints(args)
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
     plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
                                                    svg_flip_y=args.svg_flip_y, dxf_unit=args.dxf_unit,
@@ -76,13 +96,19 @@ def _align(args: argparse.Namespace) -> None:
     layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
-    alignment = align(sensor, layout, cfg)
+    alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation))
     picture = render_overlay(sensor, layout, alignment) if args.overlay else None
     with atomic_group() as staged:  # both files or neither
         write_json(stage(staged, args.output), alignment.to_json())
         if picture is not None:
             write_image(stage(staged, args.overlay), picture)
     print(f"meshmap align: read {plan.summary()}", file=sys.stderr)  # after success: an error stays one line
+    if alignment.status == "ambiguous":
+        print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well "
+              "(choose with --near X Y or --rotation DEG):", file=sys.stderr)
+        for i, a in enumerate(alignment.alternatives, 1):
+            print(f"  {i}. score {a['score']:.3f}: centre at ({a['x']:.2f}, {a['y']:.2f}) m, rotation "
+                  f"{a['rotation_deg']:.1f} deg, scale {a['scale']:.3f}", file=sys.stderr)
     print(json.dumps(alignment.summary()))
 
 

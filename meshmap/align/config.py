@@ -52,15 +52,28 @@ class OptimizeConfig:
 
 @dataclass(frozen=True)
 class VerdictConfig:
-    """Sec. IV-A: forward and reverse fitness with a strict sigma, and the acceptance rule."""
+    """Sec. IV-A extended: the terms of :class:`meshmap.align.verdict.Terms`, a linear score and the rules.
+
+    The weights and the threshold are fitted by ``benchmarks/heldout.py`` on every building
+    it has (E5, HIH, the ipa plans, generated floors), which reports each building with
+    them fitted on the others only.
+    """
 
     sigma: float = 0.1  # m of the sensor map
-    forward_weight: float = 0.25  # score = w * forward + (1 - w) * reverse (Halmstad: reverse separates better)
-    threshold: float = 0.58  # accept when the score exceeds this (Halmstad --cross: right >= 0.617, wrong <= 0.545)
+    tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
+    # walls closer to a layout wall are explained
+    weights: tuple[float, ...] = (0.25, 0.75, 0.0, 0.0, 0.0)  # forward, reverse, contradiction, explained, distortion
+    threshold: float = 0.58  # accept when the score exceeds this
+    ambiguity: float = 0.5  # a distinct accepted placement scoring within this share of the way from the threshold
+    # to the best score makes the answer ambiguous
+    distinct: float = 1.0  # m (layout) ...
+    distinct_angle: float = 10.0  # ... or degrees: placements this far apart are different answers
     max_points: int = 20_000  # occupied cells sampled for each fitness
 
-    def score(self, forward: float, reverse: float) -> float:
-        return self.forward_weight * forward + (1.0 - self.forward_weight) * reverse
+    def score(self, terms) -> float:
+        """w . terms (a :class:`~meshmap.align.verdict.Terms` or its vector)."""
+        v = terms.vector() if hasattr(terms, "vector") else terms
+        return float(sum(w * t for w, t in zip(self.weights, v)))
 
 
 @dataclass(frozen=True)

@@ -37,9 +37,24 @@ class Hypothesis:
 class Hints:
     """What the user knows of the placement, in layout pixels and radians (``meshmap align --near/--rotation``)."""
 
-    near: tuple[float, float] | None = None  # a layout point the sensor map covers (px)
+    near: tuple[float, float] | None = None  # layout px: the sensor's explored centre lands ...
+    radius: float = 0.0  # ... within this many px of it
     rotation: float | None = None  # the similarity's angle (radians) ...
     tolerance: float = np.deg2rad(10.0)  # ... within this
+
+    @classmethod
+    def from_user(cls, layout, near: tuple[float, ...] | None = None,
+                  rotation: tuple[float, ...] | None = None) -> "Hints":
+        """From ``--near X Y [R]`` (metres in the layout's frame, R default 3) and ``--rotation DEG [TOL]``
+        (degrees as printed, TOL default 10)."""
+        kw = {}
+        if near is not None:
+            kw["near"] = tuple(float(v) for v in layout.world_to_pixel(np.asarray(near[:2], float)))
+            kw["radius"] = layout.metres_to_pixels(near[2] if len(near) > 2 else 3.0)
+        if rotation is not None:
+            kw["rotation"] = float(np.deg2rad(rotation[0]))
+            kw["tolerance"] = float(np.deg2rad(rotation[1] if len(rotation) > 1 else 10.0))
+        return cls(**kw)
 
 
 def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,
@@ -111,21 +126,24 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     scales = nominal_scale * np.exp(np.arange(np.log(lo), np.log(hi) + 1e-9, np.log1p(cfg.scale_step)))
     cell = nominal_scale / factor
     occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
-    near = None if hints.near is None else np.asarray(hints.near, float) / ratio
+    near = None if hints.near is None else (np.asarray(hints.near, float) / ratio, hints.radius / ratio.mean())
+    centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
     found = []
     for scale in scales:
-        found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near)
+        found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre)
     return found
 
 
 def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
-               F: np.ndarray, ratio: np.ndarray, free_weight: float, near: np.ndarray | None) -> list[Hypothesis]:
+               F: np.ndarray, ratio: np.ndarray, free_weight: float, near: tuple[np.ndarray, float] | None,
+               centre: np.ndarray) -> list[Hypothesis]:
     """For each angle, the translation maximising the coarse score of the sensor's cells (one FFT each).
 
     The score is linear in the maps, so walls on ``M_f`` and free space on the layout's free
     share ``F`` are one correlation of the sum of both weighted spectra. ``scale`` is layout
-    px per sensor px, ``ratio`` the layout px per coarse cell along x and y; ``near`` (coarse
-    cells), when given, keeps only translations that put a sensor cell on it.
+    px per sensor px, ``ratio`` the layout px per coarse cell along x and y; ``near`` (a point and
+    a radius in coarse cells), when given, keeps only translations that put the sensor's
+    ``centre`` (sensor px) within the radius of the point.
     """
     pts = np.vstack([occ, free])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
@@ -145,10 +163,16 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
         spectra.append(np.conj(fft.rfft2(templates * (weight / counts)[:, None, None], shape, workers=2)))
     corr = fft.irfft2(spectra[0] * fft.rfft2(M_f, shape) + spectra[1] * fft.rfft2(F, shape), shape, workers=2)
     corr = corr.reshape(len(angles), -1)
-    if near is not None:  # translations (dx, dy) with some sensor cell (ix + dx, iy + dy) on the point
+    if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
+        (px, py), r = near
+        cx = scale / ratio[0] * (c[:, 0] * centre[0] - s[:, 0] * centre[1]) - x0[:, 0]
+        cy = scale / ratio[1] * (s[:, 0] * centre[0] + c[:, 0] * centre[1]) - y0[:, 0]
+        oy, ox = np.mgrid[-np.ceil(r):np.ceil(r) + 1, -np.ceil(r):np.ceil(r) + 1].reshape(2, -1)
+        disc = ox ** 2 + oy ** 2 <= max(r, 0.5) ** 2
+        dy = (np.rint(py - cy)[:, None] + oy[disc]).astype(int) % shape[0]
+        dx = (np.rint(px - cx)[:, None] + ox[disc]).astype(int) % shape[1]
         allowed = np.zeros(corr.shape, bool)
-        dy, dx = np.rint(near[1] - iy) % shape[0], np.rint(near[0] - ix) % shape[1]
-        allowed[k, (dy * shape[1] + dx).astype(int)] = True
+        allowed[k, dy * shape[1] + dx] = True
         corr = np.where(allowed, corr, -np.inf)
     best = np.argmax(corr, axis=1)
     out = []

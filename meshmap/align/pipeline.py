@@ -1,4 +1,10 @@
-"""The alignment entry point (paper, sec. III): global search, control points, coherent ascent, verdict."""
+"""The alignment entry point (paper, sec. III): global search, control points, coherent ascent, verdict.
+
+Every global hypothesis close to the best gets the nonrigid stage and the verdict; the best
+by the verdict's score is the answer. Its status is ``accepted`` when the verdict accepts it
+and no other accepted placement, distinct from it (``VerdictConfig.distinct``), scores nearly
+as well; ``ambiguous`` when one does (the alternatives are listed); ``rejected`` otherwise.
+"""
 
 from __future__ import annotations
 
@@ -11,10 +17,10 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, fitness_map, gradient_map
-from meshmap.align.global_search import Hypothesis, global_search
+from meshmap.align.global_search import Hints, Hypothesis, global_search
 from meshmap.align.optimize import Ascent, coherency_weights, coherent_ascent, with_counterpart
 from meshmap.align.similarity import Similarity
-from meshmap.align.verdict import verdict
+from meshmap.align.verdict import judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
 from meshmap.occupancy import OccupancyMap
@@ -26,8 +32,13 @@ MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
 
 
-def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Alignment:
-    """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it."""
+def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig(),
+          hints: Hints = Hints()) -> Alignment:
+    """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it.
+
+    ``hints`` (layout px, radians) restrict the search to placements covering a layout point
+    and to rotations near a given one.
+    """
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
     clock = Clock()
@@ -35,19 +46,27 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     cells, free = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free))
     M_d = distance_map(layout.occupied)  # DT of the layout's occupied cells
     hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
-                               sensor.resolution / layout.resolution, layout.resolution, cfg.search)
+                               sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints)
     clock("global")
     M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
     X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),
                        sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
-    contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
-    sensor_M_d = distance_map(sensor.occupied)  # for the reverse fitness
+    top = hypotheses[0].score
+    contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
+    maps = (distance_map(sensor.occupied), distance_map(layout.free))  # reverse fitness; free-space contradiction
     with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
-        results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
-    best = max(results, key=lambda r: cfg.verdict.score(r.fitness_forward, r.fitness_reverse))
+        results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, maps, layout, cfg) for h in contenders]
+    centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
+    placements = [_placement(r, centre, layout) for r in results]
+    i, status, rivals = judge(placements, cfg.verdict)
+    best = results[i]
+    best.status, best.accepted = status, status == "accepted"
+    best.alternatives = [placements[j] for j in [i] + rivals] if rivals else []
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
-    best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score} for h in hypotheses]
+    best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score, "walls": h.walls, "free": h.free,
+                        **({"placement": placements[k]} if k < len(placements) else {})}
+                       for k, h in enumerate(hypotheses)]  # the first len(placements) are the contenders
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
     best.parameters = asdict(cfg)
@@ -55,17 +74,30 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
 
 
 def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
-                          sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
+                          maps: tuple[np.ndarray, np.ndarray], layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
     S = h.similarity
     X, warp, ascents = _nonrigid(S, X, M_d, M_g, sensor.shape, layout, cfg.optimize, cfg.nonrigid)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
                   ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents])
-    sigma = sensor.metres_to_pixels(cfg.verdict.sigma)  # the sensor's metres: shrinking a map must not loosen it
-    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, a.forward, a.inverse,
-                sigma_layout=sigma * S.scale, sigma_sensor=sigma, cfg=cfg.verdict)
-    a.fitness_forward, a.fitness_reverse, a.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
+    px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
+    k = len(X)
+    distortion = float(np.sqrt(np.mean(np.sum(a.warp.displacements[:k] ** 2, 1)))) / S.scale * sensor.resolution if k else 0.0
+    t = verdict_terms(sensor.occupied, sensor.free, ~sensor.unknown, maps[0], layout.occupied, M_d, maps[1], a.forward,
+                      a.inverse, sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma),
+                      tolerance_layout=px(cfg.verdict.tolerance) * S.scale, distortion=distortion, cfg=cfg.verdict)
+    a.fitness_forward, a.fitness_reverse = t.forward, t.reverse
+    a.terms, a.score = asdict(t), cfg.verdict.score(t)
     return a
+
+
+def _placement(a: Alignment, centre: np.ndarray, layout: OccupancyMap) -> dict:
+    """Where a placement puts the sensor map: its explored area's centre (layout metres), rotation, scale, score."""
+    S = Similarity(a.similarity)
+    x, y = layout.pixel_to_world(a.forward(centre))[0]
+    return {"score": round(a.score, 4), "x": round(float(x), 3), "y": round(float(y), 3),
+            "rotation_deg": round(float(np.degrees(S.angle)), 2), "scale": round(S.scale, 4),
+            "similarity": a.similarity.tolist(), "terms": a.terms}
 
 
 def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, src_shape: tuple[int, int],

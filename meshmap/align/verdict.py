@@ -1,40 +1,54 @@
-"""How far to trust an alignment (paper, sec. IV-A): forward and reverse fitness with a strict sigma."""
+"""How far to trust an alignment (paper, sec. IV-A, extended): forward and reverse fitness with a strict sigma,
+the sensor's free space the layout contradicts, the share of its walls the layout explains, the warp's
+distortion; a linear score of these terms and the acceptance rule."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Callable
 
 import cv2
 import numpy as np
 
 from meshmap.align.config import VerdictConfig
-from meshmap.align.fitness import mean_fitness_from_distance
+from meshmap.align.fitness import FAR, mean_fitness_from_distance, sample
 
 
 @dataclass(frozen=True)
-class Verdict:
-    fitness_forward: float  # mean layout M_f (sigma) at the sensor's mapped occupied cells
-    fitness_reverse: float  # mean sensor M_f (sigma) at the layout's occupied cells inside the sensor's explored area
-    accepted: bool
+class Terms:
+    """What the verdict weighs (``VerdictConfig.weights`` follows this order)."""
+
+    forward: float  # mean layout M_f (sigma) at the sensor's mapped occupied cells
+    reverse: float  # mean sensor M_f (sigma) at the layout's occupied cells inside the sensor's explored area
+    contradiction: float  # share of the sensor's free cells landing farther than the tolerance from layout free space
+    explained: float  # share of the sensor's occupied cells landing within the tolerance of a layout wall
+    distortion: float  # m (sensor), RMS motion of the control points away from the similarity
+
+    def vector(self) -> np.ndarray:
+        return np.array(list(asdict(self).values()))
 
 
-def verdict(sensor_occupied: np.ndarray, sensor_known: np.ndarray, sensor_distance: np.ndarray,
-            layout_occupied: np.ndarray, layout_distance: np.ndarray,
-            forward: Callable[[np.ndarray], np.ndarray], inverse: Callable[[np.ndarray], np.ndarray],
-            sigma_layout: float, sigma_sensor: float, cfg: VerdictConfig) -> Verdict:
-    """Forward: sensor cells into the layout's fitness map; reverse: layout cells into the sensor's.
+def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_known: np.ndarray,
+                  sensor_distance: np.ndarray, layout_occupied: np.ndarray, layout_distance: np.ndarray,
+                  layout_free_distance: np.ndarray, forward: Callable[[np.ndarray], np.ndarray],
+                  inverse: Callable[[np.ndarray], np.ndarray], sigma_layout: float, sigma_sensor: float,
+                  tolerance_layout: float, distortion: float, cfg: VerdictConfig) -> Terms:
+    """Forward: sensor cells into the layout's maps; reverse: layout cells into the sensor's.
 
     Fitness maps are Gaussians (sigma, in each map's own pixels) of the maps' distance
     transforms. The reverse fitness counts only layout walls that land where the sensor
     has seen something (free or occupied, grown by twice the sigma), since a partial map
-    cannot be blamed for what it never saw.
+    cannot be blamed for what it never saw. ``layout_free_distance`` is every layout
+    cell's distance (px) to the layout's free space: a sensor free cell farther than
+    ``tolerance_layout`` px from it is inside a wall mass or outside the building.
     """
     rng = np.random.default_rng(0)
-    src = _cells(sensor_occupied, cfg.max_points, rng)
-    forward_fit = mean_fitness_from_distance(layout_distance, forward(src), sigma_layout)
-    dst = _cells(layout_occupied, cfg.max_points, rng)
-    back = inverse(dst)
+    src = forward(_cells(sensor_occupied, cfg.max_points, rng))
+    forward_fit = mean_fitness_from_distance(layout_distance, src, sigma_layout)
+    explained = float(np.mean(sample(layout_distance, src, outside=FAR) <= tolerance_layout)) if len(src) else 0.0
+    free = forward(_cells(sensor_free, cfg.max_points, rng))
+    contradiction = float(np.mean(sample(layout_free_distance, free, outside=FAR) > tolerance_layout)) if len(free) else 1.0
+    back = inverse(_cells(layout_occupied, cfg.max_points, rng))
     grow = max(1, int(round(2 * sigma_sensor)))
     seen = cv2.dilate(sensor_known.astype(np.uint8), np.ones((2 * grow + 1, 2 * grow + 1), np.uint8)) > 0
     ij = np.rint(back).astype(int)
@@ -42,9 +56,38 @@ def verdict(sensor_occupied: np.ndarray, sensor_known: np.ndarray, sensor_distan
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
     ok[ok] = seen[ij[ok, 1], ij[ok, 0]]
     reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
-    return Verdict(forward_fit, reverse_fit, bool(cfg.score(forward_fit, reverse_fit) > cfg.threshold))
+    return Terms(forward_fit, reverse_fit, contradiction, explained, distortion)
 
 
 def _cells(mask: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     xy = np.argwhere(mask)[:, ::-1].astype(float)
     return xy if len(xy) <= n else xy[rng.choice(len(xy), n, replace=False)]
+
+
+def judge(placements: list[dict], cfg: VerdictConfig) -> tuple[int, str, list[int]]:
+    """The answer among placements judged by :func:`verdict_terms`: the best's index, its status, its rivals.
+
+    Each placement is a dict with ``terms`` (the :class:`Terms` as a dict), ``x``, ``y``
+    (metres, where it puts the sensor's explored centre) and ``rotation_deg``. The best
+    scores highest; it is ``rejected`` unless its score exceeds the threshold, ``ambiguous``
+    when another accepted placement, distinct from it and from every other rival (more than
+    ``distinct`` metres or ``distinct_angle`` degrees apart), comes within ``ambiguity`` of
+    the way from the threshold to the best score, else ``accepted``.
+    """
+    scores = [cfg.score(list(p["terms"].values())) for p in placements]
+    order = np.argsort(scores, kind="stable")[::-1]
+    best = int(order[0])
+    if scores[best] <= cfg.threshold:
+        return best, "rejected", []
+    close = scores[best] - cfg.ambiguity * (scores[best] - cfg.threshold)
+    kept = [best]
+    for i in order[1:]:
+        p = placements[i]
+        if scores[i] > max(close, cfg.threshold) and all(_distinct(p, placements[j], cfg) for j in kept):
+            kept.append(int(i))
+    return best, ("ambiguous" if len(kept) > 1 else "accepted"), kept[1:]
+
+
+def _distinct(a: dict, b: dict, cfg: VerdictConfig) -> bool:
+    turn = abs((a["rotation_deg"] - b["rotation_deg"] + 180) % 360 - 180)
+    return bool(np.hypot(a["x"] - b["x"], a["y"] - b["y"]) > cfg.distinct or turn > cfg.distinct_angle)

@@ -70,12 +70,10 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     _check_bounds(cfg.segment)
     alignment = Alignment.load(alignment_path)
     notes = []
-    if not alignment.accepted:
-        why = (f"the alignment was rejected by its verdict (fitness forward "
-               f"{alignment.fitness_forward:.3f}, reverse {alignment.fitness_reverse:.3f})")
+    why = alignment.refusal()
+    if why:
         if not force:
-            raise MeshmapError(alignment_path, f"{why}; transferring through it would mislabel rooms "
-                               "(--force to transfer anyway)")
+            raise MeshmapError(alignment_path, f"{why}; transferring through it would mislabel rooms")
         notes.append(f"warning: {why}; transferring anyway (--force)")
     rooms = load_rooms_image(rooms_path, tuple(alignment.dst_shape))
     sensor = OccupancyMap.load(sensor_path, resolution)

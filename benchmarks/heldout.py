@@ -1,0 +1,289 @@
+"""Held-out evaluation of ``meshmap align`` and its verdict, one building left out at a time.
+
+    python benchmarks/heldout.py [--cache /tmp/meshmap-heldout] [--only NAME] [--reuse]
+
+Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
+hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings (free =
+white, walls = the boundary of free); generated floors of meshmap.synth: flats of
+three sizes (homes), an office floor, a floor of identical offices in rows, a mirrored
+floor and a five-fold symmetric (pentagon) floor. Every plan and generated floor gets
+two synthetic scans (meshmap.synth.generate_scan: a furnished, bent scan of a connected
+part of the rooms, and a scan of one room only) converted to sensor maps by
+meshmap.convert; their truth is the scan's wall vertices, in the sensor map and in
+the layout. The data are made from fixed seeds and cached under --cache.
+
+Every sensor map is aligned to its own building's layout (right-building cases) and to
+the layout of another building of the same kind, homes against homes and offices
+against offices (wrong-building cases). Each alignment keeps every placement it judged
+(the contenders); the verdict's weights and threshold are then fitted on all buildings
+but one (logistic regression of right placements against wrong-building placements,
+the threshold just above every wrong-building placement) and the building left out is
+judged with them, as the pipeline would (:func:`meshmap.align.verdict.judge`).
+
+A right-building case succeeds when its best placement is within 1 m RMS of the truth
+and accepted; a wrong-building case when it is rejected. "accepted wrong" counts
+accepted placements more than 1 m off (wrong building, or the wrong place in the right
+one), "refused right" right placements rejected, "ambiguous" answers listing several
+placements. Errors are of the best placement of the right-building cases (the nonrigid
+result; other contenders through their similarity), "ref" the best similarity fitted to
+the truth. The fit on all buildings is printed last: it is the shipped VerdictConfig.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from halmstad import associations, keypoints, robust_similarity  # noqa: E402
+
+from meshmap.align import VerdictConfig, align  # noqa: E402
+from meshmap.align.similarity import Similarity  # noqa: E402
+from meshmap.align.verdict import Terms, judge  # noqa: E402
+from meshmap.occupancy import OccupancyMap  # noqa: E402
+
+SHARED = REPO / ".." / "shared" / "data"
+IPA = ["office_a", "office_c", "office_d", "office_f", "office_g", "office_h", "office_i",
+       "Freiburg52_scan", "Freiburg101_scan", "lab_a_scan", "lab_d_scan", "lab_f_scan"]
+SUCCESS = 1.0  # m RMS
+TERMS = list(Terms.__dataclass_fields__)
+
+
+@dataclass
+class Case:
+    building: str
+    name: str
+    sensor: OccupancyMap
+    src: np.ndarray  # (N, 2) sensor px with known layout positions ...
+    dst: np.ndarray  # ... (N, 2) layout px of the right building
+
+
+@dataclass
+class Building:
+    name: str
+    kind: str  # home or office
+    layout: OccupancyMap
+    cases: list[Case] = field(default_factory=list)
+
+
+@dataclass
+class Result:
+    case: str
+    building: str  # whose sensor map
+    layout: str  # whose layout
+    right: bool  # the layout is the sensor map's own building
+    placements: list[dict]  # every contender: terms, x, y, rotation_deg, error (m, right cases) ...
+    best_error: float  # m, the pipeline's answer (nonrigid) when its best placement is chosen
+    reference: float  # m, the best similarity fitted to the truth
+    seconds: float
+
+
+# ------------------------------------------------------------------ data
+def drawing(path: Path, resolution: float = 0.05) -> OccupancyMap:
+    """A plan image read as a drawing: free = white, walls = the non-free pixels touching free ones."""
+    free = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) == 255
+    walls = (cv2.dilate(free.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & ~free
+    return OccupancyMap.from_masks(walls, free, resolution, path=path)
+
+
+def halmstad(env: str, kind: str, n: int) -> Building:
+    data, res = SHARED / "halmstad", 0.02
+    layout = OccupancyMap.load(data / "maps" / env / "layout" / f"{env}_layout.png", res)
+    kl = keypoints(data, f"{env}_layout", layout.shape[0])
+    b = Building(env, kind, layout)
+    for i in range(1, n + 1):
+        name = f"{env}_{i:02d}"
+        sensor = OccupancyMap.load(data / "maps" / env / "pseudo_occupancy" / f"{name}.png", res)
+        ks = keypoints(data, name, sensor.shape[0])
+        a = associations(data, name, f"{env}_layout")
+        _, keep = robust_similarity(ks[a[:, 0]], kl[a[:, 1]])
+        b.cases.append(Case(env, name, sensor, ks[a[keep, 0]], kl[a[keep, 1]]))
+    return b
+
+
+def synthetic(name: str, kind: str, plan, cache: Path, seed: int) -> Building:
+    """Two scans of a plan (part of it, furnished and bent; one room), converted to sensor maps, cached."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.synth import WALL, ScanConfig, generate_scan
+
+    layout = plan.layout_map()
+    b = Building(name, kind, layout)
+    rng = np.random.default_rng(seed)
+    areas = {r: (plan.rooms == r).sum() * plan.resolution ** 2 for r in plan.names}
+    rooms = [r for r, a in areas.items() if 10 <= a <= 80] or [max(areas, key=areas.get)]
+    configs = {"part": ScanConfig(seed=seed, scanned_fraction=(0.25, 0.45) if len(areas) > 12 else (0.5, 0.7)),
+               "room": ScanConfig(seed=seed + 1, scanned_rooms=[int(rng.choice(rooms))], bend_deg=1.0)}
+    for what, cfg in configs.items():
+        d = cache / f"{name}_{what}"
+        if not (d / "truth.npz").is_file():
+            scan = generate_scan(plan, cfg)
+            result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+            wall = np.flatnonzero(scan.kind == WALL)
+            wall = wall[np.random.default_rng(0).choice(len(wall), min(3000, len(wall)), replace=False)]
+            src = mesh_to_pixels(result.map, np.asarray(scan.mesh.vertices)[wall])
+            dst = layout.world_to_pixel(scan.true_xy[wall])
+            d.mkdir(parents=True, exist_ok=True)
+            result.map.save(d / "map.png")
+            np.savez(d / "truth.npz", src=src, dst=dst)
+        t = np.load(d / "truth.npz")
+        b.cases.append(Case(name, f"{name}_{what}", OccupancyMap.load(d / "map.yaml"), t["src"], t["dst"]))
+    return b
+
+
+def buildings(cache: Path) -> list[Building]:
+    from meshmap.synth import apartment_plan, office_plan, plan_from_layout
+    from meshmap.synth.plans import mirrored_plan, pentagon_plan, row_office_plan
+
+    out = []
+    if (SHARED / "halmstad" / "maps").is_dir():
+        out += [halmstad("E5", "office", 14), halmstad("HIH", "home", 4)]
+    for k, name in enumerate(IPA):
+        path = SHARED / "ipa_floorplans" / f"{name}.png"
+        if path.is_file():
+            out.append(synthetic(name, "office", plan_from_layout(drawing(path)), cache, 100 + k))
+    flats = [(12.0, 9.0), (9.0, 7.0), (15.0, 11.0)]
+    out += [synthetic(f"flat_{k + 1}", "home", apartment_plan(k + 1, width=w, depth=d), cache, 200 + k)
+            for k, (w, d) in enumerate(flats)]
+    out += [synthetic("office_gen", "office", office_plan(1, width=24.0, depth=14.0), cache, 300),
+            synthetic("rows", "office", row_office_plan(), cache, 301),
+            synthetic("mirror", "office", mirrored_plan(office_plan(2, width=22.0)), cache, 302),
+            synthetic("pentagon", "office", pentagon_plan(), cache, 303)]
+    return out
+
+
+# ------------------------------------------------------------------ aligning
+def run(bs: list[Building], only: str) -> list[Result]:
+    by_kind = {k: [b for b in bs if b.kind == k] for k in ("home", "office")}
+    results = []
+    for b in bs:
+        if only not in b.name:
+            continue
+        others = [o for o in by_kind[b.kind] if o is not b]
+        for j, case in enumerate(b.cases):
+            wrong = others[(bs.index(b) + j) % len(others)]
+            for layout_of in (b, wrong):
+                results.append(one(case, layout_of, right=layout_of is b))
+                r = results[-1]
+                print(f"  {case.name:24s} -> {layout_of.name:16s} {'error %6.2f m' % r.best_error if r.right else '':14s}"
+                      f" {len(r.placements)} placements, {r.seconds:.2f} s", flush=True)
+    return results
+
+
+def one(case: Case, b: Building, right: bool) -> Result:
+    t = time.perf_counter()
+    a = align(case.sensor, b.layout)
+    seconds = time.perf_counter() - t
+    rms = lambda f: float(np.sqrt(np.mean(np.sum((f(case.src) - case.dst) ** 2, 1)))) * b.layout.resolution  # noqa: E731
+    placements = []
+    for h in a.hypotheses:
+        if "placement" not in h:
+            break
+        p = dict(h["placement"])
+        p["error"] = rms(Similarity(np.array(p["similarity"]))) if right else float("inf")
+        placements.append(p)
+    best = next(i for i, p in enumerate(placements) if np.allclose(p["similarity"], a.similarity))
+    placements[best]["error"] = rms(a.forward) if right else float("inf")
+    return Result(case.name, case.building, b.name, right, placements, placements[best]["error"],
+                  rms(Similarity.fit(case.src, case.dst)) if right else float("nan"), seconds)
+
+
+# ------------------------------------------------------------------ the verdict, fitted and judged
+def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
+    """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; the threshold
+    just above the best-scoring wrong-building placement. Wrong places in the right building are left out:
+    in a symmetric floor they look exactly right, and the ambiguity rule answers for them."""
+    pos = [p for r in results if r.right for p in r.placements if p["error"] < SUCCESS]
+    neg = [p for r in results if not r.right for p in r.placements]
+    X = np.array([list(p["terms"].values()) for p in pos + neg])
+    y = np.r_[np.ones(len(pos)), np.zeros(len(neg))]
+    mu, sd = X.mean(0), X.std(0) + 1e-9
+    Z = np.c_[(X - mu) / sd, np.ones(len(X))]
+    w = np.zeros(Z.shape[1])
+    balance = np.where(y == 1, 0.5 / max(y.sum(), 1), 0.5 / max((1 - y).sum(), 1))  # both classes weigh alike
+    for _ in range(50):  # Newton's method, a little L2 against separable data
+        p = 1 / (1 + np.exp(-Z @ w))
+        grad = Z.T @ (balance * (p - y)) + 1e-3 * np.r_[w[:-1], 0]
+        hess = (Z * (balance * p * (1 - p))[:, None]).T @ Z + 1e-3 * np.diag(np.r_[np.ones(len(w) - 1), 0])
+        w -= np.linalg.solve(hess, grad)
+    weights = w[:-1] / sd
+    weights = weights / np.abs(weights).sum()  # the score's scale is free: unit L1 norm, readable weights
+    s_pos, s_neg = X[y == 1] @ weights, X[y == 0] @ weights
+    threshold = s_neg.max() + 0.1 * max(np.median(s_pos) - s_neg.max(), 0.0)
+    return replace(base, weights=tuple(round(float(v), 4) for v in weights), threshold=round(float(threshold), 4))
+
+
+def outcome(r: Result, cfg: VerdictConfig) -> tuple[str, float]:
+    """The answer for ``r`` under ``cfg``: status and the chosen placement's error."""
+    i, status, _ = judge(r.placements, cfg)
+    return status, r.placements[i]["error"]
+
+
+def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConfig]) -> None:
+    head = (f"{'held out':16s} {'cases':>5s} {'success':>7s} {'acc.wrong':>9s} {'ref.right':>9s} {'ambig':>5s} "
+            f"{'median m':>8s} {'worst m':>7s} {'ref m':>6s} {'median s':>8s}")
+    print(head)
+    rows = {}
+    for name in names + ["total"]:
+        mine = [r for r in results if r.building == name or (name == "total" and r.building in names)]
+        if not mine:
+            continue
+        counts = np.zeros(4, int)  # success, accepted wrong, refused right, ambiguous
+        errors, refs = [], []
+        for r in mine:
+            status, error = outcome(r, fitted[r.building])
+            ok = error < SUCCESS
+            counts += [(status == "accepted" and ok) if r.right else status == "rejected",
+                       status == "accepted" and not ok, status == "rejected" and r.right and ok, status == "ambiguous"]
+            if r.right:
+                errors.append(error)
+                refs.append(r.reference)
+        rows[name] = counts
+        print(f"{name:16s} {len(mine):5d} {counts[0]:7d} {counts[1]:9d} {counts[2]:9d} {counts[3]:5d} "
+              f"{np.median(errors):8.3f} {np.max(errors):7.2f} {np.median(refs):6.3f} "
+              f"{np.median([r.seconds for r in mine]):8.2f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout"))
+    parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this")
+    parser.add_argument("--reuse", action="store_true", help="judge the alignments saved by the last run again")
+    args = parser.parse_args()
+    args.cache.mkdir(parents=True, exist_ok=True)
+    saved = args.cache / "results.json"
+    print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
+    if args.reuse:
+        results = [Result(**r) for r in json.loads(saved.read_text())]
+    else:
+        results = run(buildings(args.cache), args.only)
+        saved.write_text(json.dumps([r.__dict__ for r in results], default=float))
+    names = list(dict.fromkeys(r.building for r in results))
+    base = VerdictConfig()
+    # a building is held out of every case it takes part in: its sensor maps and its layout
+    fitted = {b: fit([r for r in results if b not in (r.building, r.layout)], base) for b in names}
+    print("\nLeave one building out: the verdict fitted on the others, judged on it "
+          "(right-building and wrong-building cases of its sensor maps)")
+    table(results, names, fitted)
+    everything = fit(results, base)
+    print(f"\nterms {', '.join(TERMS)}")
+    print(f"fitted on all buildings: weights {everything.weights}, threshold {everything.threshold}")
+    print(f"shipped VerdictConfig:   weights {base.weights}, threshold {base.threshold}")
+    print("\nThe shipped verdict on the same cases (fitted on them: not a held-out figure)")
+    table(results, names, {b: base for b in names})
+    print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")
+
+
+if __name__ == "__main__":
+    main()
