@@ -1,18 +1,37 @@
-"""Trust in the alignment on buildings it was not developed on: partial scans, symmetric floors, other
-buildings, other drawing conventions (generated ground truth)."""
+"""Trust in the alignment on buildings it was not developed on: partial scans, symmetric and repetitive floors,
+other buildings, other drawing conventions (generated ground truth)."""
 
 from __future__ import annotations
 
+import json
+
+import cv2
 import numpy as np
 import pytest
 
-from meshmap.align import AlignConfig, align
-from test_align_synthetic import RES, l_flat_layout, room_part, scan
+from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align.global_search import Hints
+from meshmap.cli import main
+from meshmap.occupancy import OccupancyMap
+from meshmap.synth import ScanConfig, apartment_plan, generate_scan
+from meshmap.synth.plans import pentagon_plan, row_office_plan
+from test_align_synthetic import RES, l_flat_layout, office_layout, room_part, scan
 
 
-def rms_error(alignment, s) -> float:
+def rms_error(alignment_map, s) -> float:
     p = np.argwhere(s.sensor.occupied)[:, ::-1].astype(float)
-    return float(np.sqrt(np.mean(np.sum((alignment.forward(p) - s.truth(p)) ** 2, axis=1)))) * RES
+    return float(np.sqrt(np.mean(np.sum((alignment_map(p) - s.truth(p)) ** 2, axis=1)))) * RES
+
+
+def true_centre(s, layout: OccupancyMap) -> np.ndarray:
+    """Where the middle of the sensor's explored area truly is, layout metres (as alternatives are printed)."""
+    return layout.pixel_to_world(s.truth(np.argwhere(~s.sensor.unknown).mean(0)[::-1][None]))[0]
+
+
+@pytest.fixture(scope="module")
+def pentagon():
+    layout = pentagon_plan().layout_map()
+    return layout, scan(layout, 40.0, 1.0, keep_x=(0.0, 0.45), seed=2)
 
 
 @pytest.mark.parametrize("angle", [30.0, 250.0])
@@ -21,5 +40,96 @@ def test_scan_of_part_of_one_room_lands_in_that_room(angle):
     flat = l_flat_layout()
     s = scan(room_part(flat, (50, 50), 0.58), angle, scale=1.0, seed=1)
     a = align(s.sensor, flat, AlignConfig(nonrigid=False))
-    assert rms_error(a, s) < 0.1
+    assert rms_error(a.forward, s) < 0.1
     assert a.summary()["scale"] == pytest.approx(1.0, abs=0.03)
+
+
+def test_symmetric_floor_is_ambiguous_until_a_hint_chooses(pentagon):
+    """Part of a five-fold symmetric floor fits as well 72 degrees round: not accepted, the placements listed
+    (the right one among them); --near the right one's centre, or its rotation, resolves it."""
+    layout, s = pentagon
+    a = align(s.sensor, layout)
+    assert a.status == "ambiguous" and not a.accepted and len(a.alternatives) >= 2
+    centres = np.array([[p["x"], p["y"]] for p in a.alternatives])
+    assert np.linalg.norm(centres - true_centre(s, layout), axis=1).min() < 0.3
+    assert len({round(p["rotation_deg"] / 72) % 5 for p in a.alternatives}) == len(a.alternatives)  # 72 deg apart
+    for hints in (Hints.from_user(layout, tuple(true_centre(s, layout))), Hints.from_user(layout, rotation=(40.0,))):
+        chosen = align(s.sensor, layout, hints=hints)
+        assert chosen.status == "accepted" and rms_error(chosen.forward, s) < 0.15
+
+
+def test_one_office_of_identical_offices_is_ambiguous():
+    layout = row_office_plan(offices=4).layout_map()
+    office = room_part(layout, (int(1.0 / RES + 30), int(1.0 / RES + 40)), 1.0)
+    a = align(scan(office, 75.0, 1.0, seed=4).sensor, layout)
+    assert a.status == "ambiguous" and len(a.alternatives) >= 2
+
+
+def test_a_smaller_flat_is_refused_inside_a_larger_one():
+    """The failure the old verdict accepted: a whole small flat fits a larger flat's walls at scale 0.6-0.7."""
+    small, large = apartment_plan(1, width=9.0, depth=7.0).layout_map(), apartment_plan(2, width=15.0, depth=11.0).layout_map()
+    s = scan(small, 20.0, 1.0, seed=3)
+    assert align(s.sensor, large).status == "rejected"
+    right = align(s.sensor, small)
+    assert right.status == "accepted" and rms_error(right.forward, s) < 0.1
+
+
+def test_thick_solid_walls_and_black_outside():
+    """A drawing with 0.4 m solid walls and a black outside, read with ROS thresholds (all of it occupied): the
+    sensor sees only the walls' inner faces, and its free space keeps it off the wall mass."""
+    thin = office_layout()
+    inside = cv2.erode(thin.free.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0  # walls 0.1 m thicker each side
+    drawing = OccupancyMap.from_masks(~inside, inside, RES)  # outside and walls: one black mass
+    faces = (cv2.dilate(inside.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & ~inside
+    s = scan(OccupancyMap.from_masks(faces, inside, RES), 150.0, 1.1, keep_x=(0.2, 0.9), seed=5)
+    a = align(s.sensor, drawing)
+    assert a.status == "accepted" and rms_error(a.forward, s) < 0.15
+
+
+def test_align_prints_the_placements_of_an_ambiguous_answer_and_near_chooses(pentagon, tmp_path, capsys):
+    layout, s = pentagon
+    sensor, _ = s.sensor.save(tmp_path / "sensor.png")
+    plan, _ = layout.save(tmp_path / "layout.png")
+    out = tmp_path / "a.json"
+    args = ["align", str(tmp_path / "sensor.yaml"), str(tmp_path / "layout.yaml"), "-o", str(out), "--no-nonrigid"]
+    assert main(args) == 0
+    cap = capsys.readouterr()
+    data = json.loads(out.read_text())
+    assert data["status"] == "ambiguous" and data["accepted"] is False and json.loads(cap.out)["status"] == "ambiguous"
+    assert "placements fit" in cap.err and len(data["alternatives"]) == len(cap.err.strip().splitlines()) - 2
+    x, y = true_centre(s, layout)
+    assert main(args + ["--near", f"{x:.2f}", f"{y:.2f}"]) == 0
+    assert json.loads(out.read_text())["status"] == "accepted"
+    assert main(args + ["--near", "1"]) == 2 and "--near" in capsys.readouterr().err
+
+
+def test_label_refuses_an_ambiguous_alignment_in_one_line(tmp_path, capsys):
+    plan = pentagon_plan()
+    wing = [r for r, n in plan.names.items()][:1]
+    generate_scan(plan, ScanConfig(seed=7, scanned_rooms=wing)).save(tmp_path / "scan")
+    plan.save(tmp_path / "plan")
+    args = ["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(tmp_path / "plan" / "layout.yaml"),
+            "-o", str(tmp_path / "out" / "l.ply"), "-q"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "placements fit" in err and "--near" in err and "--force" in err
+    assert not (tmp_path / "out").exists()
+    assert main(args + ["--force"]) == 0
+    assert json.loads((tmp_path / "out" / "l.json").read_text())["verdict"] == "ambiguous"
+
+
+def test_alignment_files_without_status_load_and_contradictions_are_refused(pentagon, tmp_path):
+    layout, s = pentagon
+    a = align(s.sensor, layout, AlignConfig(nonrigid=False))
+    data = a.to_json()
+    old = {k: v for k, v in data.items() if k not in ("status", "verdict", "alternatives")}
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    assert Alignment.load(tmp_path / "old.json").status == "rejected"  # not accepted: rejected, as it was read
+    (tmp_path / "bad.json").write_text(json.dumps({**data, "status": "accepted"}))
+    with pytest.raises(Exception, match="status 'accepted' with accepted False"):
+        Alignment.load(tmp_path / "bad.json")
+    assert Alignment.load(_saved(a, tmp_path)).alternatives == a.alternatives
+
+
+def _saved(a: Alignment, tmp_path) -> str:
+    return str(a.save(tmp_path / "a.json"))

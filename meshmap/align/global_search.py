@@ -71,14 +71,14 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     free_pts = _subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
     coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints)
-    hyps = same.drop(coarse)[: cfg.hypotheses]
+    hyps = same.drop(coarse, cfg.hypotheses)
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     F = layout_free.astype(np.float32)
     for sigma in cfg.refine_sigmas:
         M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
         hyps = [_refine(h.similarity, pts, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
-        hyps = same.drop(hyps)[: cfg.keep]
+        hyps = same.drop(hyps, cfg.keep)
     return hyps
 
 
@@ -216,14 +216,16 @@ class _Duplicates:
         self.probe = mu + np.array([[0, 0], [sd[0], 0], [-sd[0], 0], [0, sd[1]], [0, -sd[1]]])
         self.tolerance = tolerance
 
-    def drop(self, hyps: list[Hypothesis]) -> list[Hypothesis]:
-        """Best first, each hypothesis kept only if it differs from every better one."""
-        kept, placed = [], []
+    def drop(self, hyps: list[Hypothesis], limit: int) -> list[Hypothesis]:
+        """Best first, each hypothesis kept only if it differs from every better one; at most ``limit``."""
+        kept, placed = [], np.zeros((0, *self.probe.shape))
         for h in sorted(hyps, key=lambda h: -h.score):
             p = h.similarity(self.probe)
-            if all(np.abs(p - q).max() > self.tolerance for q in placed):
+            if (np.abs(placed - p).max(axis=(1, 2)) > self.tolerance).all():
                 kept.append(h)
-                placed.append(p)
+                placed = np.concatenate([placed, p[None]])
+                if len(kept) == limit:
+                    break
         return kept
 
 
@@ -235,8 +237,13 @@ def _subsample(xy: np.ndarray, n: int) -> np.ndarray:
 
 def _unique_cells(xy: np.ndarray, cell: float) -> np.ndarray:
     """One point per occupied cell of size ``1/cell`` source px (its centre), to weigh walls, not clutter."""
-    cells = np.unique(np.floor(xy * cell).astype(int), axis=0)
-    return (cells + 0.5) / cell
+    if not len(xy):
+        return xy.reshape(0, 2)
+    ij = np.floor(xy * cell).astype(int)
+    lo = ij.min(0)
+    grid = np.zeros(tuple(ij.max(0) - lo + 1), bool)  # a raster, not np.unique: free space has 1e5-1e6 cells
+    grid[ij[:, 0] - lo[0], ij[:, 1] - lo[1]] = True
+    return (np.argwhere(grid) + lo + 0.5) / cell
 
 
 def _rasterise(xy: np.ndarray) -> np.ndarray:
