@@ -35,6 +35,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -51,6 +52,7 @@ from halmstad import associations, keypoints, robust_similarity  # noqa: E402
 from meshmap.align import VerdictConfig, align  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import Terms, judge  # noqa: E402
+from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
 
 SHARED = REPO / ".." / "shared" / "data"
@@ -91,8 +93,9 @@ class Result:
 
 # ------------------------------------------------------------------ data
 def drawing(path: Path, resolution: float = 0.05) -> OccupancyMap:
-    """A plan image read as a drawing: free = white, walls = the non-free pixels touching free ones."""
-    free = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) == 255
+    """A plan image read as a drawing: free = white (250 and up: Freiburg101 is 254), walls = the non-free pixels
+    touching free ones (until meshmap.layouts reads drawings so)."""
+    free = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) >= 250
     walls = (cv2.dilate(free.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & ~free
     return OccupancyMap.from_masks(walls, free, resolution, path=path)
 
@@ -120,16 +123,25 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int) -> Building:
 
     layout = plan.layout_map()
     b = Building(name, kind, layout)
-    rng = np.random.default_rng(seed)
     areas = {r: (plan.rooms == r).sum() * plan.resolution ** 2 for r in plan.names}
     rooms = [r for r, a in areas.items() if 10 <= a <= 80] or [max(areas, key=areas.get)]
-    configs = {"part": ScanConfig(seed=seed, scanned_fraction=(0.25, 0.45) if len(areas) > 12 else (0.5, 0.7)),
-               "room": ScanConfig(seed=seed + 1, scanned_rooms=[int(rng.choice(rooms))], bend_deg=1.0)}
-    for what, cfg in configs.items():
+    fraction = (0.25, 0.45) if len(areas) > 12 else (0.5, 0.7)
+    for what in ("part", "room"):
         d = cache / f"{name}_{what}"
-        if not (d / "truth.npz").is_file():
+        for attempt in range(5):
+            if (d / "truth.npz").is_file():
+                break
+            s = seed + 1000 * attempt
+            cfg = (ScanConfig(seed=s, scanned_fraction=fraction) if what == "part" else
+                   ScanConfig(seed=s + 1, scanned_rooms=[int(np.random.default_rng(s).choice(rooms))], bend_deg=1.0))
             scan = generate_scan(plan, cfg)
-            result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+            try:
+                result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+                if result.map.occupied.sum() < 500:
+                    raise MeshmapError(None, f"{result.map.occupied.sum()} occupied cells")
+            except MeshmapError as exc:  # a laser map's tiny rooms: no floor, no walls
+                print(f"  {name} {what} seed {s}: {exc}; the next seed", flush=True)
+                continue
             wall = np.flatnonzero(scan.kind == WALL)
             wall = wall[np.random.default_rng(0).choice(len(wall), min(3000, len(wall)), replace=False)]
             src = mesh_to_pixels(result.map, np.asarray(scan.mesh.vertices)[wall])
@@ -164,7 +176,15 @@ def buildings(cache: Path) -> list[Building]:
 
 
 # ------------------------------------------------------------------ aligning
-def run(bs: list[Building], only: str) -> list[Result]:
+def code_version() -> str:
+    """A digest of the alignment code: cached alignments are reused only by the code that made them."""
+    import hashlib
+
+    files = sorted((REPO / "meshmap").rglob("*.py"))
+    return hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()[:12]
+
+
+def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
     by_kind = {k: [b for b in bs if b.kind == k] for k in ("home", "office")}
     results = []
     for b in bs:
@@ -174,8 +194,13 @@ def run(bs: list[Building], only: str) -> list[Result]:
         for j, case in enumerate(b.cases):
             wrong = others[(bs.index(b) + j) % len(others)]
             for layout_of in (b, wrong):
-                results.append(one(case, layout_of, right=layout_of is b))
-                r = results[-1]
+                path = cache / f"{case.name}__{layout_of.name}.json"
+                if path.is_file():
+                    r = Result(**json.loads(path.read_text()))
+                else:
+                    r = one(case, layout_of, right=layout_of is b)
+                    path.write_text(json.dumps(r.__dict__, default=float))
+                results.append(r)
                 print(f"  {case.name:24s} -> {layout_of.name:16s} {'error %6.2f m' % r.best_error if r.right else '':14s}"
                       f" {len(r.placements)} placements, {r.seconds:.2f} s", flush=True)
     return results
@@ -201,9 +226,11 @@ def one(case: Case, b: Building, right: bool) -> Result:
 
 # ------------------------------------------------------------------ the verdict, fitted and judged
 def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
-    """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; the threshold
-    just above the best-scoring wrong-building placement. Wrong places in the right building are left out:
-    in a symmetric floor they look exactly right, and the ambiguity rule answers for them."""
+    """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
+    threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and succeed
+    most often: the middle of the best such range. Wrong places in the right building are left out of the
+    regression (in a symmetric floor they look exactly right; the ambiguity rule answers for them) but not
+    out of the threshold."""
     pos = [p for r in results if r.right for p in r.placements if p["error"] < SUCCESS]
     neg = [p for r in results if not r.right for p in r.placements]
     X = np.array([list(p["terms"].values()) for p in pos + neg])
@@ -218,10 +245,24 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
         hess = (Z * (balance * p * (1 - p))[:, None]).T @ Z + 1e-3 * np.diag(np.r_[np.ones(len(w) - 1), 0])
         w -= np.linalg.solve(hess, grad)
     weights = w[:-1] / sd
-    weights = weights / np.abs(weights).sum()  # the score's scale is free: unit L1 norm, readable weights
-    s_pos, s_neg = X[y == 1] @ weights, X[y == 0] @ weights
-    threshold = s_neg.max() + 0.1 * max(np.median(s_pos) - s_neg.max(), 0.0)
-    return replace(base, weights=tuple(round(float(v), 4) for v in weights), threshold=round(float(threshold), 4))
+    weights = tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
+    scores = np.unique([np.dot(weights, list(p["terms"].values()))
+                        for r in results for p in r.placements])
+    candidates = np.r_[(scores[1:] + scores[:-1]) / 2, scores[-1] + 1e-3]
+    tally = []
+    for t in candidates:
+        cfg = replace(base, weights=weights, threshold=float(t))
+        counts = np.sum([tallies(r, *outcome(r, cfg)) for r in results], axis=0)
+        tally.append((counts[1] == 0, counts[0]))  # no accepted wrong, then successes
+    best = [i for i, v in enumerate(tally) if v == max(tally)]
+    return replace(base, weights=weights, threshold=round(float(candidates[best[len(best) // 2]]), 4))
+
+
+def tallies(r: Result, status: str, error: float) -> np.ndarray:
+    """success, accepted wrong, refused right, ambiguous (0 or 1 each) of one answer."""
+    ok = error < SUCCESS
+    return np.array([(status == "accepted" and ok) if r.right else status == "rejected",
+                     status == "accepted" and not ok, status == "rejected" and r.right and ok, status == "ambiguous"])
 
 
 def outcome(r: Result, cfg: VerdictConfig) -> tuple[str, float]:
@@ -243,9 +284,7 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
         errors, refs = [], []
         for r in mine:
             status, error = outcome(r, fitted[r.building])
-            ok = error < SUCCESS
-            counts += [(status == "accepted" and ok) if r.right else status == "rejected",
-                       status == "accepted" and not ok, status == "rejected" and r.right and ok, status == "ambiguous"]
+            counts += tallies(r, status, error)
             if r.right:
                 errors.append(error)
                 refs.append(r.reference)
@@ -259,16 +298,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout"))
     parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this")
-    parser.add_argument("--reuse", action="store_true", help="judge the alignments saved by the last run again")
+    parser.add_argument("--reuse", action="store_true",
+                        help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
-    saved = args.cache / "results.json"
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
-    if args.reuse:
-        results = [Result(**r) for r in json.loads(saved.read_text())]
-    else:
-        results = run(buildings(args.cache), args.only)
-        saved.write_text(json.dumps([r.__dict__ for r in results], default=float))
+    aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
+    aligned.mkdir(exist_ok=True)
+    results = run(buildings(args.cache), args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
     names = list(dict.fromkeys(r.building for r in results))
     base = VerdictConfig()
     # a building is held out of every case it takes part in: its sensor maps and its layout

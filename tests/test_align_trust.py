@@ -105,8 +105,8 @@ def test_align_prints_the_placements_of_an_ambiguous_answer_and_near_chooses(pen
 
 def test_label_refuses_an_ambiguous_alignment_in_one_line(tmp_path, capsys):
     plan = pentagon_plan()
-    wing = [r for r, n in plan.names.items()][:1]
-    generate_scan(plan, ScanConfig(seed=7, scanned_rooms=wing)).save(tmp_path / "scan")
+    rooms = [1, *sorted(plan.adjacency()[1])]  # an outer room and the rooms its doors open to
+    generate_scan(plan, ScanConfig(seed=7, scanned_rooms=rooms)).save(tmp_path / "scan")
     plan.save(tmp_path / "plan")
     args = ["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(tmp_path / "plan" / "layout.yaml"),
             "-o", str(tmp_path / "out" / "l.ply"), "-q"]

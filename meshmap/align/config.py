@@ -62,8 +62,9 @@ class VerdictConfig:
     sigma: float = 0.1  # m of the sensor map
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
-    weights: tuple[float, ...] = (0.25, 0.75, 0.0, 0.0, 0.0)  # forward, reverse, contradiction, explained, distortion
-    threshold: float = 0.58  # accept when the score exceeds this
+    # forward, reverse, contradiction, explained, distortion, area (Terms); fitted on all buildings
+    weights: tuple[float, ...] = (0.0391, 0.2533, 0.4049, 0.1239, -0.0692, 0.1096)
+    threshold: float = 0.5646  # accept when the score exceeds this
     ambiguity: float = 0.5  # a distinct accepted placement scoring within this share of the way from the threshold
     # to the best score makes the answer ambiguous
     distinct: float = 1.0  # m (layout) ...

@@ -85,7 +85,8 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
     distortion = float(np.sqrt(np.mean(np.sum(a.warp.displacements[:k] ** 2, 1)))) / S.scale * sensor.resolution if k else 0.0
     t = verdict_terms(sensor.occupied, sensor.free, ~sensor.unknown, maps[0], layout.occupied, M_d, maps[1], a.forward,
                       a.inverse, sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma),
-                      tolerance_layout=px(cfg.verdict.tolerance) * S.scale, distortion=distortion, cfg=cfg.verdict)
+                      tolerance_layout=px(cfg.verdict.tolerance) * S.scale, distortion=distortion,
+                      area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))), cfg=cfg.verdict)
     a.fitness_forward, a.fitness_reverse = t.forward, t.reverse
     a.terms, a.score = asdict(t), cfg.verdict.score(t)
     return a

@@ -1,6 +1,6 @@
 """How far to trust an alignment (paper, sec. IV-A, extended): forward and reverse fitness with a strict sigma,
 the sensor's free space the layout contradicts, the share of its walls the layout explains, the warp's
-distortion; a linear score of these terms and the acceptance rule."""
+distortion and how much the sensor has seen; a linear score of these terms and the acceptance rule."""
 
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ class Terms:
     contradiction: float  # share of the sensor's free cells landing farther than the tolerance from layout free space
     explained: float  # share of the sensor's occupied cells landing within the tolerance of a layout wall
     distortion: float  # m (sensor), RMS motion of the control points away from the similarity
+    area: float  # log10 of the sensor's explored area (m^2): the more it has seen, the less a good fit is chance
 
     def vector(self) -> np.ndarray:
         return np.array(list(asdict(self).values()))
@@ -32,7 +33,7 @@ def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_k
                   sensor_distance: np.ndarray, layout_occupied: np.ndarray, layout_distance: np.ndarray,
                   layout_free_distance: np.ndarray, forward: Callable[[np.ndarray], np.ndarray],
                   inverse: Callable[[np.ndarray], np.ndarray], sigma_layout: float, sigma_sensor: float,
-                  tolerance_layout: float, distortion: float, cfg: VerdictConfig) -> Terms:
+                  tolerance_layout: float, distortion: float, area: float, cfg: VerdictConfig) -> Terms:
     """Forward: sensor cells into the layout's maps; reverse: layout cells into the sensor's.
 
     Fitness maps are Gaussians (sigma, in each map's own pixels) of the maps' distance
@@ -56,7 +57,7 @@ def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_k
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
     ok[ok] = seen[ij[ok, 1], ij[ok, 0]]
     reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
-    return Terms(forward_fit, reverse_fit, contradiction, explained, distortion)
+    return Terms(forward_fit, reverse_fit, contradiction, explained, distortion, area)
 
 
 def _cells(mask: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
