@@ -71,20 +71,21 @@ def judge(placements: list[dict], cfg: VerdictConfig) -> tuple[int, str, list[in
     Each placement is a dict with ``terms`` (the :class:`Terms` as a dict), ``x``, ``y``
     (metres, where it puts the sensor's explored centre) and ``rotation_deg``. The best
     scores highest; it is ``rejected`` unless its score exceeds the threshold, ``ambiguous``
-    when another accepted placement, distinct from it and from every other rival (more than
+    when another placement, distinct from it and from every other rival (more than
     ``distinct`` metres or ``distinct_angle`` degrees apart), comes within ``ambiguity`` of
-    the way from the threshold to the best score, else ``accepted``.
+    the way from the threshold to the best score or within ``ambiguity_margin`` of it
+    (whether or not it passes itself: a placement just below the bar still says the
+    evidence does not single out one), else ``accepted``.
     """
     scores = [cfg.score(list(p["terms"].values())) for p in placements]
     order = np.argsort(scores, kind="stable")[::-1]
     best = int(order[0])
     if scores[best] <= cfg.threshold:
         return best, "rejected", []
-    close = scores[best] - cfg.ambiguity * (scores[best] - cfg.threshold)
+    close = scores[best] - max(cfg.ambiguity * (scores[best] - cfg.threshold), cfg.ambiguity_margin)
     kept = [best]
     for i in order[1:]:
-        p = placements[i]
-        if scores[i] > max(close, cfg.threshold) and all(_distinct(p, placements[j], cfg) for j in kept):
+        if scores[i] > close and all(_distinct(placements[i], placements[j], cfg) for j in kept):
             kept.append(int(i))
     return best, ("ambiguous" if len(kept) > 1 else "accepted"), kept[1:]
 
