@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import face_normals
+from meshmap.geometry import corner_mean, face_normals
 
 AXES = {"x": 0, "y": 1, "z": 2}
 AUTO_AXES = ("y", "z")  # what scanning apps export; x only when asked for
@@ -28,6 +28,11 @@ class GravityConfig:
     min_floor_area: float = 2.0  # m^2, smaller than this is not a floor
     min_ceiling_fraction: float = 0.05  # of the floor area; door lintels' undersides stay below it
     min_ceiling_height: float = 2.15  # m above the floor, above door lintels
+    door_head: float = 2.05  # m above the floor: the undersides of door lintels, when no floor was scanned
+    assumed_ceiling: float = 2.6  # m above the floor, when neither floor nor door heads were scanned
+    min_storey_height: float = 2.2  # m, floor to floor of storeys
+    min_storey_fraction: float = 0.3  # of the lowest floor's area, for another storey's floor
+    search_faces: int = 300_000  # the up-axis search looks at every k-th face of larger meshes
 
 
 @dataclass(frozen=True)
@@ -47,12 +52,20 @@ class Gravity:
     winding : float
         +1 if face normals (right-handed winding) point into the space the
         surfaces were seen from, as scanners export them; -1 if inverted.
+    floor_source : str
+        How the floor height was found: "scanned", or how it was estimated
+        where the scan has no floor (the upper half of rooms).
+    storeys : tuple of (float, float or None)
+        Floor height (levelled frame) and ceiling height (above that floor) of
+        each storey, lowest first; the first is ``(floor, ceiling)``.
     """
 
     rotation: np.ndarray
     floor: float
     ceiling: float | None
     winding: float = 1.0
+    floor_source: str = "scanned"
+    storeys: tuple[tuple[float, float | None], ...] = ()
 
     @property
     def up(self) -> np.ndarray:
@@ -68,7 +81,8 @@ class Gravity:
 
 
 def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
-                     cfg: GravityConfig = GravityConfig(), path=None) -> Gravity:
+                     cfg: GravityConfig = GravityConfig(), path=None,
+                     normals: tuple[np.ndarray, np.ndarray] | None = None) -> Gravity:
     """Detect up axis (with its tilt), floor height, ceiling height, wall yaw and face winding.
 
     Parameters
@@ -78,37 +92,115 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
     up : {"auto", "x", "y", "z", "-x", "-y", "-z"}
         The coordinate axis closest to up; "auto" chooses between +Y and +Z.
         The tilt is always detected.
+    normals : ((F, 3), (F,)), optional
+        :func:`~meshmap.geometry.face_normals` of the mesh, if the caller has them.
     """
-    normals, area = face_normals(vertices, faces)
+    normals, area = face_normals(vertices, faces) if normals is None else normals
     keep = area > 1e-12
-    tri, normals, area = vertices[faces[keep]], normals[keep], area[keep]
-    centroids = tri.mean(axis=1)
+    if not keep.all():
+        faces, normals, area = faces[keep], normals[keep], area[keep]
+    centroids = corner_mean(vertices[faces])
     cos_h = np.cos(np.radians(cfg.horizontal_deg))
 
     sign = -1.0 if up.startswith("-") else 1.0
     candidates = [up.lstrip("-")] if up.lstrip("-") in AXES else AUTO_AXES
     best = None
-    for name in candidates:
+    every = -(-len(area) // cfg.search_faces) if len(candidates) > 1 else 1
+    for name in candidates:  # which axis: every k-th face of a large mesh tells
+        direction = _refine_direction(normals[::every], area[::every], np.eye(3)[AXES[name]], cos_h)
+        plane_area = every * _largest_plane(normals[::every], area[::every], centroids[::every], direction, cos_h,
+                                            cfg.plane_bin)
+        if best is None or plane_area > best[2]:
+            best = (name, direction, plane_area)
+    name, direction, plane_area = best
+    if every > 1:
         direction = _refine_direction(normals, area, np.eye(3)[AXES[name]], cos_h)
         plane_area = _largest_plane(normals, area, centroids, direction, cos_h, cfg.plane_bin)
-        if best is None or plane_area > best[1]:
-            best = (direction, plane_area)
-    direction, plane_area = best
     if plane_area < cfg.min_floor_area:
         raise MeshmapError(path, f"no floor found (largest horizontal plane is {plane_area:.2f} m^2)")
     up_vec = sign * direction
 
     floor_mask, floor, winding = _floor_faces(normals, area, centroids, up_vec, cos_h, cfg)
-    if area[floor_mask].sum() < cfg.min_floor_area:
-        raise MeshmapError(path, "no floor found (no large horizontal plane below the walls)")
+    offset, source = 0.0, "scanned"
+    if area[floor_mask].sum() < cfg.min_floor_area:  # the plane found is the ceiling, the floor lies below it
+        floor_mask, offset, winding, source = _floor_from_above(normals, area, centroids, up_vec, cos_h, cfg, path)
     normals = normals * winding
-    up_vec = _fit_plane_normal(tri[floor_mask].reshape(-1, 3), up_vec)
-    floor = float(np.median(centroids[floor_mask] @ up_vec))
+    up_vec = _fit_plane_normal(vertices[faces[floor_mask]].reshape(-1, 3), up_vec)
+    floor = float(np.median(centroids[floor_mask] @ up_vec)) + offset
 
-    ceiling = _ceiling_height(normals, area, centroids, up_vec, floor, cos_h, cfg,
-                              min_area=max(1.0, cfg.min_ceiling_fraction * area[floor_mask].sum()))
+    floors = _storey_floors(normals, area, centroids, up_vec, floor, cos_h, cfg,
+                            min_area=cfg.min_storey_fraction * area[floor_mask].sum()) if source == "scanned" else [floor]
+    storeys = []
+    for k, f in enumerate(floors):
+        below_next = centroids @ up_vec < (floors[k + 1] - cfg.plane_bin if k + 1 < len(floors) else np.inf)
+        storeys.append((f, _ceiling_height(normals[below_next], area[below_next], centroids[below_next], up_vec, f,
+                                           cos_h, cfg, min_area=max(1.0, cfg.min_ceiling_fraction
+                                                                    * area[floor_mask].sum()))))
     rotation = _levelling_rotation(up_vec, normals, area)
-    return Gravity(rotation, floor, ceiling, winding)
+    return Gravity(rotation, floor, storeys[0][1], winding, source, tuple(storeys))
+
+
+def _floor_from_above(normals, area, centroids, up_vec, cos_h, cfg, path):
+    """A scan without a floor (the upper half of rooms): the floor from the door heads or the ceiling.
+
+    The largest downward plane is the ceiling; the undersides of door lintels
+    are the most common downward height a little below it, ``door_head``
+    above the floor. Returns the ceiling's faces (for the tilt), the floor's
+    offset from their plane, the winding and how the floor was found.
+    """
+    h = centroids @ up_vec
+    dots = normals @ up_vec
+    horizontal = np.abs(dots) > cos_h
+    if area[horizontal].sum() < cfg.min_floor_area:
+        raise MeshmapError(path, "no floor found (no large horizontal plane below the walls)")
+    pair, lo = _plane_histogram(h[horizontal], area[horizontal], cfg.plane_bin)
+    ceiling = lo + (int(np.argmax(pair)) + 1) * cfg.plane_bin
+    mask = horizontal & (np.abs(h - ceiling) < 2 * cfg.plane_bin)
+    if area[mask].sum() < cfg.min_floor_area:
+        raise MeshmapError(path, "no floor found (no large horizontal plane below the walls)")
+    winding = 1.0 if (area[mask] * dots[mask]).sum() <= 0 else -1.0  # a ceiling faces down
+    heads = horizontal & (dots * winding < 0) & (h < ceiling - 0.15) & (h > ceiling - 1.2)
+    if heads.any():
+        head_pair, head_lo = _plane_histogram(h[heads], area[heads], cfg.plane_bin)
+        i = int(np.argmax(head_pair))
+        if head_pair[i] >= 0.1:  # m^2, a door or two
+            head = head_lo + (i + 1) * cfg.plane_bin
+            return mask, head - ceiling - cfg.door_head, winding, (
+                f"estimated {cfg.door_head:.2f} m below the door heads ({head - ceiling:+.2f} m from the ceiling): "
+                "the scan has no floor")
+    return mask, -cfg.assumed_ceiling, winding, (
+        f"estimated {cfg.assumed_ceiling:.2f} m below the ceiling (no door heads found): the scan has no floor")
+
+
+def _storey_floors(normals, area, centroids, up_vec, floor, cos_h, cfg, min_area) -> list[float]:
+    """Floor heights of the storeys: the floor and large upward planes a storey or more above it.
+
+    A storey's floor has walls standing on it (as much wall in the metre
+    above it as above the lowest floor, within ``min_storey_fraction``); the
+    ceiling of a mesh whose normals flip at random looks up too, but nothing
+    stands on it.
+    """
+    h_all = centroids @ up_vec
+    dots = normals @ up_vec
+    up = dots > cos_h
+    wall_h, wall_area = h_all[np.abs(dots) < 0.5], area[np.abs(dots) < 0.5]
+
+    def walls_on(f: float) -> float:
+        return float(wall_area[(wall_h > f + 0.3) & (wall_h < f + 1.3)].sum())
+
+    floors = [floor]
+    h = h_all[up]
+    above = h > floor + cfg.min_storey_height
+    if not above.any():
+        return floors
+    pair, lo = _plane_histogram(h[above], area[up][above], cfg.plane_bin)
+    heights = lo + (np.arange(len(pair)) + 1) * cfg.plane_bin
+    for i in np.flatnonzero(pair >= max(min_area, cfg.min_floor_area)):
+        if heights[i] > floors[-1] + cfg.min_storey_height:
+            f = float(np.median(h[np.abs(h - heights[i]) < 2 * cfg.plane_bin]))
+            if walls_on(f) >= cfg.min_storey_fraction * walls_on(floor):
+                floors.append(f)
+    return floors
 
 
 def _refine_direction(normals, area, direction, cos_h, iterations: int = 3) -> np.ndarray:
@@ -211,8 +303,11 @@ def _levelling_rotation(up_vec, normals, area) -> np.ndarray:
     wall = np.abs(n[:, 2]) < 0.2
     if wall.any():
         # walls meet at right angles: the angle of sum(a * exp(4i theta)) / 4 is their yaw
-        theta = np.arctan2(n[wall, 1], n[wall, 0])
-        yaw = np.angle(np.sum(area[wall] * np.exp(4j * theta))) / 4.0
+        c1, s1 = n[wall, 0], n[wall, 1]
+        r2 = c1 * c1 + s1 * s1
+        c2, s2 = (c1 * c1 - s1 * s1) / r2, 2 * c1 * s1 / r2  # cos, sin of 2 theta: no trigonometry on every wall
+        a = area[wall]
+        yaw = np.arctan2(a @ (2 * c2 * s2), a @ (c2 * c2 - s2 * s2)) / 4.0
         c, s = np.cos(yaw), np.sin(yaw)
         basis = np.stack([c * x + s * y, -s * x + c * y, z])
     return basis

@@ -40,6 +40,7 @@ class Alignment:
     parameters: dict = field(default_factory=dict)
     hypotheses: list = field(default_factory=list)  # [{'similarity': 3x3, 'score': float}], best first
     ascents: list = field(default_factory=list)  # [{'iterations': int, 'converged': bool}] of the nonrigid stage
+    nonrigid: dict = field(default_factory=dict)  # {'kept': share of the warp kept, 'summary': what and why, ...}
     status: str = ""  # accepted, ambiguous or rejected ("": from ``accepted``); ``accepted`` is status == accepted
     score: float = float("nan")  # the verdict's score (VerdictConfig.score of ``terms``)
     terms: dict = field(default_factory=dict)  # the verdict's terms (meshmap.align.verdict.Terms)
@@ -81,6 +82,7 @@ class Alignment:
             "hypotheses": len(self.hypotheses),
             "ascent_iterations": [a["iterations"] for a in self.ascents],
             "ascent_converged": all(a["converged"] for a in self.ascents),
+            "nonrigid": self.nonrigid.get("summary", ""),
             "seconds": round(float(sum(self.timings.values())), 3),
             "alternatives": [{k: v for k, v in a.items() if k not in ("similarity", "terms")} for a in self.alternatives],
         }
@@ -117,6 +119,7 @@ class Alignment:
             "alternatives": self.alternatives,
             "hypotheses": self.hypotheses,
             "ascents": self.ascents,
+            "nonrigid": self.nonrigid,
             "timings": self.timings,
             "parameters": self.parameters,
         }
@@ -170,6 +173,7 @@ class Alignment:
                 parameters=data.get("parameters", {}),
                 hypotheses=data.get("hypotheses", []),
                 ascents=data.get("ascents", []),
+                nonrigid=data.get("nonrigid", {}),
                 status=_status(data),
                 score=float(data.get("verdict", {}).get("score", float("nan"))),
                 terms=dict(data.get("verdict", {}).get("terms", {})),

@@ -14,6 +14,7 @@ from meshmap.errors import MeshmapError
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
     from meshmap.align.config import SearchConfig  # dataclasses only: cheap
+    from meshmap.layouts import add_reading_options, add_svg_options
 
     p = sub.add_parser(
         "align",
@@ -35,11 +36,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--src-resolution", type=float, help="metres per pixel of a bare sensor image (or override)")
     p.add_argument("--dst-resolution", type=float,
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
-    p.add_argument("--svg-unit", type=float, default=0.02, help="metres per SVG user unit (default 0.02)")
+    add_svg_options(p)
     p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
-    p.add_argument("--dxf-layers", metavar="REGEX",
-                   help="DXF wall layers (default: names containing wall/mur/wand, else every layer)")
-    p.add_argument("--dxf-unit", type=float, help="metres per DXF drawing unit (default: from $INSUNITS)")
+    add_reading_options(p)
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
     add_hint_arguments(p)
     p.set_defaults(func=_align)
@@ -51,10 +50,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "pixel) and write them mapped from sensor to layout pixels, or from layout to sensor pixels "
         "with --inverse. A first row that is not numeric is taken as a header and copied.",
     )
-    p.add_argument("alignment", help="ALIGNMENT.json from 'meshmap align'")
+    p.add_argument("alignment", help="ALIGNMENT.json from 'meshmap align'; with --from/--to, a 'meshmap batch' OUT_DIR")
     p.add_argument("points", help="input CSV of x,y rows")
     p.add_argument("-o", "--output", help="output CSV (default: stdout)")
     p.add_argument("--inverse", action="store_true", help="layout pixels -> sensor pixels")
+    p.add_argument("--from", dest="from_scan", metavar="SCAN_A",
+                   help="with --to: scan A's sensor pixels -> scan B's, through the layout (B.inverse(A.forward))")
+    p.add_argument("--to", dest="to_scan", metavar="SCAN_B", help="the scan to map into (see --from)")
     p.set_defaults(func=_map_points)
 
 
@@ -91,8 +93,10 @@ def _align(args: argparse.Namespace) -> None:
     check_hints(args)
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
     plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
+                                                   svg_walls=args.svg_walls,
                                                    svg_flip_y=args.svg_flip_y, dxf_unit=args.dxf_unit,
-                                                   dxf_layers=args.dxf_layers))
+                                                   dxf_layers=args.dxf_layers,
+                                                   layout_reading=args.layout_reading))
     layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
@@ -118,9 +122,17 @@ def _map_points(args: argparse.Namespace) -> None:
     from meshmap.align.alignment import Alignment
     from meshmap.fileio import atomic_path
 
-    alignment = Alignment.load(args.alignment)
-    header, xy = _read_points(Path(args.points))
-    out_xy = alignment.inverse(xy) if args.inverse else alignment.forward(xy)
+    if (args.from_scan is None) != (args.to_scan is None):
+        raise MeshmapError(None, "--from and --to go together")
+    if args.from_scan is not None:  # scan to scan in a batch's OUT_DIR
+        from meshmap.batch.floors import map_between
+
+        header, xy = _read_points(Path(args.points))
+        out_xy = map_between(args.alignment, args.from_scan, args.to_scan, xy)
+    else:
+        alignment = Alignment.load(args.alignment)
+        header, xy = _read_points(Path(args.points))
+        out_xy = alignment.inverse(xy) if args.inverse else alignment.forward(xy)
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
     if header:

@@ -218,15 +218,18 @@ class _Duplicates:
 
     def drop(self, hyps: list[Hypothesis], limit: int) -> list[Hypothesis]:
         """Best first, each hypothesis kept only if it differs from every better one; at most ``limit``."""
-        kept, placed = [], np.zeros((0, *self.probe.shape))
-        for h in sorted(hyps, key=lambda h: -h.score):
-            p = h.similarity(self.probe)
-            if (np.abs(placed - p).max(axis=(1, 2)) > self.tolerance).all():
-                kept.append(h)
-                placed = np.concatenate([placed, p[None]])
-                if len(kept) == limit:
-                    break
-        return kept
+        hyps = sorted(hyps, key=lambda h: -h.score)
+        if not hyps:
+            return []
+        M = np.stack([h.similarity.matrix for h in hyps])
+        placed = np.einsum("nij,pj->npi", M[:, :2, :2], self.probe) + M[:, None, :2, 2]  # (N, probes, 2)
+        kept = [0]
+        for i in range(1, len(hyps)):
+            if len(kept) == limit:
+                break
+            if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
+                kept.append(i)
+        return [hyps[i] for i in kept]
 
 
 def _subsample(xy: np.ndarray, n: int) -> np.ndarray:

@@ -2,13 +2,14 @@
 
 Every global hypothesis close to the best gets the nonrigid stage and the verdict; the best
 by the verdict's score is the answer. Its status is ``accepted`` when the verdict accepts it
-and no other accepted placement, distinct from it (``VerdictConfig.distinct``), scores nearly
-as well; ``ambiguous`` when one does (the alternatives are listed); ``rejected`` otherwise.
+and no other placement, distinct from it (``VerdictConfig.distinct``), scores nearly as well;
+``ambiguous`` when one does (the alternatives are listed); ``rejected`` otherwise.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict
+import dataclasses
+from typing import Callable
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -18,7 +19,8 @@ from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, fitness_map, gradient_map
 from meshmap.align.global_search import Hints, Hypothesis, global_search
-from meshmap.align.optimize import Ascent, coherency_weights, coherent_ascent, with_counterpart
+from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
+                                    free_space_gain, held_out_gain, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
@@ -30,17 +32,37 @@ __all__ = ["align"]
 
 MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
+SENSOR_MARGIN = 0.5  # m kept around the sensor's known cells (more than the verdict's and the corners' reach)
+FREE_CELLS = 20_000  # sensor free cells sampled to check the warp against the layout's free space
 
 
 def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig(),
           hints: Hints = Hints()) -> Alignment:
     """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it.
 
-    ``hints`` (layout px, radians) restrict the search to placements covering a layout point
-    and to rotations near a given one.
+    ``hints`` (layout px, radians) restrict the search to placements putting the sensor's middle
+    near a layout point and to rotations near a given one.
     """
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
+    # both maps cut to what they hold (the layout with the reach of its widest fitness map): every image-wide
+    # step (distance and fitness maps, FFTs, corners) costs by the pixel, and most of a plan's image is empty
+    s0, sensor_part = _content(sensor, sensor.metres_to_pixels(SENSOR_MARGIN),
+                               step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
+    l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, cfg.optimize.sigma_f)),
+                               step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
+    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
+        near = None if hints.near is None else tuple(np.asarray(hints.near) - l0)  # in the cut layout's pixels
+        best = _moved(_align(sensor_part, layout_part, cfg, dataclasses.replace(hints, near=near)), s0, l0,
+                      sensor.shape, layout.shape)
+    for p in _placements(best):  # where the middle of the scan lands, in the whole layout's metres
+        p["x"], p["y"] = (round(float(v), 3) for v in layout.pixel_to_world(np.asarray(p.pop("xy_px")) + l0))
+    best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
+                          "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
+    return best
+
+
+def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
     clock = Clock()
     px = layout.metres_to_pixels
     cells, free = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free))
@@ -54,8 +76,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     top = hypotheses[0].score
     contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
     maps = (distance_map(sensor.occupied), distance_map(layout.free))  # reverse fitness; free-space contradiction
-    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
-        results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, maps, layout, cfg) for h in contenders]
+    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, maps, layout, cfg) for h in contenders]
     centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
     placements = [_placement(r, centre, layout) for r in results]
     i, status, rivals = judge(placements, cfg.verdict)
@@ -67,68 +88,176 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score, "walls": h.walls, "free": h.free,
                         **({"placement": placements[k]} if k < len(placements) else {})}
                        for k, h in enumerate(hypotheses)]  # the first len(placements) are the contenders
-    best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
-                          "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
-    best.parameters = asdict(cfg)
+    best.parameters = dataclasses.asdict(cfg)
     return best
+
+
+def _content(m: OccupancyMap, margin: float, step: int = 1) -> tuple[np.ndarray, OccupancyMap]:
+    """The map cut to the bounding box of its known cells grown by ``margin`` px, its corner (x, y) moved
+    back to a multiple of ``step`` px, and that corner."""
+    rows, cols = np.flatnonzero((~m.unknown).any(1)), np.flatnonzero((~m.unknown).any(0))
+    pad = int(np.ceil(margin))
+    r0, c0 = max(rows[0] - pad, 0) // step * step, max(cols[0] - pad, 0) // step * step
+    part = np.ascontiguousarray(m.grid[r0:rows[-1] + pad + 1, c0:cols[-1] + pad + 1])
+    return np.array([c0, r0], float), OccupancyMap(part, m.resolution, path=m.path)
+
+
+def _moved(a: Alignment, src_corner: np.ndarray, dst_corner: np.ndarray, src_shape: tuple[int, int],
+           dst_shape: tuple[int, int]) -> Alignment:
+    """The alignment of two cut maps as that of the whole ones, whose pixels are the cut ones' plus the corners."""
+    def shift_by(corner: np.ndarray) -> np.ndarray:
+        m = np.eye(3)
+        m[:2, 2] = corner
+        return m
+
+    def moved(matrix) -> np.ndarray:
+        return shift_by(dst_corner) @ np.asarray(matrix) @ shift_by(-src_corner)
+
+    a.similarity = moved(a.similarity)
+    a.warp = PiecewiseAffine(a.warp.nodes + dst_corner, a.warp.displacements)
+    a.control_points = a.control_points + src_corner
+    a.src_shape, a.dst_shape = src_shape, dst_shape
+    a.hypotheses = [{**h, "similarity": moved(h["similarity"]).tolist()} for h in a.hypotheses]
+    for p in _placements(a):
+        p["similarity"] = moved(p["similarity"]).tolist()
+    return a
+
+
+def _placements(a: Alignment) -> list[dict]:
+    """The placements judged (the alternatives are some of them, the same dicts), each once."""
+    return list({id(p): p for p in [h["placement"] for h in a.hypotheses if "placement" in h] + a.alternatives}.values())
 
 
 def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
                           maps: tuple[np.ndarray, np.ndarray], layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
-    """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
+    """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict's terms and score."""
     S = h.similarity
-    X, warp, ascents = _nonrigid(S, X, M_d, M_g, sensor.shape, layout, cfg.optimize, cfg.nonrigid)
+    X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
-                  ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents])
+                  ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents], nonrigid=kept)
+    # the verdict judges the placement with the whole warp, as it was calibrated: on a wrong building the
+    # ascent drifts and shows it, where the similarity the cross-validation keeps would hide it
+    placement = dataclasses.replace(a, warp=whole)
     px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
     k = len(X)
-    distortion = float(np.sqrt(np.mean(np.sum(a.warp.displacements[:k] ** 2, 1)))) / S.scale * sensor.resolution if k else 0.0
-    t = verdict_terms(sensor.occupied, sensor.free, ~sensor.unknown, maps[0], layout.occupied, M_d, maps[1], a.forward,
-                      a.inverse, sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma),
-                      tolerance_layout=px(cfg.verdict.tolerance) * S.scale, distortion=distortion,
+    motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
+    t = verdict_terms(sensor.occupied, sensor.free, ~sensor.unknown, maps[0], layout.occupied, M_d, maps[1],
+                      placement.forward, _inverse_near(placement), sigma_layout=px(cfg.verdict.sigma) * S.scale,
+                      sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
+                      distortion=float(motion) / S.scale * sensor.resolution,
                       area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))), cfg=cfg.verdict)
     a.fitness_forward, a.fitness_reverse = t.forward, t.reverse
-    a.terms, a.score = asdict(t), cfg.verdict.score(t)
+    a.terms, a.score = dataclasses.asdict(t), cfg.verdict.score(t)
     return a
 
 
 def _placement(a: Alignment, centre: np.ndarray, layout: OccupancyMap) -> dict:
-    """Where a placement puts the sensor map: its explored area's centre (layout metres), rotation, scale, score."""
+    """Where a placement puts the sensor map: its explored area's centre (``x``, ``y``: layout metres; ``xy_px``:
+    layout px until :func:`align` turns them into the whole layout's metres), rotation, scale, score, terms."""
     S = Similarity(a.similarity)
-    x, y = layout.pixel_to_world(a.forward(centre))[0]
-    return {"score": round(a.score, 4), "x": round(float(x), 3), "y": round(float(y), 3),
+    q = a.forward(centre)
+    x, y = layout.pixel_to_world(q)[0]
+    return {"score": round(a.score, 4), "x": float(x), "y": float(y), "xy_px": q[0].tolist(),
             "rotation_deg": round(float(np.degrees(S.angle)), 2), "scale": round(S.scale, 4),
             "similarity": a.similarity.tolist(), "terms": a.terms}
 
 
-def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, src_shape: tuple[int, int],
-              layout: OccupancyMap, opt: OptimizeConfig,
-              enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, list[Ascent]]:
-    """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp.
+def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
+    """``a.inverse`` for the points that can land on the sensor image, the similarity's inverse for the rest.
 
-    Returns the control points kept (source px), the warp (identity when ``enabled`` is False) and the ascents run.
+    The warp moves no point farther than its largest node displacement, so a point whose similarity
+    inverse is farther than that (in sensor px) off the image is off it under the exact inverse too,
+    and the verdict drops it either way; Newton's method runs only for the others.
+    """
+    S_inv = Similarity(a.similarity).inverse()
+    reach = np.abs(a.warp.displacements).max(initial=0.0) * np.sqrt(2) / Similarity(a.similarity).scale + 2.0
+    hi = np.array(a.src_shape[::-1]) - 1 + reach
+
+    def inverse(q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, float).reshape(-1, 2)
+        p = S_inv(q)
+        near = np.all((p >= -reach) & (p <= hi), axis=1)
+        p[near] = a.inverse(q[near])
+        return p
+
+    return inverse
+
+
+def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+              layout: OccupancyMap, opt: OptimizeConfig,
+              enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
+    """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp,
+    kept only where control points held out of the ascent say it brought them closer to the layout's walls
+    and no more of the sensor's free space lands off the layout's.
+
+    Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
+    warp before the cross-validation, the ascents run with every point and what was kept of the warp and
+    why (``nonrigid`` of ALIGNMENT.json).
     """
     px = layout.metres_to_pixels
     Y = S(X)
-    X_opt, ascents = Y, []
-    if enabled and len(X):
-        ascents.append(_ascend(Y, M_g, layout, opt))
-        if opt.counterpart is not None:
-            keep = with_counterpart(ascents[-1].X, M_d, px(opt.counterpart))  # the rest would pull to wrong walls
-            if not keep.all():
-                X, Y = X[keep], Y[keep]
-                ascents.append(_ascend(Y, M_g, layout, opt))
-        X_opt = ascents[-1].X
-    warp = PiecewiseAffine.from_control_points(Y, X_opt, _box(S, src_shape, layout.shape), sigma=px(opt.sigma_n))
-    return X, warp, ascents
+    box = _box(S, sensor.shape, layout.shape)
+    if not (enabled and len(X)):
+        why = "the nonrigid stage is off" if not enabled else "there are no control points"
+        none = PiecewiseAffine.from_control_points(Y, Y, box, sigma=px(opt.sigma_n))
+        return X, none, none, [], {"kept": 0.0, "summary": f"similarity kept, because {why}"}
+    fold, columns = cross_validation_folds(len(X), opt.folds)  # every point, then each fold left out
+    runs = [_ascend(Y, M_g, columns, layout, opt)]
+    if opt.counterpart is not None:  # the rest would pull to wrong walls
+        gated = columns & np.stack([with_counterpart(a.X, M_d, px(opt.counterpart)) for a in runs[-1]])
+        if not np.array_equal(gated, columns):
+            columns = gated
+            runs.append(_ascend(Y, M_g, columns, layout, opt))
+    final = runs[-1]
+    kept = columns[0]
+    full = PiecewiseAffine.from_control_points(Y[kept], final[0].X[kept], box, sigma=px(opt.sigma_n))
+    if opt.folds < 2:
+        return X[kept], full, full, [r[0] for r in runs], {"kept": 1.0, "summary": "nonrigid kept (not cross-validated)"}
+    held_out = np.stack([a.X for a in final[1:]])[fold, np.arange(len(X))]  # each point from its fold's ascent
+    cap = px(opt.counterpart or opt.sigma_f)  # m: farther has no counterpart
+    gain = held_out_gain(M_d, Y, held_out, cap=cap)
+    free = S(_sample_cells(sensor.free, FREE_CELLS))
+    free_gain, free_off = free_space_gain(layout.free, Y, free, full.forward(free), cap=cap)
+    share = warp_share(Y, gain, free_gain, free_off, Y[kept], None if opt.region is None else px(opt.region))
+    warp = full if share.min() == 1.0 else PiecewiseAffine.from_control_points(
+        Y[kept], Y[kept] + share[:, None] * (final[0].X[kept] - Y[kept]), box, sigma=px(opt.sigma_n))
+    decision = _decision(share, gain, free_gain.sum() / max(free_off.sum(), 1.0), layout.resolution)
+    return X[kept], warp, full, [r[0] for r in runs], decision
 
 
-def _ascend(Y: np.ndarray, M_g: np.ndarray, layout: OccupancyMap, opt: OptimizeConfig) -> Ascent:
-    """Alg. 1 from positions Y (destination px), with the coherency weights of Y."""
+def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, res: float) -> dict:
+    """What of the warp was kept and why, for ALIGNMENT.json and the summary."""
+    mean = float(share.mean()) if len(share) else 0.0
+
+    def closer(px: float, what: str) -> str:
+        return f"{what} {abs(px) * res * 1000:.0f} mm {'closer to' if px > 0 else 'farther from'}"
+
+    evidence = (f"{closer(gain.mean(), 'control points held out of the ascent came')} the layout's walls, "
+                f"{closer(free_gain, 'free cells off its free space landed')} it")
+    if mean == 1.0:
+        text = f"nonrigid kept: {evidence}"
+    elif mean == 0.0:
+        text = f"similarity kept, because under the warp {evidence}"
+    else:
+        text = f"nonrigid kept on {100 * mean:.0f} % of the map, similarity elsewhere: under the warp {evidence}"
+    return {"kept": round(mean, 4), "held_out_wall_gain_m": round(float(gain.mean()) * res, 5),
+            "held_out_points": int(len(gain)), "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
+
+
+def _ascend(Y: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
+            opt: OptimizeConfig) -> list[Ascent]:
+    """Alg. 1 from positions Y (destination px), with the coherency weights of Y: one ascent per row of
+    ``columns`` (the points that pull)."""
     px = layout.metres_to_pixels
-    W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent
+    W = coherency_weights(Y, sigma=px(opt.sigma_n), columns=columns)  # w_ij, fixed during the ascent
     return coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
                            max_iteration=opt.max_iteration)
+
+
+def _sample_cells(mask: np.ndarray, n: int) -> np.ndarray:
+    """Up to ``n`` of the mask's cells (x, y), a fixed random choice."""
+    xy = np.argwhere(mask)[:, ::-1].astype(float)
+    return xy if len(xy) <= n else xy[np.random.default_rng(0).choice(len(xy), n, replace=False)]
 
 
 def _box(S: Similarity, src_shape: tuple[int, int], dst_shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
