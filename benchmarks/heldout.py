@@ -227,8 +227,9 @@ def one(case: Case, b: Building, right: bool) -> Result:
 # ------------------------------------------------------------------ the verdict, fitted and judged
 def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
     """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
-    threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and succeed
-    most often: the middle of the best such range. Wrong places in the right building are left out of the
+    threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement, refuse the
+    fewest right ones (an ambiguous answer still lists them) and succeed most often: the middle of the best
+    such range. Wrong places in the right building are left out of the
     regression (in a symmetric floor they look exactly right; the ambiguity rule answers for them) but not
     out of the threshold."""
     pos = [p for r in results if r.right for p in r.placements if p["error"] < SUCCESS]
@@ -253,7 +254,7 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
     for t in candidates:
         cfg = replace(base, weights=weights, threshold=float(t))
         counts = np.sum([tallies(r, *outcome(r, cfg)) for r in results], axis=0)
-        tally.append((counts[1] == 0, counts[0]))  # no accepted wrong, then successes
+        tally.append((counts[1] == 0, -counts[2], counts[0]))  # no accepted wrong, fewest refused right, successes
     best = [i for i, v in enumerate(tally) if v == max(tally)]
     return replace(base, weights=weights, threshold=round(float(candidates[best[len(best) // 2]]), 4))
 

@@ -65,11 +65,11 @@ def test_one_office_of_identical_offices_is_ambiguous():
     assert a.status == "ambiguous" and len(a.alternatives) >= 2
 
 
-def test_a_smaller_flat_is_refused_inside_a_larger_one():
+def test_a_smaller_flat_is_not_accepted_inside_a_larger_one():
     """The failure the old verdict accepted: a whole small flat fits a larger flat's walls at scale 0.6-0.7."""
     small, large = apartment_plan(1, width=9.0, depth=7.0).layout_map(), apartment_plan(2, width=15.0, depth=11.0).layout_map()
     s = scan(small, 20.0, 1.0, seed=3)
-    assert align(s.sensor, large).status == "rejected"
+    assert align(s.sensor, large).status in ("rejected", "ambiguous")  # never accepted: label refuses both
     right = align(s.sensor, small)
     assert right.status == "accepted" and rms_error(right.forward, s) < 0.1
 
