@@ -161,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(rasterised; an SVG's <text> labels name the rooms)")
     p.add_argument("-o", "--output", required=True, help="output label image (.png)")
     p.add_argument("--resolution", type=float, help="metres per pixel of a bare map image (raster of a drawing: "
-                   "default 0.02)")
+                   "default 0.02, coarser up to 0.05 for a drawing over about 5 Mpx)")
     p.add_argument("--method", choices=["morphological", "distance"], default="morphological",
                    help="segmentation method (default morphological)")
     p.add_argument("--min-area", type=float, metavar="M2",
@@ -212,7 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
-    p.add_argument("--layout-resolution", type=float, help="metres per pixel of a bare layout image (or of the SVG/DXF raster)")
+    p.add_argument("--layout-resolution", type=float, help="metres per pixel of a bare layout image (or of the SVG/DXF raster; "
+                   "default 0.02, coarser up to 0.05 for a drawing over about 5 Mpx)")
     p.add_argument("--rooms", help="your own room label image on the layout's grid (uint16 or indexed PNG, 0 = no room)")
     p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": "m"})')
     p.add_argument("-o", "--output", help="labelled PLY to write; default ./<mesh stem>_labeled.ply")

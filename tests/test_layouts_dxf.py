@@ -221,3 +221,25 @@ def test_dxf_whose_walls_enclose_nothing_is_refused(tmp_path):
     doc.saveas(tmp_path / "open.dxf")
     with pytest.raises(MeshmapError, match="enclose no space"):
         read_layout(tmp_path / "open.dxf", LayoutOptions(RES))
+
+
+def test_large_drawing_is_rasterised_coarser_unless_a_resolution_is_given(tmp_path):
+    """A 90 x 70 m floor at 0.02 m/px would be 16 Mpx (minutes of segmentation): without a resolution the
+    raster stays near the pixel budget and says so; a flat keeps 0.02; a given resolution is kept."""
+    from meshmap.layouts import COARSEST_RESOLUTION, DEFAULT_RESOLUTION, PIXEL_BUDGET
+
+    def plan(size, path):
+        doc = ezdxf.new()
+        doc.header["$INSUNITS"] = 6
+        _rect(doc.modelspace(), 0, 0, *size, "A-WALL")
+        doc.saveas(path)
+        return path
+
+    big, flat = plan((90, 70), tmp_path / "big.dxf"), plan((10, 8), tmp_path / "flat.dxf")
+    auto = read_layout(big)
+    h, w = auto.shape
+    assert DEFAULT_RESOLUTION < auto.resolution <= COARSEST_RESOLUTION and h * w <= 1.05 * PIXEL_BUDGET
+    assert any(f"{auto.resolution:g} m/px" in n for n in auto.notes)
+    assert abs(auto.inside.sum() * auto.resolution ** 2 - 90 * 70) < 0.02 * 90 * 70   # the same building
+    assert read_layout(flat).resolution == DEFAULT_RESOLUTION
+    assert read_layout(big, LayoutOptions(0.07)).resolution == 0.07

@@ -26,9 +26,12 @@ import numpy as np
 from meshmap.errors import MeshmapError
 from meshmap.occupancy import OccupancyMap
 
-__all__ = ["Layout", "LayoutOptions", "Room", "add_svg_options", "read_layout", "DEFAULT_RESOLUTION"]
+__all__ = ["Layout", "LayoutOptions", "Room", "add_svg_options", "read_layout", "drawing_resolution",
+           "DEFAULT_RESOLUTION"]
 
 DEFAULT_RESOLUTION = 0.02  # m per pixel for rasterised drawings
+PIXEL_BUDGET = 5e6  # px: a larger drawing is rasterised coarser when no resolution is given (segmentation time)
+COARSEST_RESOLUTION = 0.05  # m per pixel: the coarsest chosen for a large drawing; a 0.8 m door is still 16 px
 
 
 @dataclass(frozen=True)
@@ -128,6 +131,23 @@ class Layout:
         return (f"{self.format} layout {w}x{h} px at {res:g} m/px{unit}: inside {inside_m2:.1f} m^2, "
                 f"walls {wall_m:.1f} m, outside {float(self.outside.mean()) * 100:.0f} % of the image, {rooms}, "
                 f"{len(self.texts)} texts" + "".join(f"; {n}" for n in self.notes))
+
+
+def drawing_resolution(width: float, height: float, given: float | None) -> tuple[float, list[str]]:
+    """Metres per pixel to rasterise a ``width`` x ``height`` m drawing at, and a note when it was chosen.
+
+    ``given`` is kept exactly; without it ``DEFAULT_RESOLUTION``, coarser (in steps of 5 mm, up to
+    ``COARSEST_RESOLUTION``) when the raster would pass ``PIXEL_BUDGET`` pixels: a 130 m school at
+    0.02 m/px is 30 Mpx and minutes of segmentation.
+    """
+    if given is not None:
+        return float(given), []
+    needed = float(np.sqrt(width * height / PIXEL_BUDGET))
+    if needed <= DEFAULT_RESOLUTION:
+        return DEFAULT_RESOLUTION, []
+    res = min(COARSEST_RESOLUTION, np.ceil(round(needed / 0.005, 6)) * 0.005)
+    return res, [f"{width:.0f} x {height:.0f} m rasterised at {res:g} m/px (not {DEFAULT_RESOLUTION:g}) to stay "
+                 f"near {PIXEL_BUDGET / 1e6:g} Mpx; --resolution to choose"]
 
 
 def add_svg_options(parser) -> None:

@@ -36,7 +36,7 @@ import cv2
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room
+from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room, drawing_resolution
 from meshmap.occupancy import OccupancyMap
 
 # Layer and block names, matched at the start of a word of the name (words split at anything
@@ -79,10 +79,9 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     """A DXF floor plan as a layout (see the module docstring)."""
     from meshmap.layouts.raster import CAVITY, blank_page, surface_of, without_cavities
 
-    res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
     doc = open_dxf(path)
     scale, notes = drawing_unit(doc, options.dxf_unit, path)
-    tol = 0.1 * res / scale                                    # curves flattened to a tenth of a pixel
+    tol = 0.1 * (options.resolution or DEFAULT_RESOLUTION) / scale  # curves flattened to a tenth of a pixel or finer
     items = list(_flatten(doc.modelspace()))
     walls, how = _wall_entities(items, options.dxf_layers, scale, doc)
     openings = [e for e, layer, blocks in items if e.dxftype() in ENTITIES and _is_opening(e, layer, blocks, scale)]
@@ -94,6 +93,8 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
                            + (f" on layers matching {options.dxf_layers!r}" if options.dxf_layers else ""))
     drawn = np.vstack([*wall_lines, *opening_lines, *(r for r, _ in rings)]) * scale    # metres
     lo, hi = drawn.min(0) - MARGIN, drawn.max(0) + MARGIN
+    res, chosen = drawing_resolution(*(hi - lo), options.resolution)
+    notes += chosen
     w, h = (int(np.ceil(v)) for v in (hi - lo) / res)
     if max(w, h) > MAX_PIXELS:
         raise MeshmapError(path, f"rasterising {hi[0] - lo[0]:.1f} x {hi[1] - lo[1]:.1f} m at {res} m/px gives "

@@ -49,7 +49,7 @@ import numpy as np
 from shapely import Polygon
 
 from meshmap.errors import MeshmapError
-from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room
+from meshmap.layouts import Layout, LayoutOptions, Room, drawing_resolution
 from meshmap.layouts.raster import _reaches_border  # the one flood from the image border
 from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
@@ -99,9 +99,10 @@ class Drawing:
 
 def read_svg(path: Path, options: LayoutOptions) -> Layout:
     """An SVG floor plan as a layout: walls, openings, inside, room polygons and texts."""
-    res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
     drawing = parse_svg(path, options.svg_walls)
     unit, notes = svg_unit(drawing, options.svg_unit)
+    res, chosen = drawing_resolution(drawing.viewbox[2] * unit, drawing.viewbox[3] * unit, options.resolution)
+    notes += chosen
     to_px, shape = _page(drawing.viewbox, unit / res, options.svg_flip_y, path)
     walls_tagged = any(s.role == "wall" for s in drawing.shapes)
     if options.svg_walls and not walls_tagged:
