@@ -263,7 +263,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         step("write")
         colours = vertex_colours(labelling.room_id)
         pictures = {"_preview": labelled_preview(layout, labelling),  # OUT<key>.png, also on the report page
-                    "_overlay": render_overlay(labelling.converted.map, layout, labelling.alignment),
+                    "_overlay": render_overlay(labelling.converted.map, plan, labelling.alignment),
                     "_layout_rooms": preview(labelling.rooms, layout.grid, table, plan.openings)}
         page = report_html(vertices, faces, labelling.room_id, summary,
                            {key: cv2.imencode(".png", image)[1].tobytes() for key, image in pictures.items()}, out.name)

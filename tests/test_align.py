@@ -182,3 +182,32 @@ def test_coarse_search_uses_the_coarse_maps_true_cell_size(monkeypatch):
     cfg = SearchConfig(coarse_cell=6.9 * 0.05, scale_range=(7 / 6.9, 7 / 6.9 * 1.001), angle_span=0.0)
     best = max(global_search._coarse_search(sensor_xy, layout, 1.0, 0.05, cfg), key=lambda h: h.score)
     assert np.allclose(best.similarity(sensor_xy), m * 7 + 3, atol=0.05)
+
+
+def test_overlay_shows_what_was_read_from_the_layout(tmp_path):
+    """On a drawn house (200 mm walls as two lines, doors, a window): outside hatched, wall surfaces dark,
+    wall mass mid grey, openings orange, inside light, every pixel where the drawing says; legend below."""
+    from meshmap.align import overlay as ov
+    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.occupancy import OccupancyMap
+    from test_layouts_dxf import _house
+
+    plan = read_layout(_house(tmp_path / "house.dxf"), LayoutOptions(0.05))
+    blank = OccupancyMap(np.full((20, 20), 205, np.uint8), 0.05)      # a sensor map that draws nothing
+    picture = ov.render_overlay(blank, plan, _rigid(np.eye(3), plan.shape))
+    h, w = plan.shape
+    layout, band = picture[:h], picture[h:]
+
+    def is_(colour):
+        return (layout == colour).all(-1)
+
+    hatch = (np.add.outer(np.arange(h), np.arange(w)) % ov.HATCH) == 0
+    surface, mass = plan.map.occupied, plan.walls & ~plan.map.occupied & ~plan.openings
+    assert surface.any() and mass.any() and plan.openings.any() and plan.outside.any()
+    assert is_(ov.WALL_SURFACE_BGR)[surface].all() and is_(ov.WALL_SURFACE_BGR).sum() == surface.sum()
+    assert is_(ov.WALL_MASS_BGR)[mass].all()
+    assert is_(ov.OPENING_BGR)[plan.openings & ~surface].all()
+    assert is_(ov.INSIDE_BGR)[plan.inside & ~surface & ~plan.openings].all()
+    out = plan.outside & ~plan.walls & ~plan.openings & ~surface
+    assert is_(ov.OUTSIDE_BGR)[out & ~hatch].all() and is_(ov.HATCH_BGR)[out & hatch].all()
+    assert band.shape[1] == w and len(band) >= 2 * ov.LINE and (band < 128).any()   # legend and summary text

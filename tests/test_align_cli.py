@@ -51,7 +51,8 @@ def test_align_writes_alignment_and_overlay_and_prints_summary(maps, tmp_path, c
     assert data["parameters"]["search"]["scale_range"] == list(SearchConfig().scale_range)
     import cv2
 
-    assert cv2.imread(str(overlay)).shape[:2] == office_layout().shape
+    picture, (h, w) = cv2.imread(str(overlay)), office_layout().shape
+    assert picture.shape[1] == w and picture.shape[0] > h      # the layout, a legend band below
 
 
 def test_map_points_forward_and_inverse(maps, tmp_path, capsys):

@@ -28,7 +28,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("sensor", help="sensor map: ROS map YAML or image")
     p.add_argument("layout", help="layout: ROS map YAML, image, .svg or .dxf")
     p.add_argument("-o", "--output", required=True, help="ALIGNMENT.json to write")
-    p.add_argument("--overlay", help="also write an overlay PNG (layout grey, warped sensor map, motion arrows)")
+    p.add_argument("--overlay", help="also write an overlay PNG (the layout as read: inside, walls, outside, openings; warped "
+                   "sensor map, motion arrows; a legend and what was read below)")
     p.add_argument("--scale-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="sensor-to-layout scale searched, relative to the resolutions' ratio "
                    f"(default {' '.join(f'{v:g}' for v in SearchConfig.scale_range)})")
@@ -81,7 +82,7 @@ def _align(args: argparse.Namespace) -> None:
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
     alignment = align(sensor, layout, cfg)
-    picture = render_overlay(sensor, layout, alignment) if args.overlay else None
+    picture = render_overlay(sensor, plan, alignment) if args.overlay else None
     with atomic_group() as staged:  # both files or neither
         write_json(stage(staged, args.output), alignment.to_json())
         if picture is not None:

@@ -1,6 +1,12 @@
-"""The overlay picture (paper, Fig. 6 style): layout in grey, warped sensor map in colour, motion arrows."""
+"""The overlay picture (paper, Fig. 6 style): the layout as read, warped sensor map in colour, motion arrows.
+
+Given a :class:`~meshmap.layouts.Layout`, the layout part shows what was read and a legend band
+below the map (``Layout.summary()`` included); given only its OccupancyMap, the map in grey.
+"""
 
 from __future__ import annotations
+
+import unicodedata
 
 import cv2
 import numpy as np
@@ -9,15 +15,36 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.similarity import Similarity
 from meshmap.occupancy import OccupancyMap
 
-OCCUPIED_BGR = (40, 40, 220)
-FREE_BGR = (200, 235, 200)
-ARROW_BGR = (200, 90, 0)
+OCCUPIED_BGR = (40, 40, 220)  # sensor walls
+FREE_BGR = (200, 235, 200)  # sensor free space, blended half over the layout
+ARROW_BGR = (200, 90, 0)  # control point motions of the nonrigid stage
+# the layout as read (meshmap.layouts.Layout)
+INSIDE_BGR = (245, 245, 245)
+UNREAD_BGR = (215, 215, 215)  # neither inside, outside nor wall (enclosed, unreachable space)
+OUTSIDE_BGR = (235, 222, 205)  # tinted, with HATCH_BGR hatching every HATCH px
+HATCH_BGR = (190, 165, 140)
+HATCH = 8
+WALL_MASS_BGR = (150, 150, 150)
+WALL_SURFACE_BGR = (55, 55, 55)  # the wall surfaces alignment fits to (Layout.map occupied)
+OPENING_BGR = (0, 140, 255)
+LEGEND = [(INSIDE_BGR, "inside"), (WALL_SURFACE_BGR, "wall surface (fitness)"), (WALL_MASS_BGR, "wall mass"),
+          (OUTSIDE_BGR, "outside"), (OPENING_BGR, "opening"), (FREE_BGR, "sensor free"),
+          (OCCUPIED_BGR, "sensor wall"), (ARROW_BGR, "control point motion")]
+FONT, FONT_SCALE, LINE = cv2.FONT_HERSHEY_SIMPLEX, 0.4, 15  # legend text; LINE px per text line
 
 
-def render_overlay(sensor: OccupancyMap, layout: OccupancyMap, alignment: Alignment, step: int = 4) -> np.ndarray:
-    """A BGR image in layout pixels. The inverse warp is evaluated every ``step`` px and interpolated."""
+def render_overlay(sensor: OccupancyMap, layout, alignment: Alignment, step: int = 4) -> np.ndarray:
+    """A BGR image in layout pixels (rows ``0..H-1``; a legend band below them when ``layout`` is a Layout).
+
+    ``layout`` is a :class:`~meshmap.layouts.Layout` (what was read is drawn: ``INSIDE_BGR``,
+    ``WALL_SURFACE_BGR``, ...) or an OccupancyMap (grey). The inverse warp is evaluated every
+    ``step`` px and interpolated.
+    """
+    plan = None if isinstance(layout, OccupancyMap) else layout
+    layout = layout if plan is None else plan.map
     h, w = layout.shape
-    canvas = cv2.cvtColor((layout.grid // 2 + 100).astype(np.uint8), cv2.COLOR_GRAY2BGR)
+    canvas = (cv2.cvtColor((layout.grid // 2 + 100).astype(np.uint8), cv2.COLOR_GRAY2BGR) if plan is None
+              else layout_picture(plan))
     full = _inverse_map(alignment, h, w, step)
     warped = cv2.remap(sensor.grid, full[..., 0], full[..., 1], cv2.INTER_NEAREST,
                        borderMode=cv2.BORDER_CONSTANT, borderValue=205)
@@ -28,7 +55,57 @@ def render_overlay(sensor: OccupancyMap, layout: OccupancyMap, alignment: Alignm
         cv2.arrowedLine(canvas, (int(round(x0)), int(round(y0))), (int(round(x1)), int(round(y1))), ARROW_BGR,
                         1, cv2.LINE_AA, tipLength=0.3)
         cv2.circle(canvas, (int(round(x1)), int(round(y1))), 2, ARROW_BGR, -1, cv2.LINE_AA)
-    return canvas
+    return canvas if plan is None else np.vstack([canvas, legend_band(w, plan.summary())])
+
+
+def layout_picture(plan) -> np.ndarray:
+    """A BGR picture of what was read from a Layout, in the colours of ``LEGEND``."""
+    h, w = plan.shape
+    picture = np.empty((h, w, 3), np.uint8)
+    picture[:] = UNREAD_BGR
+    picture[plan.inside] = INSIDE_BGR
+    rows, cols = np.indices((h, w), sparse=True)
+    hatch = (rows + cols) % HATCH == 0
+    picture[plan.outside] = OUTSIDE_BGR
+    picture[plan.outside & hatch] = HATCH_BGR
+    picture[plan.walls] = WALL_MASS_BGR
+    picture[plan.openings] = OPENING_BGR
+    picture[plan.map.occupied] = WALL_SURFACE_BGR
+    return picture
+
+
+def legend_band(width: int, summary: str) -> np.ndarray:
+    """A white band ``width`` px wide: the ``LEGEND`` swatches, then ``summary`` wrapped to the width."""
+    ascii_text = unicodedata.normalize("NFKD", summary).encode("ascii", "ignore").decode()  # Hershey fonts: ASCII
+
+    def size(text: str) -> int:
+        return cv2.getTextSize(text, FONT, FONT_SCALE, 1)[0][0]
+
+    items, x, row = [], 4, 0  # (x, row, colour, label)
+    for colour, label in LEGEND:
+        need = 14 + size(label) + 12
+        if x > 4 and x + need > width:
+            x, row = 4, row + 1
+        items.append((x, row, colour, label))
+        x += need
+    lines, line = [], ""
+    for word in ascii_text.split():
+        if line and size(f"{line} {word}") > width - 8:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}".strip()
+    lines.append(line)
+    first = row + 1
+    band = np.full(((first + len(lines)) * LINE + 6, width, 3), 255, np.uint8)
+    for x, row, colour, label in items:
+        y = row * LINE + 4
+        cv2.rectangle(band, (x, y), (x + 10, y + 10), colour, -1)
+        cv2.rectangle(band, (x, y), (x + 10, y + 10), (0, 0, 0), 1)
+        cv2.putText(band, label, (x + 14, y + 10), FONT, FONT_SCALE, (0, 0, 0), 1, cv2.LINE_AA)
+    for i, text in enumerate(lines):
+        cv2.putText(band, text, (4, (first + i) * LINE + 14), FONT, FONT_SCALE, (0, 0, 0), 1, cv2.LINE_AA)
+    return band
 
 
 def _inverse_map(alignment: Alignment, h: int, w: int, step: int) -> np.ndarray:

@@ -21,7 +21,8 @@ from meshmap.label import UNLABELLED_COLOUR, UNLABELLED_NAME
 from meshmap.report.encode import encode_mesh, room_index
 
 PICTURES = {  # OUT<suffix>.png written by meshmap label -> caption
-    "_overlay": "Sensor map (red) on the layout (grey), blue: how the control points moved in the nonrigid stage",
+    "_overlay": "Sensor map (red walls, green free) on the layout as read (legend below), blue: how the control points "
+                "moved in the nonrigid stage",
     "_preview": "Top view: every vertex of the mesh in its room's colour, over the layout",
     "_layout_rooms": "The layout's rooms",
 }
