@@ -243,3 +243,25 @@ def test_large_drawing_is_rasterised_coarser_unless_a_resolution_is_given(tmp_pa
     assert abs(auto.inside.sum() * auto.resolution ** 2 - 90 * 70) < 0.02 * 90 * 70   # the same building
     assert read_layout(flat).resolution == DEFAULT_RESOLUTION
     assert read_layout(big, LayoutOptions(0.07)).resolution == 0.07
+
+
+def test_walls_by_colour_when_no_layer_says_walls_and_weights_are_equal(tmp_path):
+    """Everything on unnamed layers at one line weight: walls (two lines each, colour 7) are the colour that
+    draws the most line; the furniture (green) and the stair (red) are not walls."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    for layer, c in (("L1", 7), ("L2", 3)):
+        doc.layers.add(layer, color=c)
+    _rect(msp, 0, 0, 10, 8, "L1")
+    _rect(msp, 0.2, 0.2, 9.8, 7.8, "L1")
+    _rect(msp, 2, 2, 4, 3, "L2")                              # a table, the layer's green
+    for k in range(6):                                        # stair treads, red on the wall layer
+        msp.add_line((6, 2 + 0.3 * k), (8, 2 + 0.3 * k), dxfattribs={"layer": "L1", "color": 1})
+    doc.saveas(tmp_path / "plain.dxf")
+    plan = read_layout(tmp_path / "plain.dxf", LayoutOptions(RES))
+    at = lambda x, y: tuple(np.round(plan.drawing_to_pixel @ [x, y, 1]).astype(int)[1::-1])
+    assert plan.walls[at(5, 0)] and plan.walls[at(5, 7.8)] and plan.walls[at(0.2, 4)]
+    assert not plan.walls[at(3, 2)] and not plan.walls[at(7, 2.6)]
+    assert plan.inside[at(5, 5)] and plan.inside[at(3, 2.5)]
+    assert any("white/black (ACI 7)" in n for n in plan.notes)

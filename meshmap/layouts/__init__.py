@@ -172,7 +172,7 @@ def add_reading_options(parser) -> None:
                         "drawing's size, doors and texts those of a building)")
     parser.add_argument("--dxf-layers", metavar="REGEX",
                         help="DXF wall layers, a regular expression (default: wall and column layer names in several "
-                        "languages, else the heaviest line weight)")
+                        "languages, else the heaviest line weight, else the colour drawing the most line)")
 
 
 def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:

@@ -11,7 +11,8 @@ case-insensitive, in several languages; block references expanded, an entity on 
   layers (``WALL_WORDS``: wall, mur, wand, muro, parete, pared, seinä, vägg, стена, A-WALL,
   column, poteau, ...) or on the layers ``--dxf-layers`` matches; when no layer name says
   wall, the heaviest line weight among the layers that are not rooms, openings, texts or
-  furniture, else all of those layers;
+  furniture; with all weights equal the colour that draws the most line length (walls are
+  drawn twice and round every room), else all of those layers;
 * **openings**: door and window layers and blocks (door, tür, porte, puerta, window, fenêtre,
   glass, crystal, ...) and the arcs of door swings (a quarter turn of door radius) wherever
   they are drawn: gaps, not walls (``Layout.openings``);
@@ -276,6 +277,29 @@ def _lineweight(e, doc) -> int:
     return 25 if w < 0 else int(w)
 
 
+ACI_NAMES = {1: "red", 2: "yellow", 3: "green", 4: "cyan", 5: "blue", 6: "magenta", 7: "white/black"}
+
+
+def _colour(e, doc) -> int | str:
+    """An entity's colour, BYLAYER resolved: an AutoCAD colour index (BYBLOCK as 7) or ``"#rrggbb"``."""
+    if e.dxf.hasattr("true_color"):
+        return f"#{e.dxf.true_color & 0xFFFFFF:06x}"
+    c = e.dxf.get("color", 256)
+    if c == 256 and doc.layers.has_entry(e.dxf.layer):
+        c = abs(doc.layers.get(e.dxf.layer).dxf.get("color", 7))  # negative: the layer is off, same colour
+    return 7 if c in (0, 256) else int(c)
+
+
+def _colour_name(colour: int | str) -> str:
+    return colour if isinstance(colour, str) else f"{ACI_NAMES.get(colour, 'colour')} (ACI {colour})"
+
+
+def _length(e, tol: float) -> float:
+    """An entity's drawn length in drawing units, curves flattened to ``tol``."""
+    p = _path_points(e, tol)
+    return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) >= 2 else 0.0
+
+
 def _wall_entities(items, layers: str | None, scale: float, doc) -> tuple[list, str]:
     """The wall entities and a note saying how they were chosen (see the module docstring)."""
     geometry = [(e, layer) for e, layer, blocks in items
@@ -297,7 +321,16 @@ def _wall_entities(items, layers: str | None, scale: float, doc) -> tuple[list, 
         chosen = [rest[i] for i in np.flatnonzero(heavy)]
         how = f"the heaviest line weight, {weights.max() / 100:g} mm"
     else:
-        chosen, how = rest, "every layer not named as something else"
+        colours = [_colour(e, doc) for e, _ in rest]
+        if len(set(colours)) > 1:  # walls, drawn twice per wall and round every room, draw the most line
+            lengths = np.array([_length(e, 0.05 / scale) for e, _ in rest])
+            totals = {c: lengths[[k == c for k in colours]].sum() for c in set(colours)}
+            top = max(totals, key=totals.get)
+            chosen = [r for r, c in zip(rest, colours) if c == top]
+            how = (f"line weights all equal, the colour drawing the most line: {_colour_name(top)} "
+                   f"({totals[top] / max(lengths.sum(), 1e-12):.0%} of it)")
+        else:
+            chosen, how = rest, "every layer not named as something else"
     return [e for e, _ in chosen], (f"walls: layers {', '.join(sorted({layer for _, layer in chosen}))} "
                                     f"(no layer named as walls: {how}; --dxf-layers to choose)")
 
