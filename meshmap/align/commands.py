@@ -35,7 +35,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                    f"(default {' '.join(f'{v:g}' for v in SearchConfig.scale_range)})")
     p.add_argument("--src-resolution", type=float, help="metres per pixel of a bare sensor image (or override)")
     p.add_argument("--dst-resolution", type=float,
-                   help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
+                   help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02, coarser for drawings over ~5 Mpx)")
     add_svg_options(p)
     p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
     add_reading_options(p)
