@@ -27,7 +27,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.errors import MeshmapError
-from meshmap.geometry import corner_range, dilate, face_normals, transform
+from meshmap.geometry import corner_range, corners, dilate, face_normals, transform
 from meshmap.fileio import atomic_group, stage, write_image
 from meshmap.gravity import Gravity, GravityConfig, estimate_gravity
 from meshmap.mesh_io import load_arrays
@@ -100,6 +100,7 @@ class ConvertResult:
     bands: tuple[SliceBand, ...] = ()
     storey: int = 0
     notes: tuple[str, ...] = ()  # what was guessed or estimated (unit, floor height), said out loud
+    scale: float = 1.0  # metres per mesh unit (given with --unit or guessed)
 
     def summary(self) -> list[str]:
         up = ", ".join(f"{v:+.3f}" for v in self.gravity.up)
@@ -116,8 +117,8 @@ class ConvertResult:
             f"{len(self.viewpoints)} viewpoints",
             f"map: {self.map.shape[1]} x {self.map.shape[0]} cells at {self.map.resolution} m; "
             f"{occ * area:.1f} m^2 occupied, {free * area:.1f} m^2 free",
-            f"time: {sum(self.seconds.values()):.1f} s ("
-            + ", ".join(f"{k} {v:.1f}" for k, v in self.seconds.items()) + ")",
+            f"time: {sum(self.seconds.values()):.2f} s ("
+            + ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items()) + ")",
         ]
 
 
@@ -143,7 +144,7 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
     gravity = estimate_gravity(vertices, faces, cfg.up, cfg.gravity, path=path, normals=(normals, area))
     level = transform(vertices, gravity.rotation)
     normals = transform(normals, gravity.rotation)
-    z_lo, z_hi = corner_range(level[:, 2][faces])
+    z_lo, z_hi = corner_range(corners(level[:, 2], faces))
     storeys = range(len(gravity.storeys)) if cfg.storey is None else [cfg.storey]
     if cfg.storey is not None and not 0 <= cfg.storey < len(gravity.storeys):
         raise MeshmapError(path, f"no storey {cfg.storey}: the scan has {len(gravity.storeys)} "
@@ -161,17 +162,17 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
             notes.append(f"floor at {floor:.2f} m {gravity.floor_source}")
         storey_level = level.copy()
         storey_level[:, 2] -= floor
-        results.append(_convert_storey(storey_level, faces[inside], normals[inside], area[inside], storey, cfg, step,
-                                       clock, path, k, tuple(notes), scale))
+        z_range = (z_lo[inside] - floor, z_hi[inside] - floor)  # exactly corner_range(storey_level[:, 2][faces])
+        results.append(_convert_storey(storey_level, faces[inside], normals[inside], area[inside], z_range, storey,
+                                       cfg, step, clock, path, k, tuple(notes), scale))
         clock = Clock()
     return results
 
 
-def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertConfig, step, clock, path,
+def _convert_storey(level, faces, normals, area, z_range, gravity: Gravity, cfg: ConvertConfig, step, clock, path,
                     storey: int, notes: tuple[str, ...], scale: float) -> ConvertResult:
-    """One storey: ``level`` is levelled with z = height above this storey's floor."""
+    """One storey: ``level`` is levelled with z = height above this storey's floor, ``z_range`` of each face."""
     front = gravity.winding * normals                                  # towards where each face was seen from
-    z_range = corner_range(level[:, 2][faces])                         # of each face
     flipped = _flipped_share(z_range, front, area, cfg)
     if flipped > cfg.max_flipped:  # normals flip from face to face: which side was seen is unknown
         front = None
@@ -227,7 +228,7 @@ def _convert_storey(level, faces, normals, area, gravity: Gravity, cfg: ConvertC
     frame.grid = OccupancyMap.from_masks(occupied, seen | floor, cfg.resolution).grid
     frame.mesh_to_map = gravity.mesh_to_level @ np.diag([scale, scale, scale, 1.0])  # mesh units -> levelled metres
     return ConvertResult(frame, gravity, tuple(heights), viewpoints, len(faces), clock.laps, tuple(bands), storey,
-                         notes)
+                         notes, scale)
 
 
 def slice_heights(ceiling: float | None, cfg: ConvertConfig = ConvertConfig()) -> tuple[float, ...]:
@@ -444,7 +445,7 @@ def _horizontal_cells(level, faces, z_range, front, normals, frame: OccupancyMap
     z_lo, z_hi = z_range
     facing = np.abs(normals[:, 2]) if front is None else front[:, 2] if up else -front[:, 2]
     keep = (facing > np.cos(np.radians(cfg.gravity.horizontal_deg))) & (z_lo > bottom) & (z_hi < top)
-    return rasterise_triangles(level[faces[keep]][:, :, :2], frame.world_to_pixel, frame.shape)
+    return rasterise_triangles(corners(level[:, :2], faces[keep]), frame.world_to_pixel, frame.shape)
 
 
 def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarray, directions: np.ndarray,
