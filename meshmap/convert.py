@@ -130,9 +130,9 @@ def convert(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = Conver
 def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig = ConvertConfig(),
                     progress: Callable[[str], None] | None = None, path=None) -> list[ConvertResult]:
     """Convert a triangle mesh to occupancy maps, one per storey (only ``cfg.storey`` if set)."""
-    if cfg.resolution <= 0:
+    if not 0 < cfg.resolution < np.inf:  # NaN too
         raise MeshmapError(None, f"resolution must be positive, got {cfg.resolution} m")
-    if cfg.heights is not None and min(cfg.heights) <= 0:
+    if cfg.heights is not None and not all(0 < h < np.inf for h in cfg.heights):
         raise MeshmapError(None, f"slice heights are metres above the floor and must be positive, got {cfg.heights}")
     step = progress or (lambda _: None)
     clock = Clock()

@@ -105,7 +105,7 @@ class OccupancyMap:
             return _load_yaml(path, resolution)
         if resolution is None:
             raise MeshmapError(path, "a bare map image needs --resolution (metres per pixel)")
-        if resolution <= 0:
+        if not 0 < resolution < np.inf:  # NaN too
             raise MeshmapError(path, f"resolution must be positive, got {resolution}")
         grid = classify(read_image(path), path=path)
         return cls(grid, float(resolution), path=path)
@@ -198,7 +198,7 @@ def _load_yaml(path: Path, resolution: float | None) -> OccupancyMap:
         m2m = None if m2m is None else np.asarray(m2m, float).reshape(4, 4)
     except (TypeError, ValueError) as exc:
         raise MeshmapError(path, f"bad map metadata ({exc})") from None
-    if res <= 0:
+    if not 0 < res < np.inf:
         raise MeshmapError(path, f"resolution must be positive, got {res}")
     return OccupancyMap(grid, res, origin, m2m, path=path)
 

@@ -93,7 +93,8 @@ def test_good_mesh_writes_map_and_yaml(tmp_path, capsys):
     assert sorted(p.name for p in out.parent.iterdir()) == ["map.pgm", "map.yaml", "map_preview.png"]
 
 
-@pytest.mark.parametrize("option", [["--resolution", "0"], ["--heights", "1.2", "-0.5"]])
+@pytest.mark.parametrize("option", [["--resolution", "0"], ["--resolution", "nan"], ["--resolution", "inf"],
+                                    ["--heights", "1.2", "-0.5"], ["--heights", "nan"]])
 def test_impossible_options(tmp_path, capsys, option):
     path = _box_room(tmp_path / "room.ply")
     out = tmp_path / "out" / "map.png"
@@ -116,3 +117,32 @@ def test_output_where_a_file_stands_is_one_line_error(tmp_path, capsys):
     assert main(["convert", str(path), "-o", str(tmp_path / "afile" / "map.png"), "-q"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "afile" in err and "Traceback" not in err
+
+
+def _plan(tmp_path):
+    import cv2
+
+    plan = np.full((60, 80), 254, np.uint8)
+    plan[[5, 54], 5:75] = 0
+    plan[5:55, [5, 74]] = 0
+    cv2.imwrite(str(tmp_path / "plan.png"), plan)
+    return tmp_path / "plan.png"
+
+
+@pytest.mark.parametrize("out", ["outdir", "rooms.jpg"])
+def test_segment_output_not_a_png_is_refused(tmp_path, capsys, out):
+    """Not rooms.png silently written beside the directory or the .jpg asked for."""
+    plan = _plan(tmp_path)
+    (tmp_path / "outdir").mkdir()
+    assert main(["segment", str(plan), "--resolution", "0.05", "-o", str(tmp_path / out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and out in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["outdir", "plan.png"]
+
+
+def test_map_resolution_nan_is_refused(tmp_path, capsys):
+    plan = _plan(tmp_path)
+    (tmp_path / "plan.yaml").write_text("image: plan.png\nresolution: .nan\norigin: [0, 0, 0]\n")
+    assert main(["segment", str(tmp_path / "plan.yaml"), "-o", str(tmp_path / "rooms.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "plan.yaml" in err and "resolution" in err

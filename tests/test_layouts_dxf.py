@@ -166,6 +166,12 @@ def test_empty_dxf_is_refused(tmp_path):
         read_layout(tmp_path / "e.dxf", LayoutOptions(RES))
 
 
+def test_dxf_layers_that_are_no_regular_expression_are_refused(tmp_path):
+    _house(tmp_path / "h.dxf")
+    with pytest.raises(MeshmapError, match=r"h\.dxf.*--dxf-layers '\(\(' is not a regular expression"):
+        read_layout(tmp_path / "h.dxf", LayoutOptions(RES, dxf_layers="(("))
+
+
 @pytest.mark.skipif(not (REAL / "openindoor6_school_zones.dxf").is_file(), reason="real plans (../shared) not available")
 def test_school_zones_are_rooms_named_and_numbered():
     plan = read_layout(REAL / "openindoor6_school_zones.dxf", LayoutOptions(RES))

@@ -80,6 +80,11 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     from meshmap.layouts.raster import CAVITY, blank_page, surface_of, without_cavities
 
     res = DEFAULT_RESOLUTION if options.resolution is None else options.resolution
+    if options.dxf_layers is not None:
+        try:
+            re.compile(options.dxf_layers)
+        except re.error as exc:
+            raise MeshmapError(path, f"--dxf-layers {options.dxf_layers!r} is not a regular expression ({exc})") from None
     doc = open_dxf(path)
     scale, notes = drawing_unit(doc, options.dxf_unit, path)
     tol = 0.1 * res / scale                                    # curves flattened to a tenth of a pixel

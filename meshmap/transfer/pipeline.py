@@ -44,9 +44,9 @@ def segment_file(map_path: str | Path, out: str | Path, resolution: float | None
     level marks name nothing).
     """
     _check_bounds(cfg)
+    _check_output(out)
     plan = read_layout(map_path, replace(layout, resolution=resolution) if resolution is not None else layout)
     occ = plan.map
-    _check_output(out)
     user = load_rooms_image(labels, occ.shape) if labels is not None else None    # the user's ids are kept
     found = layout_rooms(plan, cfg, user)
     room_names = {**(read_room_names(labels) if labels is not None else {}), **found.names}
@@ -103,8 +103,10 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
 
 def _check_output(out: str | Path) -> None:
     png, _, _ = rooms_paths(out)
-    if png.is_dir():
+    if Path(out).is_dir() or png.is_dir():
         raise MeshmapError(out, "is a directory; give the output image's path")
+    if Path(out).suffix.lower() not in {".png", ""}:  # not silently ROOMS.png beside a ROOMS.jpg asked for
+        raise MeshmapError(out, "the room label image must be a .png (16-bit ids)")
 
 
 def _check_bounds(cfg: SegmentConfig) -> None:
