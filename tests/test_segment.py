@@ -294,3 +294,19 @@ def test_segment_command_names_rooms_of_an_svg_layout_from_its_text_labels(tmp_p
     assert set(named) == {"Kitchen", "Bedroom"} and len(table) == 2
     assert labels[150, 150] == named["Kitchen"] and labels[150, 450] == named["Bedroom"]
     assert labels[5, 5] == 0 and labels[300, 680] == 0                 # the page around the flat
+
+
+def test_preview_names_an_l_shaped_room_inside_it():
+    """An L's centroid lies outside it; its number is written on the room, not on the block it wraps."""
+    from meshmap.transfer.rooms import preview, room_table
+
+    labels = np.zeros((100, 100), np.uint16)
+    labels[5:95, 5:25] = 1
+    labels[75:95, 5:95] = 1
+    labels[10:70, 30:95] = 2
+    picture = preview(labels, table=room_table(labels, 0.05))
+    centroid = room_table(labels, 0.05)[0]["centroid"]
+    assert labels[int(centroid[1]), int(centroid[0])] != 1  # the case tested
+    dark = (picture.sum(axis=2) < 100) & (labels == 0)
+    assert not dark.any()  # no text on the gap between the rooms
+    assert ((picture.sum(axis=2) < 100) & (labels == 1)).any()

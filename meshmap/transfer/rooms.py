@@ -100,10 +100,24 @@ def preview(labels: np.ndarray, grid: np.ndarray | None = None, table: list[dict
     for room in table or []:
         text = " ".join(t for t in (room.get("number"), room["name"]) if t) or str(room["id"])
         (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
-        x, y = int(room["centroid"][0] - tw / 2), int(room["centroid"][1] + th / 2)
+        cx, cy = _label_point(labels, room)
+        x, y = int(cx - tw / 2), int(cy + th / 2)
         cv2.putText(out, text, (x, y), cv2.FONT_HERSHEY_SIMPLEX, scale, (0, 0, 0), max(1, int(2 * scale)),
                     cv2.LINE_AA)
     return out
+
+
+def _label_point(labels: np.ndarray, room: dict) -> tuple[float, float]:
+    """Where a room's name goes: its centroid, or, where that falls outside the room (an L-shaped corridor
+    round a block of rooms), the room's pixel farthest from its boundary."""
+    cx, cy = room["centroid"]
+    r, c = int(round(cy)), int(round(cx))
+    if 0 <= r < labels.shape[0] and 0 <= c < labels.shape[1] and labels[r, c] == room["id"]:
+        return cx, cy
+    inside = np.pad(labels == room["id"], 1).astype(np.uint8)
+    depth = cv2.distanceTransform(inside, cv2.DIST_L2, 3)
+    r, c = np.unravel_index(int(np.argmax(depth)), depth.shape)
+    return float(c - 1), float(r - 1)
 
 
 def rooms_paths(path: str | Path) -> tuple[Path, Path, Path]:
