@@ -144,6 +144,7 @@ def convert_storeys(vertices: np.ndarray, faces: np.ndarray, cfg: ConvertConfig 
     level = transform(vertices, gravity.rotation)
     normals = transform(normals, gravity.rotation)
     z_lo, z_hi = corner_range(level[:, 2][faces])
+    _check_cells(level[:, :2].min(axis=0), level[:, :2].max(axis=0), cfg.resolution, path)  # before the histograms
     storeys = range(len(gravity.storeys)) if cfg.storey is None else [cfg.storey]
     if cfg.storey is not None and not 0 <= cfg.storey < len(gravity.storeys):
         raise MeshmapError(path, f"no storey {cfg.storey}: the scan has {len(gravity.storeys)} "
@@ -382,6 +383,15 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     return canvas.astype(bool)
 
 
+def _check_cells(lo: np.ndarray, hi: np.ndarray, resolution: float, path) -> tuple[int, int]:
+    """The map's width and height in cells for the extent ``lo``..``hi`` (m); an error beyond ``MAX_CELLS``."""
+    w, h = np.ceil((hi - lo) / resolution).astype(int)
+    if w * h > MAX_CELLS:
+        raise MeshmapError(path, f"the scan spans {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} m, a map of {w} x {h} "
+                           f"cells at {resolution} m; is the mesh in metres (--unit) and the resolution right?")
+    return int(w), int(h)
+
+
 def convert_file(mesh_path: str | Path, out: str | Path, cfg: ConvertConfig = ConvertConfig(),
                  preview: bool = False, progress: bool = True) -> list[ConvertResult]:
     """Read a mesh file, convert it, and write OUT (+ .yaml, + _preview.png) atomically.
@@ -428,10 +438,7 @@ def _map_frame(level, heights, cfg: ConvertConfig, path=None, seen_at: float | N
     floor_v = floor_v if len(floor_v) else band
     lo = np.maximum(floor_v[:, :2].min(axis=0) - 1.0, band[:, :2].min(axis=0)) - cfg.margin
     hi = np.minimum(floor_v[:, :2].max(axis=0) + 1.0, band[:, :2].max(axis=0)) + cfg.margin
-    w, h = np.ceil((hi - lo) / cfg.resolution).astype(int)
-    if w * h > MAX_CELLS:
-        raise MeshmapError(path, f"the scan spans {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} m, a map of {w} x {h} "
-                           f"cells at {cfg.resolution} m; is the mesh in metres? (pass --unit)")
+    w, h = _check_cells(lo, hi, cfg.resolution, path)
     return OccupancyMap(np.full((h, w), UNKNOWN, np.uint8), cfg.resolution, (float(lo[0]), float(lo[1]), 0.0))
 
 

@@ -43,12 +43,16 @@ def mesh_scale(vertices: np.ndarray, unit: str | float | None = None, path=None)
     millimetres and inches that makes it ``PLAUSIBLE``. None of them is an error.
     """
     given = parse_unit(unit, path)
-    if given is not None:
-        return given, ""
     sample = vertices[:: max(1, len(vertices) // 200_000)]
     lo, hi = np.percentile(sample, [2, 98], axis=0)
     extent = hi - lo
     smallest = float(extent.min())
+    if given is not None:  # a wrong --unit would make a 1 km "room" and run out of memory, not a map
+        if smallest * given > METRES_UP_TO:
+            metres = " x ".join(f"{e * given:.0f}" for e in extent)
+            raise MeshmapError(path, f"at {given:g} m per unit the scan spans {metres} m, not an indoor scan: "
+                                     "check --unit")
+        return given, ""
     if smallest <= METRES_UP_TO:
         return 1.0, ""
     size = " x ".join(f"{e:.0f}" for e in extent)

@@ -146,3 +146,15 @@ def test_map_resolution_nan_is_refused(tmp_path, capsys):
     assert main(["segment", str(tmp_path / "plan.yaml"), "-o", str(tmp_path / "rooms.png")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "plan.yaml" in err and "resolution" in err
+
+
+@pytest.mark.parametrize("option", [["--unit", "100"], ["--unit", "100", "--resolution", "0.5"],
+                                    ["--resolution", "0.0001"]])
+def test_a_kilometre_room_or_a_billion_cells_is_refused_before_memory_runs_out(tmp_path, capsys, option):
+    """A wrong --unit made the 4 m room 400 m wide: the wall histogram asked for gigabytes."""
+    path = _box_room(tmp_path / "room.ply")
+    out = tmp_path / "out" / "map.png"
+    assert main(["convert", str(path), "-o", str(out), "-q", *option]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "room.ply" in err and ("--unit" in err or "resolution" in err)
+    assert not out.parent.exists()
