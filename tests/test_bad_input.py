@@ -141,7 +141,7 @@ def test_segment_output_not_a_png_is_refused(tmp_path, capsys, out):
 
 
 def test_map_resolution_nan_is_refused(tmp_path, capsys):
-    plan = _plan(tmp_path)
+    _plan(tmp_path)
     (tmp_path / "plan.yaml").write_text("image: plan.png\nresolution: .nan\norigin: [0, 0, 0]\n")
     assert main(["segment", str(tmp_path / "plan.yaml"), "-o", str(tmp_path / "rooms.png")]) == 2
     err = capsys.readouterr().err.strip()

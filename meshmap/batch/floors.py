@@ -12,7 +12,6 @@ import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from meshmap.align.alignment import Alignment
@@ -116,7 +115,7 @@ def pairs(scans: dict[str, tuple[OccupancyMap, Alignment]]) -> list[dict]:
     """
     out = []
     for a, b in itertools.combinations(scans, 2):
-        (sensor_a, align_a), (sensor_b, align_b) = scans[a], scans[b]
+        (sensor_a, align_a), (_, align_b) = scans[a], scans[b]
         rows, cols = np.nonzero(sensor_a.occupied)
         pick = np.linspace(0, len(rows) - 1, min(PAIR_POINTS, len(rows))).astype(int)
         src = np.c_[cols[pick], rows[pick]].astype(float)
