@@ -12,6 +12,7 @@ class SearchConfig:
     scale_range: tuple[float, float] = (0.5, 2.0)  # relative to the resolutions' ratio
     coarse_cell: float = 0.32  # m, cell of the exhaustive FFT level
     sigma: float = 1.0  # m, fitness neighbourhood of the search (the paper's sigma_f)
+    free_weight: float = 1.0  # score = walls' fitness - free_weight * share of sensor free space off the layout's
     angle_step: float = 2.0  # degrees, around each dominant-orientation hypothesis
     angle_span: float = 4.0  # degrees searched either side of each hypothesis
     scale_step: float = 0.05  # relative step between scales (log-spaced)
@@ -56,15 +57,30 @@ class OptimizeConfig:
 
 @dataclass(frozen=True)
 class VerdictConfig:
-    """Sec. IV-A: forward and reverse fitness with a strict sigma, and the acceptance rule."""
+    """Sec. IV-A extended: the terms of :class:`meshmap.align.verdict.Terms`, a linear score and the rules.
+
+    The weights and the threshold are fitted by ``benchmarks/heldout.py`` on every building
+    it has (E5, HIH, the ipa plans, generated floors), which reports each building with
+    them fitted on the others only.
+    """
 
     sigma: float = 0.1  # m of the sensor map
-    forward_weight: float = 0.25  # score = w * forward + (1 - w) * reverse (Halmstad: reverse separates better)
-    threshold: float = 0.58  # accept when the score exceeds this (Halmstad --cross: right >= 0.617, wrong <= 0.545)
+    tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
+    # walls closer to a layout wall are explained
+    # forward, reverse, contradiction, explained, distortion, area (Terms); fitted on all buildings
+    weights: tuple[float, ...] = (0.0391, 0.2533, 0.4049, 0.1239, -0.0692, 0.1096)
+    threshold: float = 0.503  # accept when the score exceeds this
+    ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
+    # the way from the threshold to the best score ...
+    ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
+    distinct: float = 1.0  # m (layout) ...
+    distinct_angle: float = 10.0  # ... or degrees: placements this far apart are different answers
     max_points: int = 20_000  # occupied cells sampled for each fitness
 
-    def score(self, forward: float, reverse: float) -> float:
-        return self.forward_weight * forward + (1.0 - self.forward_weight) * reverse
+    def score(self, terms) -> float:
+        """w . terms (a :class:`~meshmap.align.verdict.Terms` or its vector)."""
+        v = terms.vector() if hasattr(terms, "vector") else terms
+        return float(sum(w * t for w, t in zip(self.weights, v)))
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,12 @@ Rotation hypotheses come from the maps' wall-orientation spectra (the circular
 cross-correlation of their gradient-orientation histograms, mod 180 deg, each peak
 taken both ways round); around each, a correlative search over angles x log-spaced
 scales finds the best translation of every candidate by one FFT over all
-translations on a coarse fitness map of the layout. The best hypotheses are refined
-at full resolution by a similarity-constrained gradient ascent on finer fitness maps
-and ranked by their fitness.
+translations on a coarse fitness map of the layout. A hypothesis scores the mean
+fitness of the sensor's walls minus ``free_weight`` times the share of the sensor's
+free space that lands on layout walls or outside: walls alone reward a partial scan
+squeezed into any room whose walls it can reach, free space does not fit there. The
+best hypotheses are refined at full resolution by a similarity-constrained gradient
+ascent on finer fitness maps and ranked by the same score.
 """
 
 from __future__ import annotations
@@ -25,26 +28,57 @@ from meshmap.align.similarity import Similarity
 @dataclass(frozen=True)
 class Hypothesis:
     similarity: Similarity
-    score: float  # mean fitness of the sensor's occupied cells at the finest refinement sigma
+    score: float  # walls - free_weight * (1 - free), at the finest refinement sigma
+    walls: float = 0.0  # mean fitness of the sensor's occupied cells
+    free: float = 0.0  # share of the sensor's free cells landing on the layout's free space
 
 
-def global_search(sensor_xy: np.ndarray, layout_occupied: np.ndarray, layout_distance: np.ndarray,
-                  nominal_scale: float, res: float, cfg: SearchConfig) -> list[Hypothesis]:
-    """Best similarity hypotheses, best first, taking sensor pixels ``sensor_xy`` (N, 2) to layout pixels.
+@dataclass(frozen=True)
+class Hints:
+    """What the user knows of the placement, in layout pixels and radians (``meshmap align --near/--rotation``)."""
 
-    ``layout_distance`` is the layout's distance transform M_d (px).
+    near: tuple[float, float] | None = None  # layout px: the sensor's explored centre lands ...
+    radius: float = 0.0  # ... within this many px of it
+    rotation: float | None = None  # the similarity's angle (radians) ...
+    tolerance: float = np.deg2rad(10.0)  # ... within this
+
+    @classmethod
+    def from_user(cls, layout, near: tuple[float, ...] | None = None,
+                  rotation: tuple[float, ...] | None = None) -> "Hints":
+        """From ``--near X Y [R]`` (metres in the layout's frame, R default 3) and ``--rotation DEG [TOL]``
+        (degrees as printed, TOL default 10)."""
+        kw = {}
+        if near is not None:
+            kw["near"] = tuple(float(v) for v in layout.world_to_pixel(np.asarray(near[:2], float)))
+            kw["radius"] = layout.metres_to_pixels(near[2] if len(near) > 2 else 3.0)
+        if rotation is not None:
+            kw["rotation"] = float(np.deg2rad(rotation[0]))
+            kw["tolerance"] = float(np.deg2rad(rotation[1] if len(rotation) > 1 else 10.0))
+        return cls(**kw)
+
+
+def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,
+                  layout_free: np.ndarray, layout_distance: np.ndarray, nominal_scale: float, res: float,
+                  cfg: SearchConfig, hints: Hints = Hints()) -> list[Hypothesis]:
+    """Best similarity hypotheses, best first, taking sensor pixels to layout pixels.
+
+    ``sensor_xy`` (N, 2) are the sensor's occupied cells, ``sensor_free_xy`` (M, 2) its free
+    cells; ``layout_distance`` is the layout's distance transform M_d (px).
     ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
     ``res`` the layout's metres per pixel.
     """
     pts = _subsample(sensor_xy, cfg.max_points)
+    free_pts = _subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
-    hyps = same.drop(_coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg))[: cfg.hypotheses]
+    coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints)
+    hyps = same.drop(coarse, cfg.hypotheses)
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
+    F = layout_free.astype(np.float32)
     for sigma in cfg.refine_sigmas:
         M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
-        hyps = [_refine(h.similarity, pts, M_f, M_g, step, bounds) for h in hyps]
-        hyps = same.drop(hyps)[: cfg.keep]
+        hyps = [_refine(h.similarity, pts, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
+        hyps = same.drop(hyps, cfg.keep)
     return hyps
 
 
@@ -72,32 +106,46 @@ def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray
     return np.concatenate([angles, angles + np.pi])
 
 
-def _coarse_search(sensor_xy, layout_occupied, nominal_scale, res, cfg: SearchConfig) -> list[Hypothesis]:
+def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res,
+                   cfg: SearchConfig, hints: Hints = Hints()) -> list[Hypothesis]:
     factor = cfg.coarse_cell / res  # layout px per coarse cell, nominally
     h, w = layout_occupied.shape
     size = (max(1, round(w / factor)), max(1, round(h / factor)))  # (cols, rows)
     small = cv2.resize(layout_occupied.astype(np.float32), size, interpolation=cv2.INTER_AREA) > 0
+    F = cv2.resize(layout_free.astype(np.float32), size, interpolation=cv2.INTER_AREA)  # free share per cell
     ratio = np.array([w / size[0], h / size[1]])  # the coarse map's true layout px per cell, per axis
     M_f = fitness_map(small, cfg.sigma / cfg.coarse_cell)
-    sensor_occupied = _rasterise(sensor_xy)
-    base = rotation_hypotheses(sensor_occupied, layout_occupied, cfg.max_orientations)
-    offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
+    if hints.rotation is None:
+        base = rotation_hypotheses(_rasterise(sensor_xy), layout_occupied, cfg.max_orientations)
+        offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
+    else:
+        base = np.array([hints.rotation])
+        offsets = np.arange(-hints.tolerance, hints.tolerance + 1e-9, np.deg2rad(cfg.angle_step))
     angles = (base[:, None] + offsets[None, :]).ravel()
     lo, hi = cfg.scale_range
     scales = nominal_scale * np.exp(np.arange(np.log(lo), np.log(hi) + 1e-9, np.log1p(cfg.scale_step)))
-    pts = _unique_cells(sensor_xy, nominal_scale / factor)
+    cell = nominal_scale / factor
+    occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
+    near = None if hints.near is None else (np.asarray(hints.near, float) / ratio, hints.radius / ratio.mean())
+    centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
     found = []
     for scale in scales:
-        found += _correlate(pts, angles, scale, M_f, ratio)
+        found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre)
     return found
 
 
-def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
-               ratio: np.ndarray) -> list[Hypothesis]:
-    """For each angle, the translation maximising the mean coarse fitness of the sensor's cells (one FFT each).
+def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
+               F: np.ndarray, ratio: np.ndarray, free_weight: float, near: tuple[np.ndarray, float] | None,
+               centre: np.ndarray) -> list[Hypothesis]:
+    """For each angle, the translation maximising the coarse score of the sensor's cells (one FFT each).
 
-    ``scale`` is layout px per sensor px, ``ratio`` the layout px per coarse cell along x and y.
+    The score is linear in the maps, so walls on ``M_f`` and free space on the layout's free
+    share ``F`` are one correlation of the sum of both weighted spectra. ``scale`` is layout
+    px per sensor px, ``ratio`` the layout px per coarse cell along x and y; ``near`` (a point and
+    a radius in coarse cells), when given, keeps only translations that put the sensor's
+    ``centre`` (sensor px) within the radius of the point.
     """
+    pts = np.vstack([occ, free])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
     x = scale / ratio[0] * (c * pts[:, 0] - s * pts[:, 1])  # coarse cells
     y = scale / ratio[1] * (s * pts[:, 0] + c * pts[:, 1])
@@ -106,28 +154,44 @@ def _correlate(pts: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarra
     th, tw = iy.max() + 1, ix.max() + 1
     H, W = M_f.shape
     shape = (fft.next_fast_len(H + th), fft.next_fast_len(W + tw, real=True))
-    templates = np.zeros((len(angles), th, tw), np.float32)
-    templates[np.arange(len(angles))[:, None], iy, ix] = 1.0
-    counts = templates.reshape(len(angles), -1).sum(1)
-    F_l = fft.rfft2(M_f, shape)
-    corr = fft.irfft2(np.conj(fft.rfft2(templates, shape, workers=2)) * F_l, shape, workers=2)
+    k = np.arange(len(angles))[:, None]
+    spectra = []
+    for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
+        templates = np.zeros((len(angles), th, tw), np.float32)
+        templates[k, iy[:, part], ix[:, part]] = 1.0
+        counts = np.maximum(templates.reshape(len(angles), -1).sum(1), 1)
+        spectra.append(np.conj(fft.rfft2(templates * (weight / counts)[:, None, None], shape, workers=2)))
+    corr = fft.irfft2(spectra[0] * fft.rfft2(M_f, shape) + spectra[1] * fft.rfft2(F, shape), shape, workers=2)
+    corr = corr.reshape(len(angles), -1)
+    if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
+        (px, py), r = near
+        cx = scale / ratio[0] * (c[:, 0] * centre[0] - s[:, 0] * centre[1]) - x0[:, 0]
+        cy = scale / ratio[1] * (s[:, 0] * centre[0] + c[:, 0] * centre[1]) - y0[:, 0]
+        oy, ox = np.mgrid[-np.ceil(r):np.ceil(r) + 1, -np.ceil(r):np.ceil(r) + 1].reshape(2, -1)
+        disc = ox ** 2 + oy ** 2 <= max(r, 0.5) ** 2
+        dy = (np.rint(py - cy)[:, None] + oy[disc]).astype(int) % shape[0]
+        dx = (np.rint(px - cx)[:, None] + ox[disc]).astype(int) % shape[1]
+        allowed = np.zeros(corr.shape, bool)
+        allowed[k, dy * shape[1] + dx] = True
+        corr = np.where(allowed, corr, -np.inf)
+    best = np.argmax(corr, axis=1)
     out = []
     for k, angle in enumerate(angles):
-        flat = int(np.argmax(corr[k]))
-        dy, dx = np.unravel_index(flat, shape)
+        dy, dx = np.unravel_index(best[k], shape)
         dy = dy - shape[0] if dy > shape[0] - th else dy
         dx = dx - shape[1] if dx > shape[1] - tw else dx
         # coarse cell (ix + dx, iy + dy) <- sensor point; coarse cell centre k is layout px (k + 0.5) * ratio - 0.5
         sim = Similarity.from_params(scale, angle, (dx - x0[k, 0] + 0.5) * ratio[0] - 0.5,
                                      (dy - y0[k, 0] + 0.5) * ratio[1] - 0.5)
-        out.append(Hypothesis(sim, float(corr[k].flat[flat] / counts[k])))
+        out.append(Hypothesis(sim, float(corr[k, best[k]]) - free_weight))
     return out
 
 
-def _refine(sim: Similarity, pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray, step: float,
-            scale_bounds: tuple[float, float]) -> Hypothesis:
+def _refine(sim: Similarity, pts: np.ndarray, free_pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray,
+            F: np.ndarray, step: float, scale_bounds: tuple[float, float], free_weight: float) -> Hypothesis:
     sim = similarity_ascent(sim, pts, M_g, step, scale_bounds)
-    return Hypothesis(sim, mean_fitness(M_f, sim(pts)))
+    walls, free = mean_fitness(M_f, sim(pts)), mean_fitness(F, sim(free_pts))
+    return Hypothesis(sim, walls - free_weight * (1.0 - free), walls, free)
 
 
 def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: float,
@@ -152,8 +216,8 @@ class _Duplicates:
         self.probe = mu + np.array([[0, 0], [sd[0], 0], [-sd[0], 0], [0, sd[1]], [0, -sd[1]]])
         self.tolerance = tolerance
 
-    def drop(self, hyps: list[Hypothesis]) -> list[Hypothesis]:
-        """Best first, each hypothesis kept only if it differs from every better one."""
+    def drop(self, hyps: list[Hypothesis], limit: int) -> list[Hypothesis]:
+        """Best first, each hypothesis kept only if it differs from every better one; at most ``limit``."""
         hyps = sorted(hyps, key=lambda h: -h.score)
         if not hyps:
             return []
@@ -161,6 +225,8 @@ class _Duplicates:
         placed = np.einsum("nij,pj->npi", M[:, :2, :2], self.probe) + M[:, None, :2, 2]  # (N, probes, 2)
         kept = [0]
         for i in range(1, len(hyps)):
+            if len(kept) == limit:
+                break
             if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
                 kept.append(i)
         return [hyps[i] for i in kept]
@@ -174,8 +240,13 @@ def _subsample(xy: np.ndarray, n: int) -> np.ndarray:
 
 def _unique_cells(xy: np.ndarray, cell: float) -> np.ndarray:
     """One point per occupied cell of size ``1/cell`` source px (its centre), to weigh walls, not clutter."""
-    cells = np.unique(np.floor(xy * cell).astype(int), axis=0)
-    return (cells + 0.5) / cell
+    if not len(xy):
+        return xy.reshape(0, 2)
+    ij = np.floor(xy * cell).astype(int)
+    lo = ij.min(0)
+    grid = np.zeros(tuple(ij.max(0) - lo + 1), bool)  # a raster, not np.unique: free space has 1e5-1e6 cells
+    grid[ij[:, 0] - lo[0], ij[:, 1] - lo[1]] = True
+    return (np.argwhere(grid) + lo + 0.5) / cell
 
 
 def _rasterise(xy: np.ndarray) -> np.ndarray:

@@ -1,4 +1,10 @@
-"""The alignment entry point (paper, sec. III): global search, control points, coherent ascent, verdict."""
+"""The alignment entry point (paper, sec. III): global search, control points, coherent ascent, verdict.
+
+Every global hypothesis close to the best gets the nonrigid stage and the verdict; the best
+by the verdict's score is the answer. Its status is ``accepted`` when the verdict accepts it
+and no other placement, distinct from it (``VerdictConfig.distinct``), scores nearly as well;
+``ambiguous`` when one does (the alternatives are listed); ``rejected`` otherwise.
+"""
 
 from __future__ import annotations
 
@@ -12,11 +18,11 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, fitness_map, gradient_map
-from meshmap.align.global_search import Hypothesis, global_search
+from meshmap.align.global_search import Hints, Hypothesis, global_search
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_space_gain, held_out_gain, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
-from meshmap.align.verdict import verdict
+from meshmap.align.verdict import judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
 from meshmap.occupancy import OccupancyMap
@@ -30,8 +36,13 @@ SENSOR_MARGIN = 0.5  # m kept around the sensor's known cells (more than the ver
 FREE_CELLS = 20_000  # sensor free cells sampled to check the warp against the layout's free space
 
 
-def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Alignment:
-    """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it."""
+def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig(),
+          hints: Hints = Hints()) -> Alignment:
+    """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it.
+
+    ``hints`` (layout px, radians) restrict the search to placements putting the sensor's middle
+    near a layout point and to rotations near a given one.
+    """
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
     # both maps cut to what they hold (the layout with the reach of its widest fitness map): every image-wide
@@ -41,30 +52,42 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, cfg.optimize.sigma_f)),
                                step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
     with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
-        best = _moved(_align(sensor_part, layout_part, cfg), s0, l0, sensor.shape, layout.shape)
+        near = None if hints.near is None else tuple(np.asarray(hints.near) - l0)  # in the cut layout's pixels
+        best = _moved(_align(sensor_part, layout_part, cfg, dataclasses.replace(hints, near=near)), s0, l0,
+                      sensor.shape, layout.shape)
+    for p in _placements(best):  # where the middle of the scan lands, in the whole layout's metres
+        p["x"], p["y"] = (round(float(v), 3) for v in layout.pixel_to_world(np.asarray(p.pop("xy_px")) + l0))
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
     return best
 
 
-def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
+def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
     clock = Clock()
     px = layout.metres_to_pixels
-    cells = np.argwhere(sensor.occupied)[:, ::-1].astype(float)
+    cells, free = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free))
     M_d = distance_map(layout.occupied)  # DT of the layout's occupied cells
-    hypotheses = global_search(cells, layout.occupied, M_d, sensor.resolution / layout.resolution,  # no initial guess
-                               layout.resolution, cfg.search)
+    hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
+                               sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints)
     clock("global")
     M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
     X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),
                        sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
-    contenders = [h for h in hypotheses if h.score >= cfg.search.ambiguity * hypotheses[0].score]
-    sensor_M_d = distance_map(sensor.occupied)  # for the reverse fitness
-    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, sensor_M_d, layout, cfg) for h in contenders]
-    best = max(results, key=lambda r: cfg.verdict.score(r.fitness_forward, r.fitness_reverse))
+    top = hypotheses[0].score
+    contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
+    maps = (distance_map(sensor.occupied), distance_map(layout.free))  # reverse fitness; free-space contradiction
+    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, maps, layout, cfg) for h in contenders]
+    centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
+    placements = [_placement(r, centre, layout) for r in results]
+    i, status, rivals = judge(placements, cfg.verdict)
+    best = results[i]
+    best.status, best.accepted = status, status == "accepted"
+    best.alternatives = [placements[j] for j in [i] + rivals] if rivals else []
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
-    best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score} for h in hypotheses]
+    best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score, "walls": h.walls, "free": h.free,
+                        **({"placement": placements[k]} if k < len(placements) else {})}
+                       for k, h in enumerate(hypotheses)]  # the first len(placements) are the contenders
     best.parameters = dataclasses.asdict(cfg)
     return best
 
@@ -95,12 +118,19 @@ def _moved(a: Alignment, src_corner: np.ndarray, dst_corner: np.ndarray, src_sha
     a.control_points = a.control_points + src_corner
     a.src_shape, a.dst_shape = src_shape, dst_shape
     a.hypotheses = [{**h, "similarity": moved(h["similarity"]).tolist()} for h in a.hypotheses]
+    for p in _placements(a):
+        p["similarity"] = moved(p["similarity"]).tolist()
     return a
 
 
+def _placements(a: Alignment) -> list[dict]:
+    """The placements judged (the alternatives are some of them, the same dicts), each once."""
+    return list({id(p): p for p in [h["placement"] for h in a.hypotheses if "placement" in h] + a.alternatives}.values())
+
+
 def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
-                          sensor_M_d: np.ndarray, layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
-    """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict."""
+                          maps: tuple[np.ndarray, np.ndarray], layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
+    """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict's terms and score."""
     S = h.similarity
     X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
@@ -108,12 +138,28 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
     # the verdict judges the placement with the whole warp, as it was calibrated: on a wrong building the
     # ascent drifts and shows it, where the similarity the cross-validation keeps would hide it
     placement = dataclasses.replace(a, warp=whole)
-    sigma = sensor.metres_to_pixels(cfg.verdict.sigma)  # the sensor's metres: shrinking a map must not loosen it
-    v = verdict(sensor.occupied, ~sensor.unknown, sensor_M_d, layout.occupied, M_d, placement.forward,
-                _inverse_near(placement),
-                sigma_layout=sigma * S.scale, sigma_sensor=sigma, cfg=cfg.verdict)
-    a.fitness_forward, a.fitness_reverse, a.accepted = v.fitness_forward, v.fitness_reverse, v.accepted
+    px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
+    k = len(X)
+    motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
+    t = verdict_terms(sensor.occupied, sensor.free, ~sensor.unknown, maps[0], layout.occupied, M_d, maps[1],
+                      placement.forward, _inverse_near(placement), sigma_layout=px(cfg.verdict.sigma) * S.scale,
+                      sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
+                      distortion=float(motion) / S.scale * sensor.resolution,
+                      area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))), cfg=cfg.verdict)
+    a.fitness_forward, a.fitness_reverse = t.forward, t.reverse
+    a.terms, a.score = dataclasses.asdict(t), cfg.verdict.score(t)
     return a
+
+
+def _placement(a: Alignment, centre: np.ndarray, layout: OccupancyMap) -> dict:
+    """Where a placement puts the sensor map: its explored area's centre (``x``, ``y``: layout metres; ``xy_px``:
+    layout px until :func:`align` turns them into the whole layout's metres), rotation, scale, score, terms."""
+    S = Similarity(a.similarity)
+    q = a.forward(centre)
+    x, y = layout.pixel_to_world(q)[0]
+    return {"score": round(a.score, 4), "x": float(x), "y": float(y), "xy_px": q[0].tolist(),
+            "rotation_deg": round(float(np.degrees(S.angle)), 2), "scale": round(S.scale, 4),
+            "similarity": a.similarity.tolist(), "terms": a.terms}
 
 
 def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
