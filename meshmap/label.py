@@ -216,7 +216,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     from meshmap.layouts import LayoutOptions, read_layout
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.glb import write_labelled_glb
-    from meshmap.mesh_io import load_mesh
+    from meshmap.mesh_io import load_arrays
     from meshmap.ply import write_labelled_ply
     from meshmap.progress import stage_bar
     from meshmap.report import report_html
@@ -237,8 +237,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         layout = plan.map
         user = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
         found = layout_rooms(plan, cfg.segment, user)        # the drawing's rooms first, segmentation for the rest
-        mesh = load_mesh(mesh_path)
-        vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
+        vertices, faces = load_arrays(mesh_path)
         labelling = label_vertices(vertices, faces, layout, found.labels, cfg, force, step, path=mesh_path,
                                    hints=Hints.from_user(layout, near, rotation))
 
