@@ -77,7 +77,7 @@ def load_mesh(path: str | Path):
     except Exception as exc:  # parsers raise anything from ValueError to struct.error on corrupt files
         detail = str(exc).strip().splitlines()[0][:120] if str(exc).strip() else type(exc).__name__
         raise MeshmapError(path, f"not a readable {kind} file ({detail})") from None
-    mesh = _as_trimesh(loaded, path, kind)
+    mesh = _as_trimesh(loaded, path)
     if suffix == ".ply":
         _check_ply_counts(path, mesh)
     _check_arrays(path, mesh.vertices, mesh.faces)
@@ -94,7 +94,7 @@ def _check_arrays(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
         raise MeshmapError(path, "faces refer to vertices that do not exist (truncated file?)")
 
 
-def _as_trimesh(loaded, path: Path, kind: str):
+def _as_trimesh(loaded, path: Path):
     import trimesh
 
     if isinstance(loaded, trimesh.Scene):

@@ -145,12 +145,6 @@ def open_dxf(path: str | Path):
         raise MeshmapError(path, f"not a readable DXF ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
 
 
-def read_dxf(path: str | Path, unit: float | None = None):
-    """The ezdxf document and its metres per drawing unit (as :func:`drawing_unit` decides)."""
-    doc = open_dxf(path)
-    return doc, drawing_unit(doc, unit, Path(path))[0]
-
-
 def drawing_unit(doc, unit: float | None = None, path: Path | None = None) -> tuple[float, list[str]]:
     """Metres per drawing unit and a note saying where it came from.
 
