@@ -14,7 +14,7 @@ from pathlib import Path
 
 from meshmap.align.commands import add_commands as add_align_commands, add_hint_arguments
 from meshmap.errors import MeshmapError
-from meshmap.layouts import add_reading_options, add_svg_options
+from meshmap.layouts import add_reading_options, add_svg_options, options_from_args
 
 
 def _convert(args: argparse.Namespace) -> None:
@@ -35,7 +35,7 @@ def _segment(args: argparse.Namespace) -> None:
 
     cfg = SegmentConfig(method=args.method, min_area=args.min_area, max_area=args.max_area)
     result = segment_file(args.map, args.output, args.resolution, cfg, names=args.names, labels=args.labels,
-                          layout=_layout_options(args))
+                          layout=options_from_args(args))
     for line in result.warnings:
         print(f"meshmap segment: warning: {line}", file=sys.stderr)
     for line in result.summary():
@@ -65,20 +65,12 @@ def _label(args: argparse.Namespace) -> None:
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet, glb=args.glb, layout_options=_layout_options(args),
+                         progress=not args.quiet, glb=args.glb, layout_options=options_from_args(args),
                          near=args.near, rotation=args.rotation)
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
         print(line)
-
-
-def _layout_options(args: argparse.Namespace):
-    """How segment and label read the layout, from their options (the resolution is their own)."""
-    from meshmap.layouts import LayoutOptions
-
-    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, layout_reading=args.layout_reading,
-                         dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
 
 
 def _batch(args: argparse.Namespace) -> None:

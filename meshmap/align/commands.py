@@ -82,7 +82,7 @@ def _align(args: argparse.Namespace) -> None:
 
     from meshmap.align import AlignConfig, align
     from meshmap.align.global_search import Hints
-    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.layouts import options_from_args, read_layout
     from meshmap.align.overlay import render_overlay
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.occupancy import OccupancyMap
@@ -93,11 +93,7 @@ def _align(args: argparse.Namespace) -> None:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
     check_hints(args)
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
-    plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
-                                                   svg_walls=args.svg_walls,
-                                                   svg_flip_y=args.svg_flip_y, dxf_unit=args.dxf_unit,
-                                                   dxf_layers=args.dxf_layers,
-                                                   layout_reading=args.layout_reading))
+    plan = read_layout(args.layout, options_from_args(args, args.dst_resolution, svg_flip_y=args.svg_flip_y))
     layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)

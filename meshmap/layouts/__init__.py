@@ -175,6 +175,12 @@ def add_reading_options(parser) -> None:
                         "languages, else the heaviest line weight, else the colour drawing the most line)")
 
 
+def options_from_args(args, resolution: float | None = None, **extra) -> LayoutOptions:
+    """The :class:`LayoutOptions` of the arguments :func:`add_svg_options` and :func:`add_reading_options` added."""
+    return LayoutOptions(resolution, svg_unit=args.svg_unit, svg_walls=args.svg_walls, dxf_unit=args.dxf_unit,
+                         dxf_layers=args.dxf_layers, layout_reading=args.layout_reading, **extra)
+
+
 def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:
     """Read a floor plan (ROS YAML, image, SVG or DXF) into a :class:`Layout`."""
     path = Path(path)
