@@ -39,6 +39,7 @@ import numpy as np
 from meshmap.errors import MeshmapError
 from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room, drawing_resolution
 from meshmap.occupancy import OccupancyMap
+from meshmap.units import UNITS as MESH_UNITS
 
 # Layer and block names, matched at the start of a word of the name (words split at anything
 # but letters), so "A-WALL-EXT" is a wall layer and "Furniture" is not a door (tür).
@@ -71,7 +72,7 @@ MAX_PIXELS = 20000  # px per side of the raster
 UNITS = {1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0, 8: 2.54e-8, 9: 2.54e-5,
          10: 0.9144, 11: 1e-10, 12: 1e-9, 13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 17: 1e9, 18: 1.495978707e11,
          19: 9.4607e15, 20: 3.0857e16, 21: 0.3048006096, 22: 0.0254000508, 23: 0.9144018288, 24: 1609.347219}
-GUESSED_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048}
+GUESSED_UNITS = {**MESH_UNITS, "ft": 0.3048}  # m per unit: a scan's units and feet
 ENTITIES = {"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE"}
 TEXTS = {"TEXT", "MTEXT", "ATTRIB"}
 
