@@ -74,7 +74,7 @@ def write_report(ply_path: str | Path, out: str | Path | None = None) -> Path:
     """
     import trimesh
 
-    from meshmap.fileio import atomic_path
+    from meshmap.fileio import atomic_path, read_json
 
     ply_path = Path(ply_path)
     summary_path = ply_path.with_suffix(".json")
@@ -82,12 +82,8 @@ def write_report(ply_path: str | Path, out: str | Path | None = None) -> Path:
         raise MeshmapError(ply_path, "no such file")
     if not summary_path.is_file():
         raise MeshmapError(summary_path, "missing: the report needs the JSON that meshmap label wrote beside the PLY")
-    try:
-        summary = json.loads(summary_path.read_text())
-        legend_ok = isinstance(summary.get("legend"), list)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise MeshmapError(summary_path, f"not JSON ({exc})") from None
-    if not legend_ok:
+    summary = read_json(summary_path)
+    if not isinstance(summary, dict) or not isinstance(summary.get("legend"), list):
         raise MeshmapError(summary_path, "no room legend: not written by meshmap label")
     try:
         mesh = trimesh.load(ply_path, process=False, force="mesh")
