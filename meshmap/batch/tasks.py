@@ -43,13 +43,12 @@ def label_scan(job: ScanJob, out_dir: str, key: str) -> dict:
                                  intermediate=True, force=job.options.get("force", False), cfg=_config(job),
                                  progress=False, plan=_layout(job))
         summary = outcome.summary
-        record.update(verdict=verdict(summary), alignment=summary["alignment"], warnings=outcome.warnings,
+        record.update(verdict=summary["alignment"]["status"], alignment=summary["alignment"], warnings=outcome.warnings,
                       rooms=[r["name"] or str(r["id"]) for r in summary["legend"]],
                       files=sorted(p.name for p in folder.iterdir()))
     except RefusedAlignment as exc:
         summary = exc.alignment.summary()
-        record.update(status=verdict({"alignment": summary}), verdict=verdict({"alignment": summary}),
-                      reason=one_line(exc), alignment=summary)
+        record.update(status=summary["status"], verdict=summary["status"], reason=one_line(exc), alignment=summary)
     except (MeshmapError, OSError) as exc:
         record.update(status="failed", reason=one_line(exc))
     except Exception as exc:  # noqa: BLE001 - a bug must not stop the batch; it is reported, not committed
@@ -62,16 +61,6 @@ def label_scan(job: ScanJob, out_dir: str, key: str) -> dict:
     write_json(folder / store.RECORD, record)
     store.commit(folder, out, job.id)
     return record
-
-
-def verdict(summary: dict) -> str:
-    """accepted / ambiguous / rejected, from the alignment's ``status`` where it has one, else its verdict."""
-    alignment = summary.get("alignment", {})
-    if "status" in alignment:
-        return alignment["status"]
-    if "verdict" in summary:
-        return summary["verdict"]
-    return "accepted" if alignment.get("accepted") else "rejected"
 
 
 def one_line(exc: BaseException, prefix: str = "") -> str:
