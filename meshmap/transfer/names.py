@@ -29,7 +29,7 @@ from meshmap.errors import MeshmapError
 from meshmap.fileio import read_json
 
 Points = dict[str, tuple[float, float]]
-SVG_UNIT = 0.02  # m per SVG user unit, LayoutOptions' default
+SVG_UNIT = 0.02  # m per SVG user unit: the fallback of a drawing that says nothing (meshmap.layouts.svg)
 
 
 def read_names(path: str | Path, shape: tuple[int, int] | None = None,
