@@ -81,7 +81,7 @@ def test_unsupported_extension(tmp_path, capsys):
     assert "unsupported" in _run(tmp_path, capsys, path)
 
 
-def test_good_mesh_writes_map_and_yaml(tmp_path, capsys):
+def test_good_mesh_writes_map_and_yaml(tmp_path):
     import yaml
 
     path = _box_room(tmp_path / "room.ply")

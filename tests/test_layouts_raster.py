@@ -145,7 +145,7 @@ def test_ros_yaml_keeps_its_thresholds_unless_told_to_read_a_drawing(tmp_path):
     assert not bare_ros.map.occupied.any()
 
 
-def test_layout_reading_option_on_the_command_line(tmp_path, capsys):
+def test_layout_reading_option_on_the_command_line(tmp_path):
     img, _, _ = _plan(130, 190)
     src = _write(tmp_path, img)
     out = tmp_path / "rooms.png"

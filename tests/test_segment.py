@@ -143,7 +143,7 @@ def test_names_in_metres_use_origin_and_resolution():
     assert np.allclose(pts["B"], (10.0, 89.0))
 
 
-def test_bad_names_entry_is_a_one_line_error(tmp_path):
+def test_bad_names_entry_is_a_one_line_error():
     from meshmap.errors import MeshmapError
 
     with pytest.raises(MeshmapError, match="Kitchen"):

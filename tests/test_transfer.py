@@ -200,7 +200,7 @@ def _transfer_args(tmp_path, alignment_path, *extra):
             "--resolution", str(RES * SCALE), "-o", str(tmp_path / "out" / "sensor_rooms.png"), *extra]
 
 
-def test_transfer_command_writes_rooms_with_layout_names(files, capsys):
+def test_transfer_command_writes_rooms_with_layout_names(files):
     tmp_path, alignment = files
     assert main(_transfer_args(tmp_path, alignment())) == 0
     labels = cv2.imread(str(tmp_path / "out" / "sensor_rooms.png"), cv2.IMREAD_UNCHANGED)
