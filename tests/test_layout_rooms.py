@@ -149,3 +149,15 @@ def test_label_a_scan_with_a_cubicasa_svg_plan(tmp_path):
     areas = {f["properties"]["name"]: f["properties"]["area_m2"] for f in rooms}
     for rid, name in plan.names.items():                                     # the drawing's polygons, in m^2
         assert areas[name] == pytest.approx((plan.rooms == rid).sum() * plan.resolution ** 2, rel=0.01)
+
+
+def test_rooms_mask_keeps_a_room_drawn_inside_another():
+    from meshmap.layouts import Room, rooms_mask
+
+    pillar = np.array([[25.0, 5], [30, 5], [30, 10], [25, 10]])
+    hall = Room(np.array([[2.0, 2], [37, 2], [37, 27], [2, 27]]), holes=(pillar,))
+    closet = Room(np.array([[10.0, 10], [20, 10], [20, 20], [10, 20]]))   # a zone within the hall's
+    union = rooms_mask([hall, closet], (30, 40))
+    assert union[15, 15] and union[5, 5] and union[7, 27] and not union[0, 0]  # holes stay in without holes=True
+    cut = rooms_mask([hall], (30, 40), holes=True)
+    assert cut[5, 5] and not cut[7, 27]

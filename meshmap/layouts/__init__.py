@@ -26,8 +26,8 @@ import numpy as np
 from meshmap.errors import MeshmapError
 from meshmap.occupancy import OccupancyMap
 
-__all__ = ["Layout", "LayoutOptions", "Room", "add_svg_options", "read_layout", "drawing_resolution",
-           "DEFAULT_RESOLUTION"]
+__all__ = ["Layout", "LayoutOptions", "Room", "add_svg_options", "read_layout", "drawing_resolution", "rooms_mask",
+           "options_from_args", "DEFAULT_RESOLUTION"]
 
 DEFAULT_RESOLUTION = 0.02  # m per pixel for rasterised drawings
 PIXEL_BUDGET = 5e6  # px: a larger drawing is rasterised coarser when no resolution is given (segmentation time)
@@ -148,6 +148,22 @@ def drawing_resolution(width: float, height: float, given: float | None) -> tupl
     res = min(COARSEST_RESOLUTION, np.ceil(round(needed / 0.005, 6)) * 0.005)
     return res, [f"{width:.0f} x {height:.0f} m rasterised at {res:g} m/px (not {DEFAULT_RESOLUTION:g}) to stay "
                  f"near {PIXEL_BUDGET / 1e6:g} Mpx; --resolution to choose"]
+
+
+def rooms_mask(rooms: list[Room], shape: tuple[int, int], holes: bool = False) -> np.ndarray:
+    """(H, W) bool: the pixels inside any of the rooms' outlines (sub-pixel, as cv2 fills), their holes cut
+    out of each room when ``holes``.
+
+    One fill per room: a single ``cv2.fillPoly`` of several polygons XORs where they overlap, so a room
+    drawn inside a larger one would be a hole in it.
+    """
+    import cv2
+
+    mask = np.zeros(shape, np.uint8)
+    for room in rooms:
+        rings = (room.polygon, *room.holes) if holes else (room.polygon,)
+        cv2.fillPoly(mask, [np.round(np.asarray(p) * 16).astype(np.int32) for p in rings], 1, cv2.LINE_8, shift=4)
+    return mask.view(bool)
 
 
 def add_svg_options(parser) -> None:

@@ -37,7 +37,7 @@ import cv2
 import numpy as np
 
 from meshmap.errors import MeshmapError
-from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room, drawing_resolution
+from meshmap.layouts import DEFAULT_RESOLUTION, Layout, LayoutOptions, Room, drawing_resolution, rooms_mask
 from meshmap.occupancy import OccupancyMap
 from meshmap.units import UNITS as MESH_UNITS
 
@@ -115,11 +115,10 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     openings_mask = _draw((h, w), [px(p) for p in opening_lines], width)
     wall = _draw((h, w), [px(p) for p in wall_lines], width)  # a door leaf ending on a jamb leaves the jamb whole
     rooms = [Room(px(ring), kind=layer) for ring, layer in rings]
-    filled = np.zeros((h, w), np.uint8)
-    cv2.fillPoly(filled, [np.round(r.polygon * 16).astype(np.int32) for r in rooms], 1, cv2.LINE_8, shift=4)
+    filled = rooms_mask(rooms, (h, w))
     # doors and windows are gaps for a sensor but still close the building off from the page
-    outside = blank_page(~wall & ~openings_mask, DOOR_WIDTH[1] / res) & ~filled.view(bool)
-    inside, cavities = without_cavities(~wall & ~outside, CAVITY / res, filled.view(bool))
+    outside = blank_page(~wall & ~openings_mask, DOOR_WIDTH[1] / res) & ~filled
+    inside, cavities = without_cavities(~wall & ~outside, CAVITY / res, filled)
     if not inside.any():
         raise MeshmapError(path, f"the drawing's walls enclose no space ({how}); choose the wall layers with "
                                  "--dxf-layers")

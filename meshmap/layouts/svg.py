@@ -49,7 +49,7 @@ import numpy as np
 from shapely import Polygon
 
 from meshmap.errors import MeshmapError
-from meshmap.layouts import Layout, LayoutOptions, Room, drawing_resolution
+from meshmap.layouts import Layout, LayoutOptions, Room, drawing_resolution, rooms_mask
 from meshmap.layouts.raster import _reaches_border  # the one flood from the image border
 from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
@@ -123,13 +123,11 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     swing = _coverage(drawn, to_px, shape, filled=True) > 0  # a door's leaf and arc, however thin, close its doorway
     walls &= ~openings
     rooms = _rooms(drawing, to_px)
-    room_mask = np.zeros(shape, np.uint8)
-    for room in rooms:
-        cv2.fillPoly(room_mask, [np.round(room.polygon * 16).astype(np.int32)], 1, cv2.LINE_8, shift=4)
+    room_mask = rooms_mask(rooms, shape)
     closed = walls | openings
     free = ~closed & ~grey_unknown
     page = _reaches_border(free & ~swing)
-    inside = (free & ~page) | (room_mask.astype(bool) & ~closed)
+    inside = (free & ~page) | (room_mask & ~closed)
     grid = np.full(shape, UNKNOWN, np.uint8)
     grid[inside | openings] = FREE
     grid[walls] = OCCUPIED

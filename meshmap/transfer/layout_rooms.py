@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 from shapely import Polygon
 
-from meshmap.layouts import Layout
+from meshmap.layouts import Layout, rooms_mask
 from meshmap.layouts.texts import parse_label, room_label
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
 
@@ -75,11 +75,7 @@ def drawn_rooms(plan: Layout, grow: float) -> np.ndarray:
     labels = np.zeros(plan.shape, np.int32)
     order = sorted(range(len(plan.rooms)), key=lambda i: -Polygon(plan.rooms[i].polygon).area)
     for i in order:
-        room = plan.rooms[i]
-        mask = np.zeros(plan.shape, np.uint8)
-        cv2.fillPoly(mask, [np.round(p * 16).astype(np.int32) for p in (room.polygon, *room.holes)], 1,
-                     cv2.LINE_8, shift=4)
-        labels[mask > 0] = i + 1
+        labels[rooms_mask([plan.rooms[i]], plan.shape, holes=True)] = i + 1
     labels[~plan.inside] = 0
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
     for _ in range(int(round(grow))):  # over the inside only: a room does not reach through its wall
