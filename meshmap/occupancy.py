@@ -178,29 +178,38 @@ def grey_image(image: np.ndarray, path: Path | None = None) -> tuple[np.ndarray,
     return grey, alpha
 
 
-def _load_yaml(path: Path, resolution: float | None) -> OccupancyMap:
+def read_ros_yaml(path: Path, resolution: float | None = None) -> dict:
+    """A ROS map YAML's metadata, checked: ``image`` (its path), ``resolution`` (``resolution`` when given),
+    ``origin``, ``negate``, ``occupied_thresh``, ``free_thresh`` and ``mesh_to_map`` (4x4 or None)."""
     try:
         meta = yaml.safe_load(path.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         raise MeshmapError(path, f"not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(meta, dict) or "image" not in meta or "resolution" not in meta:
         raise MeshmapError(path, "not a ROS map YAML (needs 'image' and 'resolution')")
-    image_path = (path.parent / str(meta["image"])).resolve()
     try:
-        res = float(resolution if resolution is not None else meta["resolution"])
         origin = tuple(float(v) for v in meta.get("origin", (0, 0, 0)))
         if len(origin) != 3:
             raise ValueError("origin must be [x, y, yaw]")
-        grid = classify(read_image(image_path), negate=bool(int(meta.get("negate", 0))),
-                        occupied_thresh=float(meta.get("occupied_thresh", OCCUPIED_THRESH)),
-                        free_thresh=float(meta.get("free_thresh", FREE_THRESH)), path=image_path)
         m2m = meta.get("mesh_to_map")
-        m2m = None if m2m is None else np.asarray(m2m, float).reshape(4, 4)
+        out = {"image": (path.parent / str(meta["image"])).resolve(),
+               "resolution": float(resolution if resolution is not None else meta["resolution"]), "origin": origin,
+               "negate": bool(int(meta.get("negate", 0))),
+               "occupied_thresh": float(meta.get("occupied_thresh", OCCUPIED_THRESH)),
+               "free_thresh": float(meta.get("free_thresh", FREE_THRESH)),
+               "mesh_to_map": None if m2m is None else np.asarray(m2m, float).reshape(4, 4)}
     except (TypeError, ValueError) as exc:
         raise MeshmapError(path, f"bad map metadata ({exc})") from None
-    if not 0 < res < np.inf:
-        raise MeshmapError(path, f"resolution must be positive, got {res}")
-    return OccupancyMap(grid, res, origin, m2m, path=path)
+    if not 0 < out["resolution"] < np.inf:
+        raise MeshmapError(path, f"resolution must be positive, got {out['resolution']}")
+    return out
+
+
+def _load_yaml(path: Path, resolution: float | None) -> OccupancyMap:
+    meta = read_ros_yaml(path, resolution)
+    grid = classify(read_image(meta["image"]), negate=meta["negate"], occupied_thresh=meta["occupied_thresh"],
+                    free_thresh=meta["free_thresh"], path=meta["image"])
+    return OccupancyMap(grid, meta["resolution"], meta["origin"], meta["mesh_to_map"], path=path)
 
 
 def _rotate(xy: np.ndarray, yaw: float) -> np.ndarray:

@@ -24,13 +24,12 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import yaml
 from scipy.ndimage import gaussian_filter1d
 
 from meshmap.errors import MeshmapError
 from meshmap.fileio import read_image
 from meshmap.layouts import Layout, LayoutOptions
-from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, grey_image
+from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, grey_image, read_ros_yaml
 
 ROS_SUFFIXES = {".yaml", ".yml"}
 HISTOGRAM_SIGMA = 1.0  # grey levels: smoothing of the histogram before its modes are read
@@ -55,11 +54,12 @@ def read_raster(path: Path, options: LayoutOptions) -> Layout:
     if reading not in READINGS:
         raise MeshmapError(path, f"unknown layout reading {reading!r} (one of {', '.join(READINGS)})")
     fmt = "ros" if ros else "image"
-    if reading == "ros" or ros:                                # a YAML's metadata and checks, or the ROS reading
-        m = OccupancyMap.load(path, options.resolution)
-        if reading == "ros":
-            return layout_from_map(m, fmt)
-        image_path, negate = _image_of(path)
+    if reading == "ros":
+        return layout_from_map(OccupancyMap.load(path, options.resolution), fmt)
+    if ros:                                                    # the YAML's metadata, its image read as a drawing
+        meta = read_ros_yaml(path, options.resolution)
+        m = OccupancyMap(np.zeros((0, 0), np.uint8), meta["resolution"], meta["origin"], meta["mesh_to_map"])
+        image_path, negate = meta["image"], meta["negate"]
     elif options.resolution is None:
         raise MeshmapError(path, "a bare layout image needs its resolution (metres per pixel)")
     else:
@@ -205,12 +205,6 @@ def _basin(s: np.ndarray, level: int) -> tuple[int, int]:
     while hi < 255 and s[hi + 1] <= s[hi]:
         hi += 1
     return lo, hi
-
-
-def _image_of(yaml_path: Path) -> tuple[Path, bool]:
-    """A ROS map YAML's image and negate flag (the YAML was already checked by OccupancyMap.load)."""
-    meta = yaml.safe_load(yaml_path.read_text())
-    return (yaml_path.parent / str(meta["image"])).resolve(), bool(int(meta.get("negate", 0)))
 
 
 def layout_from_map(m: OccupancyMap, fmt: str, page_is_outside: bool = False, **fields) -> Layout:
