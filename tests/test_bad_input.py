@@ -158,3 +158,14 @@ def test_a_kilometre_room_or_a_billion_cells_is_refused_before_memory_runs_out(t
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "room.ply" in err and ("--unit" in err or "resolution" in err)
     assert not out.parent.exists()
+
+
+def test_a_layout_read_at_a_wrong_resolution_is_refused(tmp_path, capsys):
+    """At 1 m per pixel instead of 0.05 the 3.5 m room of the plan is a 70 m one; at 10 m, a 700 m one."""
+    plan = _plan(tmp_path)
+    assert main(["segment", str(plan), "--resolution", "1", "-o", str(tmp_path / "rooms.png")]) == 0
+    capsys.readouterr()
+    assert main(["segment", str(plan), "--resolution", "10", "-o", str(tmp_path / "big.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "plan.png" in err and "resolution" in err
+    assert not (tmp_path / "big.png").exists()

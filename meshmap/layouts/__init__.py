@@ -155,21 +155,32 @@ def add_reading_options(parser) -> None:
                         "languages, else the heaviest line weight)")
 
 
+MAX_EXTENT = 500.0  # m, the largest building a layout may show (the DXF unit guess's bound too)
+
+
 def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:
     """Read a floor plan (ROS YAML, image, SVG or DXF) into a :class:`Layout`."""
     path = Path(path)
-    if options.resolution is not None and not options.resolution > 0:  # NaN too
+    if options.resolution is not None and not 0 < options.resolution < np.inf:  # NaN too
         raise MeshmapError(path, "the layout resolution must be a positive number of metres per pixel, "
                                  f"got {options.resolution}")
     suffix = path.suffix.lower()
     if suffix == ".svg":
         from meshmap.layouts.svg import read_svg
 
-        return read_svg(path, options)
-    if suffix == ".dxf":
+        layout = read_svg(path, options)
+    elif suffix == ".dxf":
         from meshmap.layouts.dxf import read_dxf_layout
 
-        return read_dxf_layout(path, options)
-    from meshmap.layouts.raster import read_raster
+        layout = read_dxf_layout(path, options)
+    else:
+        from meshmap.layouts.raster import read_raster
 
-    return read_raster(path, options)
+        layout = read_raster(path, options)
+    rows, cols = np.nonzero(layout.inside.any(axis=1))[0], np.nonzero(layout.inside.any(axis=0))[0]
+    if len(rows):  # a wrong resolution makes rooms of hundreds of metres, a useless result
+        span = max(rows[-1] - rows[0], cols[-1] - cols[0]) * layout.map.resolution
+        if span > MAX_EXTENT:
+            raise MeshmapError(path, f"the building's inside spans {span:.0f} m at {layout.map.resolution:g} m per "
+                                     "pixel, not a building: check the resolution (or --svg-unit, --dxf-unit)")
+    return layout
