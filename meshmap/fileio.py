@@ -53,6 +53,8 @@ def atomic_group() -> Iterator[list[tuple[Path, Path]]]:
 def stage(staged: list[tuple[Path, Path]], path: str | Path) -> Path:
     """Reserve a temporary file for ``path`` inside an :func:`atomic_group`."""
     path = Path(path)
+    if path.is_dir():  # else the rename fails at the end, naming the temporary file
+        raise MeshmapError(path, "is a directory; give the file's path")
     tmp = _reserve(path)
     staged.append((tmp, path))
     return tmp
@@ -79,7 +81,11 @@ def chmod_as_created(path: Path, mode: int) -> None:
 
 def write_image(path: Path, image: np.ndarray) -> None:
     """Write an image with OpenCV, raising if the encoder refuses it."""
-    if not cv2.imwrite(str(path), image):
+    try:
+        written = cv2.imwrite(str(path), image)
+    except cv2.error:  # no encoder for the file's extension
+        written = False
+    if not written:
         raise MeshmapError(path, "could not write image")
 
 

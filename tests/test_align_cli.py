@@ -207,3 +207,21 @@ def test_saved_triangles_must_be_the_warp_nodes_triangulation(maps, tmp_path, ca
         (tmp_path / "b.json").write_text(json.dumps(broken))
         _fails(capsys, ["map-points", str(tmp_path / "b.json"), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")],
                out_dir, "b.json", needle)
+
+
+@pytest.mark.parametrize("where", ["output", "overlay", "overlay_jpgx"])
+def test_output_that_is_a_directory_or_no_png_is_refused_in_one_line(maps, tmp_path, capsys, where):
+    """Was a traceback (OpenCV has no .jpgx writer) or an error naming the temporary file."""
+    d = maps[0]
+    out_dir = tmp_path / "out"
+    (tmp_path / "taken").mkdir()
+    out, overlay = str(out_dir / "a.json"), str(out_dir / "o.png")
+    if where == "output":
+        out = str(tmp_path / "taken")
+    elif where == "overlay":
+        overlay = str(tmp_path / "taken")
+    else:
+        overlay = str(out_dir / "o.jpgx")
+    err = _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", out, "--overlay", overlay],
+                 out_dir)
+    assert ("taken" if where != "overlay_jpgx" else "o.jpgx") in err and ".partial" not in err

@@ -71,6 +71,11 @@ def _align(args: argparse.Namespace) -> None:
     lo, hi = base.search.scale_range if args.scale_range is None else args.scale_range
     if not 0 < lo < hi:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
+    if args.overlay and Path(args.overlay).suffix.lower() != ".png":  # checked before the costly alignment
+        raise MeshmapError(args.overlay, "the overlay must be a .png")
+    for out in filter(None, (args.output, args.overlay)):
+        if Path(out).is_dir():
+            raise MeshmapError(out, "is a directory; give the file's path")
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
     plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
                                                    svg_walls=args.svg_walls,
