@@ -130,6 +130,9 @@ def test_bad_points_csv_and_bad_scale_range(maps, tmp_path, capsys):
     (tmp_path / "in.csv").write_text("\n\nx,y\n\n1,2\n , \n3,4\n\n5,oops\n")  # blank lines count
     _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir,
            "line 9:", "5,oops")
+    (tmp_path / "in.csv").write_text("x,y\n1,2\nnan,4\n")  # was mapped to nan,nan without a word
+    _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir,
+           "line 3:", "nan,4")
     _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"),
                     "--scale-range", "2", "1"], out_dir, "--scale-range")
 

@@ -137,8 +137,12 @@ def _read_points(path: Path):
     for n, row in numbered:
         if len(row) < 2 or not _numeric(row[:2]):
             raise MeshmapError(path, f"line {n}: expected 'x,y' numbers, got {','.join(row)!r}")
-    rows = [r for _, r in numbered]
-    return header, np.array([[float(r[0]), float(r[1])] for r in rows], float).reshape(-1, 2)
+    points = np.array([[float(r[0]), float(r[1])] for _, r in numbered], float).reshape(-1, 2)
+    bad = ~np.isfinite(points).all(axis=1)
+    if bad.any():  # NaN in, NaN out would pass unnoticed
+        n, row = numbered[int(np.argmax(bad))]
+        raise MeshmapError(path, f"line {n}: expected finite 'x,y' numbers, got {','.join(row)!r}")
+    return header, points
 
 
 def _numeric(cells: list[str]) -> bool:
