@@ -10,6 +10,7 @@ import pytest
 
 from meshmap import OccupancyMap
 from meshmap.cli import main
+from meshmap.errors import MeshmapError
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN
 from meshmap.layouts.svg import parse_transform
 from meshmap.transfer.names import name_rooms, parse_names, read_names, svg_labels
@@ -310,3 +311,18 @@ def test_preview_names_an_l_shaped_room_inside_it():
     dark = (picture.sum(axis=2) < 100) & (labels == 0)
     assert not dark.any()  # no text on the gap between the rooms
     assert ((picture.sum(axis=2) < 100) & (labels == 1)).any()
+
+
+def test_an_occupancy_map_given_as_rooms_is_refused(tmp_path):
+    """label/transfer --rooms layout.png made one room '254' of the whole inside and one '205' of the outside."""
+    grid = np.full((30, 40), UNKNOWN, np.uint8)
+    grid[5:25, 5:35] = FREE
+    grid[5, 5:35] = OCCUPIED
+    cv2.imwrite(str(tmp_path / "layout.png"), grid)
+    with pytest.raises(MeshmapError, match=r"layout\.png.*looks like an occupancy map"):
+        load_rooms_image(tmp_path / "layout.png", shape=(30, 40))
+    rooms = np.zeros((30, 40), np.uint16)
+    rooms[5:25, 5:20], rooms[5:25, 20:35] = 205, 254  # ids a user chose are kept
+    rooms[6, 6] = 3
+    cv2.imwrite(str(tmp_path / "rooms.png"), rooms)
+    assert set(np.unique(load_rooms_image(tmp_path / "rooms.png"))) == {0, 3, 205, 254}

@@ -18,6 +18,8 @@ import numpy as np
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_group, read_image, read_json, stage, write_image, write_json
 
+MAP_VALUES = {127, 205, 254, 255}  # unknown and free grey levels of an occupancy map (ROS map_saver, drawings)
+
 
 def load_rooms_image(path: str | Path, shape: tuple[int, int] | None = None) -> np.ndarray:
     """Read a room label image: 16- or 8-bit grey PNG, or an indexed (palette) PNG.
@@ -51,7 +53,12 @@ def load_rooms_image(path: str | Path, shape: tuple[int, int] | None = None) -> 
     if shape is not None and labels.shape != tuple(shape):
         raise MeshmapError(path, f"rooms image is {labels.shape[1]}x{labels.shape[0]} px but the map is "
                            f"{shape[1]}x{shape[0]} px")
+    ids = set(np.unique(labels).tolist()) - {0}
+    if 254 in ids and ids <= MAP_VALUES:  # the layout given as its own rooms: all inside one "room" 254
+        raise MeshmapError(path, "looks like an occupancy map (values 0/205/254), not a room label image "
+                                 "(0 = no room, one id per room): give the rooms from 'meshmap segment'")
     return labels
+
 
 
 def room_colour(room: int) -> tuple[int, int, int]:
