@@ -74,8 +74,8 @@ def _layout_options(args: argparse.Namespace):
     """How segment and label read the layout, from their options (the resolution is their own)."""
     from meshmap.layouts import LayoutOptions
 
-    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, layout_reading=args.layout_reading,
-                         dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
+    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, svg_flip_y=args.svg_flip_y,
+                         layout_reading=args.layout_reading, dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
 
 
 def _batch(args: argparse.Namespace) -> None:

@@ -215,3 +215,21 @@ def test_use_references_and_css_classes_are_drawn(tmp_path):
     at = lambda x, y: (int(y * 0.4), int(x * 0.4))  # noqa: E731
     assert plan.walls[at(500, 100)] and plan.walls[at(490, 290)] and plan.walls[at(300, 210)]
     assert plan.inside[at(150, 300)] and not plan.walls[at(315, 205)]   # rotated: its corner, not its box
+
+
+def test_segment_turns_an_svg_upside_down_with_svg_flip_y(tmp_path, capsys):
+    """--svg-flip-y was align's only; the Halmstad SVGs need it for segment and label too."""
+    import cv2
+
+    from meshmap.cli import main
+
+    rects = [(100, 100, 800, 10), (100, 490, 800, 10), (100, 100, 10, 400), (890, 100, 10, 400),
+             (100, 200, 800, 10)]  # a 1 m room above a 3 m one (cm)
+    svg = _write(tmp_path, '<g class="Wall">' + "".join(f'<rect x="{x}" y="{y}" width="{w}" height="{h}" fill="#000"/>'
+                                                      for x, y, w, h in rects) + "</g>")
+    for flag, out in (([], "up.png"), (["--svg-flip-y"], "down.png")):
+        assert main(["segment", str(svg), "--resolution", "0.05", "--svg-unit", "0.01", "-o", str(tmp_path / out),
+                     *flag]) == 0
+    up, down = (cv2.imread(str(tmp_path / name), cv2.IMREAD_UNCHANGED) > 0 for name in ("up.png", "down.png"))
+    assert up.shape == down.shape and not np.array_equal(up, down)
+    assert (up == down[::-1]).mean() > 0.98  # the raster's rounding may shift a row

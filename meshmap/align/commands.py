@@ -36,7 +36,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dst-resolution", type=float,
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
     add_svg_options(p)
-    p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
     add_reading_options(p)
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
     p.set_defaults(func=_align)

@@ -131,7 +131,7 @@ class Layout:
 
 
 def add_svg_options(parser) -> None:
-    """``--svg-unit`` and ``--svg-walls`` on an argparse parser (align, segment, label)."""
+    """``--svg-unit``, ``--svg-walls`` and ``--svg-flip-y`` on an argparse parser (align, segment, label)."""
     parser.add_argument("--svg-unit", type=float, metavar="M",
                         help="metres per SVG user unit (default: from the drawing: CubiCasa5K cm, a physical "
                         "width/height, a printed 1:N scale, else 0.02)")
@@ -139,6 +139,7 @@ def add_svg_options(parser) -> None:
                         help="SVG wall shapes: a regular expression their class, id or layer label (or a group's) "
                         "matches whole, case-insensitive (default: Wall, Walls, Mur, Wand, A-WALL...; without any, "
                         "every dark shape)")
+    parser.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
 
 
 def add_reading_options(parser) -> None:
