@@ -210,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
         "summary, fitness and verdict), OUT_preview.png and OUT.html (the report page: the labelled mesh in 3D, "
         "legend, pictures, verdict). Refuses a rejected alignment unless --force.",
     )
-    p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
+    p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres, or cm, mm or in guessed from its size and said)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
     p.add_argument("--layout-resolution", type=float, help="metres per pixel of a bare layout image (or of the SVG/DXF raster)")
     p.add_argument("--rooms", help="your own room label image on the layout's grid (uint16 or indexed PNG, 0 = no room)")
