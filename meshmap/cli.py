@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-from meshmap.align.commands import add_commands as add_align_commands
+from meshmap.align.commands import add_commands as add_align_commands, add_hint_arguments
 from meshmap.errors import MeshmapError
 from meshmap.layouts import add_reading_options, add_svg_options
 
@@ -58,12 +58,15 @@ def _transfer(args: argparse.Namespace) -> None:
 
 
 def _label(args: argparse.Namespace) -> None:
+    from meshmap.align.commands import check_hints
     from meshmap.label import label_file
 
+    check_hints(args)
     out = Path(args.output) if args.output else Path(Path(args.mesh).stem + "_labeled.ply")
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
-                         progress=not args.quiet, glb=args.glb, layout_options=_layout_options(args))
+                         progress=not args.quiet, glb=args.glb, layout_options=_layout_options(args),
+                         near=args.near, rotation=args.rotation)
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():
@@ -161,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(rasterised; an SVG's <text> labels name the rooms)")
     p.add_argument("-o", "--output", required=True, help="output label image (.png)")
     p.add_argument("--resolution", type=float, help="metres per pixel of a bare map image (raster of a drawing: "
-                   "default 0.02)")
+                   "default 0.02, coarser up to 0.05 for a drawing over about 5 Mpx)")
     p.add_argument("--method", choices=["morphological", "distance"], default="morphological",
                    help="segmentation method (default morphological)")
     p.add_argument("--min-area", type=float, metavar="M2",
@@ -212,7 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres, or cm, mm or in guessed from its size and said)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
-    p.add_argument("--layout-resolution", type=float, help="metres per pixel of a bare layout image (or of the SVG/DXF raster)")
+    p.add_argument("--layout-resolution", type=float, help="metres per pixel of a bare layout image (or of the SVG/DXF raster; "
+                   "default 0.02, coarser up to 0.05 for a drawing over about 5 Mpx)")
     p.add_argument("--rooms", help="your own room label image on the layout's grid (uint16 or indexed PNG, 0 = no room)")
     p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": "m"})')
     p.add_argument("-o", "--output", help="labelled PLY to write; default ./<mesh stem>_labeled.ply")
@@ -222,7 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "room id as the vertex attribute _ROOM_ID")
     p.add_argument("--intermediate", action="store_true",
                    help="also write the sensor map, the alignment, its overlay and the layout's rooms")
-    p.add_argument("--force", action="store_true", help="label even when the alignment's verdict is 'rejected'")
+    p.add_argument("--force", action="store_true",
+                   help="label even when the alignment's verdict is 'rejected', or take the best of an 'ambiguous' one")
+    add_hint_arguments(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     add_svg_options(p)
     add_reading_options(p)

@@ -17,6 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align.global_search import Hints
 from meshmap.convert import ConvertConfig, ConvertResult, convert
 from meshmap.errors import MeshmapError
 from meshmap.geometry import face_normals
@@ -63,7 +64,7 @@ class Labelling:
 
 def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap, rooms: np.ndarray | None = None,
                    cfg: LabelConfig = LabelConfig(), force: bool = False,
-                   progress: Callable[[str], None] | None = None, path=None) -> Labelling:
+                   progress: Callable[[str], None] | None = None, path=None, hints: Hints = Hints()) -> Labelling:
     """Room id of every vertex (paper, sec. IV-C and Fig. 1, carried on to the mesh).
 
     Parameters
@@ -74,29 +75,29 @@ def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap
         Room labels on the layout's grid (0 = no room); segmented from the
         layout when not given.
     force : bool
-        Label even when the alignment's verdict is "rejected".
+        Label even when the alignment's verdict is "rejected" or "ambiguous" (then with the best placement).
+    hints : Hints
+        Where the scan is in the layout, if known (``--near``, ``--rotation``).
     """
     step = progress or (lambda _: None)
     step("convert")
     converted = convert(vertices, faces, cfg.convert, path=path)                         # sensor map + mesh_to_map
     step("align")
-    alignment = align(converted.map, layout, cfg.align)                                  # similarity + coherent warp
-    if not alignment.accepted and not force:
-        raise RefusedAlignment(path, "alignment to the layout was rejected (forward fitness "
-                               f"{alignment.fitness_forward:.2f}, reverse {alignment.fitness_reverse:.2f}): the scan "
-                               "may not belong to this layout; use --force to label anyway", alignment)
+    alignment = align(converted.map, layout, cfg.align, hints)                           # similarity + coherent warp
+    if alignment.refusal() and not force:
+        raise RefusedAlignment(path, alignment.refusal(), alignment)
     step("rooms")
     if rooms is None:
         rooms = segment_rooms(layout.free, layout.resolution, cfg.segment)               # segment the layout
     layout_xy = alignment.forward(mesh_to_pixels(converted.map, vertices))               # vertex -> map -> layout
-    probes = alignment.forward(mesh_to_pixels(converted.map, wall_probes(vertices, faces, converted.gravity,
-                                                                          cfg.wall_probe)))
+    probe = cfg.wall_probe / converted.scale                                             # metres -> mesh units
+    probes = alignment.forward(mesh_to_pixels(converted.map, wall_probes(vertices, faces, converted.gravity, probe)))
     room_id = room_at(rooms, probes, layout.metres_to_pixels(cfg.wall_reach))            # layout room in front
     return Labelling(room_id, layout_xy, rooms, converted, alignment)
 
 
 def wall_probes(vertices: np.ndarray, faces: np.ndarray, gravity: Gravity, distance: float) -> np.ndarray:
-    """Where to look up each vertex's room: ``distance`` in front of wall-like surfaces, else the vertex.
+    """Where to look up each vertex's room: ``distance`` (mesh units) in front of wall-like surfaces, else the vertex.
 
     A wall belongs to the room it faces, and a thin wall's two faces belong to
     two rooms: looking a little in front of the surface keeps the lookup on
@@ -118,7 +119,7 @@ def wall_probes(vertices: np.ndarray, faces: np.ndarray, gravity: Gravity, dista
 
 
 def mesh_to_pixels(sensor: OccupancyMap, vertices: np.ndarray) -> np.ndarray:
-    """Mesh vertices (metres) to sensor-map pixels (x, y) through the map's ``mesh_to_map``."""
+    """Mesh vertices (mesh units) to sensor-map pixels (x, y) through the map's ``mesh_to_map``."""
     m = sensor.mesh_to_map
     return sensor.world_to_pixel(vertices @ m[:2, :3].T + m[:2, 3])
 
@@ -180,8 +181,9 @@ class LabelOutcome:
         rows = [f"  {r['id']:>4}  {r['name'] or '-':<20} {r['vertices']:>8} vertices ({100 * r['vertices'] / total:.1f} %)"
                 for r in self.legend]
         a = self.summary["alignment"]
+        status = a.get("status", "accepted" if a["accepted"] else "rejected")
         return [f"read {self.summary['layout_read']}", self.summary["layout_rooms"],
-                f"alignment {'accepted' if a['accepted'] else 'REJECTED (forced)'}: forward fitness "
+                f"alignment {status if a['accepted'] else status.upper() + ' (forced)'}: forward fitness "
                 f"{a['fitness_forward']:.3f}, reverse {a['fitness_reverse']:.3f}, scale {a['scale']:.3f}, "
                 f"rotation {a['rotation_deg']:.1f} deg",
                 f"{len(self.legend)} rooms; {self.summary['unlabelled_vertices']} of {total} vertices in no room",
@@ -192,7 +194,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
                rooms_path: str | Path | None = None, names_path: str | Path | None = None, per_room: bool = False,
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
                progress: bool = True, glb: bool = False, layout_options=None,
-               plan: Layout | None = None) -> LabelOutcome:
+               plan: Layout | None = None, near: tuple[float, ...] | None = None,
+               rotation: tuple[float, ...] | None = None) -> LabelOutcome:
     """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png and the
     layout's rooms as OUT.geojson atomically.
 
@@ -204,7 +207,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     ``intermediate`` also writes the sensor map (OUT_map.png/.yaml), the
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
     ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room; ``glb`` OUT.glb,
-    one node per room (:mod:`meshmap.glb`). OUT.html is the report page.
+    one node per room (:mod:`meshmap.glb`). OUT.html is the report page. ``near`` (layout
+    metres [, radius]) and ``rotation`` (degrees [, tolerance]) narrow the alignment's search.
     """
     import time
 
@@ -235,7 +239,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         found = layout_rooms(plan, cfg.segment, user)        # the drawing's rooms first, segmentation for the rest
         mesh = load_mesh(mesh_path)
         vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
-        labelling = label_vertices(vertices, faces, layout, found.labels, cfg, force, step, path=mesh_path)
+        labelling = label_vertices(vertices, faces, layout, found.labels, cfg, force, step, path=mesh_path,
+                                   hints=Hints.from_user(layout, near, rotation))
 
         names = {**(read_room_names(rooms_path) if rooms_path is not None else {}), **found.names}
         warnings = list(found.warnings)
@@ -252,7 +257,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             "legend": legend, "unlabelled_vertices": int(counts[0]), "layout_read": plan.summary(),
             "layout_rooms": found.summary(),
             "alignment": labelling.alignment.summary(),
-            "verdict": "accepted" if labelling.alignment.accepted else "rejected", "forced": bool(force),
+            "verdict": labelling.alignment.status, "forced": bool(force),
             "convert": {"up": labelling.converted.gravity.up.round(5).tolist(), "heights": labelling.converted.heights,
                         "ceiling": labelling.converted.gravity.ceiling,
                         "mesh_to_map": labelling.converted.map.mesh_to_map.tolist()},
@@ -263,7 +268,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         step("write")
         colours = vertex_colours(labelling.room_id)
         pictures = {"_preview": labelled_preview(layout, labelling),  # OUT<key>.png, also on the report page
-                    "_overlay": render_overlay(labelling.converted.map, layout, labelling.alignment),
+                    "_overlay": render_overlay(labelling.converted.map, plan, labelling.alignment),
                     "_layout_rooms": preview(labelling.rooms, layout.grid, table, plan.openings)}
         page = report_html(vertices, faces, labelling.room_id, summary,
                            {key: cv2.imencode(".png", image)[1].tobytes() for key, image in pictures.items()}, out.name)

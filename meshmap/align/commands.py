@@ -23,21 +23,24 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "LAYOUT (ROS YAML, image, SVG or DXF): a global similarity found without an initial guess "
         "(correlative search over rotations, scales and all translations), then the paper's coherent "
         "gradient ascent of Good-Features-to-Track control points on the layout's fitness map, giving a "
-        "piece-wise affine warp. Prints forward/reverse fitness and the verdict; writes ALIGNMENT.json.",
+        "piece-wise affine warp. Prints the verdict (accepted, ambiguous with the placements that fit, or "
+        "rejected) and its terms; writes ALIGNMENT.json.",
     )
     p.add_argument("sensor", help="sensor map: ROS map YAML or image")
     p.add_argument("layout", help="layout: ROS map YAML, image, .svg or .dxf")
     p.add_argument("-o", "--output", required=True, help="ALIGNMENT.json to write")
-    p.add_argument("--overlay", help="also write an overlay PNG (layout grey, warped sensor map, motion arrows)")
+    p.add_argument("--overlay", help="also write an overlay PNG (the layout as read: inside, walls, outside, openings; warped "
+                   "sensor map, motion arrows; a legend and what was read below)")
     p.add_argument("--scale-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="sensor-to-layout scale searched, relative to the resolutions' ratio "
                    f"(default {' '.join(f'{v:g}' for v in SearchConfig.scale_range)})")
     p.add_argument("--src-resolution", type=float, help="metres per pixel of a bare sensor image (or override)")
     p.add_argument("--dst-resolution", type=float,
-                   help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02)")
+                   help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02, coarser for drawings over ~5 Mpx)")
     add_svg_options(p)
     add_reading_options(p)
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
+    add_hint_arguments(p)
     p.set_defaults(func=_align)
 
     p = sub.add_parser(
@@ -57,10 +60,27 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_map_points)
 
 
+def add_hint_arguments(p: argparse.ArgumentParser) -> None:
+    """``--near`` and ``--rotation``: what the user knows of the placement, for symmetric or repetitive floors."""
+    p.add_argument("--near", type=float, nargs="+", metavar=("X Y", "R"),
+                   help="a layout point (metres, the layout's frame, as the alternatives' centres are printed): only "
+                   "placements putting the middle of the scan within R (default 3) metres of it are searched")
+    p.add_argument("--rotation", type=float, nargs="+", metavar=("DEG", "TOL"),
+                   help="only rotations within TOL (default 10) degrees of DEG (the 'rotation_deg' printed)")
+
+
+def check_hints(args: argparse.Namespace) -> None:
+    if args.near is not None and (len(args.near) not in (2, 3) or (len(args.near) == 3 and args.near[2] <= 0)):
+        raise MeshmapError(None, f"--near takes X Y and an optional positive R, got {args.near}")
+    if args.rotation is not None and (len(args.rotation) > 2 or (len(args.rotation) == 2 and args.rotation[1] <= 0)):
+        raise MeshmapError(None, f"--rotation takes DEG and an optional positive TOL, got {args.rotation}")
+
+
 def _align(args: argparse.Namespace) -> None:
     import dataclasses
 
     from meshmap.align import AlignConfig, align
+    from meshmap.align.global_search import Hints
     from meshmap.layouts import LayoutOptions, read_layout
     from meshmap.align.overlay import render_overlay
     from meshmap.fileio import atomic_group, stage, write_image, write_json
@@ -75,6 +95,7 @@ def _align(args: argparse.Namespace) -> None:
     for out in filter(None, (args.output, args.overlay)):
         if Path(out).is_dir():
             raise MeshmapError(out, "is a directory; give the file's path")
+    check_hints(args)
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
     plan = read_layout(args.layout, LayoutOptions(args.dst_resolution, svg_unit=args.svg_unit,
                                                    svg_walls=args.svg_walls,
@@ -84,13 +105,19 @@ def _align(args: argparse.Namespace) -> None:
     layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
-    alignment = align(sensor, layout, cfg)
-    picture = render_overlay(sensor, layout, alignment) if args.overlay else None
+    alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation))
+    picture = render_overlay(sensor, plan, alignment) if args.overlay else None
     with atomic_group() as staged:  # both files or neither
         write_json(stage(staged, args.output), alignment.to_json())
         if picture is not None:
             write_image(stage(staged, args.overlay), picture)
     print(f"meshmap align: read {plan.summary()}", file=sys.stderr)  # after success: an error stays one line
+    if alignment.status == "ambiguous":
+        print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well "
+              "(choose with --near X Y or --rotation DEG):", file=sys.stderr)
+        for i, a in enumerate(alignment.alternatives, 1):
+            print(f"  {i}. score {a['score']:.3f}: centre at ({a['x']:.2f}, {a['y']:.2f}) m, rotation "
+                  f"{a['rotation_deg']:.1f} deg, scale {a['scale']:.3f}", file=sys.stderr)
     print(json.dumps(alignment.summary()))
 
 
