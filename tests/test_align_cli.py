@@ -229,3 +229,13 @@ def test_output_that_is_a_directory_or_no_png_is_refused_in_one_line(maps, tmp_p
     err = _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", out, "--overlay", overlay],
                  out_dir)
     assert ("taken" if where != "overlay_jpgx" else "o.jpgx") in err and ".partial" not in err
+
+
+@pytest.mark.parametrize("hint", [["--near", "nan", "1"], ["--near", "1", "1", "inf"], ["--rotation", "inf"],
+                                  ["--rotation", "90", "nan"]])
+def test_hints_that_are_not_finite_numbers_are_refused(maps, tmp_path, capsys, hint):
+    """--rotation inf was a traceback; --near nan 1 ran the search with a NaN centre."""
+    d = maps[0]
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"), *hint],
+           out_dir, hint[0])
