@@ -326,3 +326,22 @@ def test_an_occupancy_map_given_as_rooms_is_refused(tmp_path):
     rooms[6, 6] = 3
     cv2.imwrite(str(tmp_path / "rooms.png"), rooms)
     assert set(np.unique(load_rooms_image(tmp_path / "rooms.png"))) == {0, 3, 205, 254}
+
+
+def test_a_segmentation_without_rooms_is_an_error(tmp_path, capsys):
+    """--min-area 500 on a flat wrote '0 rooms' and exit 0; an all-zero --rooms image likewise."""
+    grid = np.full((60, 80), UNKNOWN, np.uint8)
+    grid[10:50, 10:70] = FREE
+    grid[[10, 49], 10:70] = OCCUPIED
+    grid[10:50, [10, 69]] = OCCUPIED
+    cv2.imwrite(str(tmp_path / "plan.png"), grid)
+    args = ["segment", str(tmp_path / "plan.png"), "--resolution", "0.05", "--layout-reading", "ros"]
+    assert main([*args, "-o", str(tmp_path / "ok.png")]) == 0
+    capsys.readouterr()
+    assert main([*args, "-o", str(tmp_path / "none.png"), "--min-area", "500", "--max-area", "1000"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "plan.png" in err and "no rooms" in err
+    assert not list(tmp_path.glob("none*"))
+    cv2.imwrite(str(tmp_path / "zeros.png"), np.zeros((60, 80), np.uint16))
+    with pytest.raises(MeshmapError, match=r"zeros\.png.*no room"):
+        load_rooms_image(tmp_path / "zeros.png")

@@ -55,6 +55,9 @@ def segment_file(map_path: str | Path, out: str | Path, resolution: float | None
         given, warnings = name_rooms(found.labels, read_names(names, occ.shape, occ.world_to_pixel))
         room_names.update(given)
     table = room_table(found.labels, occ.resolution, room_names, found.numbers)
+    if not table:  # a segmentation without rooms is no result
+        raise MeshmapError(map_path, "no rooms: no free space of the layout makes a room of "
+                                     f"{cfg.bounds()[0]:g} to {cfg.bounds()[1]:g} m^2 (--min-area, --max-area)")
     outlines = {i: room for i, room in enumerate(plan.rooms, start=1)} if user is None else {}
     meta = {"map": str(map_path), "resolution": occ.resolution,
             "method": "user labels" if labels is not None else cfg.method,
@@ -90,6 +93,8 @@ def transfer_file(alignment_path: str | Path, rooms_path: str | Path, sensor_pat
     result = transfer_rooms(rooms, sensor.free, sensor.occupied, sensor.resolution,
                             alignment.inverse, alignment.forward, cfg)
     table = room_table(result.labels, sensor.resolution, read_room_names(rooms_path))
+    if not table:
+        raise MeshmapError(sensor_path, "no layout room landed on the sensor map's free space")
     meta = {"map": str(sensor_path), "resolution": sensor.resolution, "method": "transfer",
             "alignment": str(alignment_path), "layout_rooms": str(rooms_path),
             "transition_points": int(len(result.points)),

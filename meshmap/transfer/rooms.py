@@ -54,6 +54,8 @@ def load_rooms_image(path: str | Path, shape: tuple[int, int] | None = None) -> 
         raise MeshmapError(path, f"rooms image is {labels.shape[1]}x{labels.shape[0]} px but the map is "
                            f"{shape[1]}x{shape[0]} px")
     ids = set(np.unique(labels).tolist()) - {0}
+    if not ids:
+        raise MeshmapError(path, "no room in the label image (every pixel is 0)")
     if 254 in ids and ids <= MAP_VALUES:  # the layout given as its own rooms: all inside one "room" 254
         raise MeshmapError(path, "looks like an occupancy map (values 0/205/254), not a room label image "
                                  "(0 = no room, one id per room): give the rooms from 'meshmap segment'")
