@@ -170,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--min-area", type=float, metavar="M2",
                    help="smallest room in m^2 (default 0.8 morphological, 0.35 distance)")
     p.add_argument("--max-area", type=float, metavar="M2",
-                   help="largest room in m^2 (default 30 morphological, 163 distance)")
+                   help="area in m^2 above which a region is split further (default 30 morphological, 163 distance); a region that cannot be split stays one room, however large")
     p.add_argument("--names", metavar="NAMES",
                    help='room names: JSON {"Kitchen": [x, y]} in pixels or {"Kitchen": {"xy": [x, y], '
                    '"units": "m"}} in metres, or the layout SVG (its <text> labels)')

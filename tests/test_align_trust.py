@@ -101,6 +101,9 @@ def test_align_prints_the_placements_of_an_ambiguous_answer_and_near_chooses(pen
     assert main(args + ["--near", f"{x:.2f}", f"{y:.2f}"]) == 0
     assert json.loads(out.read_text())["status"] == "accepted"
     assert main(args + ["--near", "1"]) == 2 and "--near" in capsys.readouterr().err
+    assert main(args + ["--near", "1e9", "1e9"]) == 2                  # no placement could be near it
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "outside the layout" in err
 
 
 def test_label_refuses_an_ambiguous_alignment_in_one_line(tmp_path, capsys):

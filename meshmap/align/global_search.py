@@ -23,6 +23,7 @@ from scipy import fft, ndimage
 from meshmap.align.config import SearchConfig
 from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
 from meshmap.align.similarity import Similarity
+from meshmap.errors import MeshmapError
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,11 @@ class Hints:
         if near is not None:
             kw["near"] = tuple(float(v) for v in layout.world_to_pixel(np.asarray(near[:2], float)))
             kw["radius"] = layout.metres_to_pixels(near[2] if len(near) > 2 else 3.0)
+            (x, y), (h, w), r = kw["near"], layout.shape, kw["radius"]
+            if not (-r <= x <= w - 1 + r and -r <= y <= h - 1 + r):  # no placement could ever satisfy it
+                lo, hi = layout.pixel_to_world(np.array([[0.0, h - 1.0], [w - 1.0, 0.0]]))
+                raise MeshmapError(layout.path, f"--near {near[0]:g} {near[1]:g} lies outside the layout, which "
+                                                f"spans x {lo[0]:.1f} to {hi[0]:.1f} m, y {lo[1]:.1f} to {hi[1]:.1f} m")
         if rotation is not None:
             kw["rotation"] = float(np.deg2rad(rotation[0]))
             kw["tolerance"] = float(np.deg2rad(rotation[1] if len(rotation) > 1 else 10.0))
