@@ -6,6 +6,7 @@ import argparse
 import csv
 import io
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -38,7 +39,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dst-resolution", type=float,
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02, coarser for drawings over ~5 Mpx)")
     add_svg_options(p)
-    p.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
     add_reading_options(p)
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
     add_hint_arguments(p)
@@ -71,9 +71,11 @@ def add_hint_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def check_hints(args: argparse.Namespace) -> None:
-    if args.near is not None and (len(args.near) not in (2, 3) or (len(args.near) == 3 and args.near[2] <= 0)):
+    if args.near is not None and (len(args.near) not in (2, 3) or (len(args.near) == 3 and args.near[2] <= 0)
+                                  or not all(math.isfinite(v) for v in args.near)):  # NaN too
         raise MeshmapError(None, f"--near takes X Y and an optional positive R, got {args.near}")
-    if args.rotation is not None and (len(args.rotation) > 2 or (len(args.rotation) == 2 and args.rotation[1] <= 0)):
+    if args.rotation is not None and (len(args.rotation) > 2 or (len(args.rotation) == 2 and args.rotation[1] <= 0)
+                                      or not all(math.isfinite(v) for v in args.rotation)):
         raise MeshmapError(None, f"--rotation takes DEG and an optional positive TOL, got {args.rotation}")
 
 
@@ -91,9 +93,14 @@ def _align(args: argparse.Namespace) -> None:
     lo, hi = base.search.scale_range if args.scale_range is None else args.scale_range
     if not 0 < lo < hi:
         raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
+    if args.overlay and Path(args.overlay).suffix.lower() != ".png":  # checked before the costly alignment
+        raise MeshmapError(args.overlay, "the overlay must be a .png")
+    for out in filter(None, (args.output, args.overlay)):
+        if Path(out).is_dir():
+            raise MeshmapError(out, "is a directory; give the file's path")
     check_hints(args)
     sensor = OccupancyMap.load(args.sensor, args.src_resolution)
-    plan = read_layout(args.layout, options_from_args(args, args.dst_resolution, svg_flip_y=args.svg_flip_y))
+    plan = read_layout(args.layout, options_from_args(args, args.dst_resolution))
     layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
@@ -155,8 +162,12 @@ def _read_points(path: Path):
     for n, row in numbered:
         if len(row) < 2 or not _numeric(row[:2]):
             raise MeshmapError(path, f"line {n}: expected 'x,y' numbers, got {','.join(row)!r}")
-    rows = [r for _, r in numbered]
-    return header, np.array([[float(r[0]), float(r[1])] for r in rows], float).reshape(-1, 2)
+    points = np.array([[float(r[0]), float(r[1])] for _, r in numbered], float).reshape(-1, 2)
+    bad = ~np.isfinite(points).all(axis=1)
+    if bad.any():  # NaN in, NaN out would pass unnoticed
+        n, row = numbered[int(np.argmax(bad))]
+        raise MeshmapError(path, f"line {n}: expected finite 'x,y' numbers, got {','.join(row)!r}")
+    return header, points
 
 
 def _numeric(cells: list[str]) -> bool:
