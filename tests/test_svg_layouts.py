@@ -217,7 +217,7 @@ def test_use_references_and_css_classes_are_drawn(tmp_path):
     assert plan.inside[at(150, 300)] and not plan.walls[at(315, 205)]   # rotated: its corner, not its box
 
 
-def test_segment_turns_an_svg_upside_down_with_svg_flip_y(tmp_path, capsys):
+def test_segment_turns_an_svg_upside_down_with_svg_flip_y(tmp_path):
     """--svg-flip-y was align's only; the Halmstad SVGs need it for segment and label too."""
     import cv2
 
