@@ -288,8 +288,9 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
                 for key in ("_overlay", "_layout_rooms"):
                     write_image(stage(staged, out.with_name(out.stem + key + ".png")), pictures[key])
             if per_room:
+                face_room = _face_rooms(faces, labelling.room_id)
                 for room in legend:
-                    sub = _room_faces(faces, labelling.room_id, room["id"])
+                    sub = faces[face_room == room["id"]]
                     keep, remap = np.unique(sub, return_inverse=True)
                     name = _slug(room["name"] or f"room_{room['id']}")
                     write_labelled_ply(stage(staged, out.with_name(out.stem + "_rooms") / f"{room['id']:03d}_{name}.ply"),
@@ -299,9 +300,10 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     return LabelOutcome(written, legend, summary, warnings)
 
 
-def _room_faces(faces: np.ndarray, room_id: np.ndarray, room: int) -> np.ndarray:
-    """Faces whose vertices are mostly in ``room``."""
-    return faces[(room_id[faces] == room).sum(axis=1) >= 2]
+def _face_rooms(faces: np.ndarray, room_id: np.ndarray) -> np.ndarray:
+    """(F,) the room at least two of a face's vertices are in; -1 when all three differ (no room's face)."""
+    a, b, c = room_id[faces].T
+    return np.where((a == b) | (a == c), a, np.where(b == c, b, -1))
 
 
 def _slug(name: str) -> str:
