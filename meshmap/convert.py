@@ -361,23 +361,30 @@ def free_space(caster: RayCaster, normals: np.ndarray, frame: OccupancyMap, view
     directions = np.stack([np.cos(azimuth), np.sin(azimuth), np.zeros_like(azimuth)], axis=1)
     centres = frame.pixel_to_world(viewpoints)
     n_vp, n_h = len(centres), len(heights)
-    origins = np.concatenate([np.repeat(centres, cfg.n_rays, axis=0), np.zeros((n_vp * cfg.n_rays, 1))], axis=1)
-    origins = np.tile(origins, (n_h, 1))
-    origins[:, 2] = np.repeat(np.asarray(heights, float), n_vp * cfg.n_rays)
-    dirs = np.tile(directions, (n_vp * n_h, 1))
-    dist, face = caster.first_hits(origins, dirs)
-    hit = np.rint(frame.world_to_pixel(origins[:, :2] + np.where(np.isfinite(dist), dist, 0.0)[:, None] * dirs[:, :2]))
-    col = np.clip(hit[:, 0].astype(np.int64), 0, frame.shape[1] - 1)
-    row = np.clip(hit[:, 1].astype(np.int64), 0, frame.shape[0] - 1)
+    # rays (height, viewpoint, azimuth): Embree gets float32 copies, the rest broadcasts
+    origins = np.empty((n_h, n_vp, cfg.n_rays, 3), np.float32)
+    origins[..., :2] = centres[None, :, None]
+    origins[..., 2] = np.asarray(heights, float)[:, None, None]
+    dirs = np.broadcast_to(directions.astype(np.float32), origins.shape)
+    dist, face = caster.first_hits(origins.reshape(-1, 3), dirs.reshape(-1, 3))
+    dist = dist.reshape(n_h, n_vp, cfg.n_rays)
+    start, heading = centres[None, :, None], directions[:, :2]  # (x, y) of the ray origins and directions
+
+    def along(d: np.ndarray) -> np.ndarray:
+        return frame.world_to_pixel(start + d[..., None] * heading)
+
+    hit = np.rint(along(np.where(np.isfinite(dist), dist, 0.0)))
+    col = np.clip(hit[..., 0].astype(np.int64), 0, frame.shape[1] - 1)
+    row = np.clip(hit[..., 1].astype(np.int64), 0, frame.shape[0] - 1)
     confirmed = (dist <= cfg.max_range) & dilate(occupied, 1)[row, col]
     if normals is not None:
-        confirmed &= np.einsum("ij,ij->i", normals[face], dirs) < 0  # the front of the face
+        confirmed &= (np.einsum("ij,ij->i", normals[face], np.tile(directions, (n_vp * n_h, 1))) < 0
+                      ).reshape(dist.shape)  # the front of the face
     reach = dist - 1.5 * cfg.resolution  # no wall crossed on the way, e.g. through a hole
-    limit = np.where(confirmed, reach, -1.0).reshape(n_h, n_vp, cfg.n_rays).max(axis=0)
-    confirmed &= np.tile(_first_occupied(occupied, frame, centres, directions, limit).ravel(), n_h) >= reach
+    limit = np.where(confirmed, reach, -1.0).max(axis=0)
+    confirmed &= _first_occupied(occupied, frame, centres, directions, limit) >= reach
     dist = np.where(confirmed, np.maximum(dist - 0.5 * cfg.resolution, 0.0), 0.0)
-    ends = origins[:, :2] + dist[:, None] * dirs[:, :2]
-    polygons = np.rint(frame.world_to_pixel(ends) * 16).astype(np.int32).reshape(-1, cfg.n_rays, 1, 2)
+    polygons = np.rint(along(dist) * 16).astype(np.int32).reshape(-1, cfg.n_rays, 1, 2)
     canvas = np.zeros(frame.shape, np.uint8)
     for polygon in polygons:  # one call per polygon: fillPoly XORs overlapping polygons of one call
         cv2.fillPoly(canvas, [polygon], 1, lineType=cv2.LINE_8, shift=4)
@@ -474,20 +481,39 @@ def _first_occupied(occupied: np.ndarray, frame: OccupancyMap, centres: np.ndarr
     index = np.int32 if padded.size < 2**31 else np.int64  # half the memory traffic of 64-bit indices
     offsets = (np.floor(step[:, 1:] * t + 0.5).astype(index) * width
                + np.floor(step[:, :1] * t + 0.5).astype(index))  # (directions, steps)
+    # half-cell steps sample most cells twice: keep each cell's first sample (a straight ray never comes back)
+    cells, t_m = _first_samples(offsets, t * frame.resolution)
     pixels = np.floor(frame.world_to_pixel(centres) + 0.5).astype(index) + pad
     base = pixels[:, 1] * width + pixels[:, 0]
-    flat, t_m = padded.ravel(), t * frame.resolution
+    flat = padded.ravel()
     out = np.full(limit.size, np.inf)
     rays = np.flatnonzero(limit.ravel() >= 0)
     start, heading, reach = base[rays // len(directions)], rays % len(directions), limit.ravel()[rays]
-    block = 32  # steps marched at once
-    for k in range(0, len(t), block):
-        hit = flat[start[:, None] + offsets[heading, k:k + block]]
+    block = 32  # samples marched at once
+    for k in range(0, cells.shape[1], block):
+        hit = flat[start[:, None] + cells[heading, k:k + block]]
         met = hit.any(axis=1)
-        first = t_m[k + hit[met].argmax(axis=1)]
+        first = t_m[heading[met], k + hit[met].argmax(axis=1)]
         out[rays[met]] = np.where(first <= reach[met], first, np.inf)  # a wall beyond the limit does not count
-        go = ~met & (reach > t_m[min(k + block, len(t) - 1)])
+        go = ~met & (reach > t_m[heading, min(k + block, cells.shape[1] - 1)])
         rays, start, heading, reach = rays[go], start[go], heading[go], reach[go]
         if len(rays) == 0:
             break
     return out.reshape(limit.shape)
+
+
+def _first_samples(offsets: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of ``offsets`` (cells sampled at distances ``t``), the first sample of each run of one cell.
+
+    Returns the cells and their distances, rows padded at the end with the
+    row's last cell at distance inf (never a ray's first wall: its own run came first).
+    """
+    keep = np.ones(offsets.shape, bool)
+    keep[:, 1:] = offsets[:, 1:] != offsets[:, :-1]
+    rows, steps = np.nonzero(keep)
+    rank = np.cumsum(keep, axis=1)[rows, steps] - 1
+    cells = np.repeat(offsets[:, -1:], rank.max() + 1, axis=1)
+    cells[rows, rank] = offsets[rows, steps]
+    dist = np.full(cells.shape, np.inf, t.dtype)
+    dist[rows, rank] = t[steps]
+    return cells, dist
