@@ -77,8 +77,8 @@ def _layout_options(args: argparse.Namespace):
     """How segment and label read the layout, from their options (the resolution is their own)."""
     from meshmap.layouts import LayoutOptions
 
-    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, layout_reading=args.layout_reading,
-                         dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
+    return LayoutOptions(svg_unit=args.svg_unit, svg_walls=args.svg_walls, svg_flip_y=args.svg_flip_y,
+                         layout_reading=args.layout_reading, dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers)
 
 
 def _batch(args: argparse.Namespace) -> None:
@@ -170,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--min-area", type=float, metavar="M2",
                    help="smallest room in m^2 (default 0.8 morphological, 0.35 distance)")
     p.add_argument("--max-area", type=float, metavar="M2",
-                   help="largest room in m^2 (default 30 morphological, 163 distance)")
+                   help="area in m^2 above which a region is split further (default 30 morphological, 163 distance); a region that cannot be split stays one room, however large")
     p.add_argument("--names", metavar="NAMES",
                    help='room names: JSON {"Kitchen": [x, y]} in pixels or {"Kitchen": {"xy": [x, y], '
                    '"units": "m"}} in metres, or the layout SVG (its <text> labels)')
@@ -213,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
         "summary, fitness and verdict), OUT_preview.png and OUT.html (the report page: the labelled mesh in 3D, "
         "legend, pictures, verdict). Refuses a rejected alignment unless --force.",
     )
-    p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres)")
+    p.add_argument("mesh", help="input mesh (PLY, OBJ, GLB/glTF, OFF, STL; metres, or cm, mm or in guessed from its size and said)")
     p.add_argument("--layout", required=True, help="floor plan: ROS map YAML, image (+ --layout-resolution), SVG or DXF")
     p.add_argument("--layout-resolution", type=float, help="metres per pixel of a bare layout image (or of the SVG/DXF raster; "
                    "default 0.02, coarser up to 0.05 for a drawing over about 5 Mpx)")

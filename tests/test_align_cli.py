@@ -131,6 +131,9 @@ def test_bad_points_csv_and_bad_scale_range(maps, tmp_path, capsys):
     (tmp_path / "in.csv").write_text("\n\nx,y\n\n1,2\n , \n3,4\n\n5,oops\n")  # blank lines count
     _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir,
            "line 9:", "5,oops")
+    (tmp_path / "in.csv").write_text("x,y\n1,2\nnan,4\n")  # was mapped to nan,nan without a word
+    _fails(capsys, ["map-points", str(out), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")], out_dir,
+           "line 3:", "nan,4")
     _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"),
                     "--scale-range", "2", "1"], out_dir, "--scale-range")
 
@@ -208,3 +211,31 @@ def test_saved_triangles_must_be_the_warp_nodes_triangulation(maps, tmp_path, ca
         (tmp_path / "b.json").write_text(json.dumps(broken))
         _fails(capsys, ["map-points", str(tmp_path / "b.json"), str(tmp_path / "in.csv"), "-o", str(out_dir / "p.csv")],
                out_dir, "b.json", needle)
+
+
+@pytest.mark.parametrize("where", ["output", "overlay", "overlay_jpgx"])
+def test_output_that_is_a_directory_or_no_png_is_refused_in_one_line(maps, tmp_path, capsys, where):
+    """Was a traceback (OpenCV has no .jpgx writer) or an error naming the temporary file."""
+    d = maps[0]
+    out_dir = tmp_path / "out"
+    (tmp_path / "taken").mkdir()
+    out, overlay = str(out_dir / "a.json"), str(out_dir / "o.png")
+    if where == "output":
+        out = str(tmp_path / "taken")
+    elif where == "overlay":
+        overlay = str(tmp_path / "taken")
+    else:
+        overlay = str(out_dir / "o.jpgx")
+    err = _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", out, "--overlay", overlay],
+                 out_dir)
+    assert ("taken" if where != "overlay_jpgx" else "o.jpgx") in err and ".partial" not in err
+
+
+@pytest.mark.parametrize("hint", [["--near", "nan", "1"], ["--near", "1", "1", "inf"], ["--rotation", "inf"],
+                                  ["--rotation", "90", "nan"]])
+def test_hints_that_are_not_finite_numbers_are_refused(maps, tmp_path, capsys, hint):
+    """--rotation inf was a traceback; --near nan 1 ran the search with a NaN centre."""
+    d = maps[0]
+    out_dir = tmp_path / "out"
+    _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"), *hint],
+           out_dir, hint[0])
