@@ -17,7 +17,11 @@ class RayCaster:
         except ImportError:
             raise MeshmapError(None, "ray casting needs Embree: pip install embreex") from None
         self._scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(self._scene, vertices.astype(np.float32), faces.astype(np.int32))  # indexed: faster to build
+        # embreex copies every vertex it is given, at a cost far above the BVH's: give it only the faces' own
+        used = np.zeros(len(vertices), bool)
+        used[faces] = True
+        renumber = (np.cumsum(used) - 1).astype(np.int32)
+        TriangleMesh(self._scene, vertices[used].astype(np.float32), renumber[faces])  # indexed: faster to build
 
     def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance to, and index of, the first face along each unit direction.
