@@ -6,8 +6,8 @@ does and casts the same horizontal rays (viewpoints x heights x azimuths).
 For each backend: scene build time (incl. the BVH commit), cast time of all rays (best of --repeat,
 with CPU time to show how many cores it used), rays/s, and how well the two
 agree (same hit/miss, hit distances within 1 mm, same face). embreex is timed
-twice: as ``meshmap.raycast.RayCaster`` hands it the mesh (triangle soup) and
-with an indexed mesh (vertices + faces), which is cheaper to build.
+twice: as ``meshmap.raycast.RayCaster`` hands it the mesh (the faces' own vertices) and
+with every vertex of the mesh, which embreex copies at a cost above the BVH's.
 
     python benchmarks/raycast.py [--face-size 0.065] [--repeat 3] [--threads 0]
 
@@ -29,7 +29,7 @@ from meshmap.synth import ScanConfig, generate_scan, office_plan
 
 
 class IndexedEmbreeCaster(RayCaster):
-    """``RayCaster`` with an indexed mesh (vertices + faces) instead of a triangle soup: cheaper to hand to embreex."""
+    """``RayCaster`` handing embreex every vertex of the mesh, not only the faces' own: dearer to build."""
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray):
         from embreex import rtcore_scene
@@ -134,7 +134,7 @@ def main() -> None:
 
     print(f"load average before timing {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
     embree = time_backend("embreex (RayCaster)", lambda: RayCaster(level, faces), origins, directions, args.repeat)
-    indexed = time_backend("embreex (indexed mesh)", lambda: IndexedEmbreeCaster(level, faces), origins, directions,
+    indexed = time_backend("embreex (every vertex)", lambda: IndexedEmbreeCaster(level, faces), origins, directions,
                            args.repeat)
     agreement(embree, indexed, "embreex soup vs indexed")
     try:
