@@ -1,6 +1,6 @@
 """Real and synthetic sensor maps at their true pose: the verdict's terms and simple image statistics.
 
-    python benchmarks/sensor_noise.py [--cache /tmp/meshmap-heldout] [--draws 3]
+    python benchmarks/sensor_noise.py [--cache /tmp/meshmap-heldout] [--draws 3] [--picture noise.png]
 
 Checks that :func:`meshmap.synth.degrade` makes synthetic sensor maps measure like real ones,
 not that it matches any one map. Real maps: the Halmstad E5 and HIH Tango maps at the
@@ -19,7 +19,8 @@ free cells more than 1 m from the layout's free space (outside the true building
 
 Each cell prints min / median / max over the row's maps. The noise's amounts were chosen by
 eye, not fitted to these numbers; the last lines say where the degraded maps' range covers the
-real maps'.
+real maps'. ``--picture`` draws a real map (E5_05) beside a synthetic one (office_gen, part) clean
+and degraded at levels 0.5 and 1, all at the real map's metres per pixel.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from meshmap.align import VerdictConfig  # noqa: E402
 from meshmap.align.fitness import distance_map  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import verdict_terms  # noqa: E402
+from meshmap.fileio import write_image  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
 from meshmap.synth import SensorNoise, degrade  # noqa: E402
 
@@ -147,14 +149,34 @@ def coverage(out: dict[str, list[dict]], keys: tuple[str, ...]) -> None:
               f"{np.mean((d >= r.min()) & (d <= r.max())):5.0%}")
 
 
+def picture(bs: list[Building], path: Path) -> None:
+    """E5_05 beside office_gen's part scan: clean, level 0.5, level 1; each cropped to what it has seen."""
+    cases = {c.name: c.sensor for b in bs for c in b.cases}
+    real, synthetic = cases["E5_05"], cases["office_gen_part"]
+    maps = [real] + [degrade(synthetic, SensorNoise.at(level), seed=1) for level in (0.0, 0.5, 1.0)]
+    tiles = []
+    for m in maps:
+        rows, cols = np.flatnonzero((~m.unknown).any(1)), np.flatnonzero((~m.unknown).any(0))
+        crop = m.grid[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
+        f = m.resolution / real.resolution
+        tiles.append(cv2.resize(crop, None, fx=f, fy=f, interpolation=cv2.INTER_NEAREST))
+    h = max(t.shape[0] for t in tiles)
+    write_image(path, np.hstack([np.pad(t, ((0, h - t.shape[0]), (0, 20)), constant_values=255) for t in tiles]))
+    print(f"picture: {path} (E5_05 real; office_gen part clean, level 0.5, level 1)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout"),
                         help="benchmarks/heldout.py's cache of synthetic sensor maps (made if missing)")
     parser.add_argument("--draws", type=int, default=3, help="random noise levels per synthetic map")
+    parser.add_argument("--picture", type=Path, help="draw a real map beside a synthetic one, clean and degraded")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
-    out = rows(buildings(args.cache), args.draws)
+    bs = buildings(args.cache)
+    if args.picture and any(b.name == "E5" for b in bs):
+        picture(bs, args.picture)
+    out = rows(bs, args.draws)
     print("\nThe verdict's terms at the true pose (min median max)")
     table(out, TERMS)
     print("\nImage statistics (min median max)")

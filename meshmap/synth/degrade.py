@@ -44,20 +44,26 @@ from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 
 __all__ = ["SensorNoise", "degrade"]
 
+SPECK_REACH = 0.5  # m: specks land within this of the explored area (depth outliers are near what was seen)
+
 
 @dataclass(frozen=True)
 class SensorNoise:
-    """How noisy a sensor map is made by :func:`degrade`: lengths in metres, shares in [0, 1]."""
+    """How noisy a sensor map is made by :func:`degrade`: lengths in metres, shares in [0, 1].
+
+    The defaults are a moderate Tango-like level; :meth:`at` scales every amount (``AMOUNTS``) with a level
+    in [0, 1], :meth:`random` draws one.
+    """
 
     dropout: float = 0.2  # share of the wall length missing: glass, walls never faced, too far or dark for depth
     dropout_run: float = 2.0  # m, typical length of a missing run (Halmstad: gaps of 0.5-5 m)
     window: float = 0.08  # share of the wall length seen through (windows, glass walls and doors): leaks pass it
     leak_range: float = 1.5  # m, how far free space fans out beyond a gap (depth range left past the wall)
-    leak_views: float = 1.0  # poses per m of gap from which free space leaks through it (the walk passing by)
+    leak_views: float = 1.0  # poses per m of see-through wall from which free space leaks (the walk passing by)
     jitter: float = 0.02  # m, largest local displacement of a wall cell (drift and depth error along the wall)
     thickness: float = 0.05  # m, largest extra thickness walls grow (depth noise across the wall)
     roughness: float = 0.03  # m, cell-by-cell raggedness of the wall edges (spurs, bites)
-    wall_run: float = 0.3  # m, length over which jitter and thickness vary along a wall
+    jitter_run: float = 0.3  # m, length over which jitter and thickness vary along a wall
     clutter: float = 0.03  # share of the free area under clutter blobs (furniture, shelves, boxes, people)
     clutter_size: float = 0.4  # m, typical size of a clutter blob
     clutter_fill: float = 0.6  # share of a blob's cells occupied; the rest unknown (its shadow, under it)
@@ -98,28 +104,30 @@ def degrade(map: OccupancyMap, noise: SensorNoise = SensorNoise(), seed: int = 0
     seed : int
         The random fields' seed: the same seed, map and noise give the same result.
     """
-    rng = np.random.default_rng(seed)
+    # a generator per fault, each drawing the same whatever the others' amounts: with one seed, changing one
+    # fault's amount leaves the others as they were
+    rng = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(7)]
     px = map.metres_to_pixels
     shape = map.shape
     walls, free = map.occupied, map.free
-    # every field is drawn whatever the amounts, so that with one seed a higher level only adds faults
-    dropped = _lowest(walls, _field(shape, px(noise.dropout_run), rng), noise.dropout)
+    dropped = _lowest(walls, _field(shape, px(noise.dropout_run), rng[0]), noise.dropout)
     kept = walls & ~dropped
-    glass = _lowest(walls, _field(shape, px(noise.dropout_run), rng), noise.window)
-    leaks = _leaks(walls & ~glass, free, glass, px(noise.leak_range), noise.leak_views * map.resolution, rng) & ~free
-    ragged = _ragged(kept, px(noise.jitter), px(noise.thickness), px(noise.roughness), px(noise.wall_run), rng)
+    glass = _lowest(walls, _field(shape, px(noise.dropout_run), rng[1]), noise.window)
+    leaks = _leaks(walls & ~glass, free, glass, px(noise.leak_range), noise.leak_views * map.resolution,
+                   rng[2]) & ~free
+    ragged = _ragged(kept, px(noise.jitter), px(noise.thickness), px(noise.roughness), px(noise.jitter_run), rng[3])
     grid = map.grid.copy()
     grid[walls] = UNKNOWN  # the walls as seen: dropped runs unknown (or free seen through), the rest moved
     grid[leaks] = FREE
     grid[ragged & ~dropped] = OCCUPIED
     floor = free & (grid == FREE)
-    holes = _lowest(floor, _field(shape, px(noise.hole_size), rng), noise.holes)
+    holes = _lowest(floor, _blobs(shape, px(noise.hole_size), rng[4]), noise.holes)
     grid[holes] = UNKNOWN
-    near_wall = np.exp(-_distance(walls) / max(px(noise.clutter_size), 1.0))  # 1 at a wall
-    blobs = _lowest(floor & ~holes, _field(shape, px(noise.clutter_size), rng) - 3.0 * noise.clutter_at_walls * near_wall,
-                    noise.clutter)
-    grid[blobs] = np.where(rng.random(int(blobs.sum())) < noise.clutter_fill, OCCUPIED, UNKNOWN)
-    grid[_specks(grid != UNKNOWN, px(0.5), noise.specks * map.resolution ** 2, rng)] = OCCUPIED
+    near_wall = np.exp(-_distance(walls) / max(px(noise.clutter_size), 1.0))  # 1 at a wall, 0.37 a blob away
+    blobs = _lowest(floor & ~holes, _blobs(shape, px(noise.clutter_size), rng[5])
+                    - 3.0 * noise.clutter_at_walls * near_wall, noise.clutter)  # the blobs' field has unit spread
+    grid[blobs] = np.where(rng[5].random(int(blobs.sum())) < noise.clutter_fill, OCCUPIED, UNKNOWN)
+    grid[_specks(grid != UNKNOWN, px(SPECK_REACH), noise.specks * map.resolution ** 2, rng[6])] = OCCUPIED
     return dataclasses.replace(map, grid=grid, path=None, extra=dict(map.extra))
 
 
@@ -132,6 +140,12 @@ def _field(shape: tuple[int, int], length: float, rng: np.random.Generator) -> n
     size = (int(np.ceil(coarse.shape[1] * step)), int(np.ceil(coarse.shape[0] * step)))
     f = cv2.resize(coarse, size, interpolation=cv2.INTER_CUBIC)[:h, :w]
     return (f - f.mean()) / (f.std() + 1e-9)
+
+
+def _blobs(shape: tuple[int, int], size: float, rng: np.random.Generator) -> np.ndarray:
+    """A field whose low parts are blobs of about ``size`` px with ragged edges (a finer field added)."""
+    f = _field(shape, size, rng) + 0.4 * _field(shape, size / 4, rng)
+    return f / f.std()
 
 
 def _lowest(mask: np.ndarray, field: np.ndarray, share: float) -> np.ndarray:
