@@ -3,9 +3,10 @@
 Indoor scans are dominated by large horizontal planes: the floor, facing up,
 and (where scanned) the ceiling, facing down. The up axis is the coordinate
 axis along which the largest single plane lies (phone and tablet exports put
-up along +Y, as OBJ and glTF do, or +Z); its tilt comes from a plane fit to
-the floor, the lowest large upward-facing plane. Walls then give the yaw that
-makes them axis-aligned in the map.
+up along +Y, as OBJ and glTF do, or +Z), unless that plane is a wall (a small
+room narrower than it is tall, :func:`_up_candidate`); its tilt comes from a
+plane fit to the floor, the lowest large upward-facing plane. Walls then give
+the yaw that makes them axis-aligned in the map.
 """
 
 from __future__ import annotations
@@ -32,6 +33,9 @@ class GravityConfig:
     assumed_ceiling: float = 2.6  # m above the floor, when neither floor nor door heads were scanned
     min_storey_height: float = 2.2  # m, floor to floor of storeys
     min_storey_fraction: float = 0.3  # of the lowest floor's area, for another storey's floor
+    twin_fraction: float = 0.7  # a wall's twin across the room has this share of its area or more (a door or two less)
+    max_two_sided: float = 0.25  # share of the other horizontal faces facing down (lintels, lamps): tops seen above
+    min_tops: float = 1.0  # m^2 of tops (a table's worth) for the tops to tell up from a wall's normal
     search_faces: int = 300_000  # the up-axis search looks at every k-th face of larger meshes
 
 
@@ -104,18 +108,17 @@ def estimate_gravity(vertices: np.ndarray, faces: np.ndarray, up: str = "auto",
 
     sign = -1.0 if up.startswith("-") else 1.0
     candidates = [up.lstrip("-")] if up.lstrip("-") in AXES else AUTO_AXES
-    best = None
     every = -(-len(area) // cfg.search_faces) if len(candidates) > 1 else 1
+    found = []
     for name in candidates:  # which axis: every k-th face of a large mesh tells
         direction = _refine_direction(normals[::every], area[::every], np.eye(3)[AXES[name]], cos_h)
-        plane_area = every * _largest_plane(normals[::every], area[::every], centroids[::every], direction, cos_h,
-                                            cfg.plane_bin)
-        if best is None or plane_area > best[2]:
-            best = (name, direction, plane_area)
-    name, direction, plane_area = best
+        found.append((name, direction, _facing_planes(normals[::every], area[::every], centroids[::every], direction,
+                                                      cos_h, cfg.plane_bin, every)))
+    name, direction, planes = found[_up_candidate([p for _, _, p in found], cfg)]
     if every > 1:
         direction = _refine_direction(normals, area, np.eye(3)[AXES[name]], cos_h)
-        plane_area = _largest_plane(normals, area, centroids, direction, cos_h, cfg.plane_bin)
+        planes = _facing_planes(normals, area, centroids, direction, cos_h, cfg.plane_bin)
+    plane_area = float(planes.area.max())
     if plane_area < cfg.min_floor_area:
         raise MeshmapError(path, f"no floor found (largest horizontal plane is {plane_area:.2f} m^2)")
     up_vec = sign * direction
@@ -216,13 +219,63 @@ def _refine_direction(normals, area, direction, cos_h, iterations: int = 3) -> n
     return direction
 
 
-def _largest_plane(normals, area, centroids, direction, cos_h, bin_size) -> float:
-    """Area of the horizontal plane (either facing) with most area along ``direction``."""
+@dataclass(frozen=True)
+class _Planes:
+    """Horizontal surfaces along a candidate up direction: index 0 faces along it, 1 against it."""
+
+    area: np.ndarray  # (2,) m^2 of the largest plane facing each way
+    height: np.ndarray  # (2,) m along the direction, of those planes
+    rest: np.ndarray  # (2,) m^2 of the other horizontal faces facing each way
+
+    def twinned(self, fraction: float, within: float) -> bool:
+        """Whether the largest plane faces a twin (``fraction`` of its area or more) closer than ``within`` (m)."""
+        return bool(self.area.min() >= fraction * self.area.max() and abs(self.height[1] - self.height[0]) < within)
+
+    @property
+    def two_sided(self) -> float:
+        """Share of the other horizontal faces facing the less common way."""
+        return float(self.rest.min() / max(self.rest.sum(), 1e-12))
+
+
+def _facing_planes(normals, area, centroids, direction, cos_h, bin_size, weight: float = 1.0) -> _Planes:
+    """The largest horizontal planes facing each way along ``direction``, and the rest of the horizontal faces.
+
+    ``weight`` scales the areas (every k-th face of a large mesh stands for k).
+    """
     dots = normals @ direction
-    best = 0.0
-    for facing in (dots > cos_h, dots < -cos_h):
+    h = centroids @ direction
+    out = np.zeros((2, 2))
+    rest = np.abs(dots) > cos_h
+    for k, facing in enumerate((dots > cos_h, dots < -cos_h)):
         if facing.any():
-            best = max(best, float(_plane_histogram(centroids[facing] @ direction, area[facing], bin_size)[0].max()))
+            pair, lo = _plane_histogram(h[facing], area[facing], bin_size)
+            i = int(np.argmax(pair))
+            out[:, k] = weight * pair[i], lo + (i + 1) * bin_size
+            rest &= np.abs(h - out[1, k]) > 2 * bin_size
+    return _Planes(out[0], out[1], weight * np.array([area[rest & (dots > 0)].sum(), area[rest & (dots < 0)].sum()]))
+
+
+def _up_candidate(planes: list[_Planes], cfg: GravityConfig) -> int:
+    """Index of the candidate up axis, from the horizontal surfaces along each (:func:`_facing_planes`).
+
+    The up axis is the one along which the largest horizontal plane lies: the
+    floor, or in a scan of the upper half of rooms the ceiling. Not in a small
+    furnished room narrower than it is tall: no floor is seen under furniture,
+    and a long wall is larger. Two signs tell walls from floors. A corridor's
+    long wall faces its twin (as large, but for its doors) closer than a storey
+    is tall (``door_head``); floor and ceiling never do. And besides the floor
+    and the ceiling, the horizontal surfaces are tops seen from above (nobody
+    scans the underside of a table): all but a few lintels and lamps face one
+    way, while besides two walls the surfaces facing along their normal
+    (furniture fronts and backs, the ends of what stands along other walls)
+    face both ways.
+    """
+    walls = [p.twinned(cfg.twin_fraction, cfg.door_head) for p in planes]
+    keep = [k for k, wall in enumerate(walls) if not wall] or list(range(len(planes)))
+    best = max(keep, key=lambda k: planes[k].area.max())
+    one_sided = [k for k in keep if planes[k].two_sided < cfg.max_two_sided and planes[k].rest.max() >= cfg.min_tops]
+    if planes[best].two_sided >= cfg.max_two_sided and one_sided:
+        best = max(one_sided, key=lambda k: planes[k].area.max())
     return best
 
 

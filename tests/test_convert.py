@@ -122,6 +122,29 @@ def test_every_mesh_format_gives_the_same_map(tmp_path, fmt):
     assert (converted.grid != reference.grid).mean() < 0.002  # STL stores float32 vertices
 
 
+NARROW_ROOMS = {  # one furnished room narrower than it is tall: a long wall is larger than the floor seen
+    "hall, +Z up": ("hall", ScanConfig(seed=201, scanned_rooms=["hall"], bend_deg=1.0)),
+    "hall, +Y up": ("hall", ScanConfig(seed=201, scanned_rooms=["hall"], bend_deg=1.0, up="y")),
+    "bedroom, +Z up": ("bedroom 1", ScanConfig(seed=205, scanned_rooms=["bedroom 1"], bend_deg=1.0)),
+}
+
+
+@pytest.mark.parametrize("room", list(NARROW_ROOMS))
+def test_one_narrow_room_is_mapped_from_above_not_from_its_wall(room):
+    from meshmap.align.similarity import Similarity
+    from meshmap.label import mesh_to_pixels
+
+    plan = apartment_plan(1, width=12.0, depth=9.0)
+    scan = generate_scan(plan, NARROW_ROOMS[room][1])
+    result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+    assert np.degrees(np.arccos(np.clip(result.gravity.up @ scan.up, -1, 1))) < 1.0
+    wall = scan.kind == WALL  # the map's walls are where the generator put them (a similarity; the scan bends)
+    layout = plan.layout_map()
+    src, dst = mesh_to_pixels(result.map, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    rms = np.sqrt(np.mean(np.sum((Similarity.fit(src, dst)(src) - dst) ** 2, axis=1))) * layout.resolution
+    assert rms < 0.1
+
+
 def test_no_ceiling_is_reported_as_none_not_as_door_lintels():
     # an office has a dozen lintels whose undersides face down at door height
     scan = generate_scan(office_plan(15), ScanConfig(seed=15, ceiling_fraction=0.0))
