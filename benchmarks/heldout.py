@@ -1,15 +1,18 @@
 """Held-out evaluation of ``meshmap align`` and its verdict, one building left out at a time.
 
-    python benchmarks/heldout.py [--cache /tmp/meshmap-heldout] [--only NAME] [--reuse]
+    python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME] [--reuse]
 
 Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
-hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings (free =
-white, walls = the boundary of free); generated floors of meshmap.synth: flats of
+hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
+meshmap.layouts, as a user's plan would be (the scans are made of the whole wall mass,
+the alignment sees the wall surfaces facing the inside); generated floors of meshmap.synth: flats of
 three sizes (homes), an office floor, a floor of identical offices in rows, a mirrored
 floor and a five-fold symmetric (pentagon) floor. Every plan and generated floor gets
 two synthetic scans (meshmap.synth.generate_scan: a furnished, bent scan of a connected
 part of the rooms, and a scan of one room only) converted to sensor maps by
-meshmap.convert; their truth is the scan's wall vertices, in the sensor map and in
+meshmap.convert, each map also degraded as a phone's sensor maps (meshmap.synth.degrade:
+wall dropout, leaks through glass, ragged walls, clutter, holes, specks; a random level
+per map): synthetic scans are otherwise far cleaner than real maps; their truth is the scan's wall vertices, in the sensor map and in
 the layout. The data are made from fixed seeds and cached under --cache.
 
 Every sensor map is aligned to its own building's layout (right-building cases) and to
@@ -23,10 +26,11 @@ judged with them, as the pipeline would (:func:`meshmap.align.verdict.judge`).
 A right-building case succeeds when its best placement is within 1 m RMS of the truth
 and accepted; a wrong-building case when it is rejected. "accepted wrong" counts
 accepted placements more than 1 m off (wrong building, or the wrong place in the right
-one), "refused right" right placements rejected, "ambiguous" answers listing several
-placements. Errors are of the best placement of the right-building cases (the nonrigid
-result; other contenders through their similarity), "ref" the best similarity fitted to
-the truth. The fit on all buildings is printed last: it is the shipped VerdictConfig.
+one), "refused right" right-building cases rejected (the user gets nothing although the
+layout is right), "ambiguous" answers listing several placements. Errors are of the
+right-building cases: of the placement given (the nonrigid result; other contenders
+through their similarity) or, for an ambiguous answer, of the listed placement closest
+to the truth (what --near would choose); "ref" is the best similarity fitted to the truth. The fit on all buildings is printed last: it is the shipped VerdictConfig.
 """
 
 from __future__ import annotations
@@ -53,13 +57,18 @@ from meshmap.align import VerdictConfig, align  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import Terms, judge  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
+from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
 
 SHARED = REPO / ".." / "shared" / "data"
 IPA = ["office_a", "office_c", "office_d", "office_f", "office_g", "office_h", "office_i",
        "Freiburg52_scan", "Freiburg101_scan", "lab_a_scan", "lab_d_scan", "lab_f_scan"]
 SUCCESS = 1.0  # m RMS
+TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
 TERMS = list(Terms.__dataclass_fields__)
+# what each term means for a right placement: more fitness, walls explained and area seen speak for it, more
+# contradiction and distortion against it
+SIGNS = np.array([1, 1, -1, 1, -1, 1, 1])
 
 
 @dataclass
@@ -92,12 +101,11 @@ class Result:
 
 
 # ------------------------------------------------------------------ data
-def drawing(path: Path, resolution: float = 0.05) -> OccupancyMap:
-    """A plan image read as a drawing: free = white (250 and up: Freiburg101 is 254), walls = the non-free pixels
-    touching free ones (until meshmap.layouts reads drawings so)."""
-    free = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) >= 250
-    walls = (cv2.dilate(free.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & ~free
-    return OccupancyMap.from_masks(walls, free, resolution, path=path)
+def drawing(path: Path, resolution: float = 0.05) -> tuple[OccupancyMap, OccupancyMap]:
+    """A plan image read as users' plans are (meshmap.layouts, a bare image is a drawing): the map align sees
+    (occupied = wall surfaces facing the inside) and the plan the scans are made of (its whole wall mass)."""
+    layout = read_layout(path, LayoutOptions(resolution=resolution))
+    return layout.map, OccupancyMap.from_masks(layout.walls, layout.inside, resolution, origin=layout.map.origin)
 
 
 def halmstad(env: str, kind: str, n: int) -> Building:
@@ -115,13 +123,20 @@ def halmstad(env: str, kind: str, n: int) -> Building:
     return b
 
 
-def synthetic(name: str, kind: str, plan, cache: Path, seed: int) -> Building:
-    """Two scans of a plan (part of it, furnished and bent; one room), converted to sensor maps, cached."""
+def synthetic(name: str, kind: str, plan, cache: Path, seed: int, layout: OccupancyMap | None = None) -> Building:
+    """Two scans of a plan (part of it, furnished and bent; one room), converted to sensor maps, cached, and
+    both maps again with a real sensor's faults (meshmap.synth.degrade, a random level from clean to very noisy).
+
+    The layout aligned to is ``layout`` (the plan's own drawing) or the plan saved as a map and read
+    as a drawing, as a user's layout would be."""
     from meshmap.convert import convert
     from meshmap.label import mesh_to_pixels
     from meshmap.synth import WALL, ScanConfig, generate_scan
+    from meshmap.synth.degrade import SensorNoise, degrade
 
-    layout = plan.layout_map()
+    if layout is None:
+        saved = plan.save(cache / f"{name}_plan")
+        layout = read_layout(saved["yaml"], LayoutOptions(layout_reading="drawing")).map
     b = Building(name, kind, layout)
     areas = {r: (plan.rooms == r).sum() * plan.resolution ** 2 for r in plan.names}
     rooms = [r for r, a in areas.items() if 10 <= a <= 80] or [max(areas, key=areas.get)]
@@ -137,7 +152,7 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int) -> Building:
             scan = generate_scan(plan, cfg)
             try:
                 result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
-                if result.map.occupied.sum() < 500:
+                if result.map.occupied.sum() < 250:  # 12.5 m of wall at 0.05 m: a 10 m^2 room has 13 m
                     raise MeshmapError(None, f"{result.map.occupied.sum()} occupied cells")
             except MeshmapError as exc:  # a laser map's tiny rooms: no floor, no walls
                 print(f"  {name} {what} seed {s}: {exc}; the next seed", flush=True)
@@ -146,11 +161,19 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int) -> Building:
             wall = wall[np.random.default_rng(0).choice(len(wall), min(3000, len(wall)), replace=False)]
             src = mesh_to_pixels(result.map, np.asarray(scan.mesh.vertices)[wall])
             dst = layout.world_to_pixel(scan.true_xy[wall])
+            ref = np.sqrt(np.mean(np.sum((Similarity.fit(src, dst)(src) - dst) ** 2, 1))) * layout.resolution
+            if ref > TRUTH:  # seen in one-room scans of halls: to look into in convert; no case to judge by
+                print(f"  {name} {what} seed {s}: its truth fits no similarity within {ref:.2f} m; the next seed")
+                continue
             d.mkdir(parents=True, exist_ok=True)
             result.map.save(d / "map.png")
             np.savez(d / "truth.npz", src=src, dst=dst)
         t = np.load(d / "truth.npz")
         b.cases.append(Case(name, f"{name}_{what}", OccupancyMap.load(d / "map.yaml"), t["src"], t["dst"]))
+    for k, clean in enumerate(list(b.cases)):  # each again as a phone's sensor would map it, at a random level
+        rng = np.random.default_rng(seed + 10 * k + 7)
+        noisy = degrade(clean.sensor, SensorNoise.random(rng), seed=seed + 10 * k + 7)
+        b.cases.append(Case(name, f"{clean.name}_noisy", noisy, clean.src, clean.dst))
     return b
 
 
@@ -164,7 +187,8 @@ def buildings(cache: Path) -> list[Building]:
     for k, name in enumerate(IPA):
         path = SHARED / "ipa_floorplans" / f"{name}.png"
         if path.is_file():
-            out.append(synthetic(name, "office", plan_from_layout(drawing(path)), cache, 100 + k))
+            seen, mass = drawing(path)
+            out.append(synthetic(name, "office", plan_from_layout(mass), cache, 100 + k, layout=seen))
     flats = [(12.0, 9.0), (9.0, 7.0), (15.0, 11.0)]
     out += [synthetic(f"flat_{k + 1}", "home", apartment_plan(k + 1, width=w, depth=d), cache, 200 + k)
             for k, (w, d) in enumerate(flats)]
@@ -236,16 +260,14 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
     neg = [p for r in results if not r.right for p in r.placements]
     X = np.array([list(p["terms"].values()) for p in pos + neg])
     y = np.r_[np.ones(len(pos)), np.zeros(len(neg))]
-    mu, sd = X.mean(0), X.std(0) + 1e-9
-    Z = np.c_[(X - mu) / sd, np.ones(len(X))]
-    w = np.zeros(Z.shape[1])
-    balance = np.where(y == 1, 0.5 / max(y.sum(), 1), 0.5 / max((1 - y).sum(), 1))  # both classes weigh alike
-    for _ in range(50):  # Newton's method, a little L2 against separable data
-        p = 1 / (1 + np.exp(-Z @ w))
-        grad = Z.T @ (balance * (p - y)) + 1e-3 * np.r_[w[:-1], 0]
-        hess = (Z * (balance * p * (1 - p))[:, None]).T @ Z + 1e-3 * np.diag(np.r_[np.ones(len(w) - 1), 0])
-        w -= np.linalg.solve(hess, grad)
-    weights = w[:-1] / sd
+    used = np.ones(X.shape[1], bool)
+    while True:  # a term whose weight comes out against its meaning is left out: it fits these buildings only
+        weights = np.zeros(X.shape[1])
+        weights[used] = logistic(X[:, used], y)
+        wrong = used & (np.sign(weights) != SIGNS)
+        if not wrong.any():
+            break
+        used &= ~wrong
     weights = tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
     scores = np.unique([np.dot(weights, list(p["terms"].values()))
                         for r in results for p in r.placements])
@@ -259,17 +281,32 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
     return replace(base, weights=weights, threshold=round(float(candidates[best[len(best) // 2]]), 4))
 
 
+def logistic(X: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Weights (in the terms' own units) of a class-balanced logistic regression of y on X, a little L2."""
+    mu, sd = X.mean(0), X.std(0) + 1e-9
+    Z = np.c_[(X - mu) / sd, np.ones(len(X))]
+    w = np.zeros(Z.shape[1])
+    balance = np.where(y == 1, 0.5 / max(y.sum(), 1), 0.5 / max((1 - y).sum(), 1))  # both classes weigh alike
+    for _ in range(50):  # Newton's method; the L2 term keeps separable data finite
+        p = 1 / (1 + np.exp(-Z @ w))
+        grad = Z.T @ (balance * (p - y)) + 1e-3 * np.r_[w[:-1], 0]
+        hess = (Z * (balance * p * (1 - p))[:, None]).T @ Z + 1e-3 * np.diag(np.r_[np.ones(len(w) - 1), 0])
+        w -= np.linalg.solve(hess, grad)
+    return w[:-1] / sd
+
+
 def tallies(r: Result, status: str, error: float) -> np.ndarray:
     """success, accepted wrong, refused right, ambiguous (0 or 1 each) of one answer."""
     ok = error < SUCCESS
     return np.array([(status == "accepted" and ok) if r.right else status == "rejected",
-                     status == "accepted" and not ok, status == "rejected" and r.right and ok, status == "ambiguous"])
+                     status == "accepted" and not ok, status == "rejected" and r.right, status == "ambiguous"])
 
 
 def outcome(r: Result, cfg: VerdictConfig) -> tuple[str, float]:
-    """The answer for ``r`` under ``cfg``: status and the chosen placement's error."""
-    i, status, _ = judge(r.placements, cfg)
-    return status, r.placements[i]["error"]
+    """The answer for ``r`` under ``cfg``: its status and error, that of the placement it gives or, when
+    ambiguous, of the listed placement closest to the truth (the one a user's --near would choose)."""
+    i, status, rivals = judge(r.placements, cfg)
+    return status, min(r.placements[j]["error"] for j in [i] + rivals)
 
 
 def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConfig]) -> None:
@@ -297,7 +334,7 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout"))
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this")
     parser.add_argument("--reuse", action="store_true",
                         help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")

@@ -41,6 +41,8 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from heldout import Building, buildings  # noqa: E402
 
 from meshmap.align import VerdictConfig  # noqa: E402
+from meshmap.align.config import PointsConfig  # noqa: E402
+from meshmap.align.control_points import control_points  # noqa: E402
 from meshmap.align.fitness import distance_map  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import verdict_terms  # noqa: E402
@@ -49,7 +51,7 @@ from meshmap.occupancy import OccupancyMap  # noqa: E402
 from meshmap.synth import SensorNoise, degrade  # noqa: E402
 
 LEVELS = (0.25, 0.5, 0.75, 1.0)
-TERMS = ("forward", "reverse", "contradiction", "explained", "area")
+TERMS = ("forward", "reverse", "contradiction", "explained", "area", "evidence")
 STATS = ("occupied", "thickness m", "wall run m", "free out")
 OUTSIDE = 1.0  # m from the layout's free space: outside the building
 TRUTH = 0.5  # m RMS: a scan whose truth fits no similarity better is left out (named)
@@ -68,14 +70,17 @@ class LayoutMaps:
         return cls(layout, distance_map(layout.occupied), distance_map(layout.free))
 
 
-def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictConfig = VerdictConfig()) -> dict:
+def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictConfig = VerdictConfig(),
+            points: PointsConfig = PointsConfig()) -> dict:
     """The verdict's terms of ``sensor`` placed by ``S`` (sensor px -> layout px) and its image statistics."""
     px = sensor.metres_to_pixels
     known = ~sensor.unknown
     t = verdict_terms(sensor.occupied, sensor.free, known, distance_map(sensor.occupied), maps.layout.occupied,
                       maps.walls, maps.free, S, S.inverse(), sigma_layout=px(cfg.sigma) * S.scale,
                       sigma_sensor=px(cfg.sigma), tolerance_layout=px(cfg.tolerance) * S.scale, distortion=0.0,
-                      area=float(np.log10(max(known.sum() * sensor.resolution ** 2, 1e-3))), cfg=cfg)
+                      area=float(np.log10(max(known.sum() * sensor.resolution ** 2, 1e-3))),
+                      control_points=control_points(sensor.occupied, sensor.free, px(points.min_distance),
+                                                    px(points.band), points), similarity=S, cfg=cfg)
     skeleton = skeletonize(sensor.occupied)
     n, label = cv2.connectedComponents(sensor.occupied.astype(np.uint8), connectivity=8)
     length = np.bincount(label[skeleton], minlength=n)[1:] * sensor.resolution  # m of skeleton per piece
@@ -104,6 +109,8 @@ def rows(bs: list[Building], draws: int) -> dict[str, list[dict]]:
         maps = LayoutMaps.of(b.layout)
         real = b.name in ("E5", "HIH")
         for case in b.cases:
+            if case.name.endswith("_noisy"):  # heldout's own degraded copies: this benchmark degrades the clean ones
+                continue
             S = Similarity.fit(case.src, case.dst)
             rms = np.sqrt(np.mean(np.sum((S(case.src) - case.dst) ** 2, 1))) * b.layout.resolution
             if rms > TRUTH:

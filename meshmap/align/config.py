@@ -67,8 +67,8 @@ class VerdictConfig:
     sigma: float = 0.1  # m of the sensor map
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
-    # forward, reverse, contradiction, explained, distortion, area (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0391, 0.2533, 0.4049, 0.1239, -0.0692, 0.1096)
+    # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
+    weights: tuple[float, ...] = (0.0391, 0.2533, 0.4049, 0.1239, -0.0692, 0.1096, 0.0)
     threshold: float = 0.503  # accept when the score exceeds this
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...

@@ -132,6 +132,7 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
                           maps: tuple[np.ndarray, np.ndarray], layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict's terms and score."""
     S = h.similarity
+    corners = X  # every control point: the evidence counts those the similarity puts on a wall
     X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
                   ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents], nonrigid=kept)
@@ -145,7 +146,8 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
                       placement.forward, _inverse_near(placement), sigma_layout=px(cfg.verdict.sigma) * S.scale,
                       sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
                       distortion=float(motion) / S.scale * sensor.resolution,
-                      area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))), cfg=cfg.verdict)
+                      area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))),
+                      control_points=corners, similarity=S, cfg=cfg.verdict)
     a.fitness_forward, a.fitness_reverse = t.forward, t.reverse
     a.terms, a.score = dataclasses.asdict(t), cfg.verdict.score(t)
     return a

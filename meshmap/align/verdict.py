@@ -1,6 +1,7 @@
 """How far to trust an alignment (paper, sec. IV-A, extended): forward and reverse fitness with a strict sigma,
 the sensor's free space the layout contradicts, the share of its walls the layout explains, the warp's
-distortion and how much the sensor has seen; a linear score of these terms and the acceptance rule."""
+distortion, how much the sensor has seen and how much of its structure fits; a linear score of these terms
+and the acceptance rule."""
 
 from __future__ import annotations
 
@@ -24,6 +25,8 @@ class Terms:
     explained: float  # share of the sensor's occupied cells landing within the tolerance of a layout wall
     distortion: float  # m (sensor), RMS motion of the control points away from the similarity
     area: float  # log10 of the sensor's explored area (m^2): the more it has seen, the less a good fit is chance
+    evidence: float  # log10 (1 + control points within the tolerance of a layout wall under the similarity): how
+    # much structure fits; a single rectangular room has a few dozen and fits every room of its size
 
     def vector(self) -> np.ndarray:
         return np.array(list(asdict(self).values()))
@@ -33,7 +36,8 @@ def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_k
                   sensor_distance: np.ndarray, layout_occupied: np.ndarray, layout_distance: np.ndarray,
                   layout_free_distance: np.ndarray, forward: Callable[[np.ndarray], np.ndarray],
                   inverse: Callable[[np.ndarray], np.ndarray], sigma_layout: float, sigma_sensor: float,
-                  tolerance_layout: float, distortion: float, area: float, cfg: VerdictConfig) -> Terms:
+                  tolerance_layout: float, distortion: float, area: float, control_points: np.ndarray,
+                  similarity: Callable[[np.ndarray], np.ndarray], cfg: VerdictConfig) -> Terms:
     """Forward: sensor cells into the layout's maps; reverse: layout cells into the sensor's.
 
     Fitness maps are Gaussians (sigma, in each map's own pixels) of the maps' distance
@@ -42,6 +46,8 @@ def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_k
     cannot be blamed for what it never saw. ``layout_free_distance`` is every layout
     cell's distance (px) to the layout's free space: a sensor free cell farther than
     ``tolerance_layout`` px from it is inside a wall mass or outside the building.
+    ``control_points`` (sensor px) count as evidence where ``similarity`` (not the warp,
+    which would pull them onto any wall) puts them within ``tolerance_layout`` of a wall.
     """
     rng = np.random.default_rng(0)
     src = forward(_cells(sensor_occupied, cfg.max_points, rng))
@@ -57,7 +63,9 @@ def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_k
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
     ok[ok] = seen[ij[ok, 1], ij[ok, 0]]
     reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
-    return Terms(forward_fit, reverse_fit, contradiction, explained, distortion, area)
+    fits = sample(layout_distance, similarity(control_points), outside=FAR) <= tolerance_layout if len(control_points) else []
+    evidence = float(np.log10(1 + np.count_nonzero(fits)))
+    return Terms(forward_fit, reverse_fit, contradiction, explained, distortion, area, evidence)
 
 
 def _cells(mask: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
