@@ -64,3 +64,10 @@ def dilate(mask: np.ndarray, radius: int) -> np.ndarray:
         return mask
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
     return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
+
+
+def bounding_box(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice]:
+    """(rows, cols) slices of the box around the mask's True cells grown by ``margin`` cells, cut at the
+    image's edge; empty for an empty mask (with no margin)."""
+    x, y, w, h = cv2.boundingRect(np.ascontiguousarray(mask, np.uint8))
+    return slice(max(y - margin, 0), y + h + margin), slice(max(x - margin, 0), x + w + margin)

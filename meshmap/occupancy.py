@@ -12,7 +12,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import yaml
 
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_group, read_image, stage, write_image
@@ -120,6 +119,8 @@ class OccupancyMap:
 
     def save_staged(self, staged: list, path: str | Path) -> tuple[Path, Path]:
         """Stage the image and YAML in an :func:`~meshmap.fileio.atomic_group` of the caller's."""
+        import yaml  # here and in read_ros_yaml: a command on bare images does not pay its import
+
         path = Path(path)
         if path.suffix.lower() not in {".png", ".pgm"}:
             path = path.with_suffix(".png")
@@ -181,6 +182,8 @@ def grey_image(image: np.ndarray, path: Path | None = None) -> tuple[np.ndarray,
 def read_ros_yaml(path: Path, resolution: float | None = None) -> dict:
     """A ROS map YAML's metadata, checked: ``image`` (its path), ``resolution`` (``resolution`` when given),
     ``origin``, ``negate``, ``occupied_thresh``, ``free_thresh`` and ``mesh_to_map`` (4x4 or None)."""
+    import yaml
+
     try:
         meta = yaml.safe_load(path.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as exc:

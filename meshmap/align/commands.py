@@ -85,7 +85,6 @@ def _align(args: argparse.Namespace) -> None:
     from meshmap.align import AlignConfig, align
     from meshmap.align.global_search import Hints
     from meshmap.layouts import options_from_args, read_layout
-    from meshmap.align.overlay import render_overlay
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.occupancy import OccupancyMap
 
@@ -105,7 +104,11 @@ def _align(args: argparse.Namespace) -> None:
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
     alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation))
-    picture = render_overlay(sensor, plan, alignment) if args.overlay else None
+    picture = None
+    if args.overlay:
+        from meshmap.align.overlay import render_overlay
+
+        picture = render_overlay(sensor, plan, alignment)
     with atomic_group() as staged:  # both files or neither
         write_json(stage(staged, args.output), alignment.to_json())
         if picture is not None:

@@ -124,7 +124,11 @@ class Layout:
         inside_m2 = float(self.inside.sum()) * res * res
         from skimage.morphology import skeletonize
 
-        wall_m = float(skeletonize(self.walls).sum()) * res  # centre-line cells x cell size, however thick
+        from meshmap.geometry import bounding_box
+
+        # centre-line cells x cell size, however thick; thinning is local (the image's edge is background), so
+        # the walls' box gives the same skeleton without sweeping the empty rest of the image (0.06 s of 1585^2)
+        wall_m = float(skeletonize(self.walls[bounding_box(self.walls)]).sum()) * res
         named = sum(1 for r in self.rooms if r.name)
         rooms = f"{len(self.rooms)} rooms from the drawing ({named} named)" if self.rooms else "no room polygons"
         unit = "" if self.metres_per_unit is None else f", {self.metres_per_unit:g} m per unit"

@@ -28,6 +28,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from meshmap.errors import MeshmapError
 from meshmap.fileio import read_image
+from meshmap.geometry import bounding_box
 from meshmap.layouts import Layout, LayoutOptions
 from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, grey_image, read_ros_yaml
 
@@ -160,8 +161,14 @@ def blank_page(free: np.ndarray, door: float) -> np.ndarray:
 
 def without_cavities(inside: np.ndarray, width: float, keep: np.ndarray | None = None):
     """``inside`` without its parts narrower than ``width`` px (outside ``keep``): the gap between a
-    wall's two lines, strips between rooms drawn on a wall's two faces. Returns (inside, cavities)."""
-    cavities = inside & ~rolled(inside, width)
+    wall's two lines, strips between rooms drawn on a wall's two faces. Returns (inside, cavities).
+
+    Computed in ``inside``'s box with a ring of background around it: every distance in the opening is to a
+    cell in there, so the result is the whole image's, in a fraction of its distance transforms.
+    """
+    box = bounding_box(inside, margin=1)
+    cavities = np.zeros_like(inside)
+    cavities[box] = inside[box] & ~rolled(inside[box], width)
     if keep is not None:
         cavities &= ~keep
     return inside & ~cavities, cavities
