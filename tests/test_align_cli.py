@@ -4,6 +4,8 @@ one line naming the problem, exit code != 0, nothing half written."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -53,6 +55,27 @@ def test_align_writes_alignment_and_overlay_and_prints_summary(maps, tmp_path, c
 
     picture, (h, w) = cv2.imread(str(overlay)), office_layout().shape
     assert picture.shape[1] == w and picture.shape[0] > h      # the layout, a legend band below
+
+
+def test_align_on_images_imports_only_what_it_uses(maps, tmp_path):
+    """Start-up is most of the command's second: ``meshmap align`` on two images loads neither the mesh,
+    report, batch and drawing libraries nor YAML, tqdm or the overlay; ``import meshmap.cli`` not even scipy."""
+    d, s, sensor_png, layout_png = maps
+    argv = ["align", str(sensor_png), str(layout_png), "-o", str(tmp_path / "a.json"),
+            "--src-resolution", str(RES), "--dst-resolution", str(RES)]
+    loaded = {}
+    for name, run in (("cli", ""), ("align", f"assert main({argv!r}) == 0")):
+        code = f"import sys\nfrom meshmap.cli import main\n{run}\nprint(' '.join(sys.modules))"
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        loaded[name] = set(proc.stdout.split())
+    assert not {m.split(".")[0] for m in loaded["cli"]} & {"scipy", "skimage", "threadpoolctl", "yaml"}
+    heavy = {"trimesh", "dask", "distributed", "ezdxf", "svgelements", "shapely", "embreex", "yaml", "tqdm"}
+    assert not {m.split(".")[0] for m in loaded["align"]} & heavy
+    ours = {m for m in loaded["align"] if m.startswith("meshmap.")}
+    assert not {m for m in ours if m.startswith(("meshmap.label", "meshmap.report", "meshmap.batch", "meshmap.convert",
+                                                 "meshmap.transfer", "meshmap.layouts.svg", "meshmap.layouts.dxf"))}
+    assert "meshmap.align.overlay" not in ours and "meshmap.align.pipeline" in ours
 
 
 def test_map_points_forward_and_inverse(maps, tmp_path, capsys):
