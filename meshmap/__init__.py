@@ -12,7 +12,17 @@ Coordinate conventions, used throughout the package:
 """
 
 from meshmap.errors import MeshmapError
-from meshmap.occupancy import OccupancyMap
 
 __all__ = ["MeshmapError", "OccupancyMap"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    """``OccupancyMap`` on first use: importing the package loads no numpy, so the command line can
+    configure the numerical libraries before they load (see :mod:`meshmap.cli`)."""
+    if name != "OccupancyMap":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from meshmap.occupancy import OccupancyMap
+
+    globals()[name] = OccupancyMap  # once imported, an ordinary attribute
+    return OccupancyMap

@@ -12,6 +12,11 @@ import os
 import sys
 from pathlib import Path
 
+# BLAS on one thread, set before numpy loads (the user's own setting wins): align and batch run it on one thread
+# anyway (threadpoolctl), and each of the three OpenBLAS copies (numpy's, scipy's, OpenCV's) would otherwise
+# start a worker thread that spins while the command imports, 0.1-0.2 s of a 2-core machine's command
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 from meshmap.align.commands import add_commands as add_align_commands, add_hint_arguments
 from meshmap.errors import MeshmapError
 from meshmap.layouts import add_reading_options, add_svg_options, options_from_args

@@ -4,6 +4,7 @@ one line naming the problem, exit code != 0, nothing half written."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -59,16 +60,22 @@ def test_align_writes_alignment_and_overlay_and_prints_summary(maps, tmp_path, c
 
 def test_align_on_images_imports_only_what_it_uses(maps, tmp_path):
     """Start-up is most of the command's second: ``meshmap align`` on two images loads neither the mesh,
-    report, batch and drawing libraries nor YAML, tqdm or the overlay; ``import meshmap.cli`` not even scipy."""
+    report, batch and drawing libraries nor YAML, tqdm or the overlay; ``import meshmap.cli`` not even scipy;
+    and every OpenBLAS copy loads with one thread (no idle worker spinning beside the imports)."""
     d, s, sensor_png, layout_png = maps
     argv = ["align", str(sensor_png), str(layout_png), "-o", str(tmp_path / "a.json"),
             "--src-resolution", str(RES), "--dst-resolution", str(RES)]
     loaded = {}
     for name, run in (("cli", ""), ("align", f"assert main({argv!r}) == 0")):
-        code = f"import sys\nfrom meshmap.cli import main\n{run}\nprint(' '.join(sys.modules))"
-        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        code = (f"import sys\nfrom meshmap.cli import main\n{run}\nprint(' '.join(sys.modules))\n"
+                "from threadpoolctl import threadpool_info\n"
+                "print({i['num_threads'] for i in threadpool_info() if i['internal_api'] == 'openblas'})")
+        env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
         assert proc.returncode == 0, proc.stderr
-        loaded[name] = set(proc.stdout.split())
+        *_, modules, threads = proc.stdout.splitlines()  # after what the command prints
+        loaded[name] = set(modules.split())
+        assert threads in ("{1}", "set()"), threads
     assert not {m.split(".")[0] for m in loaded["cli"]} & {"scipy", "skimage", "threadpoolctl", "yaml"}
     heavy = {"trimesh", "dask", "distributed", "ezdxf", "svgelements", "shapely", "embreex", "yaml", "tqdm"}
     assert not {m.split(".")[0] for m in loaded["align"]} & heavy
