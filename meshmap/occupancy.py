@@ -166,7 +166,10 @@ def grey_image(image: np.ndarray, path: Path | None = None) -> tuple[np.ndarray,
     """A grey, colour or float image as 8-bit grey (0..255) and its alpha channel (None without one)."""
     if image.ndim == 3:
         alpha = image[..., 3] if image.shape[2] == 4 else None
-        grey = cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2GRAY)
+        if alpha is not None:  # BGRA -> grey reads the image as it is; a view of its colours is copied first (20 ms)
+            grey = cv2.cvtColor(image, cv2.COLOR_BGRA2GRAY)
+        else:
+            grey = cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2GRAY)
     elif image.ndim == 2:
         alpha, grey = None, image
     else:
