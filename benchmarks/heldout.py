@@ -251,9 +251,10 @@ def one(case: Case, b: Building, right: bool) -> Result:
 # ------------------------------------------------------------------ the verdict, fitted and judged
 def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
     """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
-    threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement, refuse the
-    fewest right ones (an ambiguous answer still lists them) and succeed most often: the middle of the best
-    such range. Wrong places in the right building are left out of the
+    threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and the
+    most right ones, and the fit threshold below it that refuses the fewest right-building cases, then
+    rejects the most wrong-building ones (each the middle of its best range). Wrong places in the right
+    building are left out of the
     regression (in a symmetric floor they look exactly right; the ambiguity rule answers for them) but not
     out of the threshold."""
     pos = [p for r in results if r.right for p in r.placements if p["error"] < SUCCESS]
@@ -269,16 +270,24 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
             break
         used &= ~wrong
     weights = tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
-    scores = np.unique([np.dot(weights, list(p["terms"].values()))
-                        for r in results for p in r.placements])
-    candidates = np.r_[(scores[1:] + scores[:-1]) / 2, scores[-1] + 1e-3]
-    tally = []
-    for t in candidates:
-        cfg = replace(base, weights=weights, threshold=float(t))
-        counts = np.sum([tallies(r, *outcome(r, cfg)) for r in results], axis=0)
-        tally.append((counts[1] == 0, -counts[2], counts[0]))  # no accepted wrong, fewest refused right, successes
-    best = [i for i, v in enumerate(tally) if v == max(tally)]
-    return replace(base, weights=weights, threshold=round(float(candidates[best[len(best) // 2]]), 4))
+    scores = np.unique([np.dot(weights, list(p["terms"].values())) for r in results for p in r.placements])
+    candidates = np.r_[scores[0] - 1e-3, (scores[1:] + scores[:-1]) / 2, scores[-1] + 1e-3]
+    cfg = replace(base, weights=weights)
+
+    def best_of(bars: np.ndarray, bar: str, key) -> float:
+        """The middle of the range of ``bars`` whose tallies (success, accepted wrong, refused right,
+        ambiguous) ``key`` ranks best, ``bar`` set to each in turn."""
+        ranks = [key(np.sum([tallies(r, *outcome(r, replace(cfg, **{bar: float(t)}))) for r in results], axis=0))
+                 for t in bars]
+        top = [i for i, v in enumerate(ranks) if v == max(ranks)]
+        return round(float(bars[top[len(top) // 2]]), 4)
+
+    # to accept: no wrong placement, then the most right ones (nothing rejected meanwhile: the rest is ambiguous)
+    cfg = replace(cfg, fit_threshold=-np.inf)
+    cfg = replace(cfg, threshold=best_of(candidates, "threshold", lambda c: (c[1] == 0, c[0])))
+    # to fit: refuse the fewest right-building cases, then reject the most wrong-building ones
+    return replace(cfg, fit_threshold=best_of(candidates[candidates < cfg.threshold], "fit_threshold",
+                                              lambda c: c[0] - c[2]))
 
 
 def logistic(X: np.ndarray, y: np.ndarray) -> np.ndarray:

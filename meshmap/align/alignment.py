@@ -44,7 +44,8 @@ class Alignment:
     status: str = ""  # accepted, ambiguous or rejected ("": from ``accepted``); ``accepted`` is status == accepted
     score: float = float("nan")  # the verdict's score (VerdictConfig.score of ``terms``)
     terms: dict = field(default_factory=dict)  # the verdict's terms (meshmap.align.verdict.Terms)
-    alternatives: list = field(default_factory=list)  # when ambiguous: the placements that fit, best first
+    alternatives: list = field(default_factory=list)  # when ambiguous: the placements that fit, best first (one
+    # when it fits but too little of the scan does to single it out)
 
     def __post_init__(self):
         self.status = self.status or ("accepted" if self.accepted else "rejected")
@@ -91,6 +92,10 @@ class Alignment:
         """Why labelling through this alignment would be a guess (one line), or None when it is accepted."""
         if self.status == "ambiguous":
             where = "; ".join(f"({a['x']:.1f}, {a['y']:.1f}) m at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
+            if len(self.alternatives) == 1:
+                return (f"the scan fits the layout at {where}, but too little of it to tell that place from any other "
+                        "of its shape (one room alone fits every room like it): confirm with --near X Y (a layout "
+                        "point the scan covers, metres), or --force to take it")
             return (f"{len(self.alternatives)} placements fit the layout about equally well ({where}): choose with "
                     "--near X Y (a layout point the scan covers, metres) or --rotation DEG [TOL], or --force to take "
                     "the best")

@@ -114,7 +114,10 @@ def _align(args: argparse.Namespace) -> None:
         if picture is not None:
             write_image(stage(staged, args.overlay), picture)
     print(f"meshmap align: read {plan.summary()}", file=sys.stderr)  # after success: an error stays one line
-    if alignment.status == "ambiguous":
+    if alignment.status == "ambiguous" and len(alignment.alternatives) == 1:
+        print("meshmap align: ambiguous: this placement fits, but too little of the scan to tell it from any other "
+              "place of its shape (confirm with --near X Y):", file=sys.stderr)
+    elif alignment.status == "ambiguous":
         print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well "
               "(choose with --near X Y or --rotation DEG):", file=sys.stderr)
         for i, a in enumerate(alignment.alternatives, 1):

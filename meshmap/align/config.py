@@ -69,7 +69,9 @@ class VerdictConfig:
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
     weights: tuple[float, ...] = (0.0391, 0.2533, 0.4049, 0.1239, -0.0692, 0.1096, 0.0)
-    threshold: float = 0.503  # accept when the score exceeds this
+    threshold: float = 0.503  # accept when the score exceeds this (and no distinct placement comes close) ...
+    fit_threshold: float = 0.4  # ... ambiguous when it exceeds only this: it fits, but so might others; rejected
+    # below it (with --near / --rotation this bar accepts)
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous

@@ -79,10 +79,10 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, maps, layout, cfg) for h in contenders]
     centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
     placements = [_placement(r, centre, layout) for r in results]
-    i, status, rivals = judge(placements, cfg.verdict)
+    i, status, rivals = judge(placements, cfg.verdict, hinted=hints.near is not None)  # a rotation alone places nothing
     best = results[i]
     best.status, best.accepted = status, status == "accepted"
-    best.alternatives = [placements[j] for j in [i] + rivals] if rivals else []
+    best.alternatives = [placements[j] for j in [i] + rivals] if status == "ambiguous" else []
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
     best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score, "walls": h.walls, "free": h.free,

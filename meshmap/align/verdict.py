@@ -73,29 +73,34 @@ def _cells(mask: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     return xy if len(xy) <= n else xy[rng.choice(len(xy), n, replace=False)]
 
 
-def judge(placements: list[dict], cfg: VerdictConfig) -> tuple[int, str, list[int]]:
+def judge(placements: list[dict], cfg: VerdictConfig, hinted: bool = False) -> tuple[int, str, list[int]]:
     """The answer among placements judged by :func:`verdict_terms`: the best's index, its status, its rivals.
 
     Each placement is a dict with ``terms`` (the :class:`Terms` as a dict), ``x``, ``y``
     (metres, where it puts the sensor's explored centre) and ``rotation_deg``. The best
-    scores highest; it is ``rejected`` unless its score exceeds the threshold, ``ambiguous``
-    when another placement, distinct from it and from every other rival (more than
-    ``distinct`` metres or ``distinct_angle`` degrees apart), comes within ``ambiguity`` of
-    the way from the threshold to the best score or within ``ambiguity_margin`` of it
-    (whether or not it passes itself: a placement just below the bar still says the
-    evidence does not single out one), else ``accepted``.
+    scores highest. It is ``rejected`` unless its score exceeds ``cfg.fit_threshold``: nothing
+    fits. It is ``ambiguous`` when another placement, distinct from it and from every other
+    rival (more than ``distinct`` metres or ``distinct_angle`` degrees apart), comes within
+    ``ambiguity`` of the way from the bar to the best score or within ``ambiguity_margin`` of
+    it (whether or not it passes itself: a placement just below the bar still says the
+    evidence does not single out one), and also when it fits but does not pass
+    ``cfg.threshold`` (too little of the scan's structure fits to tell this place from any
+    other of its shape: one room alone is that). Else it is ``accepted``. ``hinted``: the
+    search was narrowed to a place by the user, whose knowledge is the evidence the
+    maps lack, so the bar to accept is the fit threshold (``--near``; a rotation alone places nothing).
     """
     scores = [cfg.score(list(p["terms"].values())) for p in placements]
     order = np.argsort(scores, kind="stable")[::-1]
     best = int(order[0])
-    if scores[best] <= cfg.threshold:
+    if scores[best] <= cfg.fit_threshold:
         return best, "rejected", []
-    close = scores[best] - max(cfg.ambiguity * (scores[best] - cfg.threshold), cfg.ambiguity_margin)
+    bar = cfg.fit_threshold if hinted else cfg.threshold
+    close = scores[best] - max(cfg.ambiguity * (scores[best] - bar), cfg.ambiguity_margin)
     kept = [best]
     for i in order[1:]:
         if scores[i] > close and all(_distinct(placements[i], placements[j], cfg) for j in kept):
             kept.append(int(i))
-    return best, ("ambiguous" if len(kept) > 1 else "accepted"), kept[1:]
+    return best, ("ambiguous" if len(kept) > 1 or scores[best] <= bar else "accepted"), kept[1:]
 
 
 def _distinct(a: dict, b: dict, cfg: VerdictConfig) -> bool:
