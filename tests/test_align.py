@@ -214,3 +214,38 @@ def test_overlay_shows_what_was_read_from_the_layout(tmp_path):
     out = plan.outside & ~plan.walls & ~plan.openings & ~surface
     assert is_(ov.OUTSIDE_BGR)[out & ~hatch].all() and is_(ov.HATCH_BGR)[out & hatch].all()
     assert band.shape[1] == w and len(band) >= 2 * ov.LINE and (band < 128).any()   # legend and summary text
+
+
+def test_layout_distance_is_from_the_walls_faces_however_thick_the_walls_are_drawn():
+    """A room 40 px wide, its walls drawn 1 px (a drawing's surface) or 6 px (a plan's mass) thick: the same
+    distance inside, half a cell on both cells of the face, the mass no flat plateau."""
+    from meshmap.align.fitness import face_distance
+
+    inside = np.zeros((60, 60), bool)
+    inside[10:50, 10:50] = True
+    for thickness in (1, 6):
+        walls = np.zeros_like(inside)
+        walls[10 - thickness:50 + thickness, 10 - thickness:50 + thickness] = True
+        d = face_distance(walls & ~inside, inside)
+        assert np.allclose(d[30, 10:30], np.arange(20) + 0.5, atol=0.01)  # k cells into the room: k + 0.5
+        assert d[30, 9] == pytest.approx(0.5) and (thickness == 1 or d[30, 5] == pytest.approx(4.5))
+
+
+@pytest.mark.parametrize("kind", ["office", "apartment"])
+def test_similarity_of_an_unbent_generated_scan_is_as_good_as_its_truth_allows(kind):
+    """A scan without drift of a generated floor (thick outer walls seen from inside only), converted: its
+    similarity within 1 cm of the best one fitted to the truth (2 cm: the map's cells). Walls anywhere inside their
+    drawn thickness put it 4-11 cm off, the scale 1-3 % large."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.synth import WALL, ScanConfig, apartment_plan, generate_scan, office_plan
+
+    plan = (office_plan if kind == "office" else apartment_plan)(200)
+    scan = generate_scan(plan, ScanConfig(seed=10, bend_deg=0.0, scale_drift=0.0))
+    c = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+    layout = plan.layout_map()
+    wall = np.flatnonzero(scan.kind == WALL)[::4]
+    src, dst = mesh_to_pixels(c.map, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
+    a = align(c.map, layout, AlignConfig(nonrigid=False))
+    assert a.accepted and rms(Similarity(a.similarity)) < rms(Similarity.fit(src, dst)) + 0.01

@@ -154,6 +154,7 @@ def test_bad_manifest_is_one_error_naming_the_row(tmp_path, text, problem):
 def test_fused_floor_covers_both_scans_and_its_walls_lie_on_the_layouts(building, batch):
     from scipy import ndimage
 
+    from meshmap.align.fitness import face_distance
     from meshmap.occupancy import OccupancyMap
 
     _, plan, scans = building
@@ -168,13 +169,14 @@ def test_fused_floor_covers_both_scans_and_its_walls_lie_on_the_layouts(building
     both = scans["east"].scanned & scans["west"].scanned  # the hall: seen by both
     assert (seen[both] == 2).mean() > 0.8
     assert set(json.loads((out / "flat" / "floor.json").read_text())["scans"]) == {"east", "west"}
-    off_wall = ndimage.distance_transform_edt(~layout.occupied) * layout.resolution
+    off_wall = face_distance(layout.occupied, layout.free) * layout.resolution  # from the walls' faces
     furniture = np.zeros(layout.shape, bool)  # wardrobes and shelves are walls to a sensor, not to a plan
     for scan in scans.values():
         ij = np.rint(layout.world_to_pixel(scan.true_xy[scan.kind == TALL_FURNITURE])).astype(int)
         furniture[ij[:, 1], ij[:, 0]] = True
     walls = fused.occupied & ~ndimage.binary_dilation(furniture, iterations=3)
-    assert np.median(off_wall[walls]) == 0 and np.mean(off_wall[walls] <= 0.2) > 0.95  # the alignment is good to ~0.1 m
+    # most on the cells either side of a face (half a cell from it), the alignment good to ~0.1 m
+    assert np.median(off_wall[walls]) <= layout.resolution / 2 and np.mean(off_wall[walls] <= 0.2) > 0.95
 
 
 def test_scan_to_scan_through_the_layout_matches_the_truth(building, batch, tmp_path):

@@ -74,7 +74,8 @@ def test_plan_save_writes_layout_rooms_and_names_with_points_inside_rooms(apartm
     apartment.save(tmp_path)
     layout = OccupancyMap.load(tmp_path / "layout.yaml")
     assert np.array_equal(layout.grid, apartment.layout_map().grid)
-    assert np.array_equal(layout.occupied, apartment.walls)
+    faces = cv2.dilate(apartment.inside.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))) > 0
+    assert np.array_equal(layout.occupied, apartment.walls & faces) and np.array_equal(layout.free, apartment.inside)
     rooms = cv2.imread(str(tmp_path / "rooms.png"), cv2.IMREAD_UNCHANGED)
     assert rooms.dtype == np.uint16 and np.array_equal(rooms, apartment.rooms)
     names = json.loads((tmp_path / "names.json").read_text())
@@ -86,7 +87,7 @@ def test_plan_save_writes_layout_rooms_and_names_with_points_inside_rooms(apartm
 def test_plan_from_layout_recovers_rooms_and_doors_of_a_procedural_plan():
     plan = office_plan(seed=2)
     back = plan_from_layout(plan.layout_map())
-    assert np.array_equal(back.walls, plan.walls)
+    assert np.array_equal(back.walls, plan.layout_map().occupied)  # the walls' surfaces
     assert len(back.names) == len(plan.names)
     iou = (back.doors & plan.doors).sum() / (back.doors | plan.doors).sum()
     assert iou > 0.9

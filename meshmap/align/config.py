@@ -18,7 +18,10 @@ class SearchConfig:
     scale_step: float = 0.05  # relative step between scales (log-spaced)
     max_orientations: int = 4  # rotation hypotheses from the orientation spectra (mod 180 deg)
     hypotheses: int = 8  # best coarse hypotheses refined at full resolution (Halmstad: the right one ranks 0 or 1)
-    refine_sigmas: tuple[float, ...] = (0.5, 0.25)  # m, coarse-to-fine similarity refinement
+    refine_sigmas: tuple[float, ...] = (0.5, 0.25, 0.1)  # m, coarse-to-fine similarity refinement, the last
+    # near a sensor wall's spread (0.25 m leaves generated floors 1-2 cm off where their truth is 2 cm)
+    wall_band: float = 0.1  # m of the sensor map: the last refinement fits the occupied cells this close to its
+    # free space (both cells straddling a wall's face at 0.05 m/px), not clutter or the far side of thick walls
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity

@@ -14,6 +14,27 @@ def distance_map(occupied: np.ndarray) -> np.ndarray:
     return cv2.distanceTransform(np.where(occupied, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
 
 
+def face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """M_d of a layout: distance (px) of every cell to the nearest wall face, where its occupied cells
+    meet the free space (or a one-pixel gap before it: anti-aliased lines).
+
+    A sensor's wall cells straddle the wall's face, which lies half a pixel from the centres of
+    the layout's cells on either side of it (its surface pixels and the inside's last ones):
+    the mean of the distances to both rows of centres is the distance to the face beyond
+    half a pixel. The distance to the occupied cells' centres alone (:func:`distance_map`)
+    would put every wall seen from one side (a building's outer walls) half a pixel into it:
+    the similarity's scale 0.5 % too large on a 10 m floor at 0.05 m/px. Without any free
+    space next to the walls it is that distance.
+    """
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    grow = lambda mask: cv2.dilate(mask.astype(np.uint8), cross) > 0  # noqa: E731
+    front = grow(occupied) & ~occupied & grow(free)  # the inside's side of a face: free, or a gap before it
+    back = occupied & grow(front)  # the occupied side
+    if not back.any():
+        return distance_map(occupied)
+    return 0.5 * (distance_map(back) + distance_map(front))
+
+
 def fitness_map(occupied: np.ndarray, sigma: float, M_d: np.ndarray | None = None) -> np.ndarray:
     """M_f = exp(-d^2 / 2 sigma^2) of M_d (computed from ``occupied`` unless given); sigma in px."""
     d = distance_map(occupied) if M_d is None else M_d

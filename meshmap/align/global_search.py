@@ -65,11 +65,13 @@ class Hints:
 
 def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,
                   layout_free: np.ndarray, layout_distance: np.ndarray, nominal_scale: float, res: float,
-                  cfg: SearchConfig, hints: Hints = Hints()) -> list[Hypothesis]:
+                  cfg: SearchConfig, hints: Hints = Hints(), sensor_wall_xy: np.ndarray | None = None) -> list[Hypothesis]:
     """Best similarity hypotheses, best first, taking sensor pixels to layout pixels.
 
     ``sensor_xy`` (N, 2) are the sensor's occupied cells, ``sensor_free_xy`` (M, 2) its free
-    cells; ``layout_distance`` is the layout's distance transform M_d (px).
+    cells, ``sensor_wall_xy`` the occupied cells next to its free space (the walls it saw,
+    fitted by the last refinement; default and when empty: all occupied cells);
+    ``layout_distance`` is the layout's distance M_d (px) to its wall faces.
     ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
     ``res`` the layout's metres per pixel.
     """
@@ -80,10 +82,13 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     hyps = same.drop(coarse, cfg.hypotheses)
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     F = layout_free.astype(np.float32)
-    for sigma in cfg.refine_sigmas:
+    walls = pts if sensor_wall_xy is None or not len(sensor_wall_xy) else _subsample(sensor_wall_xy, cfg.max_points)
+    for k, sigma in enumerate(cfg.refine_sigmas):
         M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
-        hyps = [_refine(h.similarity, pts, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
+        # the last, finest fit only to the walls the sensor saw: clutter and the far side of thick walls pull it off
+        fit = walls if k == len(cfg.refine_sigmas) - 1 else pts
+        hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
         hyps = same.drop(hyps, cfg.keep)
     return hyps
 

@@ -17,7 +17,7 @@ from threadpoolctl import threadpool_limits
 from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
-from meshmap.align.fitness import distance_map, fitness_map, gradient_map
+from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map
 from meshmap.align.global_search import Hints, Hypothesis, global_search
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_space_gain, held_out_gain, warp_share, with_counterpart)
@@ -65,10 +65,11 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
 def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
     clock = Clock()
     px = layout.metres_to_pixels
-    cells, free = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free))
-    M_d = distance_map(layout.occupied)  # DT of the layout's occupied cells
+    seen = sensor.occupied & (distance_map(sensor.free) <= sensor.metres_to_pixels(cfg.search.wall_band))
+    cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
+    M_d = face_distance(layout.occupied, layout.free)  # DT of the layout's wall faces
     hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
-                               sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints)
+                               sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
     clock("global")
     M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
     X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from meshmap.fileio import atomic_group, stage, write_image, write_json
+from meshmap.layouts.raster import surface_of
 from meshmap.occupancy import OccupancyMap
 
 DOOR_WIDTH = (0.8, 1.0)  # m, range of door-opening widths
@@ -63,8 +64,10 @@ class FloorPlan:
         return (self.rooms > 0) | self.doors
 
     def layout_map(self) -> OccupancyMap:
-        """The plan as a layout: walls occupied, inside free, outside unknown."""
-        return OccupancyMap.from_masks(self.walls, self.inside, self.resolution, origin=tuple(self.origin))
+        """The plan as a layout, as :func:`meshmap.layouts.read_layout` reads a drawing: the walls' surface
+        facing the inside occupied (all a sensor sees of a wall), the inside free, the rest (the walls'
+        mass, outside) unknown. ``walls`` keeps the mass."""
+        return OccupancyMap.from_masks(surface_of(self.inside), self.inside, self.resolution, origin=tuple(self.origin))
 
     def room_points(self) -> dict[int, tuple[float, float]]:
         """A point well inside each room, in pixels ``(x, y) = (col, row)``.
