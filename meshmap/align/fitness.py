@@ -18,13 +18,13 @@ def face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
     """M_d of a layout: distance (px) of every cell to the nearest wall face, where its occupied cells
     meet the free space (or a one-pixel gap before it: anti-aliased lines).
 
-    A sensor's wall cells straddle the wall's face, which lies half a pixel from the centres of
-    the layout's cells on either side of it (its surface pixels and the inside's last ones):
-    the mean of the distances to both rows of centres is the distance to the face beyond
-    half a pixel. The distance to the occupied cells' centres alone (:func:`distance_map`)
-    would put every wall seen from one side (a building's outer walls) half a pixel into it:
-    the similarity's scale 0.5 % too large on a 10 m floor at 0.05 m/px. Without any free
-    space next to the walls it is that distance.
+    A sensor's wall cells straddle the wall's face, which lies half a pixel from the centres of the
+    layout's cells on either side of it (its surface pixels and the inside's last ones): the distance
+    to the nearer row of those centres plus half a pixel. The distance to the occupied cells' centres
+    (:func:`distance_map`) would let a sensor wall sit anywhere inside a wall drawn solid and, drawn as
+    its surface, half a pixel into it: the similarity's scale 0.5 % too large on a 10 m floor at
+    0.05 m/px, whose outer walls are seen from inside only. Without free space next to the walls it
+    is that distance.
     """
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
     grow = lambda mask: cv2.dilate(mask.astype(np.uint8), cross) > 0  # noqa: E731
@@ -32,7 +32,7 @@ def face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
     back = occupied & grow(front)  # the occupied side
     if not back.any():
         return distance_map(occupied)
-    return 0.5 * (distance_map(back) + distance_map(front))
+    return distance_map(front | back) + np.float32(0.5)
 
 
 def fitness_map(occupied: np.ndarray, sigma: float, M_d: np.ndarray | None = None) -> np.ndarray:
