@@ -9,7 +9,8 @@ fitness of the sensor's walls minus ``free_weight`` times the share of the senso
 free space that lands on layout walls or outside: walls alone reward a partial scan
 squeezed into any room whose walls it can reach, free space does not fit there. The
 best hypotheses are refined at full resolution by a similarity-constrained gradient
-ascent on finer fitness maps and ranked by the same score.
+ascent on finer fitness maps (of the distance to the layout's wall faces, the last
+only for the sensor's walls next to its free space) and ranked by the same score.
 """
 
 from __future__ import annotations
