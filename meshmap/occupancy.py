@@ -12,7 +12,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import yaml
 
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_group, read_image, stage, write_image
@@ -120,6 +119,8 @@ class OccupancyMap:
 
     def save_staged(self, staged: list, path: str | Path) -> tuple[Path, Path]:
         """Stage the image and YAML in an :func:`~meshmap.fileio.atomic_group` of the caller's."""
+        import yaml  # here and in read_ros_yaml: a command on bare images does not pay its import
+
         path = Path(path)
         if path.suffix.lower() not in {".png", ".pgm"}:
             path = path.with_suffix(".png")
@@ -165,7 +166,10 @@ def grey_image(image: np.ndarray, path: Path | None = None) -> tuple[np.ndarray,
     """A grey, colour or float image as 8-bit grey (0..255) and its alpha channel (None without one)."""
     if image.ndim == 3:
         alpha = image[..., 3] if image.shape[2] == 4 else None
-        grey = cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2GRAY)
+        if alpha is not None:  # BGRA -> grey reads the image as it is; a view of its colours is copied first (20 ms)
+            grey = cv2.cvtColor(image, cv2.COLOR_BGRA2GRAY)
+        else:
+            grey = cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2GRAY)
     elif image.ndim == 2:
         alpha, grey = None, image
     else:
@@ -181,6 +185,8 @@ def grey_image(image: np.ndarray, path: Path | None = None) -> tuple[np.ndarray,
 def read_ros_yaml(path: Path, resolution: float | None = None) -> dict:
     """A ROS map YAML's metadata, checked: ``image`` (its path), ``resolution`` (``resolution`` when given),
     ``origin``, ``negate``, ``occupied_thresh``, ``free_thresh`` and ``mesh_to_map`` (4x4 or None)."""
+    import yaml
+
     try:
         meta = yaml.safe_load(path.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
