@@ -362,8 +362,10 @@ def main() -> None:
     table(results, names, fitted)
     everything = fit(results, base)
     print(f"\nterms {', '.join(TERMS)}")
-    print(f"fitted on all buildings: weights {everything.weights}, threshold {everything.threshold}")
-    print(f"shipped VerdictConfig:   weights {base.weights}, threshold {base.threshold}")
+    print(f"fitted on all buildings: weights {everything.weights}, threshold {everything.threshold}, "
+          f"fit threshold {everything.fit_threshold}")
+    print(f"shipped VerdictConfig:   weights {base.weights}, threshold {base.threshold}, "
+          f"fit threshold {base.fit_threshold}")
     print("\nThe shipped verdict on the same cases (fitted on them: not a held-out figure)")
     table(results, names, {b: base for b in names})
     print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")

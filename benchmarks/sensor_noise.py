@@ -43,7 +43,7 @@ from heldout import Building, buildings  # noqa: E402
 from meshmap.align import VerdictConfig  # noqa: E402
 from meshmap.align.config import PointsConfig  # noqa: E402
 from meshmap.align.control_points import control_points  # noqa: E402
-from meshmap.align.fitness import distance_map  # noqa: E402
+from meshmap.align.fitness import distance_map, face_distance  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import verdict_terms  # noqa: E402
 from meshmap.fileio import write_image  # noqa: E402
@@ -67,7 +67,7 @@ class LayoutMaps:
 
     @classmethod
     def of(cls, layout: OccupancyMap) -> "LayoutMaps":
-        return cls(layout, distance_map(layout.occupied), distance_map(layout.free))
+        return cls(layout, face_distance(layout.occupied, layout.free), distance_map(layout.free))  # as align's
 
 
 def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictConfig = VerdictConfig(),
@@ -77,7 +77,8 @@ def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictC
     known = ~sensor.unknown
     t = verdict_terms(sensor.occupied, sensor.free, known, distance_map(sensor.occupied), maps.layout.occupied,
                       maps.walls, maps.free, S, S.inverse(), sigma_layout=px(cfg.sigma) * S.scale,
-                      sigma_sensor=px(cfg.sigma), tolerance_layout=px(cfg.tolerance) * S.scale, distortion=0.0,
+                      sigma_sensor=px(cfg.sigma), tolerance_layout=px(cfg.tolerance) * S.scale,
+                      distortion=float(np.log10(cfg.distortion_floor)),
                       area=float(np.log10(max(known.sum() * sensor.resolution ** 2, 1e-3))),
                       control_points=control_points(sensor.occupied, sensor.free, px(points.min_distance),
                                                     px(points.band), points), similarity=S, cfg=cfg)

@@ -42,7 +42,9 @@ def test_real_sensor_map_aligns_and_nonrigid_stage_improves_on_the_global_one(en
     a = align(sensor, layout)
     nonrigid = np.sqrt(np.mean(_keypoint_errors(a, env, name, a.forward) ** 2))
     rigid = np.sqrt(np.mean(_keypoint_errors(a, env, name, Similarity(a.similarity)) ** 2))
-    assert a.status != "ambiguous"  # the verdict may refuse a small real map (benchmarks/heldout.py), never hesitate
+    # the verdict may find too little of a small real map to single its place out (benchmarks/heldout.py), but no
+    # other placement rivals it
+    assert len(a.alternatives) <= 1 and a.status != "rejected"
     assert nonrigid < 0.3 and nonrigid < rigid
 
 

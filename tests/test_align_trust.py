@@ -136,3 +136,40 @@ def test_alignment_files_without_status_load_and_contradictions_are_refused(pent
 
 def _saved(a: Alignment, tmp_path) -> str:
     return str(a.save(tmp_path / "a.json"))
+
+
+def test_one_room_of_a_flat_with_look_alike_rooms_is_ambiguous_until_near_confirms_it():
+    """A bedroom scanned alone fits its room and, about as well, the flat's other rooms of its size: the answer
+    is ambiguous, its own placement listed, with far less evidence than the whole flat has. --near the room
+    leaves its two placements (a rectangle fits itself turned round); with the rotation too it is accepted."""
+    plan = apartment_plan(1, width=12.0, depth=9.0)
+    flat = plan.layout_map()
+    whole = align(scan(flat, 35.0, 1.0, seed=8).sensor, flat)
+    bedroom = plan.rooms == next(r for r, name in plan.names.items() if name == "bedroom 1")
+    near = cv2.dilate(bedroom.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    s = scan(OccupancyMap.from_masks(flat.occupied & near, bedroom, RES), 35.0, 1.0, seed=8)
+    alone = align(s.sensor, flat)
+    assert whole.status == "accepted" and alone.status == "ambiguous" and not alone.accepted
+    centres = np.array([[p["x"], p["y"]] for p in alone.alternatives])
+    assert np.linalg.norm(centres - true_centre(s, flat), axis=1).min() < 0.3
+    assert alone.terms["evidence"] < whole.terms["evidence"] - 0.3                     # half as many features fit
+    near = align(s.sensor, flat, hints=Hints.from_user(flat, tuple(true_centre(s, flat))))
+    assert near.status == "ambiguous" and sorted(round(p["rotation_deg"] % 360) for p in near.alternatives) == [35, 215]
+    confirmed = align(s.sensor, flat, hints=Hints.from_user(flat, tuple(true_centre(s, flat)), rotation=(35.0,)))
+    assert confirmed.status == "accepted" and rms_error(confirmed.forward, s) < 0.1
+
+
+def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
+    """The verdict's two bars: below the fit threshold nothing fits (rejected); between it and the threshold the
+    placement fits but too little of the scan does to single it out (ambiguous, listed alone); with the user's
+    --near the fit threshold is the bar (accepted); above the threshold and unrivalled, accepted."""
+    from meshmap.align import VerdictConfig
+    from meshmap.align.verdict import judge
+
+    cfg = VerdictConfig(weights=(1.0,), threshold=0.8, fit_threshold=0.6)
+    place = lambda score, x=0.0: {"terms": {"t": score}, "x": x, "y": 0.0, "rotation_deg": 0.0}  # noqa: E731
+    assert judge([place(0.5)], cfg)[1] == "rejected" and judge([place(0.5)], cfg, hinted=True)[1] == "rejected"
+    assert judge([place(0.7), place(0.3, x=5.0)], cfg) == (0, "ambiguous", [])
+    assert judge([place(0.7), place(0.3, x=5.0)], cfg, hinted=True)[1] == "accepted"
+    assert judge([place(0.9), place(0.3, x=5.0)], cfg)[1] == "accepted"
+    assert judge([place(0.9), place(0.88, x=5.0)], cfg) == (0, "ambiguous", [1])        # a rival as good: ambiguous

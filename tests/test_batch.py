@@ -20,7 +20,7 @@ from meshmap.cli import main  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.synth import TALL_FURNITURE, ScanConfig, apartment_plan, generate_scan, office_plan  # noqa: E402
 
-FLAT = dict(seed=5, width=9.0, depth=7.0)  # a small flat: each scan labels in about a second
+FLAT = dict(seed=5, width=12.0, depth=9.0)  # half of it is enough for the verdict to single its place out
 SCANS = {"east": ("hall", "living room", "kitchen"), "west": ("hall", "bedroom 1", "bedroom 2", "bathroom"),
          "all": "all"}
 

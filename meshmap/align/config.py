@@ -62,19 +62,21 @@ class OptimizeConfig:
 class VerdictConfig:
     """Sec. IV-A extended: the terms of :class:`meshmap.align.verdict.Terms`, a linear score and the rules.
 
-    The weights and the threshold are fitted by ``benchmarks/heldout.py`` on every building
+    The weights and both thresholds are fitted by ``benchmarks/heldout.py`` on every building
     it has (E5, HIH, the ipa plans, generated floors), which reports each building with
     them fitted on the others only.
     """
 
     sigma: float = 0.1  # m of the sensor map
+    distortion_floor: float = 0.05  # m added to the warp's motion before its log10: smaller motions are noise
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0391, 0.2533, 0.4049, 0.1239, -0.0692, 0.1096, 0.0)
-    threshold: float = 0.503  # accept when the score exceeds this (and no distinct placement comes close) ...
-    fit_threshold: float = 0.4  # ... ambiguous when it exceeds only this: it fits, but so might others; rejected
-    # below it (with --near / --rotation this bar accepts)
+    weights: tuple[float, ...] = (0.0, 0.4734, 0.0, 0.141, -0.0858, 0.0, 0.2997)  # forward, contradiction and
+    # area came out against their meaning (they add nothing the others do not) and were left out
+    threshold: float = 1.0421  # accept when the score exceeds this (and no distinct placement comes close) ...
+    fit_threshold: float = 1.0366  # ... ambiguous when it exceeds only this: it fits, but so might others; rejected
+    # below it (with --near this bar accepts)
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous

@@ -146,7 +146,7 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
     t = verdict_terms(sensor.occupied, sensor.free, ~sensor.unknown, maps[0], layout.occupied, M_d, maps[1],
                       placement.forward, _inverse_near(placement), sigma_layout=px(cfg.verdict.sigma) * S.scale,
                       sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
-                      distortion=float(motion) / S.scale * sensor.resolution,
+                      distortion=float(np.log10(cfg.verdict.distortion_floor + motion / S.scale * sensor.resolution)),
                       area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))),
                       control_points=corners, similarity=S, cfg=cfg.verdict)
     a.fitness_forward, a.fitness_reverse = t.forward, t.reverse

@@ -23,7 +23,8 @@ class Terms:
     reverse: float  # mean sensor M_f (sigma) at the layout's occupied cells inside the sensor's explored area
     contradiction: float  # share of the sensor's free cells landing farther than the tolerance from layout free space
     explained: float  # share of the sensor's occupied cells landing within the tolerance of a layout wall
-    distortion: float  # m (sensor), RMS motion of the control points away from the similarity
+    distortion: float  # log10 (floor + RMS motion of the control points away from the similarity, m of the sensor):
+    # motions span orders of magnitude (a bent real map 0.1 m, a warp forced onto a wrong building metres)
     area: float  # log10 of the sensor's explored area (m^2): the more it has seen, the less a good fit is chance
     evidence: float  # log10 (1 + control points within the tolerance of a layout wall under the similarity): how
     # much structure fits; a single rectangular room has a few dozen and fits every room of its size
