@@ -63,6 +63,7 @@ SHARED = REPO / ".." / "shared" / "data"
 IPA = ["office_a", "office_c", "office_d", "office_f", "office_g", "office_h", "office_i",
        "Freiburg52_scan", "Freiburg101_scan", "lab_a_scan", "lab_d_scan", "lab_f_scan"]
 SUCCESS = 1.0  # m RMS
+ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
 TERMS = list(Terms.__dataclass_fields__)
 # what each term means for a right placement: more fitness, walls explained and area seen speak for it, more
@@ -321,7 +322,6 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
     head = (f"{'held out':16s} {'cases':>5s} {'success':>7s} {'acc.wrong':>9s} {'ref.right':>9s} {'ambig':>5s} "
             f"{'median m':>8s} {'worst m':>7s} {'ref m':>6s} {'median s':>8s}")
     print(head)
-    rows = {}
     for name in names + ["total"]:
         mine = [r for r in results if r.building == name or (name == "total" and r.building in names)]
         if not mine:
@@ -334,10 +334,22 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
             if r.right:
                 errors.append(error)
                 refs.append(r.reference)
-        rows[name] = counts
         print(f"{name:16s} {len(mine):5d} {counts[0]:7d} {counts[1]:9d} {counts[2]:9d} {counts[3]:5d} "
               f"{np.median(errors):8.3f} {np.max(errors):7.2f} {np.median(refs):6.3f} "
               f"{np.median([r.seconds for r in mine]):8.2f}")
+    refused = [r for r in results if r.building in names and r.right and outcome(r, fitted[r.building])[0] == "rejected"]
+    one_room = [r for r in refused if ONE_ROOM in r.case]
+    found = [r for r in one_room if min(p["error"] for p in r.placements) < SUCCESS]
+    print(f"refused right: {len(refused)}, of them {len(one_room)} one-room scans ({len(found)} with a placement "
+          f"within {SUCCESS:g} m among those judged, {len(one_room) - len(found)} without)")
+    above = []
+    for name in names:  # the median error of the scans of several rooms against the best similarity's
+        mine = [r for r in results if r.building == name and r.right and ONE_ROOM not in r.case]
+        median = np.median([outcome(r, fitted[name])[1] for r in mine])
+        if median > np.median([r.reference for r in mine]):
+            above.append(f"{name} {median:.3f} > {np.median([r.reference for r in mine]):.3f}")
+    print(f"scans of several rooms: median error above the best similarity's on {len(above)} of {len(names)} "
+          f"buildings{': ' + ', '.join(above) if above else ''}")
 
 
 def main() -> None:
