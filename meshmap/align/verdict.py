@@ -64,7 +64,7 @@ def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_k
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
     ok[ok] = seen[ij[ok, 1], ij[ok, 0]]
     reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
-    fits = sample(layout_distance, similarity(control_points), outside=FAR) <= tolerance_layout if len(control_points) else []
+    fits = sample(layout_distance, similarity(control_points), outside=FAR) <= tolerance_layout
     evidence = float(np.log10(1 + np.count_nonzero(fits)))
     return Terms(forward_fit, reverse_fit, contradiction, explained, distortion, area, evidence)
 
