@@ -25,6 +25,7 @@ from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
+from meshmap.geometry import bounding_box
 from meshmap.occupancy import OccupancyMap
 from meshmap.progress import Clock
 
@@ -96,10 +97,9 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
 def _content(m: OccupancyMap, margin: float, step: int = 1) -> tuple[np.ndarray, OccupancyMap]:
     """The map cut to the bounding box of its known cells grown by ``margin`` px, its corner (x, y) moved
     back to a multiple of ``step`` px, and that corner."""
-    rows, cols = np.flatnonzero((~m.unknown).any(1)), np.flatnonzero((~m.unknown).any(0))
-    pad = int(np.ceil(margin))
-    r0, c0 = max(rows[0] - pad, 0) // step * step, max(cols[0] - pad, 0) // step * step
-    part = np.ascontiguousarray(m.grid[r0:rows[-1] + pad + 1, c0:cols[-1] + pad + 1])
+    rows, cols = bounding_box(~m.unknown, margin=int(np.ceil(margin)))
+    r0, c0 = rows.start // step * step, cols.start // step * step
+    part = np.ascontiguousarray(m.grid[r0:rows.stop, c0:cols.stop])
     return np.array([c0, r0], float), OccupancyMap(part, m.resolution, path=m.path)
 
 
