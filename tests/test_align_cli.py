@@ -50,7 +50,7 @@ def test_align_writes_alignment_and_overlay_and_prints_summary(maps, tmp_path, c
     assert np.asarray(data["warp"]["triangles"]).shape[1] == 3
     assert data["inputs"]["sensor"]["resolution"] == RES and data["inputs"]["layout"]["shape"] == list(office_layout().shape)
     assert {"global", "nonrigid_and_verdict"} <= set(data["timings"])
-    assert data["parameters"]["optimize"]["sigma_f"] == 1.0
+    assert data["parameters"]["optimize"]["sigma_f"] == [1.0, 0.15]
     assert data["parameters"]["search"]["scale_range"] == list(SearchConfig().scale_range)
     import cv2
 

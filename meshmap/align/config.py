@@ -43,13 +43,20 @@ class PointsConfig:
 class OptimizeConfig:
     """Nonrigid stage: coherent gradient ascent on the layout's fitness map (Alg. 1)."""
 
-    sigma_f: float = 1.0  # m, fitness neighbourhood sigma_f
+    sigma_f: tuple[float, ...] = (1.0, 0.15)  # m, fitness neighbourhood sigma_f of successive ascents, each from
+    # where the last ended: the paper's 1 m reaches walls the similarity left far off, but so wide a neighbourhood
+    # is a least-squares pull, which furniture and clutter in front of the walls bias by cm; the last, near the
+    # spread of a sensor's wall cells, fits the walls alone
     sigma_n: float = 8.0  # m, coherency neighbourhood sigma_n
-    step: float = 1.5  # m^2, gradient-ascent step: motion = step * grad M_f (grad in 1/m); stable below 2 sigma_f^2
+    step: float = 1.5  # gradient-ascent step in units of sigma_f^2: motion = step sigma_f^2 grad M_f; stable below 2
+    wall_middle: float | None = 0.15  # m: each control point is first moved to the mean of the sensor's occupied
+    # cells this close that face the same free space, the middle of its wall's band of cells: where the surface
+    # is, which the layout's face is. The corners lie on the cells next to free space, which stops a cell or more
+    # in front of the surface (its hits spread around it); None leaves them there
     min_motion: float = 1e-3  # m, min_motion
-    counterpart: float | None = 0.3  # m: control points still farther than this from every layout wall after a
-    # first ascent have no counterpart in the layout (furniture, glass, noise) and are dropped before the final
-    # ascent; None keeps them all
+    counterpart: tuple[float | None, ...] = (0.3, 0.15)  # m, one per ascent: control points still farther than
+    # this from every layout wall after it have no counterpart in the layout (furniture, glass, noise) and are
+    # dropped before it is run again (and from every later one); None keeps them all
     max_iteration: int = 10_000  # max_iteration
     folds: int = 4  # the warp is cross-validated: each fold of the control points is held out of one more ascent,
     # in which it only follows its neighbours, and says whether the warp brought it closer to the layout's walls

@@ -34,13 +34,14 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
                     max_iteration: int) -> list[Ascent]:
     """Alg. 1: dX = step * M_g(X'); dX' = W @ dX; X' += dX' until max |dx'| < min_motion (px).
 
-    ``W`` (K, K) is one ascent, (B, K, K) a batch of B ascents of the same points X (K, 2) with
-    their own weights, each stopped on its own; one ``Ascent`` per batch.
+    ``W`` (K, K) is one ascent, (B, K, K) a batch of B ascents of the same points with their own
+    weights, each stopped on its own; one ``Ascent`` per batch. They start from ``X``, (K, 2), or
+    each from its own positions, (B, K, 2).
     ``step`` (px^2) turns the gradient (fitness per px) into a motion in px.
     """
     W = W[None] if W.ndim == 2 else W
-    B, K = len(W), len(X)
-    Xb = np.repeat(np.asarray(X, float)[None], B, axis=0)
+    B, K = len(W), W.shape[-1]
+    Xb = np.broadcast_to(np.asarray(X, float), (B, K, 2)).copy()
     iterations, converged = np.full(B, max_iteration), np.zeros(B, bool)
     for iteration in range(1, max_iteration + 1):
         dX = W @ (step * sample(M_g, Xb.reshape(-1, 2)).reshape(B, K, 2))  # one product for the batch ...
@@ -51,6 +52,33 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
         if converged.all():
             break
     return [Ascent(x, int(n), bool(c)) for x, n, c in zip(Xb, iterations, converged)]
+
+
+def wall_middle(X: np.ndarray, occupied: np.ndarray, free: np.ndarray, radius: float) -> np.ndarray:
+    """Each point (x, y) moved to the mean of the occupied cells within ``radius`` px of its cell that face the
+    free space on its side (the way to their nearest free cell less than 90 degrees from its own): across a
+    wall seen from one side, the middle of its band of cells; of a thin wall seen from both, the middle of
+    this side's half; along a wall, where it was."""
+    from scipy.ndimage import distance_transform_edt
+
+    if not free.any() or not len(X):
+        return X
+    h, w = occupied.shape
+    nearest = np.empty((2, h, w), np.int32)
+    distance_transform_edt(~free, return_indices=True, indices=nearest)  # (row, col) of each cell's nearest free
+    r = int(np.ceil(radius))
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    disc = dx * dx + dy * dy <= radius * radius
+    x0, y0 = (np.clip(np.rint(X[:, k]).astype(int), 0, n - 1) for k, n in ((0, w), (1, h)))
+    cx, cy = np.clip(x0[:, None] + dx[disc], 0, w - 1), np.clip(y0[:, None] + dy[disc], 0, h - 1)  # (K, disc)
+
+    def way_to_free(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.stack([nearest[1][y, x] - x, nearest[0][y, x] - y], -1)
+
+    on = occupied[cy, cx] & ((way_to_free(cx, cy) * way_to_free(x0, y0)[:, None]).sum(-1) > 0)
+    n = on.sum(1)
+    mean = np.c_[(on * cx).sum(1), (on * cy).sum(1)] / np.maximum(n, 1)[:, None]
+    return np.where(n[:, None] > 0, mean, X)
 
 
 def with_counterpart(X: np.ndarray, M_d: np.ndarray, max_distance: float) -> np.ndarray:

@@ -20,7 +20,7 @@ from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map
 from meshmap.align.global_search import Hints, Hypothesis, global_search
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
-                                    free_space_gain, held_out_gain, warp_share, with_counterpart)
+                                    free_space_gain, held_out_gain, wall_middle, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
@@ -50,7 +50,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     # step (distance and fitness maps, FFTs, corners) costs by the pixel, and most of a plan's image is empty
     s0, sensor_part = _content(sensor, sensor.metres_to_pixels(SENSOR_MARGIN),
                                step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
-    l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, cfg.optimize.sigma_f)),
+    l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, *cfg.optimize.sigma_f)),
                                step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
     with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
         near = None if hints.near is None else tuple(np.asarray(hints.near) - l0)  # in the cut layout's pixels
@@ -72,7 +72,8 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
                                sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
     clock("global")
-    M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
+    M_g = [gradient_map(fitness_map(layout.occupied, sigma=px(s), M_d=M_d))  # of exp(-d^2/2sf^2), one per ascent
+           for s in cfg.optimize.sigma_f]
     X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),
                        sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
     top = hypotheses[0].score
@@ -129,7 +130,7 @@ def _placements(a: Alignment) -> list[dict]:
     return list({id(p): p for p in [h["placement"] for h in a.hypotheses if "placement" in h] + a.alternatives}.values())
 
 
-def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
                           maps: tuple[np.ndarray, np.ndarray], layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict's terms and score."""
     S = h.similarity
@@ -186,18 +187,20 @@ def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
     return inverse
 
 
-def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
               layout: OccupancyMap, opt: OptimizeConfig,
               enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
-    """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp,
-    kept only where control points held out of the ascent say it brought them closer to the layout's walls
-    and no more of the sensor's free space lands off the layout's.
+    """Sec. III-B: coherent ascent of S(X) from the middle of the walls X lies on, the counterpart gate, a second
+    ascent; the piece-wise affine warp, kept only where control points held out of the ascent say it brought them
+    closer to the layout's walls and no more of the sensor's free space lands off the layout's.
 
     Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
     warp before the cross-validation, the ascents run with every point and what was kept of the warp and
     why (``nonrigid`` of ALIGNMENT.json).
     """
     px = layout.metres_to_pixels
+    if opt.wall_middle is not None:
+        X = wall_middle(X, sensor.occupied, sensor.free, sensor.metres_to_pixels(opt.wall_middle))
     Y = S(X)
     box = _box(S, sensor.shape, layout.shape)
     if not (enabled and len(X)):
@@ -205,19 +208,22 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, se
         none = PiecewiseAffine.from_control_points(Y, Y, box, sigma=px(opt.sigma_n))
         return X, none, none, [], {"kept": 0.0, "summary": f"similarity kept, because {why}"}
     fold, columns = cross_validation_folds(len(X), opt.folds)  # every point, then each fold left out
-    runs = [_ascend(Y, M_g, columns, layout, opt)]
-    if opt.counterpart is not None:  # the rest would pull to wrong walls
-        gated = columns & np.stack([with_counterpart(a.X, M_d, px(opt.counterpart)) for a in runs[-1]])
-        if not np.array_equal(gated, columns):
-            columns = gated
-            runs.append(_ascend(Y, M_g, columns, layout, opt))
+    start, runs = Y, []
+    for gradient, sigma, gate in zip(M_g, opt.sigma_f, opt.counterpart):
+        runs.append(_ascend(Y, start, gradient, columns, layout, opt, sigma))
+        if gate is not None:  # the rest would pull to wrong walls
+            gated = columns & np.stack([with_counterpart(a.X, M_d, px(gate)) for a in runs[-1]])
+            if not np.array_equal(gated, columns):
+                columns = gated
+                runs.append(_ascend(Y, start, gradient, columns, layout, opt, sigma))
+        start = np.stack([a.X for a in runs[-1]])  # the next, finer ascent goes on from here
     final = runs[-1]
     kept = columns[0]
     full = PiecewiseAffine.from_control_points(Y[kept], final[0].X[kept], box, sigma=px(opt.sigma_n))
     if opt.folds < 2:
         return X[kept], full, full, [r[0] for r in runs], {"kept": 1.0, "summary": "nonrigid kept (not cross-validated)"}
     held_out = np.stack([a.X for a in final[1:]])[fold, np.arange(len(X))]  # each point from its fold's ascent
-    cap = px(opt.counterpart or opt.sigma_f)  # m: farther has no counterpart
+    cap = px(opt.counterpart[-1] or opt.sigma_f[-1])  # m: farther has no counterpart
     gain = held_out_gain(M_d, Y, held_out, cap=cap)
     free = S(_sample_cells(sensor.free, FREE_CELLS))
     free_gain, free_off = free_space_gain(layout.free, Y, free, full.forward(free), cap=cap)
@@ -247,13 +253,14 @@ def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, res: float)
             "held_out_points": int(len(gain)), "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
 
 
-def _ascend(Y: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
-            opt: OptimizeConfig) -> list[Ascent]:
-    """Alg. 1 from positions Y (destination px), with the coherency weights of Y: one ascent per row of
-    ``columns`` (the points that pull)."""
+def _ascend(Y: np.ndarray, start: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
+            opt: OptimizeConfig, sigma_f: float) -> list[Ascent]:
+    """Alg. 1 from positions ``start`` (destination px; (K, 2), or (B, K, 2) one per ascent) with the coherency
+    weights of the control points' positions Y under the similarity: one ascent per row of ``columns`` (the
+    points that pull), on the gradient map ``M_g`` of ``sigma_f`` (m)."""
     px = layout.metres_to_pixels
     W = coherency_weights(Y, sigma=px(opt.sigma_n), columns=columns)  # w_ij, fixed during the ascent
-    return coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
+    return coherent_ascent(start, M_g, W, step=opt.step * px(sigma_f) ** 2, min_motion=px(opt.min_motion),
                            max_iteration=opt.max_iteration)
 
 
