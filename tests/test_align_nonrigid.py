@@ -76,3 +76,26 @@ def test_held_out_points_follow_their_neighbours_but_never_pull_them():
         alone = coherent_ascent(X[rest], M_g, coherency_weights(X[rest], 20.0), 1.0, 1e-4, 500)[0]
         assert np.allclose(batch[1 + f].X[rest], alone.X, atol=1e-3)
     assert np.allclose(batch[0].X, coherent_ascent(X, M_g, coherency_weights(X, 20.0), 1.0, 1e-4, 500)[0].X)
+
+
+@pytest.mark.parametrize("level", [0.0, 0.5], ids=["clean", "degraded"])
+def test_warp_of_a_bent_generated_scan_beats_the_best_similarity(level):
+    """A generated office scanned with drift (3 degrees of heading, 2 % of scale end to end), converted, then
+    given a phone sensor's faults: the nonrigid result is a quarter nearer its truth (the scan's wall vertices)
+    than the best similarity fitted to that truth (4 cm against 7). From the cells next to free space (a cell in
+    front of the surface) and with only the paper's 1 m neighbourhood, which furniture in front of the walls
+    pulls, it was 6-7 cm."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.synth import WALL, ScanConfig, SensorNoise, degrade, generate_scan, office_plan
+
+    plan = office_plan(5000)
+    scan = generate_scan(plan, ScanConfig(seed=5000, scanned_fraction=(0.5, 0.7)))
+    sensor = degrade(convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map, SensorNoise.at(level),
+                     seed=1)
+    layout = plan.layout_map()
+    wall = np.flatnonzero(scan.kind == WALL)[::4]
+    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
+    a = align(sensor, layout)
+    assert a.accepted and rms(a.forward) < 0.75 * rms(Similarity.fit(src, dst))
