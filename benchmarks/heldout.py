@@ -252,8 +252,8 @@ def one(case: Case, b: Building, right: bool) -> Result:
 def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
     """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
     threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and the
-    most right ones, and the fit threshold below it that refuses the fewest right-building cases, then
-    rejects the most wrong-building ones (each the middle of its best range). Wrong places in the right
+    most right ones, and the fit threshold (on the score without its evidence) at which the most
+    right-building cases are not refused and wrong-building ones rejected (each the middle of its best range). Wrong places in the right
     building are left out of the
     regression (in a symmetric floor they look exactly right; the ambiguity rule answers for them) but not
     out of the threshold."""
@@ -270,9 +270,12 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
             break
         used &= ~wrong
     weights = tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
-    scores = np.unique([np.dot(weights, list(p["terms"].values())) for r in results for p in r.placements])
-    candidates = np.r_[scores[0] - 1e-3, (scores[1:] + scores[:-1]) / 2, scores[-1] + 1e-3]
     cfg = replace(base, weights=weights)
+
+    def between(of) -> np.ndarray:
+        """Bars between each two values ``of`` takes on the placements, and one beyond either end."""
+        v = np.unique([of(list(p["terms"].values())) for r in results for p in r.placements])
+        return np.r_[v[0] - 1e-3, (v[1:] + v[:-1]) / 2, v[-1] + 1e-3]
 
     def best_of(bars: np.ndarray, bar: str, key) -> float:
         """The middle of the range of ``bars`` whose tallies (success, accepted wrong, refused right,
@@ -284,10 +287,9 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
 
     # to accept: no wrong placement, then the most right ones (nothing rejected meanwhile: the rest is ambiguous)
     cfg = replace(cfg, fit_threshold=-np.inf)
-    cfg = replace(cfg, threshold=best_of(candidates, "threshold", lambda c: (c[1] == 0, c[0])))
-    # to fit: refuse the fewest right-building cases, then reject the most wrong-building ones
-    return replace(cfg, fit_threshold=best_of(candidates[candidates < cfg.threshold], "fit_threshold",
-                                              lambda c: c[0] - c[2]))
+    cfg = replace(cfg, threshold=best_of(between(cfg.score), "threshold", lambda c: (c[1] == 0, c[0])))
+    # to fit: the most right-building cases not refused and wrong-building ones rejected
+    return replace(cfg, fit_threshold=best_of(between(cfg.fit), "fit_threshold", lambda c: c[0] - c[2]))
 
 
 def logistic(X: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -160,16 +160,23 @@ def test_one_room_of_a_flat_with_look_alike_rooms_is_ambiguous_until_near_confir
 
 
 def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
-    """The verdict's two bars: below the fit threshold nothing fits (rejected); between it and the threshold the
-    placement fits but too little of the scan does to single it out (ambiguous, listed alone); with the user's
-    --near the fit threshold is the bar (accepted); above the threshold and unrivalled, accepted."""
+    """The verdict's two bars: a placement whose fit (the score without its evidence) does not pass the fit
+    threshold, nor its score the threshold, fits nowhere (rejected); one that fits but has too little evidence
+    to pass the threshold is ambiguous, listed with every other distinct placement that fits (a room alone
+    fits every room of its size); with the user's --near a fit is accepted; above the threshold and
+    unrivalled, accepted; a rival scoring as well makes it ambiguous."""
     from meshmap.align import VerdictConfig
     from meshmap.align.verdict import judge
 
-    cfg = VerdictConfig(weights=(1.0,), threshold=0.8, fit_threshold=0.6)
-    place = lambda score, x=0.0: {"terms": {"t": score}, "x": x, "y": 0.0, "rotation_deg": 0.0}  # noqa: E731
-    assert judge([place(0.5)], cfg)[1] == "rejected" and judge([place(0.5)], cfg, hinted=True)[1] == "rejected"
-    assert judge([place(0.7), place(0.3, x=5.0)], cfg) == (0, "ambiguous", [])
-    assert judge([place(0.7), place(0.3, x=5.0)], cfg, hinted=True)[1] == "accepted"
-    assert judge([place(0.9), place(0.3, x=5.0)], cfg)[1] == "accepted"
-    assert judge([place(0.9), place(0.88, x=5.0)], cfg) == (0, "ambiguous", [1])        # a rival as good: ambiguous
+    cfg = VerdictConfig(weights=(1.0, 0.5), threshold=0.8, fit_threshold=0.6)  # (how well, how much) of a scan
+    place = lambda fit, evidence, x=0.0: {"terms": {"fit": fit, "evidence": evidence},  # noqa: E731
+                                          "x": x, "y": 0.0, "rotation_deg": 0.0}
+    assert judge([place(0.5, 0.2)], cfg)[1] == "rejected" and judge([place(0.5, 0.2)], cfg, hinted=True)[1] == "rejected"
+    assert judge([place(0.3, 1.2)], cfg)[1] == "accepted"  # a poor fit of much: the score decides
+    room = [place(0.7, 0.1), place(0.65, 0.1, x=5.0), place(0.55, 0.1, x=9.0), place(0.69, 0.1, x=0.5)]
+    assert judge(room, cfg) == (0, "ambiguous", [1])  # every other distinct place that fits; 0.5 m is the same one
+    assert judge([place(0.7, 0.1), place(0.3, 0.1, x=5.0)], cfg) == (0, "ambiguous", [])
+    assert judge([place(0.7, 0.1), place(0.3, 0.1, x=5.0)], cfg, hinted=True)[1] == "accepted"
+    assert judge([place(0.7, 0.1), place(0.69, 0.1, x=5.0)], cfg, hinted=True)[1] == "ambiguous"  # both fit as well
+    assert judge([place(0.7, 0.4), place(0.3, 0.1, x=5.0)], cfg)[1] == "accepted"
+    assert judge([place(0.7, 0.4), place(0.68, 0.4, x=5.0)], cfg) == (0, "ambiguous", [1])  # a rival as good

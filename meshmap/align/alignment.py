@@ -88,14 +88,20 @@ class Alignment:
             "alternatives": [{k: v for k, v in a.items() if k not in ("similarity", "terms")} for a in self.alternatives],
         }
 
+    def too_little(self) -> bool:
+        """Ambiguous because too little of the scan fits to single out a place (its score is below the verdict's
+        threshold although it fits), rather than because distinct placements score as well."""
+        return self.status == "ambiguous" and self.score <= self.parameters.get("verdict", {}).get("threshold", np.inf)
+
     def refusal(self) -> str | None:
         """Why labelling through this alignment would be a guess (one line), or None when it is accepted."""
         if self.status == "ambiguous":
             where = "; ".join(f"({a['x']:.1f}, {a['y']:.1f}) m at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
-            if len(self.alternatives) == 1:
-                return (f"the scan fits the layout at {where}, but too little of it to tell that place from any other "
-                        "of its shape (one room alone fits every room like it): confirm with --near X Y (a layout "
-                        "point the scan covers, metres), or --force to take it")
+            if self.too_little():
+                places = "at " + where if len(self.alternatives) == 1 else f"in {len(self.alternatives)} places ({where})"
+                return (f"the scan fits the layout {places}, but too little of it to tell its place from any other "
+                        "of its shape (one room alone fits every room like it): choose with --near X Y (a layout "
+                        "point the scan covers, metres), or --force to take the best")
             return (f"{len(self.alternatives)} placements fit the layout about equally well ({where}): choose with "
                     "--near X Y (a layout point the scan covers, metres) or --rotation DEG [TOL], or --force to take "
                     "the best")

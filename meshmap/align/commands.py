@@ -114,12 +114,14 @@ def _align(args: argparse.Namespace) -> None:
         if picture is not None:
             write_image(stage(staged, args.overlay), picture)
     print(f"meshmap align: read {plan.summary()}", file=sys.stderr)  # after success: an error stays one line
-    if alignment.status == "ambiguous" and len(alignment.alternatives) == 1:
-        print("meshmap align: ambiguous: this placement fits, but too little of the scan to tell it from any other "
-              "place of its shape (confirm with --near X Y):", file=sys.stderr)
+    if alignment.too_little():
+        n = len(alignment.alternatives)
+        print(f"meshmap align: ambiguous: the scan fits {'1 place' if n == 1 else f'{n} places'}, but too little of "
+              "it to tell its place from any other of its shape (choose with --near X Y):", file=sys.stderr)
     elif alignment.status == "ambiguous":
         print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well "
               "(choose with --near X Y or --rotation DEG):", file=sys.stderr)
+    if alignment.status == "ambiguous":
         for i, a in enumerate(alignment.alternatives, 1):
             print(f"  {i}. score {a['score']:.3f}: centre at ({a['x']:.2f}, {a['y']:.2f}) m, rotation "
                   f"{a['rotation_deg']:.1f} deg, scale {a['scale']:.3f}", file=sys.stderr)

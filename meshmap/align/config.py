@@ -17,7 +17,13 @@ class SearchConfig:
     angle_span: float = 4.0  # degrees searched either side of each hypothesis
     scale_step: float = 0.05  # relative step between scales (log-spaced)
     max_orientations: int = 4  # rotation hypotheses from the orientation spectra (mod 180 deg)
+    peaks: int = 4  # translations kept per angle and scale: the best and local maxima within `alike` of it,
+    # none within `distinct` of a better one
     hypotheses: int = 8  # best coarse hypotheses refined at full resolution (Halmstad: the right one ranks 0 or 1)
+    max_hypotheses: int = 32  # ... and up to this many in all when they score within `alike` of the best (a
+    # room alone fits every room of its size: each is refined, judged and listed)
+    alike: float = 0.05  # share of the best coarse score: look-alike rooms score within 1-3 %, a floor's next
+    # best place 5-15 % below (Halmstad)
     refine_sigmas: tuple[float, ...] = (0.5, 0.25, 0.1)  # m, coarse-to-fine similarity refinement, the last
     # near a sensor wall's spread (0.25 m leaves generated floors 1-2 cm off where their truth is 2 cm)
     wall_band: float = 0.1  # m of the sensor map: the last refinement fits the occupied cells this close to its
@@ -25,6 +31,7 @@ class SearchConfig:
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity
+    max_keep: int = 12  # ... and up to this many in all when they score within 1 - `ambiguity` of the best
     max_points: int = 2000  # occupied sensor cells used by the refinement
 
 
@@ -75,8 +82,8 @@ class VerdictConfig:
     weights: tuple[float, ...] = (0.0, 0.4734, 0.0, 0.141, -0.0858, 0.0, 0.2997)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out
     threshold: float = 1.0421  # accept when the score exceeds this (and no distinct placement comes close) ...
-    fit_threshold: float = 1.0366  # ... ambiguous when it exceeds only this: it fits, but so might others; rejected
-    # below it (with --near this bar accepts)
+    fit_threshold: float = 0.6192  # ... ambiguous when only the fit (the score without its evidence) exceeds
+    # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
@@ -85,9 +92,15 @@ class VerdictConfig:
     max_points: int = 20_000  # occupied cells sampled for each fitness
 
     def score(self, terms) -> float:
-        """w . terms (a :class:`~meshmap.align.verdict.Terms` or its vector)."""
+        """w . terms (a :class:`~meshmap.align.verdict.Terms` or its vector): how well and how much of the scan fits."""
         v = terms.vector() if hasattr(terms, "vector") else terms
         return float(sum(w * t for w, t in zip(self.weights, v)))
+
+    def fit(self, terms) -> float:
+        """The score without its evidence term (the last): how well the placement fits, however little of a
+        scan that is (a room alone fits as well as a floor)."""
+        v = terms.vector() if hasattr(terms, "vector") else terms
+        return float(sum(w * t for w, t in zip(self.weights[:-1], v[:-1])))
 
 
 @dataclass(frozen=True)

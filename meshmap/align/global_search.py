@@ -3,8 +3,10 @@
 Rotation hypotheses come from the maps' wall-orientation spectra (the circular
 cross-correlation of their gradient-orientation histograms, mod 180 deg, each peak
 taken both ways round); around each, a correlative search over angles x log-spaced
-scales finds the best translation of every candidate by one FFT over all
-translations on a coarse fitness map of the layout. A hypothesis scores the mean
+scales finds the best translations of every candidate by one FFT over all
+translations on a coarse fitness map of the layout (the best and the local maxima
+nearly as good: a room scanned alone fits every room of its size, and each is kept
+to be refined, judged and listed). A hypothesis scores the mean
 fitness of the sensor's walls minus ``free_weight`` times the share of the sensor's
 free space that lands on layout walls or outside: walls alone reward a partial scan
 squeezed into any room whose walls it can reach, free space does not fit there. The
@@ -80,7 +82,8 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     free_pts = _subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
     coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints)
-    hyps = same.drop(coarse, cfg.hypotheses)
+    # a floor of look-alike rooms: every room a small scan fits is a hypothesis (the coarse score is flat among them)
+    hyps = same.drop(coarse, cfg.hypotheses, cfg.max_hypotheses, cfg.alike)
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     F = layout_free.astype(np.float32)
     walls = pts if sensor_wall_xy is None or not len(sensor_wall_xy) else _subsample(sensor_wall_xy, cfg.max_points)
@@ -90,7 +93,7 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
         # the last, finest fit only to the walls the sensor saw: clutter and the far side of thick walls pull it off
         fit = walls if k == len(cfg.refine_sigmas) - 1 else pts
         hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
-        hyps = same.drop(hyps, cfg.keep)
+        hyps = same.drop(hyps, cfg.keep, cfg.max_keep, 1 - cfg.ambiguity)
     return hyps
 
 
@@ -142,14 +145,16 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
     found = []
     for scale in scales:
-        found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre)
+        found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre,
+                            cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike)
     return found
 
 
 def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
                F: np.ndarray, ratio: np.ndarray, free_weight: float, near: tuple[np.ndarray, float] | None,
-               centre: np.ndarray) -> list[Hypothesis]:
-    """For each angle, the translation maximising the coarse score of the sensor's cells (one FFT each).
+               centre: np.ndarray, peaks: int = 1, spacing: float = 1.0, close: float = 0.0) -> list[Hypothesis]:
+    """For each angle, the translation maximising the coarse score of the sensor's cells and up to ``peaks`` - 1
+    more that do locally, within ``close`` of it (:func:`_peaks`, ``spacing`` in coarse cells; one FFT each).
 
     The score is linear in the maps, so walls on ``M_f`` and free space on the layout's free
     share ``F`` are one correlation of the sum of both weighted spectra. ``scale`` is layout
@@ -186,16 +191,51 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
         allowed = np.zeros(corr.shape, bool)
         allowed[k, dy * shape[1] + dx] = True
         corr = np.where(allowed, corr, -np.inf)
-    best = np.argmax(corr, axis=1)
     out = []
-    for k, angle in enumerate(angles):
-        dy, dx = np.unravel_index(best[k], shape)
+    for k, i in _peaks(corr.reshape(len(angles), *shape), peaks, spacing, close):
+        dy, dx = np.unravel_index(i, shape)
         dy = dy - shape[0] if dy > shape[0] - th else dy
         dx = dx - shape[1] if dx > shape[1] - tw else dx
         # coarse cell (ix + dx, iy + dy) <- sensor point; coarse cell centre k is layout px (k + 0.5) * ratio - 0.5
-        sim = Similarity.from_params(scale, angle, (dx - x0[k, 0] + 0.5) * ratio[0] - 0.5,
+        sim = Similarity.from_params(scale, angles[k], (dx - x0[k, 0] + 0.5) * ratio[0] - 0.5,
                                      (dy - y0[k, 0] + 0.5) * ratio[1] - 0.5)
-        out.append(Hypothesis(sim, float(corr[k, best[k]]) - free_weight))
+        out.append(Hypothesis(sim, float(corr[k, i]) - free_weight))
+    return out
+
+
+def _peaks(corr: np.ndarray, count: int, spacing: float, close: float) -> list[tuple[int, int]]:
+    """Each image's best value and up to ``count`` - 1 more local maxima within ``close`` (a share of the best's
+    magnitude) of it, none within ``spacing`` cells of a better one (the images wrap round, as the circular
+    correlations they are), as (image, flat index) pairs.
+
+    A floor of look-alike rooms has one peak per room a small scan fits: the best alone would drop every
+    room but one before anything judged them. Only values near their image's best are looked at, so a
+    scan with one sharp peak costs what the best alone does.
+    """
+    n, H, W = corr.shape
+    flat = corr.reshape(n, -1)
+    top = flat.max(1)
+    k, i = np.nonzero(flat >= (top - close * np.abs(top))[:, None])
+    finite = np.isfinite(flat[k, i])  # -inf: translations a --near hint rules out
+    k, i = k[finite], i[finite]
+    v = flat[k, i]
+    y, x = np.divmod(i, W)
+    local = np.ones(len(i), bool)  # a shoulder of a better peak is no room of its own
+    for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+        local &= v >= corr[k, (y + dy) % H, (x + dx) % W]
+    order = np.lexsort((-v, k))[local[np.lexsort((-v, k))]]  # by image, best first, local maxima only
+    k, i, y, x = k[order], i[order], y[order], x[order]
+    out, alive = [], np.ones(len(k), bool)
+    for _ in range(count):  # greedy: each image's best still alive, then nothing within the spacing of it
+        first = np.flatnonzero(alive)[np.unique(k[alive], return_index=True)[1]] if alive.any() else []
+        if not len(first):
+            break
+        out += list(zip(k[first].tolist(), i[first].tolist()))
+        pick = np.full((n, 2), np.nan)
+        pick[k[first]] = np.c_[y[first], x[first]]
+        d = np.abs(np.c_[y, x] - pick[k])
+        d = np.minimum(d, np.array([H, W]) - d)  # round the wrap
+        alive &= ~(np.hypot(*d.T) <= spacing)  # NaN (an image with no pick left) compares False
     return out
 
 
@@ -228,16 +268,18 @@ class _Duplicates:
         self.probe = mu + np.array([[0, 0], [sd[0], 0], [-sd[0], 0], [0, sd[1]], [0, -sd[1]]])
         self.tolerance = tolerance
 
-    def drop(self, hyps: list[Hypothesis], limit: int) -> list[Hypothesis]:
-        """Best first, each hypothesis kept only if it differs from every better one; at most ``limit``."""
+    def drop(self, hyps: list[Hypothesis], limit: int, most: int = 0, close: float = 0.0) -> list[Hypothesis]:
+        """Best first, each hypothesis kept only if it differs from every better one: the ``limit`` best
+        and, up to ``most`` in all, any more scoring within ``close`` (a share of the best's magnitude) of the best."""
         hyps = sorted(hyps, key=lambda h: -h.score)
         if not hyps:
             return []
+        most, bar = max(limit, most), hyps[0].score - close * abs(hyps[0].score)
         M = np.stack([h.similarity.matrix for h in hyps])
         placed = np.einsum("nij,pj->npi", M[:, :2, :2], self.probe) + M[:, None, :2, 2]  # (N, probes, 2)
         kept = [0]
         for i in range(1, len(hyps)):
-            if len(kept) == limit:
+            if len(kept) == most or (len(kept) >= limit and hyps[i].score < bar):
                 break
             if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
                 kept.append(i)

@@ -75,33 +75,43 @@ def _cells(mask: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
 
 
 def judge(placements: list[dict], cfg: VerdictConfig, hinted: bool = False) -> tuple[int, str, list[int]]:
-    """The answer among placements judged by :func:`verdict_terms`: the best's index, its status, its rivals.
+    """The answer among placements judged by :func:`verdict_terms`: the best's index, its status, the others listed.
 
     Each placement is a dict with ``terms`` (the :class:`Terms` as a dict), ``x``, ``y``
     (metres, where it puts the sensor's explored centre) and ``rotation_deg``. The best
-    scores highest. It is ``rejected`` unless its score exceeds ``cfg.fit_threshold``: nothing
-    fits. It is ``ambiguous`` when another placement, distinct from it and from every other
-    rival (more than ``distinct`` metres or ``distinct_angle`` degrees apart), comes within
-    ``ambiguity`` of the way from the bar to the best score or within ``ambiguity_margin`` of
-    it (whether or not it passes itself: a placement just below the bar still says the
-    evidence does not single out one), and also when it fits but does not pass
-    ``cfg.threshold`` (too little of the scan's structure fits to tell this place from any
-    other of its shape: one room alone is that). Else it is ``accepted``. ``hinted``: the
-    search was narrowed to a place by the user, whose knowledge is the evidence the
-    maps lack, so the bar to accept is the fit threshold (``--near``; a rotation alone places nothing).
+    scores highest (:meth:`VerdictConfig.score`: how well and how much of the scan fits).
+    It is ``accepted`` when its score exceeds ``cfg.threshold`` and no rival comes close:
+    another placement, distinct from it and from every other rival (more than ``distinct``
+    metres or ``distinct_angle`` degrees apart), within ``ambiguity`` of the way from the
+    bar to the best score or within ``ambiguity_margin`` of it (whether or not it passes
+    itself: a placement just below the bar still says the evidence does not single out
+    one); with a rival it is ``ambiguous`` and the rivals are listed. Below the threshold
+    it is ``ambiguous`` too when it fits (:meth:`VerdictConfig.fit`, how well whatever
+    how much, exceeds ``cfg.fit_threshold``): too little of the scan's structure fits to
+    tell this place from any other of its shape, one room alone is that; every distinct
+    placement that fits is listed. Else it is ``rejected``: nothing fits. ``hinted``: the
+    search was narrowed to a place by the user, whose knowledge is the evidence the maps
+    lack, so a placement that fits is accepted unless a rival comes close (``--near``; a
+    rotation alone places nothing).
     """
     scores = [cfg.score(list(p["terms"].values())) for p in placements]
+    fits = [cfg.fit(list(p["terms"].values())) for p in placements]
     order = np.argsort(scores, kind="stable")[::-1]
     best = int(order[0])
-    if scores[best] <= cfg.fit_threshold:
+    passes = scores[best] > cfg.threshold
+    if not (passes or fits[best] > cfg.fit_threshold):
         return best, "rejected", []
-    bar = cfg.fit_threshold if hinted else cfg.threshold
-    close = scores[best] - max(cfg.ambiguity * (scores[best] - bar), cfg.ambiguity_margin)
+    if passes or hinted:  # rivals near the best score
+        bar = cfg.threshold if passes else scores[best]
+        close = scores[best] - max(cfg.ambiguity * (scores[best] - bar), cfg.ambiguity_margin)
+        listed = [i for i in order[1:] if scores[i] > close]
+    else:  # it fits, and so may others: every place that fits
+        listed = [i for i in order[1:] if fits[i] > cfg.fit_threshold]
     kept = [best]
-    for i in order[1:]:
-        if scores[i] > close and all(_distinct(placements[i], placements[j], cfg) for j in kept):
+    for i in listed:
+        if all(_distinct(placements[i], placements[j], cfg) for j in kept):
             kept.append(int(i))
-    return best, ("ambiguous" if len(kept) > 1 or scores[best] <= bar else "accepted"), kept[1:]
+    return best, ("accepted" if len(kept) == 1 and (passes or hinted) else "ambiguous"), kept[1:]
 
 
 def _distinct(a: dict, b: dict, cfg: VerdictConfig) -> bool:
