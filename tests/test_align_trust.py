@@ -58,11 +58,23 @@ def test_symmetric_floor_is_ambiguous_until_a_hint_chooses(pentagon):
         assert chosen.status == "accepted" and rms_error(chosen.forward, s) < 0.15
 
 
-def test_one_office_of_identical_offices_is_ambiguous():
-    layout = row_office_plan(offices=4).layout_map()
-    office = room_part(layout, (int(1.0 / RES + 30), int(1.0 / RES + 40)), 1.0)
-    a = align(scan(office, 75.0, 1.0, seed=4).sensor, layout)
-    assert a.status == "ambiguous" and len(a.alternatives) >= 2
+def test_one_office_of_identical_offices_is_ambiguous_listing_its_own():
+    """One office of a row of identical ones fits each of them: the answer lists them all, its own among them,
+    each once; --near its centre (within 1 m) and its rotation accept it."""
+    plan = row_office_plan(offices=4)
+    layout = plan.layout_map()
+    office = plan.rooms == next(k for k, name in plan.names.items() if name == "office 3")  # the row's second
+    near = cv2.dilate(office.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    s = scan(OccupancyMap.from_masks(layout.occupied & near, office, RES), 75.0, 1.0, seed=4)
+    a = align(s.sensor, layout)
+    assert a.status == "ambiguous" and len(a.alternatives) >= 4  # the row's four offices, its door at the same place
+    centres = np.array([[p["x"], p["y"]] for p in a.alternatives])
+    assert np.linalg.norm(centres - true_centre(s, layout), axis=1).min() < 0.3
+    apart = np.linalg.norm(centres[:, None] - centres[None], axis=2) + np.eye(len(centres)) * 1e9
+    turned = np.array([p["rotation_deg"] for p in a.alternatives])
+    assert np.all((apart > 1.0) | (abs((turned[:, None] - turned[None] + 180) % 360 - 180) > 10))  # each once
+    near = align(s.sensor, layout, hints=Hints.from_user(layout, (*true_centre(s, layout), 1.0), rotation=(75.0,)))
+    assert near.status == "accepted" and rms_error(near.forward, s) < 0.1  # within 1 m: the others are 3 m off
 
 
 def test_a_smaller_flat_is_not_accepted_inside_a_larger_one():
