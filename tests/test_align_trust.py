@@ -58,11 +58,23 @@ def test_symmetric_floor_is_ambiguous_until_a_hint_chooses(pentagon):
         assert chosen.status == "accepted" and rms_error(chosen.forward, s) < 0.15
 
 
-def test_one_office_of_identical_offices_is_ambiguous():
-    layout = row_office_plan(offices=4).layout_map()
-    office = room_part(layout, (int(1.0 / RES + 30), int(1.0 / RES + 40)), 1.0)
-    a = align(scan(office, 75.0, 1.0, seed=4).sensor, layout)
-    assert a.status == "ambiguous" and len(a.alternatives) >= 2
+def test_one_office_of_identical_offices_is_ambiguous_listing_its_own():
+    """One office of a row of identical ones fits each of them: the answer lists them all, its own among them,
+    each once; --near its centre (within 1 m) and its rotation accept it."""
+    plan = row_office_plan(offices=4)
+    layout = plan.layout_map()
+    office = plan.rooms == next(k for k, name in plan.names.items() if name == "office 3")  # the row's second
+    near = cv2.dilate(office.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    s = scan(OccupancyMap.from_masks(layout.occupied & near, office, RES), 75.0, 1.0, seed=4)
+    a = align(s.sensor, layout)
+    assert a.status == "ambiguous" and len(a.alternatives) >= 4  # the row's four offices, its door at the same place
+    centres = np.array([[p["x"], p["y"]] for p in a.alternatives])
+    assert np.linalg.norm(centres - true_centre(s, layout), axis=1).min() < 0.3
+    apart = np.linalg.norm(centres[:, None] - centres[None], axis=2) + np.eye(len(centres)) * 1e9
+    turned = np.array([p["rotation_deg"] for p in a.alternatives])
+    assert np.all((apart > 1.0) | (abs((turned[:, None] - turned[None] + 180) % 360 - 180) > 10))  # each once
+    near = align(s.sensor, layout, hints=Hints.from_user(layout, (*true_centre(s, layout), 1.0), rotation=(75.0,)))
+    assert near.status == "accepted" and rms_error(near.forward, s) < 0.1  # within 1 m: the others are 3 m off
 
 
 def test_a_smaller_flat_is_not_accepted_inside_a_larger_one():
@@ -160,16 +172,23 @@ def test_one_room_of_a_flat_with_look_alike_rooms_is_ambiguous_until_near_confir
 
 
 def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
-    """The verdict's two bars: below the fit threshold nothing fits (rejected); between it and the threshold the
-    placement fits but too little of the scan does to single it out (ambiguous, listed alone); with the user's
-    --near the fit threshold is the bar (accepted); above the threshold and unrivalled, accepted."""
+    """The verdict's two bars: a placement whose fit (the score without its evidence) does not pass the fit
+    threshold, nor its score the threshold, fits nowhere (rejected); one that fits but has too little evidence
+    to pass the threshold is ambiguous, listed with every other distinct placement that fits (a room alone
+    fits every room of its size); with the user's --near a fit is accepted; above the threshold and
+    unrivalled, accepted; a rival scoring as well makes it ambiguous."""
     from meshmap.align import VerdictConfig
     from meshmap.align.verdict import judge
 
-    cfg = VerdictConfig(weights=(1.0,), threshold=0.8, fit_threshold=0.6)
-    place = lambda score, x=0.0: {"terms": {"t": score}, "x": x, "y": 0.0, "rotation_deg": 0.0}  # noqa: E731
-    assert judge([place(0.5)], cfg)[1] == "rejected" and judge([place(0.5)], cfg, hinted=True)[1] == "rejected"
-    assert judge([place(0.7), place(0.3, x=5.0)], cfg) == (0, "ambiguous", [])
-    assert judge([place(0.7), place(0.3, x=5.0)], cfg, hinted=True)[1] == "accepted"
-    assert judge([place(0.9), place(0.3, x=5.0)], cfg)[1] == "accepted"
-    assert judge([place(0.9), place(0.88, x=5.0)], cfg) == (0, "ambiguous", [1])        # a rival as good: ambiguous
+    cfg = VerdictConfig(weights=(1.0, 0.5), threshold=0.8, fit_threshold=0.6)  # (how well, how much) of a scan
+    place = lambda fit, evidence, x=0.0: {"terms": {"fit": fit, "evidence": evidence},  # noqa: E731
+                                          "x": x, "y": 0.0, "rotation_deg": 0.0}
+    assert judge([place(0.5, 0.2)], cfg)[1] == "rejected" and judge([place(0.5, 0.2)], cfg, hinted=True)[1] == "rejected"
+    assert judge([place(0.3, 1.2)], cfg)[1] == "accepted"  # a poor fit of much: the score decides
+    room = [place(0.7, 0.1), place(0.65, 0.1, x=5.0), place(0.55, 0.1, x=9.0), place(0.69, 0.1, x=0.5)]
+    assert judge(room, cfg) == (0, "ambiguous", [1])  # every other distinct place that fits; 0.5 m is the same one
+    assert judge([place(0.7, 0.1), place(0.3, 0.1, x=5.0)], cfg) == (0, "ambiguous", [])
+    assert judge([place(0.7, 0.1), place(0.3, 0.1, x=5.0)], cfg, hinted=True)[1] == "accepted"
+    assert judge([place(0.7, 0.1), place(0.69, 0.1, x=5.0)], cfg, hinted=True)[1] == "ambiguous"  # both fit as well
+    assert judge([place(0.7, 0.4), place(0.3, 0.1, x=5.0)], cfg)[1] == "accepted"
+    assert judge([place(0.7, 0.4), place(0.68, 0.4, x=5.0)], cfg) == (0, "ambiguous", [1])  # a rival as good
