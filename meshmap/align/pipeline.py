@@ -190,9 +190,11 @@ def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
 def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
               layout: OccupancyMap, opt: OptimizeConfig,
               enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
-    """Sec. III-B: coherent ascent of S(X) from the middle of the walls X lies on, the counterpart gate, a second
-    ascent; the piece-wise affine warp, kept only where control points held out of the ascent say it brought them
-    closer to the layout's walls and no more of the sensor's free space lands off the layout's.
+    """Sec. III-B: coherent ascent of S(X), X moved to the middle of the walls it lies on, once per ``opt.sigma_f``
+    (coarse to fine, each from where the last ended, on its gradient map of ``M_g``), each followed by its
+    counterpart gate and, when that drops points, by the same ascent again; the piece-wise affine warp, kept only
+    where control points held out of the ascent say it brought them closer to the layout's walls and no more of
+    the sensor's free space lands off the layout's.
 
     Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
     warp before the cross-validation, the ascents run with every point and what was kept of the warp and
