@@ -6,7 +6,7 @@ Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
 hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
 meshmap.layouts, as a user's plan would be (the scans are made of the whole wall mass,
 the alignment sees the wall surfaces facing the inside); generated floors of meshmap.synth: flats of
-three sizes (homes), an office floor, a floor of identical offices in rows, a mirrored
+five sizes (homes), an office floor, a floor of identical offices in rows, a mirrored
 floor and a five-fold symmetric (pentagon) floor. Every plan and generated floor gets
 two synthetic scans (meshmap.synth.generate_scan: a furnished, bent scan of a connected
 part of the rooms, and a scan of one room only) converted to sensor maps by
@@ -196,6 +196,10 @@ def buildings(cache: Path) -> list[Building]:
             synthetic("rows", "office", row_office_plan(), cache, 301),
             synthetic("mirror", "office", mirrored_plan(office_plan(2, width=22.0)), cache, 302),
             synthetic("pentagon", "office", pentagon_plan(), cache, 303)]
+    # more homes (last, to leave the other buildings' pairings as they were): with four, a building held out
+    # leaves too few wrong placements in homes to fit its threshold on
+    out += [synthetic(f"flat_{k + 1}", "home", apartment_plan(k + 1, width=w, depth=d), cache, 200 + k)
+            for k, (w, d) in ((3, (13.5, 10.0)), (4, (10.5, 8.0)))]
     return out
 
 
