@@ -3,10 +3,10 @@
     python benchmarks/align_startup.py [--data ../shared/data/halmstad] [--maps E5_01 HIH_01] [--repeat 5]
 
 Each run is a new Python process doing what the command does, in its order, timing each step:
-importing ``meshmap.cli`` (numpy, OpenCV), importing the alignment (scipy), reading the sensor map
-and the layout, ``align()``, writing ALIGNMENT.json and the layout's one-line summary (its wall
-length is a skeleton: scikit-image). Python's own start-up and exit are timed as ``python -c pass``;
-the whole process less its steps is the start-up and exit with these modules loaded.
+importing ``meshmap.cli`` (numpy, OpenCV), importing the alignment (no scipy: OpenCV and numpy do
+its triangulation and FFTs), reading the sensor map and the layout, ``align()``, writing ALIGNMENT.json
+and the layout's one-line summary (its wall length is a skeleton, meshmap.geometry's). Python's own
+start-up and exit are timed as ``python -c pass``; the whole process less its steps is the start-up and exit with these modules loaded.
 Prints each step's median over the runs and maps, with the load average (the machine is shared).
 """
 
@@ -43,7 +43,7 @@ from meshmap.align import AlignConfig, align
 from meshmap.fileio import atomic_group, stage, write_json
 from meshmap.layouts import LayoutOptions, read_layout
 from meshmap.occupancy import OccupancyMap
-lap("import the alignment (scipy)")
+lap("import the alignment")
 sensor = OccupancyMap.load(args.sensor, args.src_resolution)
 lap("read the sensor map")
 plan = read_layout(args.layout, LayoutOptions(args.dst_resolution))
@@ -53,8 +53,6 @@ lap("align()")
 with atomic_group() as staged:
     write_json(stage(staged, args.output), alignment.to_json())
 lap("write ALIGNMENT.json")
-from skimage.morphology import skeletonize
-lap("import scikit-image (summary)")
 plan.summary()
 lap("the layout's summary")
 print(json.dumps(laps))

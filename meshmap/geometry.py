@@ -71,3 +71,63 @@ def bounding_box(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice]:
     image's edge; empty for an empty mask (with no margin)."""
     x, y, w, h = cv2.boundingRect(np.ascontiguousarray(mask, np.uint8))
     return slice(max(y - margin, 0), y + h + margin), slice(max(x - margin, 0), x + w + margin)
+
+
+def smooth_1d(values: np.ndarray, sigma: float, mode: str = "nearest") -> np.ndarray:
+    """A 1-D array (a histogram) smoothed by a Gaussian of ``sigma`` samples, truncated at 4 sigma, beyond its
+    ends ``mode`` ``"nearest"`` (the end values repeated) or ``"wrap"`` (periodic): scipy.ndimage's
+    gaussian_filter1d to the bit (its kernel, its symmetric sum's order) without importing scipy, which
+    costs the alignment command a third of its second."""
+    radius = int(4.0 * sigma + 0.5)
+    x = np.arange(-radius, radius + 1)
+    kernel = np.exp(-0.5 / (sigma * sigma) * x ** 2)
+    kernel = kernel / kernel.sum()
+    values = np.asarray(values, float)
+    padded = np.pad(values, radius, mode="edge" if mode == "nearest" else mode)
+    n = len(values)
+    out = padded[radius:radius + n] * kernel[radius]
+    for j in range(radius, 0, -1):  # the outermost pair first, as scipy's correlate1d adds them
+        out += (padded[radius - j:radius - j + n] + padded[radius + j:radius + j + n]) * kernel[radius - j]
+    return out
+
+
+
+def _zhang_suen_table() -> np.ndarray:
+    """Per 8-neighbourhood code (weights 1, 2, ..., 128 on the NW, N, NE, E, SE, S, SW, W neighbours): 1 if
+    Zhang and Suen's first sub-iteration deletes the centre, 2 if the second does, 3 if both."""
+    nw, n, ne, e, se, s, sw, w = (np.arange(256)[None, :] >> np.arange(8)[:, None]) & 1
+    ring = np.stack([n, ne, e, se, s, sw, w, nw])  # P2 ... P9, clockwise from north
+    count = ring.sum(0)
+    crossings = ((ring == 0) & (np.roll(ring, -1, axis=0) == 1)).sum(0)  # 0 -> 1 around the ring
+    thin = (count >= 2) & (count <= 6) & (crossings == 1)
+    first = thin & (n * e * s == 0) & (e * s * w == 0)
+    second = thin & (n * e * w == 0) & (n * s * w == 0)
+    return (first + 2 * second).astype(np.uint8)
+
+
+_ZHANG_SUEN = _zhang_suen_table()
+
+
+def skeletonize(mask: np.ndarray) -> np.ndarray:
+    """The one-pixel-wide skeleton of a boolean raster: Zhang and Suen's parallel thinning (Comm. ACM 27(3),
+    1984), without scikit-image's, whose import loads scipy (a third of a second of an alignment command).
+
+    Each sub-iteration looks only at the pixels a deletion can have changed: a pixel none of whose
+    neighbours was deleted keeps its neighbourhood and stays as it was.
+    """
+    image = np.pad(np.asarray(mask, bool), 1).view(np.uint8).ravel()
+    width = mask.shape[1] + 2
+    offsets = np.array([-width - 1, -width, -width + 1, 1, width + 1, width, width - 1, -1])  # NW ... W
+    weights = 1 << np.arange(8)
+    todo = np.flatnonzero(image)
+    changed = True
+    while changed:
+        changed = False
+        for sub_iteration in (1, 2):
+            kind = _ZHANG_SUEN[image[todo[:, None] + offsets] @ weights]  # all before any deletion: parallel
+            gone = todo[(kind & sub_iteration) > 0]
+            if len(gone):
+                image[gone], changed = 0, True
+                near = np.unique(gone[:, None] + offsets)
+                todo = np.union1d(todo[(kind > 0) & ((kind & sub_iteration) == 0)], near[image[near] > 0])
+    return image.reshape(mask.shape[0] + 2, width)[1:-1, 1:-1].astype(bool)

@@ -60,8 +60,9 @@ def test_align_writes_alignment_and_overlay_and_prints_summary(maps, tmp_path, c
 
 def test_align_on_images_imports_only_what_it_uses(maps, tmp_path):
     """Start-up is most of the command's second: ``meshmap align`` on two images loads neither the mesh,
-    report, batch and drawing libraries nor YAML, tqdm or the overlay; ``import meshmap.cli`` not even scipy;
-    and every OpenBLAS copy loads with one thread (no idle worker spinning beside the imports)."""
+    report, batch and drawing libraries nor YAML, tqdm or the overlay, nor scipy and scikit-image (a third of
+    a second: OpenCV and numpy triangulate, correlate and thin); and every OpenBLAS copy loads with one
+    thread (no idle worker spinning beside the imports)."""
     d, s, sensor_png, layout_png = maps
     argv = ["align", str(sensor_png), str(layout_png), "-o", str(tmp_path / "a.json"),
             "--src-resolution", str(RES), "--dst-resolution", str(RES)]
@@ -77,7 +78,8 @@ def test_align_on_images_imports_only_what_it_uses(maps, tmp_path):
         loaded[name] = set(modules.split())
         assert threads in ("{1}", "set()"), threads
     assert not {m.split(".")[0] for m in loaded["cli"]} & {"scipy", "skimage", "threadpoolctl", "yaml"}
-    heavy = {"trimesh", "dask", "distributed", "ezdxf", "svgelements", "shapely", "embreex", "yaml", "tqdm"}
+    heavy = {"trimesh", "dask", "distributed", "ezdxf", "svgelements", "shapely", "embreex", "yaml", "tqdm", "scipy",
+             "skimage"}
     assert not {m.split(".")[0] for m in loaded["align"]} & heavy
     ours = {m for m in loaded["align"] if m.startswith("meshmap.")}
     assert not {m for m in ours if m.startswith(("meshmap.label", "meshmap.report", "meshmap.batch", "meshmap.convert",

@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import QhullError
 
 from meshmap.align.similarity import Similarity
 from meshmap.align.warp import PiecewiseAffine
@@ -159,8 +158,8 @@ class Alignment:
                 raise ValueError(f"src_shape and dst_shape must be two positive integers, got {shapes}")
             try:
                 warp = PiecewiseAffine(nodes, displacements)
-            except QhullError as exc:
-                raise ValueError(f"the warp nodes have no triangulation ({str(exc).strip().splitlines()[0]})") from None
+            except ValueError as exc:
+                raise ValueError(f"the warp nodes have no triangulation ({exc})") from None
             triangles = _array(data["warp"]["triangles"], "warp triangles", (-1, 3))
             if not np.array_equal(_canonical(triangles), _canonical(warp.tri.simplices)):
                 raise ValueError("the warp triangles are not the Delaunay triangulation of its nodes")

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy import fft, ndimage
 
 from meshmap.align.config import SearchConfig
 from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
+from meshmap.geometry import smooth_1d
 
 
 @dataclass(frozen=True)
@@ -103,7 +103,7 @@ def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
     keep = mag > 0.05 * mag.max()
     theta = np.mod(np.arctan2(gy[keep], gx[keep]), np.pi)
     hist = np.bincount((theta / np.pi * bins).astype(int) % bins, weights=mag[keep], minlength=bins)
-    hist = ndimage.gaussian_filter1d(hist, 1.0, mode="wrap")
+    hist = smooth_1d(hist, 1.0, mode="wrap")
     return hist / max(hist.sum(), 1e-12)
 
 
@@ -165,15 +165,15 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     ix, iy = np.rint(x - x0).astype(int), np.rint(y - y0).astype(int)
     th, tw = iy.max() + 1, ix.max() + 1
     H, W = M_f.shape
-    shape = (fft.next_fast_len(H + th), fft.next_fast_len(W + tw, real=True))
+    shape = (_fast_length(H + th, (2, 3, 5, 7, 11)), _fast_length(W + tw, (2, 3, 5)))  # as scipy.fft's
     k = np.arange(len(angles))[:, None]
     spectra = []
     for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
         templates = np.zeros((len(angles), th, tw), np.float32)
         templates[k, iy[:, part], ix[:, part]] = 1.0
         counts = np.maximum(templates.reshape(len(angles), -1).sum(1), 1)
-        spectra.append(np.conj(fft.rfft2(templates * (weight / counts)[:, None, None], shape, workers=2)))
-    corr = fft.irfft2(spectra[0] * fft.rfft2(M_f, shape) + spectra[1] * fft.rfft2(F, shape), shape, workers=2)
+        spectra.append(np.conj(np.fft.rfft2(templates * (weight / counts)[:, None, None], shape)))
+    corr = np.fft.irfft2(spectra[0] * np.fft.rfft2(M_f, shape) + spectra[1] * np.fft.rfft2(F, shape), shape)
     corr = corr.reshape(len(angles), -1)
     if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
         (px, py), r = near
@@ -242,6 +242,19 @@ class _Duplicates:
             if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
                 kept.append(i)
         return [hyps[i] for i in kept]
+
+
+def _fast_length(n: int, primes: tuple[int, ...]) -> int:
+    """The least length >= n with no prime factor but ``primes`` (pocketfft's fast lengths; scipy.fft's
+    next_fast_len without importing scipy)."""
+    while True:
+        m = n
+        for p in primes:
+            while m % p == 0:
+                m //= p
+        if m == 1:
+            return n
+        n += 1
 
 
 def _subsample(xy: np.ndarray, n: int) -> np.ndarray:

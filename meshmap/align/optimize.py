@@ -82,8 +82,6 @@ def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndar
     outside under the warp (``free_after``) than under the similarity (``free_before``), and how many of
     them land off its free space either way. The ascent never looks at free space, so this is a measure
     it cannot have fitted."""
-    from scipy.spatial import cKDTree
-
     if not len(free_before) or not len(Y):
         return np.zeros(len(Y)), np.zeros(len(Y))
     both = np.vstack([free_before, free_after])
@@ -97,9 +95,22 @@ def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndar
     off = (d[0] > 0) | (d[1] > 0)
     if not off.any():
         return np.zeros(len(Y)), np.zeros(len(Y))
-    nearest = cKDTree(Y).query(free_before[off])[1]
+    nearest = _nearest(free_before[off], Y)
     return (np.bincount(nearest, weights=d[0][off] - d[1][off], minlength=len(Y)),
             np.bincount(nearest, minlength=len(Y)).astype(float))
+
+
+def _nearest(points: np.ndarray, sites: np.ndarray, block: int = 4096) -> np.ndarray:
+    """Index of the nearest of ``sites`` (K, 2) to each point (N, 2): all pairs, a block of points at a time
+    (K is the control points, a few hundred; a k-d tree would load scipy for it)."""
+    def nearest(p: np.ndarray) -> np.ndarray:
+        d = np.subtract.outer(p[:, 0], sites[:, 0])
+        d *= d
+        e = np.subtract.outer(p[:, 1], sites[:, 1])
+        d += e * e
+        return d.argmin(1)
+
+    return np.concatenate([nearest(p) for p in np.array_split(points, max(1, -(-len(points) // block)))])
 
 
 def warp_share(Y: np.ndarray, gain: np.ndarray, free_gain: np.ndarray, free_off: np.ndarray, nodes: np.ndarray,

@@ -10,12 +10,17 @@ smooth, piece-wise affine continuation. Beyond the box the displacement of the
 nearest box point is kept (constant extension), so the mapping is continuous on
 the whole plane. The inverse is exact: Newton's method on the piece-wise affine
 forward map, which converges in a few steps where the map does not fold.
+
+The triangulation is OpenCV's (``cv2.Subdiv2D``, already loaded), not scipy's: importing
+scipy.spatial costs a third of a second of every ``meshmap align`` command. Where the
+Delaunay triangulation is not unique (four control points on a circle: corners on the
+pixel grid often are), either valid choice may be taken.
 """
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from scipy.spatial import Delaunay
 
 
 class PiecewiseAffine:
@@ -53,18 +58,11 @@ class PiecewiseAffine:
 
     def _locate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = np.clip(p, self.lo, self.hi)
-        s = self.tri.find_simplex(q)
-        bad = s < 0  # on the box boundary, rounding can miss every simplex
-        if bad.any():
-            s[bad] = self.tri.find_simplex(q[bad], tol=1e-6)
-            s[s < 0] = 0
-        return q, s
+        return q, self.tri.locate(q)  # on the box boundary, rounding may leave a point just off its triangle
 
     def displacement(self, p: np.ndarray) -> np.ndarray:
         q, s = self._locate(p)
-        T = self.tri.transform[s]
-        lam = np.einsum("nij,nj->ni", T[:, :2, :], q - T[:, 2, :])
-        lam = np.c_[lam, 1.0 - lam.sum(1)]
+        lam = self.tri.barycentric(s, q)
         return np.einsum("ni,nij->nj", lam, self.displacements[self.tri.simplices[s]])
 
     def forward(self, p: np.ndarray) -> np.ndarray:
@@ -91,3 +89,92 @@ def _solve2(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     a, b, c, d = J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1]
     det = a * d - b * c
     return np.c_[d * r[:, 0] - b * r[:, 1], a * r[:, 1] - c * r[:, 0]] / det[:, None]
+
+
+class Delaunay:
+    """The Delaunay triangulation of ``points`` (N, 2) by ``cv2.Subdiv2D``, with scipy.spatial.Delaunay's
+    ``simplices`` (S, 3) and barycentric ``transform`` (S, 3, 2): lambda_{0,1} = T[:2] (p - T[2]).
+
+    Raises ValueError when the points span no triangle (fewer than three distinct, or collinear).
+    """
+
+    def __init__(self, points: np.ndarray):
+        points = np.asarray(points, float).reshape(-1, 2)
+        if len(points) < 3 or not np.isfinite(points).all():
+            raise ValueError(f"{len(points)} points, or not finite")
+        # moved and scaled (which changes no Delaunay triangle) to span 0 to 2^16: float32, Subdiv2D's
+        # precision, resolves the most from the corner, and its in-circle test's tolerance is absolute
+        extent = float(np.ptp(points, axis=0).max())
+        p = np.ascontiguousarray((points - points.min(0)) * (2.0 ** 16 / max(extent, 1e-300)), np.float32)
+        # Subdiv2D starts from a triangle around its rectangle: a rectangle far larger than the points keeps
+        # that triangle's corners out of the circles of their hull's flat triangles, which it would drop
+        reach = 1000 * 2 ** 16
+        subdiv = cv2.Subdiv2D((-reach, -reach, 2 * reach, 2 * reach))
+        subdiv.insert(p)
+        triangles = subdiv.getTriangleList()  # the corners' coordinates, without the outer virtual vertices
+        if not len(triangles):
+            raise ValueError("the points are collinear")
+        # corners back to point indices (a point inserted twice is the first of them)
+        keys = p.view(np.int64).ravel()
+        order = np.argsort(keys, kind="stable")
+        corner = np.ascontiguousarray(np.asarray(triangles, np.float32).reshape(-1, 2)).view(np.int64).ravel()
+        simplices = order[np.searchsorted(keys[order], corner)].reshape(-1, 3)
+        r = points[simplices]  # (S, 3, 2)
+        A = np.stack([r[:, 0] - r[:, 2], r[:, 1] - r[:, 2]], -1)  # columns r0 - r2, r1 - r2
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        keep = det != 0  # float32 rounding can make a sliver of three nearly collinear points
+        if not keep.any():
+            raise ValueError("the points are collinear")
+        self.points, self.simplices, A, det = points, simplices[keep], A[keep], det[keep]
+        inverse = np.stack([np.stack([A[:, 1, 1], -A[:, 0, 1]], -1), np.stack([-A[:, 1, 0], A[:, 0, 0]], -1)], 1)
+        self.transform = np.concatenate([inverse / det[:, None, None], r[keep, 2][:, None, :]], 1)
+        self._start = None  # the walk's first guesses and the triangles' neighbours, on the first locate
+
+    def barycentric(self, s: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """(N, 3) barycentric coordinates of the points ``q`` (N, 2) in their triangles ``s`` (N,)."""
+        T = self.transform[s]
+        lam = np.einsum("nij,nj->ni", T[:, :2, :], q - T[:, 2, :])
+        return np.c_[lam, 1.0 - lam.sum(1)]
+
+    def locate(self, q: np.ndarray, eps: float = 1e-10) -> np.ndarray:
+        """The triangle of each point (N, 2), by a walk towards it from a coarse raster's guess (the
+        visibility walk, which ends on a Delaunay triangulation); a point outside the triangles gets the
+        one at the edge it lies beyond."""
+        q = np.asarray(q, float).reshape(-1, 2)
+        if self._start is None:
+            self._start, self.neighbors = self._raster(), _neighbours(self.simplices)
+        raster, origin, cell = self._start
+        ij = np.clip(((q - origin) / cell).astype(int), 0, np.array(raster.shape[::-1]) - 1)
+        s = raster[ij[:, 1], ij[:, 0]]
+        todo = np.arange(len(q))
+        for _ in range(len(self.simplices) + 1):
+            lam = self.barycentric(s[todo], q[todo])
+            worst = lam.argmin(1)
+            nxt = self.neighbors[s[todo], worst]
+            move = (lam[np.arange(len(todo)), worst] < -eps) & (nxt >= 0)
+            todo = todo[move]
+            s[todo] = nxt[move]
+            if not len(todo):
+                break
+        return s
+
+    def _raster(self, size: int = 256) -> tuple[np.ndarray, np.ndarray, float]:
+        """Each cell of a grid over the points: a triangle near it, where the walk starts."""
+        origin = self.points.min(0)
+        cell = max(float((self.points.max(0) - origin).max()) / (size - 1), 1e-12)
+        raster = np.zeros((size, size), np.int32)
+        corners = np.rint((self.points[self.simplices] - origin) / cell).astype(np.int32)
+        for k, triangle in enumerate(corners):
+            cv2.fillConvexPoly(raster, triangle, k)
+        return raster, origin, cell
+
+
+def _neighbours(simplices: np.ndarray) -> np.ndarray:
+    """(S, 3): the triangle across the edge opposite each corner, -1 on the hull."""
+    edges = np.sort(np.stack([simplices[:, [1, 2, 0]], simplices[:, [2, 0, 1]]], -1).reshape(-1, 2), 1)
+    keys = edges[:, 0] * (simplices.max() + 1) + edges[:, 1]
+    order = np.argsort(keys, kind="stable")
+    pair = np.flatnonzero(keys[order][1:] == keys[order][:-1])  # an inner edge is in exactly two triangles
+    out = np.full(len(keys), -1)
+    out[order[pair]], out[order[pair + 1]] = order[pair + 1] // 3, order[pair] // 3
+    return out.reshape(-1, 3)

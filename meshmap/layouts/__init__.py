@@ -122,9 +122,7 @@ class Layout:
         h, w = self.shape
         res = self.resolution
         inside_m2 = float(self.inside.sum()) * res * res
-        from skimage.morphology import skeletonize
-
-        from meshmap.geometry import bounding_box
+        from meshmap.geometry import bounding_box, skeletonize
 
         # centre-line cells x cell size, however thick; thinning is local (the image's edge is background), so
         # the walls' box gives the same skeleton without sweeping the empty rest of the image (0.06 s of 1585^2)

@@ -24,11 +24,10 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from meshmap.errors import MeshmapError
 from meshmap.fileio import read_image
-from meshmap.geometry import bounding_box
+from meshmap.geometry import bounding_box, smooth_1d
 from meshmap.layouts import Layout, LayoutOptions
 from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, grey_image, read_ros_yaml
 
@@ -201,7 +200,7 @@ def _distance(mask: np.ndarray) -> np.ndarray:
 
 
 def _smooth(hist: np.ndarray) -> np.ndarray:
-    return gaussian_filter1d(hist, HISTOGRAM_SIGMA, mode="nearest")
+    return smooth_1d(hist, HISTOGRAM_SIGMA, mode="nearest")
 
 
 def _basin(s: np.ndarray, level: int) -> tuple[int, int]:
