@@ -128,6 +128,7 @@ def skeletonize(mask: np.ndarray) -> np.ndarray:
             gone = todo[(kind & sub_iteration) > 0]
             if len(gone):
                 image[gone], changed = 0, True
-                near = np.unique(gone[:, None] + offsets)
-                todo = np.union1d(todo[(kind > 0) & ((kind & sub_iteration) == 0)], near[image[near] > 0])
+                near = (gone[:, None] + offsets).ravel()
+                todo = np.sort(np.concatenate([todo[(kind > 0) & ((kind & sub_iteration) == 0)], near[image[near] > 0]]))
+                todo = todo[np.r_[True, todo[1:] != todo[:-1]]]
     return image.reshape(mask.shape[0] + 2, width)[1:-1, 1:-1].astype(bool)

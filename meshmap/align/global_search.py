@@ -165,16 +165,22 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     ix, iy = np.rint(x - x0).astype(int), np.rint(y - y0).astype(int)
     th, tw = iy.max() + 1, ix.max() + 1
     H, W = M_f.shape
-    shape = (_fast_length(H + th, (2, 3, 5, 7, 11)), _fast_length(W + tw, (2, 3, 5)))  # as scipy.fft's
-    k = np.arange(len(angles))[:, None]
-    spectra = []
-    for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
-        templates = np.zeros((len(angles), th, tw), np.float32)
-        templates[k, iy[:, part], ix[:, part]] = 1.0
-        counts = np.maximum(templates.reshape(len(angles), -1).sum(1), 1)
-        spectra.append(np.conj(np.fft.rfft2(templates * (weight / counts)[:, None, None], shape)))
-    corr = np.fft.irfft2(spectra[0] * np.fft.rfft2(M_f, shape) + spectra[1] * np.fft.rfft2(F, shape), shape)
+    shape = (cv2.getOptimalDFTSize(H + th), cv2.getOptimalDFTSize(W + tw))
+    # OpenCV's float32 DFTs (packed real spectra, only the template's rows transformed first): 1.5 times
+    # numpy's, which is slower in float32 than in float64
+    maps = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)]
+    corr = np.empty((len(angles), *shape), np.float32)
+    for a in range(len(angles)):
+        spectrum = 0.0
+        for part, weight, spectrum_of_map in ((slice(0, len(occ)), 1.0, maps[0]),
+                                              (slice(len(occ), None), free_weight, maps[1])):
+            template = np.zeros(shape, np.float32)
+            template[iy[a, part], ix[a, part]] = 1.0
+            template *= weight / max(np.count_nonzero(template), 1)
+            spectrum = spectrum + cv2.mulSpectrums(spectrum_of_map, cv2.dft(template, nonzeroRows=th), 0, conjB=True)
+        corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
     corr = corr.reshape(len(angles), -1)
+    k = np.arange(len(angles))[:, None]
     if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
         (px, py), r = near
         cx = scale / ratio[0] * (c[:, 0] * centre[0] - s[:, 0] * centre[1]) - x0[:, 0]
@@ -211,12 +217,13 @@ def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: f
                       max_iteration: int = 200) -> Similarity:
     """Gradient ascent of the mean fitness with every point's motion constrained to one similarity
     whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness)."""
+    fit, y = Similarity.fitter(pts, scale_bounds=scale_bounds), sim(pts)
     for _ in range(max_iteration):
-        y = sim(pts)
-        new = Similarity.fit(pts, y + step * sample(M_g, y), scale_bounds=scale_bounds)
-        if np.abs(new(pts) - y).max() < min_motion:
+        new = fit(y + step * sample(M_g, y))
+        moved = new(pts)
+        if np.abs(moved - y).max() < min_motion:
             return new
-        sim = new
+        sim, y = new, moved
     return sim
 
 
@@ -244,17 +251,10 @@ class _Duplicates:
         return [hyps[i] for i in kept]
 
 
-def _fast_length(n: int, primes: tuple[int, ...]) -> int:
-    """The least length >= n with no prime factor but ``primes`` (pocketfft's fast lengths; scipy.fft's
-    next_fast_len without importing scipy)."""
-    while True:
-        m = n
-        for p in primes:
-            while m % p == 0:
-                m //= p
-        if m == 1:
-            return n
-        n += 1
+def _padded(image: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    out = np.zeros(shape, np.float32)
+    out[:image.shape[0], :image.shape[1]] = image
+    return out
 
 
 def _subsample(xy: np.ndarray, n: int) -> np.ndarray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -24,18 +25,32 @@ class Similarity:
             scale_bounds: tuple[float, float] = (0.0, np.inf)) -> "Similarity":
         """Least-squares similarity taking ``src`` onto ``dst`` (Umeyama), optionally weighted, its scale
         clamped to ``scale_bounds``."""
-        src, dst = np.asarray(src, float), np.asarray(dst, float)
+        return cls.fitter(src, weights, scale_bounds)(dst)
+
+    @classmethod
+    def fitter(cls, src: np.ndarray, weights: np.ndarray | None = None,
+               scale_bounds: tuple[float, float] = (0.0, np.inf)) -> Callable[[np.ndarray], "Similarity"]:
+        """:meth:`fit` from ``src`` to any ``dst``, what depends on ``src`` alone computed once (an ascent fits
+        the same points at every step)."""
+        src = np.asarray(src, float)
         w = np.full(len(src), 1.0 / len(src)) if weights is None else np.asarray(weights, float) / np.sum(weights)
-        mu_s, mu_d = w @ src, w @ dst
-        a, b = src - mu_s, dst - mu_d
+        mu_s = w @ src
+        a = src - mu_s
         wa = a * w[:, None]
         var = float(wa.ravel() @ a.ravel())
-        # complex form: dst ~ z * src with z = scale * exp(i angle), z = sum w conj(a) b / var
-        z = complex(wa.ravel() @ b.ravel(), wa[:, 0] @ b[:, 1] - wa[:, 1] @ b[:, 0]) / var
-        z = z / abs(z) * np.clip(abs(z), *scale_bounds) if abs(z) > 0 else complex(scale_bounds[0], 0.0)
-        m = np.array([[z.real, -z.imag], [z.imag, z.real]])
-        t = mu_d - m @ mu_s
-        return cls(np.array([[m[0, 0], m[0, 1], t[0]], [m[1, 0], m[1, 1], t[1]], [0.0, 0.0, 1.0]]))
+
+        def fit(dst: np.ndarray) -> "Similarity":
+            dst = np.asarray(dst, float)
+            mu_d = w @ dst
+            b = dst - mu_d
+            # complex form: dst ~ z * src with z = scale * exp(i angle), z = sum w conj(a) b / var
+            z = complex(wa.ravel() @ b.ravel(), wa[:, 0] @ b[:, 1] - wa[:, 1] @ b[:, 0]) / var
+            z = z / abs(z) * np.clip(abs(z), *scale_bounds) if abs(z) > 0 else complex(scale_bounds[0], 0.0)
+            m = np.array([[z.real, -z.imag], [z.imag, z.real]])
+            t = mu_d - m @ mu_s
+            return cls(np.array([[m[0, 0], m[0, 1], t[0]], [m[1, 0], m[1, 1], t[1]], [0.0, 0.0, 1.0]]))
+
+        return fit
 
     @property
     def scale(self) -> float:
