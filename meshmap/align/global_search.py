@@ -168,19 +168,18 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     shape = (cv2.getOptimalDFTSize(H + th), cv2.getOptimalDFTSize(W + tw))
     # OpenCV's float32 DFTs (packed real spectra, only the template's rows transformed first): 1.5 times
     # numpy's, which is slower in float32 than in float64
-    maps = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)]
+    k = np.arange(len(angles))[:, None]
+    maps, templates = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)], []
+    for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
+        t = np.zeros((len(angles), *shape), np.float32)
+        t[k, iy[:, part], ix[:, part]] = 1.0
+        t *= (weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))[:, None, None]
+        templates.append(t)
     corr = np.empty((len(angles), *shape), np.float32)
     for a in range(len(angles)):
-        spectrum = 0.0
-        for part, weight, spectrum_of_map in ((slice(0, len(occ)), 1.0, maps[0]),
-                                              (slice(len(occ), None), free_weight, maps[1])):
-            template = np.zeros(shape, np.float32)
-            template[iy[a, part], ix[a, part]] = 1.0
-            template *= weight / max(np.count_nonzero(template), 1)
-            spectrum = spectrum + cv2.mulSpectrums(spectrum_of_map, cv2.dft(template, nonzeroRows=th), 0, conjB=True)
-        corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
+        corr[a] = cv2.idft(sum(cv2.mulSpectrums(m, cv2.dft(t[a], nonzeroRows=th), 0, conjB=True)
+                               for m, t in zip(maps, templates)), flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
     corr = corr.reshape(len(angles), -1)
-    k = np.arange(len(angles))[:, None]
     if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
         (px, py), r = near
         cx = scale / ratio[0] * (c[:, 0] * centre[0] - s[:, 0] * centre[1]) - x0[:, 0]
