@@ -45,7 +45,7 @@ from meshmap.align.config import PointsConfig  # noqa: E402
 from meshmap.align.control_points import control_points  # noqa: E402
 from meshmap.align.fitness import distance_map, face_distance  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
-from meshmap.align.verdict import verdict_terms  # noqa: E402
+from meshmap.align.verdict import Cells, verdict_terms  # noqa: E402
 from meshmap.fileio import write_image  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
 from meshmap.synth import SensorNoise, degrade  # noqa: E402
@@ -75,8 +75,8 @@ def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictC
     """The verdict's terms of ``sensor`` placed by ``S`` (sensor px -> layout px) and its image statistics."""
     px = sensor.metres_to_pixels
     known = ~sensor.unknown
-    t = verdict_terms(sensor.occupied, sensor.free, known, distance_map(sensor.occupied), maps.layout.occupied,
-                      maps.walls, maps.free, S, S.inverse(), sigma_layout=px(cfg.sigma) * S.scale,
+    cells = Cells.sample(sensor.occupied, sensor.free, known, maps.layout.occupied, px(cfg.sigma), cfg)
+    t = verdict_terms(cells, distance_map(sensor.occupied), maps.walls, maps.free, S, S.inverse(), sigma_layout=px(cfg.sigma) * S.scale,
                       sigma_sensor=px(cfg.sigma), tolerance_layout=px(cfg.tolerance) * S.scale,
                       distortion=float(np.log10(cfg.distortion_floor)),
                       area=float(np.log10(max(known.sum() * sensor.resolution ** 2, 1e-3))),

@@ -22,7 +22,7 @@ from meshmap.align.global_search import Hints, Hypothesis, global_search
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_space_gain, held_out_gain, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
-from meshmap.align.verdict import judge, verdict_terms
+from meshmap.align.verdict import Cells, judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
 from meshmap.geometry import bounding_box
@@ -77,8 +77,12 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
                        sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
     top = hypotheses[0].score
     contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
-    maps = (distance_map(sensor.occupied), distance_map(layout.free))  # reverse fitness; free-space contradiction
-    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, maps, layout, cfg) for h in contenders]
+    # what every contender's verdict shares: the reverse fitness's and the free-space contradiction's distances,
+    # the cells mapped, the free cells the warp is checked with
+    shared = (distance_map(sensor.occupied), distance_map(layout.free),
+              Cells.sample(sensor.occupied, sensor.free, ~sensor.unknown, layout.occupied,
+                           sensor.metres_to_pixels(cfg.verdict.sigma), cfg.verdict), _sample_cells(sensor.free, FREE_CELLS))
+    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
     centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
     placements = [_placement(r, centre, layout) for r in results]
     i, status, rivals = judge(placements, cfg.verdict, hinted=hints.near is not None)  # a rotation alone places nothing
@@ -130,11 +134,13 @@ def _placements(a: Alignment) -> list[dict]:
 
 
 def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
-                          maps: tuple[np.ndarray, np.ndarray], layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
+                          shared: tuple[np.ndarray, np.ndarray, Cells, np.ndarray], layout: OccupancyMap,
+                          cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict's terms and score."""
     S = h.similarity
+    sensor_distance, layout_free_distance, cells, free_cells = shared
     corners = X  # every control point: the evidence counts those the similarity puts on a wall
-    X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid)
+    X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid, free_cells)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
                   ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents], nonrigid=kept)
     # the verdict judges the placement with the whole warp, as it was calibrated: on a wrong building the
@@ -143,8 +149,7 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
     px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
     k = len(X)
     motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
-    t = verdict_terms(sensor.occupied, sensor.free, ~sensor.unknown, maps[0], layout.occupied, M_d, maps[1],
-                      placement.forward, _inverse_near(placement), sigma_layout=px(cfg.verdict.sigma) * S.scale,
+    t = verdict_terms(cells, sensor_distance, M_d, layout_free_distance, placement.forward, _inverse_near(placement), sigma_layout=px(cfg.verdict.sigma) * S.scale,
                       sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
                       distortion=float(np.log10(cfg.verdict.distortion_floor + motion / S.scale * sensor.resolution)),
                       area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))),
@@ -187,12 +192,13 @@ def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
 
 
 def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
-              layout: OccupancyMap, opt: OptimizeConfig,
-              enabled: bool) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
+              layout: OccupancyMap, opt: OptimizeConfig, enabled: bool,
+              free_cells: np.ndarray) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
     """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp,
     kept only where control points held out of the ascent say it brought them closer to the layout's walls
     and no more of the sensor's free space lands off the layout's.
 
+    ``free_cells`` (sensor px) are the free cells the warp is checked with.
     Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
     warp before the cross-validation, the ascents run with every point and what was kept of the warp and
     why (``nonrigid`` of ALIGNMENT.json).
@@ -219,7 +225,7 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, se
     held_out = np.stack([a.X for a in final[1:]])[fold, np.arange(len(X))]  # each point from its fold's ascent
     cap = px(opt.counterpart or opt.sigma_f)  # m: farther has no counterpart
     gain = held_out_gain(M_d, Y, held_out, cap=cap)
-    free = S(_sample_cells(sensor.free, FREE_CELLS))
+    free = S(free_cells)
     free_gain, free_off = free_space_gain(layout.free, Y, free, full.forward(free), cap=cap)
     share = warp_share(Y, gain, free_gain, free_off, Y[kept], None if opt.region is None else px(opt.region))
     warp = full if share.min() == 1.0 else PiecewiseAffine.from_control_points(

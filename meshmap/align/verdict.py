@@ -33,13 +33,30 @@ class Terms:
         return np.array(list(asdict(self).values()))
 
 
-def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_known: np.ndarray,
-                  sensor_distance: np.ndarray, layout_occupied: np.ndarray, layout_distance: np.ndarray,
+@dataclass(frozen=True)
+class Cells:
+    """What the verdict maps between the two maps, the same for every placement judged (sampled once)."""
+
+    sensor_occupied: np.ndarray  # (N, 2) px (x, y), up to ``VerdictConfig.max_points`` of each
+    sensor_free: np.ndarray
+    layout_occupied: np.ndarray
+    seen: np.ndarray  # (H, W) bool: the sensor's known cells grown by twice the sigma
+
+    @classmethod
+    def sample(cls, sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_known: np.ndarray,
+               layout_occupied: np.ndarray, sigma_sensor: float, cfg: VerdictConfig) -> "Cells":
+        rng = np.random.default_rng(0)
+        grow = max(1, int(round(2 * sigma_sensor)))
+        return cls(*(_cells(m, cfg.max_points, rng) for m in (sensor_occupied, sensor_free, layout_occupied)),
+                   cv2.dilate(sensor_known.astype(np.uint8), np.ones((2 * grow + 1, 2 * grow + 1), np.uint8)) > 0)
+
+
+def verdict_terms(cells: Cells, sensor_distance: np.ndarray, layout_distance: np.ndarray,
                   layout_free_distance: np.ndarray, forward: Callable[[np.ndarray], np.ndarray],
                   inverse: Callable[[np.ndarray], np.ndarray], sigma_layout: float, sigma_sensor: float,
                   tolerance_layout: float, distortion: float, area: float, control_points: np.ndarray,
                   similarity: Callable[[np.ndarray], np.ndarray], cfg: VerdictConfig) -> Terms:
-    """Forward: sensor cells into the layout's maps; reverse: layout cells into the sensor's.
+    """Forward: sensor cells into the layout's maps; reverse: layout cells into the sensor's (``cells``).
 
     Fitness maps are Gaussians (sigma, in each map's own pixels) of the maps' distance
     transforms. The reverse fitness counts only layout walls that land where the sensor
@@ -50,19 +67,16 @@ def verdict_terms(sensor_occupied: np.ndarray, sensor_free: np.ndarray, sensor_k
     ``control_points`` (sensor px) count as evidence where ``similarity`` (not the warp,
     which would pull them onto any wall) puts them within ``tolerance_layout`` of a wall.
     """
-    rng = np.random.default_rng(0)
-    src = forward(_cells(sensor_occupied, cfg.max_points, rng))
+    src = forward(cells.sensor_occupied)
     forward_fit = mean_fitness_from_distance(layout_distance, src, sigma_layout)
     explained = float(np.mean(sample(layout_distance, src, outside=FAR) <= tolerance_layout)) if len(src) else 0.0
-    free = forward(_cells(sensor_free, cfg.max_points, rng))
+    free = forward(cells.sensor_free)
     contradiction = float(np.mean(sample(layout_free_distance, free, outside=FAR) > tolerance_layout)) if len(free) else 1.0
-    back = inverse(_cells(layout_occupied, cfg.max_points, rng))
-    grow = max(1, int(round(2 * sigma_sensor)))
-    seen = cv2.dilate(sensor_known.astype(np.uint8), np.ones((2 * grow + 1, 2 * grow + 1), np.uint8)) > 0
+    back = inverse(cells.layout_occupied)
     ij = np.rint(back).astype(int)
-    h, w = seen.shape
+    h, w = cells.seen.shape
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
-    ok[ok] = seen[ij[ok, 1], ij[ok, 0]]
+    ok[ok] = cells.seen[ij[ok, 1], ij[ok, 0]]
     reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
     fits = sample(layout_distance, similarity(control_points), outside=FAR) <= tolerance_layout
     evidence = float(np.log10(1 + np.count_nonzero(fits)))

@@ -56,14 +56,16 @@ class PiecewiseAffine:
             anchor_disp = np.zeros_like(anchors)
         return cls(np.vstack([src, anchors]), np.vstack([disp, anchor_disp]))
 
-    def _locate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _locate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The points clipped to the box, their triangles and barycentric coordinates there."""
         q = np.clip(p, self.lo, self.hi)
-        return q, self.tri.locate(q)  # on the box boundary, rounding may leave a point just off its triangle
+        return q, *self.tri.locate(q)  # on the box boundary, rounding may leave a point just off its triangle
+
+    def _displacement(self, s: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        return np.einsum("ni,nij->nj", lam, self.displacements[self.tri.simplices[s]])
 
     def displacement(self, p: np.ndarray) -> np.ndarray:
-        q, s = self._locate(p)
-        lam = self.tri.barycentric(s, q)
-        return np.einsum("ni,nij->nj", lam, self.displacements[self.tri.simplices[s]])
+        return self._displacement(*self._locate(p)[1:])
 
     def forward(self, p: np.ndarray) -> np.ndarray:
         p = np.asarray(p, float).reshape(-1, 2)
@@ -73,10 +75,10 @@ class PiecewiseAffine:
         q = np.asarray(q, float).reshape(-1, 2)
         p = q - self.displacement(q)
         for _ in range(max_iteration):
-            r = p + self.displacement(p) - q
+            clipped, s, lam = self._locate(p)  # once for the residual and the Jacobian
+            r = p + self._displacement(s, lam) - q
             if np.abs(r).max(initial=0.0) < tol:
                 break
-            clipped, s = self._locate(p)
             J = np.broadcast_to(np.eye(2), (len(p), 2, 2)).copy()
             inside = np.all(clipped == p, axis=1)
             J[inside] += self.jacobians[s[inside]]
@@ -136,27 +138,29 @@ class Delaunay:
         lam = np.einsum("nij,nj->ni", T[:, :2, :], q - T[:, 2, :])
         return np.c_[lam, 1.0 - lam.sum(1)]
 
-    def locate(self, q: np.ndarray, eps: float = 1e-10) -> np.ndarray:
-        """The triangle of each point (N, 2), by a walk towards it from a coarse raster's guess (the
-        visibility walk, which ends on a Delaunay triangulation); a point outside the triangles gets the
-        one at the edge it lies beyond."""
+    def locate(self, q: np.ndarray, eps: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+        """The triangle of each point (N, 2) and the point's barycentric coordinates (N, 3) in it, by a walk
+        towards it from a coarse raster's guess (the visibility walk, which ends on a Delaunay
+        triangulation); a point outside the triangles gets the one at the edge it lies beyond."""
         q = np.asarray(q, float).reshape(-1, 2)
         if self._start is None:
             self._start, self.neighbors = self._raster(), _neighbours(self.simplices)
         raster, origin, cell = self._start
         ij = np.clip(((q - origin) / cell).astype(int), 0, np.array(raster.shape[::-1]) - 1)
         s = raster[ij[:, 1], ij[:, 0]]
-        todo = np.arange(len(q))
+        todo, found = np.arange(len(q)), np.empty((len(q), 3))
         for _ in range(len(self.simplices) + 1):
             lam = self.barycentric(s[todo], q[todo])
             worst = lam.argmin(1)
             nxt = self.neighbors[s[todo], worst]
             move = (lam[np.arange(len(todo)), worst] < -eps) & (nxt >= 0)
+            found[todo[~move]] = lam[~move]
             todo = todo[move]
             s[todo] = nxt[move]
             if not len(todo):
-                break
-        return s
+                return s, found
+        found[todo] = self.barycentric(s[todo], q[todo])  # a walk that went round in circles: where it is
+        return s, found
 
     def _raster(self, size: int = 256) -> tuple[np.ndarray, np.ndarray, float]:
         """Each cell of a grid over the points: a triangle near it, where the walk starts."""
