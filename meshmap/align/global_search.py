@@ -171,14 +171,18 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     k = np.arange(len(angles))[:, None]
     maps, templates = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)], []
     for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
-        t = np.zeros((len(angles), *shape), np.float32)
+        t = np.zeros((len(angles), th, tw), np.float32)
         t[k, iy[:, part], ix[:, part]] = 1.0
         t *= (weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))[:, None, None]
         templates.append(t)
     corr = np.empty((len(angles), *shape), np.float32)
+    padded = np.zeros(shape, np.float32)
     for a in range(len(angles)):
-        corr[a] = cv2.idft(sum(cv2.mulSpectrums(m, cv2.dft(t[a], nonzeroRows=th), 0, conjB=True)
-                               for m, t in zip(maps, templates)), flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
+        spectrum = 0.0
+        for m, t in zip(maps, templates):
+            padded[:th, :tw] = t[a]
+            spectrum = spectrum + cv2.mulSpectrums(m, cv2.dft(padded, nonzeroRows=th), 0, conjB=True)
+        corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
     corr = corr.reshape(len(angles), -1)
     if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
         (px, py), r = near
