@@ -9,6 +9,7 @@ and no other placement, distinct from it (``VerdictConfig.distinct``), scores ne
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 from typing import Callable
 
 import numpy as np
@@ -65,23 +66,17 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
 
 def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
     clock = Clock()
-    px = layout.metres_to_pixels
     seen = sensor.occupied & (distance_map(sensor.free) <= sensor.metres_to_pixels(cfg.search.wall_band))
     cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
     M_d = face_distance(layout.occupied, layout.free)  # DT of the layout's wall faces
-    hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
-                               sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
-    clock("global")
-    M_g = gradient_map(fitness_map(layout.occupied, sigma=px(cfg.optimize.sigma_f), M_d=M_d))  # of exp(-d^2/2sf^2)
-    X = control_points(sensor.occupied, sensor.free, sensor.metres_to_pixels(cfg.points.min_distance),
-                       sensor.metres_to_pixels(cfg.points.band), cfg.points)  # Good Features to Track
+    with ThreadPoolExecutor(1) as pool:  # what the nonrigid stage needs of the maps alone, on the other core
+        prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, cfg)
+        hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
+                                   sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
+        clock("global")
+        M_g, X, shared = prepared.result()
     top = hypotheses[0].score
     contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
-    # what every contender's verdict shares: the reverse fitness's and the free-space contradiction's distances,
-    # the cells mapped, the free cells the warp is checked with
-    shared = (distance_map(sensor.occupied), distance_map(layout.free),
-              Cells.sample(sensor.occupied, sensor.free, ~sensor.unknown, layout.occupied,
-                           sensor.metres_to_pixels(cfg.verdict.sigma), cfg.verdict), _sample_cells(sensor.free, FREE_CELLS))
     results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
     centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
     placements = [_placement(r, centre, layout) for r in results]
@@ -96,6 +91,20 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
                        for k, h in enumerate(hypotheses)]  # the first len(placements) are the contenders
     best.parameters = dataclasses.asdict(cfg)
     return best
+
+
+def _nonrigid_inputs(sensor: OccupancyMap, layout: OccupancyMap, M_d: np.ndarray,
+                     cfg: AlignConfig) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, Cells, np.ndarray]]:
+    """M_g of exp(-d^2 / 2 sigma_f^2), the control points X (Good Features to Track) and what every contender's
+    verdict shares: the reverse fitness's and the free-space contradiction's distances, the cells mapped, the
+    free cells the warp is checked with."""
+    M_g = gradient_map(fitness_map(layout.occupied, sigma=layout.metres_to_pixels(cfg.optimize.sigma_f), M_d=M_d))
+    px = sensor.metres_to_pixels
+    X = control_points(sensor.occupied, sensor.free, px(cfg.points.min_distance), px(cfg.points.band), cfg.points)
+    shared = (distance_map(sensor.occupied), distance_map(layout.free),
+              Cells.sample(sensor.occupied, sensor.free, ~sensor.unknown, layout.occupied, px(cfg.verdict.sigma),
+                           cfg.verdict), _sample_cells(sensor.free, FREE_CELLS))
+    return M_g, X, shared
 
 
 def _content(m: OccupancyMap, margin: float, step: int = 1) -> tuple[np.ndarray, OccupancyMap]:
@@ -149,8 +158,8 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np
     px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
     k = len(X)
     motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
-    t = verdict_terms(cells, sensor_distance, M_d, layout_free_distance, placement.forward, _inverse_near(placement), sigma_layout=px(cfg.verdict.sigma) * S.scale,
-                      sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
+    t = verdict_terms(cells, sensor_distance, M_d, layout_free_distance, placement.forward, _inverse_near(placement),
+                      sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
                       distortion=float(np.log10(cfg.verdict.distortion_floor + motion / S.scale * sensor.resolution)),
                       area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))),
                       control_points=corners, similarity=S, cfg=cfg.verdict)
