@@ -66,11 +66,12 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
 
 def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
     clock = Clock()
-    seen = sensor.occupied & (distance_map(sensor.free) <= sensor.metres_to_pixels(cfg.search.wall_band))
-    cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
-    M_d = face_distance(layout.occupied, layout.free)  # DT of the layout's wall faces
-    with ThreadPoolExecutor(1) as pool:  # what the nonrigid stage needs of the maps alone, on the other core
-        prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, cfg)
+    with ThreadPoolExecutor(1) as pool:  # what needs one map alone runs on the other core
+        faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
+        seen = sensor.occupied & (distance_map(sensor.free) <= sensor.metres_to_pixels(cfg.search.wall_band))
+        cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
+        M_d = faces.result()
+        prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, cfg)  # the nonrigid stage's, of the maps alone
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
                                    sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
         clock("global")
