@@ -7,7 +7,7 @@ through the maps' ``metres_to_pixels``, here and nowhere else.
 
 The entry point :func:`align` lives in :mod:`meshmap.align.pipeline`. The names below
 are imported on first use, so that the command-line parser (``meshmap.align.commands``)
-does not pay for scipy and threadpoolctl before a command runs.
+does not pay for threadpoolctl and the alignment's modules before a command runs.
 """
 
 from __future__ import annotations
