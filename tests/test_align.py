@@ -249,3 +249,33 @@ def test_similarity_of_an_unbent_generated_scan_is_as_good_as_its_truth_allows(k
     rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
     a = align(c.map, layout, AlignConfig(nonrigid=False))
     assert a.accepted and rms(Similarity(a.similarity)) < rms(Similarity.fit(src, dst)) + 0.01
+
+
+def test_a_saved_warp_splitting_cocircular_nodes_the_other_way_loads_and_maps_as_saved(tmp_path):
+    """Four cocircular nodes have two Delaunay triangulations, and files from before meshmap triangulated with
+    OpenCV hold Qhull's: a file with either split loads and maps as it was saved; a split that is not
+    Delaunay (the nodes not cocircular) is refused."""
+    from meshmap.align.warp import PiecewiseAffine
+
+    def other_split(nodes: np.ndarray) -> list[list[int]]:
+        ours = PiecewiseAffine(nodes, np.zeros_like(nodes)).tri.simplices
+        on_02 = any({0, 2} <= set(t) for t in ours.tolist())
+        return [[0, 1, 3], [1, 2, 3]] if on_02 else [[0, 1, 2], [0, 2, 3]]
+
+    square = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
+    moved = np.array([[2.0, 0.0], [0, 0], [0, 0], [0, 0]])  # node 0 only
+    split = other_split(square)
+    saved = Alignment(np.eye(3), PiecewiseAffine(square, moved, np.array(split)), np.zeros((0, 2)), 1.0, 1.0, True,
+                      (10, 10), (10, 10))
+    saved.save(tmp_path / "a.json")
+    loaded = Alignment.load(tmp_path / "a.json")
+    assert sorted(map(sorted, loaded.warp.tri.simplices.tolist())) == sorted(map(sorted, split))
+    # the centre lies on the diagonal the split uses: half node 0's motion on 0-2, none on 1-3
+    expected = [6.0, 5.0] if any({0, 2} <= set(t) for t in split) else [5.0, 5.0]
+    assert np.allclose(loaded.forward(np.array([[5.0, 5.0]])), [expected])
+    kite = np.array([[0, 0], [10, 0], [10, 10], [0, 3]], float)  # not cocircular: one Delaunay split only
+    flipped = Alignment(np.eye(3), PiecewiseAffine(kite, moved, np.array(other_split(kite))), np.zeros((0, 2)),
+                        1.0, 1.0, True, (10, 10), (10, 10))
+    flipped.save(tmp_path / "b.json")
+    with pytest.raises(MeshmapError, match="not the Delaunay triangulation"):
+        Alignment.load(tmp_path / "b.json")

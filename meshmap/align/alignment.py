@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from meshmap.align.similarity import Similarity
-from meshmap.align.warp import PiecewiseAffine
+from meshmap.align.warp import PiecewiseAffine, is_delaunay
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_path, read_json, write_json
 
@@ -168,7 +168,12 @@ class Alignment:
                 raise ValueError(f"the warp nodes have no triangulation ({exc})") from None
             triangles = _array(data["warp"]["triangles"], "warp triangles", (-1, 3))
             if not np.array_equal(_canonical(triangles), _canonical(warp.tri.simplices)):
-                raise ValueError("the warp triangles are not the Delaunay triangulation of its nodes")
+                # four cocircular nodes split the other way (Qhull's, before meshmap triangulated with OpenCV)
+                # is the same warp's Delaunay triangulation too: kept as saved, the file maps as it did
+                saved = triangles.astype(int)
+                if not (np.array_equal(saved, triangles) and is_delaunay(nodes, saved, warp.tri.simplices)):
+                    raise ValueError("the warp triangles are not the Delaunay triangulation of its nodes")
+                warp = PiecewiseAffine(nodes, displacements, saved)
             return cls(
                 similarity=similarity,
                 warp=warp,

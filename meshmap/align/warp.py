@@ -26,10 +26,10 @@ import numpy as np
 class PiecewiseAffine:
     """Displacement field from ``nodes`` (M, 2) with ``displacements`` (M, 2), anchors included."""
 
-    def __init__(self, nodes: np.ndarray, displacements: np.ndarray):
+    def __init__(self, nodes: np.ndarray, displacements: np.ndarray, triangles: np.ndarray | None = None):
         self.nodes = np.asarray(nodes, float)
         self.displacements = np.asarray(displacements, float)
-        self.tri = Delaunay(self.nodes)
+        self.tri = Delaunay(self.nodes, triangles)  # ``triangles``: a saved one (see :func:`is_delaunay`)
         self.lo, self.hi = self.nodes.min(0), self.nodes.max(0)
         T = self.tri.transform[:, :2, :]  # barycentric: lambda_{0,1} = T (p - r)
         d = self.displacements[self.tri.simplices]  # (S, 3, 2)
@@ -97,13 +97,28 @@ class Delaunay:
     """The Delaunay triangulation of ``points`` (N, 2) by ``cv2.Subdiv2D``, with scipy.spatial.Delaunay's
     ``simplices`` (S, 3) and barycentric ``transform`` (S, 3, 2): lambda_{0,1} = T[:2] (p - T[2]).
 
-    Raises ValueError when the points span no triangle (fewer than three distinct, or collinear).
+    ``simplices``, when given (a saved triangulation), are taken as they are. Raises ValueError when the
+    points span no triangle (fewer than three distinct, or collinear).
     """
 
-    def __init__(self, points: np.ndarray):
+    def __init__(self, points: np.ndarray, simplices: np.ndarray | None = None):
         points = np.asarray(points, float).reshape(-1, 2)
         if len(points) < 3 or not np.isfinite(points).all():
             raise ValueError(f"{len(points)} points, or not finite")
+        simplices = self._triangulate(points) if simplices is None else np.asarray(simplices, int)
+        r = points[simplices]  # (S, 3, 2)
+        A = np.stack([r[:, 0] - r[:, 2], r[:, 1] - r[:, 2]], -1)  # columns r0 - r2, r1 - r2
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        keep = det != 0  # float32 rounding can make a sliver of three nearly collinear points
+        if not keep.any():
+            raise ValueError("the points are collinear")
+        self.points, self.simplices, A, det = points, simplices[keep], A[keep], det[keep]
+        inverse = np.stack([np.stack([A[:, 1, 1], -A[:, 0, 1]], -1), np.stack([-A[:, 1, 0], A[:, 0, 0]], -1)], 1)
+        self.transform = np.concatenate([inverse / det[:, None, None], r[keep, 2][:, None, :]], 1)
+        self._start = None  # the walk's first guesses and the triangles' neighbours, on the first locate
+
+    @staticmethod
+    def _triangulate(points: np.ndarray) -> np.ndarray:
         # moved and scaled (which changes no Delaunay triangle) to span 0 to 2^16: float32, Subdiv2D's
         # precision, resolves the most from the corner, and its in-circle test's tolerance is absolute
         extent = float(np.ptp(points, axis=0).max())
@@ -120,17 +135,7 @@ class Delaunay:
         keys = p.view(np.int64).ravel()
         order = np.argsort(keys, kind="stable")
         corner = np.ascontiguousarray(np.asarray(triangles, np.float32).reshape(-1, 2)).view(np.int64).ravel()
-        simplices = order[np.searchsorted(keys[order], corner)].reshape(-1, 3)
-        r = points[simplices]  # (S, 3, 2)
-        A = np.stack([r[:, 0] - r[:, 2], r[:, 1] - r[:, 2]], -1)  # columns r0 - r2, r1 - r2
-        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-        keep = det != 0  # float32 rounding can make a sliver of three nearly collinear points
-        if not keep.any():
-            raise ValueError("the points are collinear")
-        self.points, self.simplices, A, det = points, simplices[keep], A[keep], det[keep]
-        inverse = np.stack([np.stack([A[:, 1, 1], -A[:, 0, 1]], -1), np.stack([-A[:, 1, 0], A[:, 0, 0]], -1)], 1)
-        self.transform = np.concatenate([inverse / det[:, None, None], r[keep, 2][:, None, :]], 1)
-        self._start = None  # the walk's first guesses and the triangles' neighbours, on the first locate
+        return order[np.searchsorted(keys[order], corner)].reshape(-1, 3)
 
     def barycentric(self, s: np.ndarray, q: np.ndarray) -> np.ndarray:
         """(N, 3) barycentric coordinates of the points ``q`` (N, 2) in their triangles ``s`` (N,)."""
@@ -182,3 +187,29 @@ def _neighbours(simplices: np.ndarray) -> np.ndarray:
     out = np.full(len(keys), -1)
     out[order[pair]], out[order[pair + 1]] = order[pair + 1] // 3, order[pair] // 3
     return out.reshape(-1, 3)
+
+
+def is_delaunay(points: np.ndarray, triangles: np.ndarray, reference: np.ndarray, tolerance: float = 1e-9) -> bool:
+    """Whether ``triangles`` (S, 3) of ``points`` are a Delaunay triangulation as ``reference`` is (one
+    of the points' Delaunay triangulations): as many, indices in range, covering the same area, and no
+    point inside any triangle's circumcircle by more than ``tolerance`` of its radius. Where four points
+    are cocircular either split passes."""
+    t = np.asarray(triangles)
+    if t.shape != np.shape(reference) or t.min(initial=0) < 0 or t.max(initial=0) >= len(points):
+        return False
+
+    def area(tri: np.ndarray) -> np.ndarray:
+        a, b, c = (points[tri[:, k]] for k in range(3))
+        return np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])) / 2
+
+    areas = area(t)
+    if (areas == 0).any() or not np.isclose(areas.sum(), area(np.asarray(reference)).sum(), rtol=1e-9):
+        return False
+    a, b, c = (points[t[:, k]] for k in range(3))
+    d = 2 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
+    sq = [(p * p).sum(1) for p in (a, b, c)]
+    centre = np.c_[sq[0] * (b[:, 1] - c[:, 1]) + sq[1] * (c[:, 1] - a[:, 1]) + sq[2] * (a[:, 1] - b[:, 1]),
+                   sq[0] * (c[:, 0] - b[:, 0]) + sq[1] * (a[:, 0] - c[:, 0]) + sq[2] * (b[:, 0] - a[:, 0])] / d[:, None]
+    radius = np.hypot(*(a - centre).T)
+    return all((np.hypot(*(points[None, :, :] - centre[i:i + 256, None, :]).transpose(2, 0, 1))
+                >= radius[i:i + 256, None] * (1 - tolerance)).all() for i in range(0, len(t), 256))
