@@ -21,12 +21,12 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy import fft, ndimage
 
 from meshmap.align.config import SearchConfig
 from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
+from meshmap.geometry import smooth_1d
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,7 @@ def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
     keep = mag > 0.05 * mag.max()
     theta = np.mod(np.arctan2(gy[keep], gx[keep]), np.pi)
     hist = np.bincount((theta / np.pi * bins).astype(int) % bins, weights=mag[keep], minlength=bins)
-    hist = ndimage.gaussian_filter1d(hist, 1.0, mode="wrap")
+    hist = smooth_1d(hist, 1.0, mode="wrap")
     return hist / max(hist.sum(), 1e-12)
 
 
@@ -170,15 +170,24 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     ix, iy = np.rint(x - x0).astype(int), np.rint(y - y0).astype(int)
     th, tw = iy.max() + 1, ix.max() + 1
     H, W = M_f.shape
-    shape = (fft.next_fast_len(H + th), fft.next_fast_len(W + tw, real=True))
+    shape = (cv2.getOptimalDFTSize(H + th), cv2.getOptimalDFTSize(W + tw))
+    # OpenCV's float32 DFTs (packed real spectra, only the template's rows transformed first): 1.5 times
+    # numpy's, which is slower in float32 than in float64
     k = np.arange(len(angles))[:, None]
-    spectra = []
+    maps, templates = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)], []
     for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
-        templates = np.zeros((len(angles), th, tw), np.float32)
-        templates[k, iy[:, part], ix[:, part]] = 1.0
-        counts = np.maximum(templates.reshape(len(angles), -1).sum(1), 1)
-        spectra.append(np.conj(fft.rfft2(templates * (weight / counts)[:, None, None], shape, workers=2)))
-    corr = fft.irfft2(spectra[0] * fft.rfft2(M_f, shape) + spectra[1] * fft.rfft2(F, shape), shape, workers=2)
+        t = np.zeros((len(angles), th, tw), np.float32)
+        t[k, iy[:, part], ix[:, part]] = 1.0
+        t *= (weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))[:, None, None]
+        templates.append(t)
+    corr = np.empty((len(angles), *shape), np.float32)
+    padded = np.zeros(shape, np.float32)
+    for a in range(len(angles)):
+        spectrum = 0.0
+        for m, t in zip(maps, templates):
+            padded[:th, :tw] = t[a]
+            spectrum = spectrum + cv2.mulSpectrums(m, cv2.dft(padded, nonzeroRows=th), 0, conjB=True)
+        corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
     corr = corr.reshape(len(angles), -1)
     if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
         (px, py), r = near
@@ -251,12 +260,13 @@ def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: f
                       max_iteration: int = 200) -> Similarity:
     """Gradient ascent of the mean fitness with every point's motion constrained to one similarity
     whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness)."""
+    fit, y = Similarity.fitter(pts, scale_bounds=scale_bounds), sim(pts)
     for _ in range(max_iteration):
-        y = sim(pts)
-        new = Similarity.fit(pts, y + step * sample(M_g, y), scale_bounds=scale_bounds)
-        if np.abs(new(pts) - y).max() < min_motion:
+        new = fit(y + step * sample(M_g, y))
+        moved = new(pts)
+        if np.abs(moved - y).max() < min_motion:
             return new
-        sim = new
+        sim, y = new, moved
     return sim
 
 
@@ -284,6 +294,12 @@ class _Duplicates:
             if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
                 kept.append(i)
         return [hyps[i] for i in kept]
+
+
+def _padded(image: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    out = np.zeros(shape, np.float32)
+    out[:image.shape[0], :image.shape[1]] = image
+    return out
 
 
 def _subsample(xy: np.ndarray, n: int) -> np.ndarray:
