@@ -373,7 +373,10 @@ def main() -> None:
     names = list(dict.fromkeys(r.building for r in results))
     base = VerdictConfig()
     # a building is held out of every case it takes part in: its sensor maps and its layout
-    fitted = {b: fit([r for r in results if b not in (r.building, r.layout)], base) for b in names}
+    others = {b: [r for r in results if b not in (r.building, r.layout)] for b in names}
+    if not all(others.values()):  # --only: every case involves the building aligned, nothing is left to fit on
+        print("\n(nothing to fit the verdict on without the building aligned: judged by the shipped VerdictConfig)")
+    fitted = {b: fit(others[b], base) if others[b] else base for b in names}
     print("\nLeave one building out: the verdict fitted on the others, judged on it "
           "(right-building and wrong-building cases of its sensor maps)")
     table(results, names, fitted)
