@@ -45,11 +45,11 @@ def test_scan_of_part_of_one_room_lands_in_that_room(angle):
 
 
 def test_symmetric_floor_is_ambiguous_until_a_hint_chooses(pentagon):
-    """Part of a five-fold symmetric floor fits as well 72 degrees round: not accepted, the placements listed
+    """Part of a five-fold symmetric floor fits as well 72 degrees round: not accepted, the five placements listed
     (the right one among them); --near the right one's centre, or its rotation, resolves it."""
     layout, s = pentagon
     a = align(s.sensor, layout)
-    assert a.status == "ambiguous" and not a.accepted and len(a.alternatives) >= 2
+    assert a.status == "ambiguous" and not a.accepted and len(a.alternatives) == 5  # each of the five rotations
     centres = np.array([[p["x"], p["y"]] for p in a.alternatives])
     assert np.linalg.norm(centres - true_centre(s, layout), axis=1).min() < 0.3
     assert len({round(p["rotation_deg"] / 72) % 5 for p in a.alternatives}) == len(a.alternatives)  # 72 deg apart

@@ -16,7 +16,8 @@ class SearchConfig:
     angle_step: float = 2.0  # degrees, around each dominant-orientation hypothesis
     angle_span: float = 4.0  # degrees searched either side of each hypothesis
     scale_step: float = 0.05  # relative step between scales (log-spaced)
-    max_orientations: int = 4  # rotation hypotheses from the orientation spectra (mod 180 deg)
+    max_orientations: int = 8  # rotation hypotheses from the orientation spectra (mod 180 deg): a rectangular
+    # floor has 2 peaks, a five-fold symmetric one 5 (each of its 5 rotations is a placement)
     peaks: int = 4  # translations kept per angle and scale: the best and local maxima within `alike` of it,
     # none within `distinct` of a better one
     hypotheses: int = 8  # best coarse hypotheses refined at full resolution (Halmstad: the right one ranks 0 or 1)
