@@ -6,10 +6,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import QhullError
 
 from meshmap.align.similarity import Similarity
-from meshmap.align.warp import PiecewiseAffine
+from meshmap.align.warp import PiecewiseAffine, is_delaunay
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_path, read_json, write_json
 
@@ -165,11 +164,16 @@ class Alignment:
                 raise ValueError(f"src_shape and dst_shape must be two positive integers, got {shapes}")
             try:
                 warp = PiecewiseAffine(nodes, displacements)
-            except QhullError as exc:
-                raise ValueError(f"the warp nodes have no triangulation ({str(exc).strip().splitlines()[0]})") from None
+            except ValueError as exc:
+                raise ValueError(f"the warp nodes have no triangulation ({exc})") from None
             triangles = _array(data["warp"]["triangles"], "warp triangles", (-1, 3))
             if not np.array_equal(_canonical(triangles), _canonical(warp.tri.simplices)):
-                raise ValueError("the warp triangles are not the Delaunay triangulation of its nodes")
+                # four cocircular nodes split the other way (Qhull's, before meshmap triangulated with OpenCV)
+                # is the same warp's Delaunay triangulation too: kept as saved, the file maps as it did
+                saved = triangles.astype(int)
+                if not (np.array_equal(saved, triangles) and is_delaunay(nodes, saved, warp.tri.simplices)):
+                    raise ValueError("the warp triangles are not the Delaunay triangulation of its nodes")
+                warp = PiecewiseAffine(nodes, displacements, saved)
             return cls(
                 similarity=similarity,
                 warp=warp,

@@ -56,26 +56,20 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
 
 def wall_middle(X: np.ndarray, occupied: np.ndarray, free: np.ndarray, radius: float) -> np.ndarray:
     """Each point (x, y) moved to the mean of the occupied cells within ``radius`` px of its cell that face the
-    free space on its side (the way to their nearest free cell less than 90 degrees from its own): across a
-    wall seen from one side, the middle of its band of cells; of a thin wall seen from both, the middle of
-    this side's half; along a wall, where it was."""
-    from scipy.ndimage import distance_transform_edt
-
+    free space on its side (the way away from free space, the gradient of the distance to it, less than 90
+    degrees from its own): across a wall seen from one side, the middle of its band of cells; of a thin wall
+    seen from both, the middle of this side's half; along a wall, where it was."""
     if not free.any() or not len(X):
         return X
     h, w = occupied.shape
-    nearest = np.empty((2, h, w), np.int32)
-    distance_transform_edt(~free, return_indices=True, indices=nearest)  # (row, col) of each cell's nearest free
+    d = distance_map(free)
+    away = np.stack([np.gradient(d, axis=1), np.gradient(d, axis=0)], -1)  # (H, W, 2): away from the nearest free
     r = int(np.ceil(radius))
     dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
     disc = dx * dx + dy * dy <= radius * radius
     x0, y0 = (np.clip(np.rint(X[:, k]).astype(int), 0, n - 1) for k, n in ((0, w), (1, h)))
     cx, cy = np.clip(x0[:, None] + dx[disc], 0, w - 1), np.clip(y0[:, None] + dy[disc], 0, h - 1)  # (K, disc)
-
-    def way_to_free(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return np.stack([nearest[1][y, x] - x, nearest[0][y, x] - y], -1)
-
-    on = occupied[cy, cx] & ((way_to_free(cx, cy) * way_to_free(x0, y0)[:, None]).sum(-1) > 0)
+    on = occupied[cy, cx] & ((away[cy, cx] * away[y0, x0][:, None]).sum(-1) > 0)
     n = on.sum(1)
     mean = np.c_[(on * cx).sum(1), (on * cy).sum(1)] / np.maximum(n, 1)[:, None]
     return np.where(n[:, None] > 0, mean, X)
@@ -110,8 +104,6 @@ def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndar
     outside under the warp (``free_after``) than under the similarity (``free_before``), and how many of
     them land off its free space either way. The ascent never looks at free space, so this is a measure
     it cannot have fitted."""
-    from scipy.spatial import cKDTree
-
     if not len(free_before) or not len(Y):
         return np.zeros(len(Y)), np.zeros(len(Y))
     both = np.vstack([free_before, free_after])
@@ -125,9 +117,22 @@ def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndar
     off = (d[0] > 0) | (d[1] > 0)
     if not off.any():
         return np.zeros(len(Y)), np.zeros(len(Y))
-    nearest = cKDTree(Y).query(free_before[off])[1]
+    nearest = _nearest(free_before[off], Y)
     return (np.bincount(nearest, weights=d[0][off] - d[1][off], minlength=len(Y)),
             np.bincount(nearest, minlength=len(Y)).astype(float))
+
+
+def _nearest(points: np.ndarray, sites: np.ndarray, block: int = 4096) -> np.ndarray:
+    """Index of the nearest of ``sites`` (K, 2) to each point (N, 2): all pairs, a block of points at a time
+    (K is the control points, a few hundred; a k-d tree would load scipy for it)."""
+    def nearest(p: np.ndarray) -> np.ndarray:
+        d = np.subtract.outer(p[:, 0], sites[:, 0])
+        d *= d
+        e = np.subtract.outer(p[:, 1], sites[:, 1])
+        d += e * e
+        return d.argmin(1)
+
+    return np.concatenate([nearest(p) for p in np.array_split(points, max(1, -(-len(points) // block)))])
 
 
 def warp_share(Y: np.ndarray, gain: np.ndarray, free_gain: np.ndarray, free_off: np.ndarray, nodes: np.ndarray,
