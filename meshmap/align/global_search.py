@@ -143,18 +143,22 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
     near = None if hints.near is None else (np.asarray(hints.near, float) / ratio, hints.radius / ratio.mean())
     centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
-    found = []
-    for scale in scales:
+    found, floor = [], -np.inf
+    for scale in scales[np.argsort(np.abs(np.log(scales / nominal_scale)), kind="stable")]:  # the likeliest first
         found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre,
-                            cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike)
+                            cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor)
+        best = max((h.score for h in found), default=-np.inf) + cfg.free_weight  # in the correlation's units
+        floor = best - cfg.alike * abs(best)  # lesser peaks below it are never kept: none is looked for
     return found
 
 
 def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
                F: np.ndarray, ratio: np.ndarray, free_weight: float, near: tuple[np.ndarray, float] | None,
-               centre: np.ndarray, peaks: int = 1, spacing: float = 1.0, close: float = 0.0) -> list[Hypothesis]:
+               centre: np.ndarray, peaks: int = 1, spacing: float = 1.0, close: float = 0.0,
+               floor: float = -np.inf) -> list[Hypothesis]:
     """For each angle, the translation maximising the coarse score of the sensor's cells and up to ``peaks`` - 1
-    more that do locally, within ``close`` of it (:func:`_peaks`, ``spacing`` in coarse cells; one FFT each).
+    more that do locally, within ``close`` of it and above ``floor`` (:func:`_peaks`, ``spacing`` in coarse cells;
+    one FFT each).
 
     The score is linear in the maps, so walls on ``M_f`` and free space on the layout's free
     share ``F`` are one correlation of the sum of both weighted spectra. ``scale`` is layout
@@ -201,7 +205,7 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
         allowed[k, dy * shape[1] + dx] = True
         corr = np.where(allowed, corr, -np.inf)
     out = []
-    for k, i in _peaks(corr.reshape(len(angles), *shape), peaks, spacing, close):
+    for k, i in _peaks(corr.reshape(len(angles), *shape), peaks, spacing, close, floor):
         dy, dx = np.unravel_index(i, shape)
         dy = dy - shape[0] if dy > shape[0] - th else dy
         dx = dx - shape[1] if dx > shape[1] - tw else dx
@@ -212,21 +216,28 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     return out
 
 
-def _peaks(corr: np.ndarray, count: int, spacing: float, close: float) -> list[tuple[int, int]]:
-    """Each image's best value and up to ``count`` - 1 more local maxima within ``close`` (a share of the best's
-    magnitude) of it, none within ``spacing`` cells of a better one (the images wrap round, as the circular
-    correlations they are), as (image, flat index) pairs.
+def _peaks(corr: np.ndarray, count: int, spacing: float, close: float,
+           floor: float = -np.inf) -> list[tuple[int, int]]:
+    """Each image's best value and, where it reaches ``floor``, up to ``count`` - 1 more local maxima within
+    ``close`` (a share of the best's magnitude) of it and above ``floor``, none within ``spacing`` cells of a
+    better one (the images wrap round, as the circular correlations they are), as (image, flat index) pairs.
 
     A floor of look-alike rooms has one peak per room a small scan fits: the best alone would drop every
-    room but one before anything judged them. Only values near their image's best are looked at, so a
-    scan with one sharp peak costs what the best alone does.
+    room but one before anything judged them. Only values near the best are looked at, so a scan with one
+    sharp peak costs what the best alone does.
     """
     n, H, W = corr.shape
     flat = corr.reshape(n, -1)
-    top = flat.max(1)
-    k, i = np.nonzero(flat >= (top - close * np.abs(top))[:, None])
-    finite = np.isfinite(flat[k, i])  # -inf: translations a --near hint rules out
-    k, i = k[finite], i[finite]
+    best = flat.argmax(1)
+    top = flat[np.arange(n), best]
+    found = np.isfinite(top)  # -inf: every translation ruled out by a --near hint
+    rich = np.flatnonzero(found & (top >= floor)) if count > 1 else np.zeros(0, int)
+    out = [(int(k), int(best[k])) for k in np.flatnonzero(found & ~np.isin(np.arange(n), rich))]
+    if not len(rich):
+        return out
+    sub = flat[rich]
+    r, i = np.nonzero(sub >= np.maximum(top[rich] - close * np.abs(top[rich]), floor)[:, None])
+    k = rich[r]
     v = flat[k, i]
     y, x = np.divmod(i, W)
     local = np.ones(len(i), bool)  # a shoulder of a better peak is no room of its own
@@ -234,7 +245,7 @@ def _peaks(corr: np.ndarray, count: int, spacing: float, close: float) -> list[t
         local &= v >= corr[k, (y + dy) % H, (x + dx) % W]
     order = np.lexsort((-v, k))[local[np.lexsort((-v, k))]]  # by image, best first, local maxima only
     k, i, y, x = k[order], i[order], y[order], x[order]
-    out, alive = [], np.ones(len(k), bool)
+    alive = np.ones(len(k), bool)
     for _ in range(count):  # greedy: each image's best still alive, then nothing within the spacing of it
         first = np.flatnonzero(alive)[np.unique(k[alive], return_index=True)[1]] if alive.any() else []
         if not len(first):
