@@ -21,7 +21,7 @@ from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map
 from meshmap.align.global_search import Hints, Hypothesis, global_search
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
-                                    free_space_gain, held_out_gain, warp_share, with_counterpart)
+                                    free_space_gain, held_out_gain, wall_middle, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import Cells, judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
@@ -51,7 +51,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     # step (distance and fitness maps, FFTs, corners) costs by the pixel, and most of a plan's image is empty
     s0, sensor_part = _content(sensor, sensor.metres_to_pixels(SENSOR_MARGIN),
                                step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
-    l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, cfg.optimize.sigma_f)),
+    l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, *cfg.optimize.sigma_f)),
                                step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
     with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
         near = None if hints.near is None else tuple(np.asarray(hints.near) - l0)  # in the cut layout's pixels
@@ -95,11 +95,12 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
 
 
 def _nonrigid_inputs(sensor: OccupancyMap, layout: OccupancyMap, M_d: np.ndarray,
-                     cfg: AlignConfig) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, Cells, np.ndarray]]:
-    """M_g of exp(-d^2 / 2 sigma_f^2), the control points X (Good Features to Track) and what every contender's
+                     cfg: AlignConfig) -> tuple[list[np.ndarray], np.ndarray, tuple[np.ndarray, np.ndarray, Cells, np.ndarray]]:
+    """M_g of exp(-d^2 / 2 sigma_f^2) (one per ascent), the control points X (Good Features to Track) and what every contender's
     verdict shares: the reverse fitness's and the free-space contradiction's distances, the cells mapped, the
     free cells the warp is checked with."""
-    M_g = gradient_map(fitness_map(layout.occupied, sigma=layout.metres_to_pixels(cfg.optimize.sigma_f), M_d=M_d))
+    M_g = [gradient_map(fitness_map(layout.occupied, sigma=layout.metres_to_pixels(s), M_d=M_d))
+           for s in cfg.optimize.sigma_f]
     px = sensor.metres_to_pixels
     X = control_points(sensor.occupied, sensor.free, px(cfg.points.min_distance), px(cfg.points.band), cfg.points)
     shared = (distance_map(sensor.occupied), distance_map(layout.free),
@@ -143,7 +144,7 @@ def _placements(a: Alignment) -> list[dict]:
     return list({id(p): p for p in [h["placement"] for h in a.hypotheses if "placement" in h] + a.alternatives}.values())
 
 
-def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
                           shared: tuple[np.ndarray, np.ndarray, Cells, np.ndarray], layout: OccupancyMap,
                           cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict's terms and score."""
@@ -201,12 +202,14 @@ def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
     return inverse
 
 
-def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, sensor: OccupancyMap,
+def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
               layout: OccupancyMap, opt: OptimizeConfig, enabled: bool,
               free_cells: np.ndarray) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
-    """Sec. III-B: coherent ascent of S(X), the counterpart gate, a second ascent; the piece-wise affine warp,
-    kept only where control points held out of the ascent say it brought them closer to the layout's walls
-    and no more of the sensor's free space lands off the layout's.
+    """Sec. III-B: coherent ascent of S(X), X moved to the middle of the walls it lies on, once per ``opt.sigma_f``
+    (coarse to fine, each from where the last ended, on its gradient map of ``M_g``), each followed by its
+    counterpart gate and, when that drops points, by the same ascent again; the piece-wise affine warp, kept only
+    where control points held out of the ascent say it brought them closer to the layout's walls and no more of
+    the sensor's free space lands off the layout's.
 
     ``free_cells`` (sensor px) are the free cells the warp is checked with.
     Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
@@ -214,6 +217,8 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, se
     why (``nonrigid`` of ALIGNMENT.json).
     """
     px = layout.metres_to_pixels
+    if opt.wall_middle is not None:
+        X = wall_middle(X, sensor.occupied, sensor.free, sensor.metres_to_pixels(opt.wall_middle))
     Y = S(X)
     box = _box(S, sensor.shape, layout.shape)
     if not (enabled and len(X)):
@@ -221,19 +226,22 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: np.ndarray, se
         none = PiecewiseAffine.from_control_points(Y, Y, box, sigma=px(opt.sigma_n))
         return X, none, none, [], {"kept": 0.0, "summary": f"similarity kept, because {why}"}
     fold, columns = cross_validation_folds(len(X), opt.folds)  # every point, then each fold left out
-    runs = [_ascend(Y, M_g, columns, layout, opt)]
-    if opt.counterpart is not None:  # the rest would pull to wrong walls
-        gated = columns & np.stack([with_counterpart(a.X, M_d, px(opt.counterpart)) for a in runs[-1]])
-        if not np.array_equal(gated, columns):
-            columns = gated
-            runs.append(_ascend(Y, M_g, columns, layout, opt))
+    start, runs = Y, []
+    for gradient, sigma, gate in zip(M_g, opt.sigma_f, opt.counterpart):
+        runs.append(_ascend(Y, start, gradient, columns, layout, opt, sigma))
+        if gate is not None:  # the rest would pull to wrong walls
+            gated = columns & np.stack([with_counterpart(a.X, M_d, px(gate)) for a in runs[-1]])
+            if not np.array_equal(gated, columns):
+                columns = gated
+                runs.append(_ascend(Y, start, gradient, columns, layout, opt, sigma))
+        start = np.stack([a.X for a in runs[-1]])  # the next, finer ascent goes on from here
     final = runs[-1]
     kept = columns[0]
     full = PiecewiseAffine.from_control_points(Y[kept], final[0].X[kept], box, sigma=px(opt.sigma_n))
     if opt.folds < 2:
         return X[kept], full, full, [r[0] for r in runs], {"kept": 1.0, "summary": "nonrigid kept (not cross-validated)"}
     held_out = np.stack([a.X for a in final[1:]])[fold, np.arange(len(X))]  # each point from its fold's ascent
-    cap = px(opt.counterpart or opt.sigma_f)  # m: farther has no counterpart
+    cap = px(opt.counterpart[-1] or opt.sigma_f[-1])  # m: farther has no counterpart
     gain = held_out_gain(M_d, Y, held_out, cap=cap)
     free = S(free_cells)
     free_gain, free_off = free_space_gain(layout.free, Y, free, full.forward(free), cap=cap)
@@ -263,13 +271,14 @@ def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, res: float)
             "held_out_points": int(len(gain)), "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
 
 
-def _ascend(Y: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
-            opt: OptimizeConfig) -> list[Ascent]:
-    """Alg. 1 from positions Y (destination px), with the coherency weights of Y: one ascent per row of
-    ``columns`` (the points that pull)."""
+def _ascend(Y: np.ndarray, start: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
+            opt: OptimizeConfig, sigma_f: float) -> list[Ascent]:
+    """Alg. 1 from positions ``start`` (destination px; (K, 2), or (B, K, 2) one per ascent) with the coherency
+    weights of the control points' positions Y under the similarity: one ascent per row of ``columns`` (the
+    points that pull), on the gradient map ``M_g`` of ``sigma_f`` (m)."""
     px = layout.metres_to_pixels
     W = coherency_weights(Y, sigma=px(opt.sigma_n), columns=columns)  # w_ij, fixed during the ascent
-    return coherent_ascent(Y, M_g, W, step=opt.step / layout.resolution ** 2, min_motion=px(opt.min_motion),
+    return coherent_ascent(start, M_g, W, step=opt.step * px(sigma_f) ** 2, min_motion=px(opt.min_motion),
                            max_iteration=opt.max_iteration)
 
 
