@@ -87,10 +87,10 @@ class VerdictConfig:
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0, 0.3702, 0.0, 0.3044, -0.0734, 0.0, 0.2521)  # forward, contradiction and
+    weights: tuple[float, ...] = (0.0, 0.2993, 0.0, 0.4028, -0.0589, 0.0, 0.2390)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out
-    threshold: float = 1.0163  # accept when the score exceeds this (and no distinct placement comes close) ...
-    fit_threshold: float = 0.6395  # ... ambiguous when only the fit (the score without its evidence) exceeds
+    threshold: float = 1.0199  # accept when the score exceeds this (and no distinct placement comes close) ...
+    fit_threshold: float = 0.6656  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
