@@ -91,7 +91,6 @@ def smooth_1d(values: np.ndarray, sigma: float, mode: str = "nearest") -> np.nda
     return out
 
 
-
 def _zhang_suen_table() -> np.ndarray:
     """Per 8-neighbourhood code (weights 1, 2, ..., 128 on the NW, N, NE, E, SE, S, SW, W neighbours): 1 if
     Zhang and Suen's first sub-iteration deletes the centre, 2 if the second does, 3 if both."""

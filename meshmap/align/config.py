@@ -108,7 +108,7 @@ class VerdictConfig:
         """The score without its evidence term (the last): how well the placement fits, however little of a
         scan that is (a room alone fits as well as a floor)."""
         v = terms.vector() if hasattr(terms, "vector") else terms
-        return float(sum(w * t for w, t in zip(self.weights[:-1], v[:-1])))
+        return self.score(v) - self.weights[-1] * float(v[-1])
 
 
 @dataclass(frozen=True)

@@ -231,19 +231,20 @@ def _peaks(corr: np.ndarray, count: int, spacing: float, close: float,
     best = flat.argmax(1)
     top = flat[np.arange(n), best]
     found = np.isfinite(top)  # -inf: every translation ruled out by a --near hint
-    rich = np.flatnonzero(found & (top >= floor)) if count > 1 else np.zeros(0, int)
-    out = [(int(k), int(best[k])) for k in np.flatnonzero(found & ~np.isin(np.arange(n), rich))]
-    if not len(rich):
+    rich = found & (top >= floor) & (count > 1)
+    out = [(int(k), int(best[k])) for k in np.flatnonzero(found & ~rich)]
+    if not rich.any():
         return out
-    sub = flat[rich]
-    r, i = np.nonzero(sub >= np.maximum(top[rich] - close * np.abs(top[rich]), floor)[:, None])
+    rich = np.flatnonzero(rich)
+    r, i = np.nonzero(flat[rich] >= np.maximum(top[rich] - close * np.abs(top[rich]), floor)[:, None])
     k = rich[r]
     v = flat[k, i]
     y, x = np.divmod(i, W)
     local = np.ones(len(i), bool)  # a shoulder of a better peak is no room of its own
     for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
         local &= v >= corr[k, (y + dy) % H, (x + dx) % W]
-    order = np.lexsort((-v, k))[local[np.lexsort((-v, k))]]  # by image, best first, local maxima only
+    k, i, y, x, v = k[local], i[local], y[local], x[local], v[local]
+    order = np.lexsort((-v, k))  # by image, best first
     k, i, y, x = k[order], i[order], y[order], x[order]
     alive = np.ones(len(k), bool)
     for _ in range(count):  # greedy: each image's best still alive, then nothing within the spacing of it

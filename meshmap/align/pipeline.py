@@ -53,7 +53,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
                                step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
     l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, *cfg.optimize.sigma_f)),
                                step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
-    with threadpool_limits(limits=1):  # tiny LAPACK calls (Delaunay) stall for seconds on busy OpenBLAS threads
+    with threadpool_limits(limits=1):  # small BLAS calls stall for seconds on busy OpenBLAS threads
         near = None if hints.near is None else tuple(np.asarray(hints.near) - l0)  # in the cut layout's pixels
         best = _moved(_align(sensor_part, layout_part, cfg, dataclasses.replace(hints, near=near)), s0, l0,
                       sensor.shape, layout.shape)
@@ -161,7 +161,8 @@ def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: li
     k = len(X)
     motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
     t = verdict_terms(cells, sensor_distance, M_d, layout_free_distance, placement.forward, _inverse_near(placement),
-                      sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma), tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
+                      sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma),
+                      tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
                       distortion=float(np.log10(cfg.verdict.distortion_floor + motion / S.scale * sensor.resolution)),
                       area=float(np.log10(max((~sensor.unknown).sum() * sensor.resolution ** 2, 1e-3))),
                       control_points=corners, similarity=S, cfg=cfg.verdict)
