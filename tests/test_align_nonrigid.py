@@ -10,7 +10,7 @@ import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
 from meshmap.align.fitness import gradient_map
-from meshmap.align.optimize import coherency_weights, coherent_ascent, cross_validation_folds
+from meshmap.align.optimize import coherency_weights, coherent_ascent, cross_validation_folds, held_out_gain
 from meshmap.align.similarity import Similarity
 from meshmap.occupancy import OccupancyMap
 from test_align_synthetic import Scan, office_layout, scan
@@ -40,6 +40,25 @@ def with_shelves(s: Scan, layout: OccupancyMap, seed: int) -> OccupancyMap:
     ij = ij[free[ij[:, 1], ij[:, 0]]]
     occupied[ij[:, 1], ij[:, 0]] = True
     return OccupancyMap.from_masks(occupied, free & ~occupied, s.sensor.resolution)
+
+
+def generated_office_scan(seed: int, level: float, noise_seed: int):
+    """A generated office (meshmap.synth) scanned with drift (a part of its rooms), converted, given a phone
+    sensor's faults at ``level``: the sensor map, the layout, the truth (wall vertices in both, px) and the
+    RMS error (m) of a mapping against it."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.synth import WALL, ScanConfig, SensorNoise, degrade, generate_scan, office_plan
+
+    plan = office_plan(seed)
+    scan = generate_scan(plan, ScanConfig(seed=seed, scanned_fraction=(0.5, 0.7)))
+    sensor = degrade(convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map, SensorNoise.at(level),
+                     seed=noise_seed)
+    layout = plan.layout_map()
+    wall = np.flatnonzero(scan.kind == WALL)[::4]
+    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
+    return sensor, layout, src, dst, rms
 
 
 def test_nonrigid_stage_never_worse_than_similarity_on_unbent_map_with_shelves_along_the_walls(office):
@@ -85,17 +104,29 @@ def test_warp_of_a_bent_generated_scan_beats_the_best_similarity(level):
     than the best similarity fitted to that truth (4 cm against 7). From the cells next to free space (a cell in
     front of the surface) and with only the paper's 1 m neighbourhood, which furniture in front of the walls
     pulls, it was 6-7 cm."""
-    from meshmap.convert import convert
-    from meshmap.label import mesh_to_pixels
-    from meshmap.synth import WALL, ScanConfig, SensorNoise, degrade, generate_scan, office_plan
-
-    plan = office_plan(5000)
-    scan = generate_scan(plan, ScanConfig(seed=5000, scanned_fraction=(0.5, 0.7)))
-    sensor = degrade(convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map, SensorNoise.at(level),
-                     seed=1)
-    layout = plan.layout_map()
-    wall = np.flatnonzero(scan.kind == WALL)[::4]
-    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
-    rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
+    sensor, layout, src, dst, rms = generated_office_scan(5000, level, noise_seed=1)
     a = align(sensor, layout)
     assert a.accepted and rms(a.forward) < 0.75 * rms(Similarity.fit(src, dst))
+
+
+def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped():
+    """A generated office scanned with drift and given a very noisy sensor's faults (clutter, leaks): the ascent
+    with every point drifts along the walls where the folds' ascents, each without a quarter of the points, do
+    not, and the held-out points, checked where their fold put them, spoke for a warp that put them elsewhere
+    (2.6 cm worse than its similarity). Counted as having lost their walls there, they keep the similarity
+    where the warp went unchecked, and the result is no worse than the similarity."""
+    sensor, layout, _, _, rms = generated_office_scan(5003, 1.0, noise_seed=5003)
+    unchecked = align(sensor, layout, AlignConfig(optimize=dataclasses.replace(AlignConfig().optimize,
+                                                                               agreement=np.inf)))
+    assert rms(unchecked.forward) > rms(Similarity(unchecked.similarity)) + 0.02  # the check was fooled
+    a = align(sensor, layout)
+    assert rms(a.forward) <= rms(Similarity(a.similarity)) + 0.005
+
+
+def test_held_out_point_the_warp_puts_elsewhere_counts_as_having_lost_its_wall():
+    M_d = np.tile(np.abs(np.arange(40.0) - 20), (40, 1)).astype(np.float32)  # a wall along column 20
+    Y = np.array([[23.0, 10.0], [23.0, 30.0]])  # both 3 px off it under the similarity ...
+    held_out = np.array([[20.0, 10.0], [20.0, 30.0]])  # ... on it where their folds' ascents put them
+    warp = np.array([[20.5, 10.0], [20.0, 36.0]])  # the warp agrees for the first, slid 6 px along for the second
+    assert np.allclose(held_out_gain(M_d, Y, held_out, cap=5.0), [3.0, 3.0])
+    assert np.allclose(held_out_gain(M_d, Y, held_out, cap=5.0, Y_warp=warp, agreement=2.0), [3.0, -5.0])

@@ -90,11 +90,20 @@ def cross_validation_folds(count: int, folds: int, seed: int = 0) -> tuple[np.nd
     return fold, np.vstack([np.ones(count, bool), fold[None, :] != np.arange(folds)[:, None]])
 
 
-def held_out_gain(M_d: np.ndarray, Y: np.ndarray, Y_held_out: np.ndarray, cap: float) -> np.ndarray:
+def held_out_gain(M_d: np.ndarray, Y: np.ndarray, Y_held_out: np.ndarray, cap: float,
+                  Y_warp: np.ndarray | None = None, agreement: float = np.inf) -> np.ndarray:
     """How much closer (px) each held-out point came to the target's walls under the warp than under the
-    similarity: distances capped at ``cap`` px, so points without a counterpart (furniture) weigh nothing."""
+    similarity: distances capped at ``cap`` px, so points without a counterpart (furniture) weigh nothing.
+
+    The check measures where the ascent without a point put it, ``Y_held_out``; where the warp kept,
+    ``Y_warp``, puts it farther than ``agreement`` px from there, the check says nothing about the warp
+    kept (an ascent that drifts metres along the walls goes where each fold's does not) and the point
+    counts as having lost its wall: -``cap``."""
     d = [np.minimum(sample(M_d, p, outside=FAR), cap) for p in (Y, Y_held_out)]
-    return d[0] - d[1]
+    gain = d[0] - d[1]
+    if Y_warp is not None:
+        gain[np.sqrt(np.sum((Y_warp - Y_held_out) ** 2, 1)) > agreement] = -cap
+    return gain
 
 
 def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndarray, free_after: np.ndarray,

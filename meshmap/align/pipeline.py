@@ -209,8 +209,8 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarra
     """Sec. III-B: coherent ascent of S(X), X moved to the middle of the walls it lies on, once per ``opt.sigma_f``
     (coarse to fine, each from where the last ended, on its gradient map of ``M_g``), each followed by its
     counterpart gate and, when that drops points, by the same ascent again; the piece-wise affine warp, kept only
-    where control points held out of the ascent say it brought them closer to the layout's walls and no more of
-    the sensor's free space lands off the layout's.
+    where control points held out of the ascent say it brought them closer to the layout's walls (where it put
+    them, near where their fold's ascent did) and no more of the sensor's free space lands off the layout's.
 
     ``free_cells`` (sensor px) are the free cells the warp is checked with.
     Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
@@ -243,7 +243,7 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarra
         return X[kept], full, full, [r[0] for r in runs], {"kept": 1.0, "summary": "nonrigid kept (not cross-validated)"}
     held_out = np.stack([a.X for a in final[1:]])[fold, np.arange(len(X))]  # each point from its fold's ascent
     cap = px(opt.counterpart[-1] or opt.sigma_f[-1])  # m: farther has no counterpart
-    gain = held_out_gain(M_d, Y, held_out, cap=cap)
+    gain = held_out_gain(M_d, Y, held_out, cap=cap, Y_warp=full.forward(Y), agreement=px(opt.agreement))
     free = S(free_cells)
     free_gain, free_off = free_space_gain(layout.free, Y, free, full.forward(free), cap=cap)
     share = warp_share(Y, gain, free_gain, free_off, Y[kept], None if opt.region is None else px(opt.region))
