@@ -28,9 +28,10 @@ and accepted; a wrong-building case when it is rejected. "accepted wrong" counts
 accepted placements more than 1 m off (wrong building, or the wrong place in the right
 one), "refused right" right-building cases rejected (the user gets nothing although the
 layout is right), "ambiguous" answers listing several placements. Errors are of the
-right-building cases: of the placement given (the nonrigid result; other contenders
-through their similarity) or, for an ambiguous answer, of the listed placement closest
-to the truth (what --near would choose); "ref" is the best similarity fitted to the truth. The fit on all buildings is printed last: it is the shipped VerdictConfig.
+right-building cases: of the placement given (the nonrigid result) or, for an ambiguous
+answer, of the listed placement closest to the truth as the user gets it who chooses it
+from the list (aligned again with --near X Y --rotation DEG as listed; its similarity's
+error if that is not accepted); "ref" is the best similarity fitted to the truth. The fit on all buildings is printed last: it is the shipped VerdictConfig.
 """
 
 from __future__ import annotations
@@ -53,8 +54,9 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from halmstad import associations, keypoints, robust_similarity  # noqa: E402
 
 from meshmap.align import VerdictConfig, align  # noqa: E402
+from meshmap.align.global_search import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
-from meshmap.align.verdict import Terms, judge  # noqa: E402
+from meshmap.align.verdict import Terms, _distinct, judge  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
@@ -98,6 +100,8 @@ class Result:
     best_error: float  # m, the pipeline's answer (nonrigid) when its best placement is chosen
     reference: float  # m, the best similarity fitted to the truth
     seconds: float
+    chosen: dict | None = None  # right cases: {placement index: [status, error m]} of each placement within
+    # SUCCESS of the truth chosen as a user would from an ambiguous answer's list (--near X Y --rotation DEG)
 
 
 # ------------------------------------------------------------------ data
@@ -223,10 +227,9 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
             wrong = others[(bs.index(b) + j) % len(others)]
             for layout_of in (b, wrong):
                 path = cache / f"{case.name}__{layout_of.name}.json"
-                if path.is_file():
-                    r = Result(**json.loads(path.read_text()))
-                else:
-                    r = one(case, layout_of, right=layout_of is b)
+                r = Result(**json.loads(path.read_text())) if path.is_file() else one(case, layout_of, layout_of is b)
+                if r.right and r.chosen is None:  # (alignments cached before the choice was measured have none)
+                    r.chosen = choose(case, layout_of, r)
                     path.write_text(json.dumps(r.__dict__, default=float))
                 results.append(r)
                 print(f"  {case.name:24s} -> {layout_of.name:16s} {'error %6.2f m' % r.best_error if r.right else '':14s}"
@@ -238,29 +241,45 @@ def one(case: Case, b: Building, right: bool) -> Result:
     t = time.perf_counter()
     a = align(case.sensor, b.layout)
     seconds = time.perf_counter() - t
-    rms = lambda f: float(np.sqrt(np.mean(np.sum((f(case.src) - case.dst) ** 2, 1)))) * b.layout.resolution  # noqa: E731
     placements = []
     for h in a.hypotheses:
         if "placement" not in h:
             break
         p = dict(h["placement"])
-        p["error"] = rms(Similarity(np.array(p["similarity"]))) if right else float("inf")
+        p["error"] = rms(case, b, Similarity(np.array(p["similarity"]))) if right else float("inf")
         placements.append(p)
     best = next(i for i, p in enumerate(placements) if np.allclose(p["similarity"], a.similarity))
-    placements[best]["error"] = rms(a.forward) if right else float("inf")
+    placements[best]["error"] = rms(case, b, a.forward) if right else float("inf")
     return Result(case.name, case.building, b.name, right, placements, placements[best]["error"],
-                  rms(Similarity.fit(case.src, case.dst)) if right else float("nan"), seconds)
+                  rms(case, b, Similarity.fit(case.src, case.dst)) if right else float("nan"), seconds,
+                  choose(case, b, Result(case.name, case.building, b.name, right, placements, 0, 0, 0)) if right else None)
+
+
+def choose(case: Case, b: Building, r: Result) -> dict:
+    """What a user gets who picks each right placement (within SUCCESS) from the list: aligned again with its
+    place and rotation as hints, the status and the error of the answer (nonrigid stage included)."""
+    out = {}
+    for i, p in enumerate(r.placements):
+        if p["error"] < SUCCESS:
+            a = align(case.sensor, b.layout, hints=Hints.from_user(b.layout, (p["x"], p["y"]), (p["rotation_deg"],)))
+            out[str(i)] = [a.status, rms(case, b, a.forward)]
+    return out
+
+
+def rms(case: Case, b: Building, mapping) -> float:
+    """m RMS of ``mapping`` (sensor px -> layout px) against the case's truth."""
+    return float(np.sqrt(np.mean(np.sum((mapping(case.src) - case.dst) ** 2, 1)))) * b.layout.resolution
 
 
 # ------------------------------------------------------------------ the verdict, fitted and judged
-def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
+def fit(results: list[Result], base: VerdictConfig, nested: bool = True) -> VerdictConfig:
     """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
     threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and the
-    most right ones, and the fit threshold (on the score without its evidence) at which the most
-    right-building cases are not refused and wrong-building ones rejected (each the middle of its best range). Wrong places in the right
-    building are left out of the
-    regression (in a symmetric floor they look exactly right; the ambiguity rule answers for them) but not
-    out of the threshold."""
+    most right ones, raised by the margin a nested leave-one-building-out says a building it was not
+    fitted on needs (:func:`margin`); and the fit threshold (on the score without its evidence) at which the
+    most right-building cases are not refused and wrong-building ones rejected (each bar the middle of its
+    best range). Wrong places in the right building are left out of the regression (in a symmetric floor
+    they look exactly right; the ambiguity rule answers for them) but not out of the thresholds."""
     pos = [p for r in results if r.right for p in r.placements if p["error"] < SUCCESS]
     neg = [p for r in results if not r.right for p in r.placements]
     X = np.array([list(p["terms"].values()) for p in pos + neg])
@@ -275,25 +294,84 @@ def fit(results: list[Result], base: VerdictConfig) -> VerdictConfig:
         used &= ~wrong
     weights = tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
     cfg = replace(base, weights=weights)
+    a = Answers.of(results, cfg)
 
-    def between(of) -> np.ndarray:
-        """Bars between each two values ``of`` takes on the placements, and one beyond either end."""
-        v = np.unique([of(list(p["terms"].values())) for r in results for p in r.placements])
-        return np.r_[v[0] - 1e-3, (v[1:] + v[:-1]) / 2, v[-1] + 1e-3]
-
-    def best_of(bars: np.ndarray, bar: str, key) -> float:
-        """The middle of the range of ``bars`` whose tallies (success, accepted wrong, refused right,
-        ambiguous) ``key`` ranks best, ``bar`` set to each in turn."""
-        ranks = [key(np.sum([tallies(r, *outcome(r, replace(cfg, **{bar: float(t)}))) for r in results], axis=0))
-                 for t in bars]
-        top = [i for i, v in enumerate(ranks) if v == max(ranks)]
+    def best_of(of, key) -> float:
+        """The middle of the range of bars (between each two values ``of`` takes on the placements, and one
+        beyond either end) whose tallies ``key`` ranks best; ``of(bars)`` gives the tallies at each."""
+        v = np.unique([getattr(cfg, of)(list(p["terms"].values())) for r in results for p in r.placements])
+        bars = np.r_[v[0] - 1e-3, (v[1:] + v[:-1]) / 2, v[-1] + 1e-3]
+        ranks = key(a.tallies(cfg, **{of: bars}))
+        top = np.flatnonzero(ranks == ranks.max())
         return round(float(bars[top[len(top) // 2]]), 4)
 
     # to accept: no wrong placement, then the most right ones (nothing rejected meanwhile: the rest is ambiguous)
     cfg = replace(cfg, fit_threshold=-np.inf)
-    cfg = replace(cfg, threshold=best_of(between(cfg.score), "threshold", lambda c: (c[1] == 0, c[0])))
+    threshold = best_of("score", lambda c: (c[:, 1] == 0) * 1e6 + c[:, 0])
+    threshold += margin(results, base) if nested else 0.0
+    cfg = replace(cfg, threshold=round(threshold, 4))
     # to fit: the most right-building cases not refused and wrong-building ones rejected
-    return replace(cfg, fit_threshold=best_of(between(cfg.fit), "fit_threshold", lambda c: c[0] - c[2]))
+    return replace(cfg, fit_threshold=best_of("fit", lambda c: c[:, 0] - c[:, 2]))
+
+
+def margin(results: list[Result], base: VerdictConfig) -> float:
+    """How far above its fitted value the accepting threshold must be for no building to have a wrong
+    placement accepted when it is held out of the fit: each building of ``results`` is left out of a fit on
+    the others (weights and threshold) and judged with it, and the largest raise it needs is the margin.
+
+    A threshold fitted just above every wrong placement it was fitted on is at the edge of what a building
+    it has not seen may bring (a small flat inside another, scoring past it); the margin is that edge's
+    width, estimated on the fitting set alone, so the building the outer fit holds out never sets it."""
+    names = list(dict.fromkeys(r.building for r in results))
+    raises = np.arange(0.0, 0.3, 1e-3)
+    need = 0.0
+    for b in names:
+        inner = [r for r in results if b not in (r.building, r.layout)]
+        held = [r for r in results if r.building == b]
+        if not inner:
+            continue
+        cfg = fit(inner, base, nested=False)
+        wrong = Answers.of(held, cfg).tallies(replace(cfg, fit_threshold=-np.inf), score=cfg.threshold + raises)[:, 1]
+        need = max(need, float(raises[np.argmax(wrong == 0)]) if (wrong == 0).any() else raises[-1])
+    return need
+
+
+@dataclass
+class Answers:
+    """What :func:`judge` decides on, per result, for weights fixed: the best placement's score and fit, the
+    best score of a placement distinct from it (its rivals), whether the best is right (within SUCCESS of
+    the truth) and the case is of the right building; :meth:`tallies` answers for many bars at once."""
+
+    score: np.ndarray
+    fit: np.ndarray
+    rival: np.ndarray
+    ok: np.ndarray
+    right: np.ndarray
+
+    @classmethod
+    def of(cls, results: list[Result], cfg: VerdictConfig) -> "Answers":
+        rows = []
+        for r in results:
+            scores = [cfg.score(list(p["terms"].values())) for p in r.placements]
+            best = int(np.argsort(scores, kind="stable")[::-1][0])
+            rivals = [s for p, s in zip(r.placements, scores) if p is not r.placements[best]
+                      and _distinct(p, r.placements[best], cfg)]
+            rows.append((scores[best], cfg.fit(list(r.placements[best]["terms"].values())), max(rivals, default=-np.inf),
+                         r.placements[best]["error"] < SUCCESS, r.right))
+        return cls(*map(np.array, zip(*rows)))
+
+    def tallies(self, cfg: VerdictConfig, score=None, fit=None) -> np.ndarray:
+        """(bars, 4): success, accepted wrong, refused right, ambiguous, summed over the results, for each of
+        the accepting bars ``score`` (or ``cfg.threshold``) with each fit bar ``fit`` (or ``cfg.fit_threshold``).
+        As :func:`judge`: accepted when the best passes and no distinct placement scores above ``close``."""
+        t = np.atleast_1d(cfg.threshold if score is None else score)[:, None]
+        f = np.atleast_1d(cfg.fit_threshold if fit is None else fit)[:, None]
+        passes = self.score > t
+        close = self.score - np.maximum(cfg.ambiguity * (self.score - t), cfg.ambiguity_margin)
+        accepted = passes & (self.rival <= close)
+        accepted, rejected = np.broadcast_arrays(accepted, ~passes & (self.fit <= f))
+        return np.stack([np.where(self.right, accepted & self.ok, rejected), accepted & ~self.ok,
+                         rejected & self.right, ~accepted & ~rejected], -1).sum(1)
 
 
 def logistic(X: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -319,9 +397,12 @@ def tallies(r: Result, status: str, error: float) -> np.ndarray:
 
 def outcome(r: Result, cfg: VerdictConfig) -> tuple[str, float]:
     """The answer for ``r`` under ``cfg``: its status and error, that of the placement it gives or, when
-    ambiguous, of the listed placement closest to the truth (the one a user's --near would choose)."""
+    ambiguous, of the listed placement closest to the truth as the user gets it who chooses it (:func:`choose`;
+    its similarity's when that choice is not accepted)."""
     i, status, rivals = judge(r.placements, cfg)
-    return status, min(r.placements[j]["error"] for j in [i] + rivals)
+    j = min([i] + rivals, key=lambda j: r.placements[j]["error"])
+    got = (r.chosen or {}).get(str(j)) if status == "ambiguous" else None
+    return status, got[1] if got and got[0] == "accepted" else r.placements[j]["error"]
 
 
 def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConfig]) -> None:
@@ -348,6 +429,12 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
     found = [r for r in one_room if min(p["error"] for p in r.placements) < SUCCESS]
     print(f"refused right: {len(refused)}, of them {len(one_room)} one-room scans ({len(found)} with a placement "
           f"within {SUCCESS:g} m among those judged, {len(one_room) - len(found)} without)")
+    ambiguous = [r for r in results if r.building in names and r.right and outcome(r, fitted[r.building])[0] == "ambiguous"]
+    chosen = [got for r in ambiguous for j, got in (r.chosen or {}).items() if got[0] == "accepted"
+              and any(int(j) in [i] + rivals for i, _, rivals in [judge(r.placements, fitted[r.building])])]
+    print(f"ambiguous right: {len(ambiguous)}, of them {len(chosen)} list a right placement that, chosen (--near X Y "
+          f"--rotation DEG as listed), is accepted" + (f" (median error {np.median([g[1] for g in chosen]):.3f} m)"
+                                                       if chosen else ""))
     above = []
     for name in names:  # the median error of the scans of several rooms against the best similarity's
         mine = [r for r in results if r.building == name and r.right and ONE_ROOM not in r.case]
