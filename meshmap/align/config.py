@@ -69,9 +69,10 @@ class OptimizeConfig:
     folds: int = 4  # the warp is cross-validated: each fold of the control points is held out of one more ascent,
     # in which it only follows its neighbours, and says whether the warp brought it closer to the layout's walls
     # (distances capped at ``counterpart``) than the similarity; below 2 the warp is always kept
-    agreement: float = 0.3  # m: ... where the warp kept puts a held-out point farther than this from where its
-    # fold's ascent did, that check says nothing about it and the point counts as having lost its wall (an ascent
-    # can drift metres along walls, pulled by clutter, and each fold's differently); the coarse counterpart distance
+    agreement: float = 0.5  # m: ... where the warp kept puts a held-out point farther than this from where its
+    # fold's ascent did, that check says nothing about it and the point counts as having lost its wall: an ascent
+    # pulled by clutter can drift metres along the walls, and each fold's differently; on real maps (E5) the folds'
+    # ascents end up to 0.3-0.5 m from the whole one's, and 0.3 m dropped warps that helped there
     region: float | None = 2.0  # m: the warp is kept where the held-out points within about this came closer,
     # the similarity elsewhere; None decides for the whole map at once
 
