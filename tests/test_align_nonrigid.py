@@ -121,12 +121,13 @@ def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped():
     assert rms(unchecked.forward) > rms(Similarity(unchecked.similarity)) + 0.02  # the check was fooled
     a = align(sensor, layout)
     assert rms(a.forward) <= rms(Similarity(a.similarity)) + 0.005
+    assert a.nonrigid["held_out_unchecked"] > 0 and "from where they were checked" in a.nonrigid["summary"]
 
 
 def test_held_out_point_the_warp_puts_elsewhere_counts_as_having_lost_its_wall():
     M_d = np.tile(np.abs(np.arange(40.0) - 20), (40, 1)).astype(np.float32)  # a wall along column 20
     Y = np.array([[23.0, 10.0], [23.0, 30.0]])  # both 3 px off it under the similarity ...
     held_out = np.array([[20.0, 10.0], [20.0, 30.0]])  # ... on it where their folds' ascents put them
-    warp = np.array([[20.5, 10.0], [20.0, 36.0]])  # the warp agrees for the first, slid 6 px along for the second
     assert np.allclose(held_out_gain(M_d, Y, held_out, cap=5.0), [3.0, 3.0])
-    assert np.allclose(held_out_gain(M_d, Y, held_out, cap=5.0, Y_warp=warp, agreement=2.0), [3.0, -5.0])
+    # the warp kept agrees with the first's check, slid the second along the wall, far from where it was checked
+    assert np.allclose(held_out_gain(M_d, Y, held_out, cap=5.0, unchecked=np.array([False, True])), [3.0, -5.0])

@@ -91,19 +91,16 @@ def cross_validation_folds(count: int, folds: int, seed: int = 0) -> tuple[np.nd
 
 
 def held_out_gain(M_d: np.ndarray, Y: np.ndarray, Y_held_out: np.ndarray, cap: float,
-                  Y_warp: np.ndarray | None = None, agreement: float = np.inf) -> np.ndarray:
+                  unchecked: np.ndarray | None = None) -> np.ndarray:
     """How much closer (px) each held-out point came to the target's walls under the warp than under the
     similarity: distances capped at ``cap`` px, so points without a counterpart (furniture) weigh nothing.
 
-    The check measures where the ascent without a point put it, ``Y_held_out``; where the warp kept,
-    ``Y_warp``, puts it farther than ``agreement`` px from there, the check says nothing about the warp
-    kept (an ascent that drifts metres along the walls goes where each fold's does not) and the point
-    counts as having lost its wall: -``cap``."""
+    The check measures where the ascent without a point put it, ``Y_held_out``; the points ``unchecked``
+    (bool) are those the warp kept puts far from there (an ascent that drifts metres along the walls goes
+    where each fold's does not): the check says nothing about the warp there, and they count as having
+    lost their walls, -``cap``."""
     d = [np.minimum(sample(M_d, p, outside=FAR), cap) for p in (Y, Y_held_out)]
-    gain = d[0] - d[1]
-    if Y_warp is not None:
-        gain[np.sqrt(np.sum((Y_warp - Y_held_out) ** 2, 1)) > agreement] = -cap
-    return gain
+    return np.where(unchecked, -cap, d[0] - d[1]) if unchecked is not None else d[0] - d[1]
 
 
 def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndarray, free_after: np.ndarray,

@@ -243,24 +243,28 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarra
         return X[kept], full, full, [r[0] for r in runs], {"kept": 1.0, "summary": "nonrigid kept (not cross-validated)"}
     held_out = np.stack([a.X for a in final[1:]])[fold, np.arange(len(X))]  # each point from its fold's ascent
     cap = px(opt.counterpart[-1] or opt.sigma_f[-1])  # m: farther has no counterpart
-    gain = held_out_gain(M_d, Y, held_out, cap=cap, Y_warp=full.forward(Y), agreement=px(opt.agreement))
+    unchecked = np.sqrt(np.sum((full.forward(Y) - held_out) ** 2, 1)) > px(opt.agreement)  # checked elsewhere
+    gain = held_out_gain(M_d, Y, held_out, cap=cap, unchecked=unchecked)
     free = S(free_cells)
     free_gain, free_off = free_space_gain(layout.free, Y, free, full.forward(free), cap=cap)
     share = warp_share(Y, gain, free_gain, free_off, Y[kept], None if opt.region is None else px(opt.region))
     warp = full if share.min() == 1.0 else PiecewiseAffine.from_control_points(
         Y[kept], Y[kept] + share[:, None] * (final[0].X[kept] - Y[kept]), box, sigma=px(opt.sigma_n))
-    decision = _decision(share, gain, free_gain.sum() / max(free_off.sum(), 1.0), layout.resolution)
+    decision = _decision(share, gain, free_gain.sum() / max(free_off.sum(), 1.0), int(unchecked.sum()),
+                         opt.agreement, layout.resolution)
     return X[kept], warp, full, [r[0] for r in runs], decision
 
 
-def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, res: float) -> dict:
+def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, unchecked: int, agreement: float,
+              res: float) -> dict:
     """What of the warp was kept and why, for ALIGNMENT.json and the summary."""
     mean = float(share.mean()) if len(share) else 0.0
 
     def closer(px: float, what: str) -> str:
         return f"{what} {abs(px) * res * 1000:.0f} mm {'closer to' if px > 0 else 'farther from'}"
 
-    evidence = (f"{closer(gain.mean(), 'control points held out of the ascent came')} the layout's walls, "
+    evidence = (f"{closer(gain.mean(), 'control points held out of the ascent came')} the layout's walls"
+                f"{f' ({unchecked} of them put more than {agreement:g} m from where they were checked)' if unchecked else ''}, "
                 f"{closer(free_gain, 'free cells off its free space landed')} it")
     if mean == 1.0:
         text = f"nonrigid kept: {evidence}"
@@ -269,7 +273,7 @@ def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, res: float)
     else:
         text = f"nonrigid kept on {100 * mean:.0f} % of the map, similarity elsewhere: under the warp {evidence}"
     return {"kept": round(mean, 4), "held_out_wall_gain_m": round(float(gain.mean()) * res, 5),
-            "held_out_points": int(len(gain)), "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
+            "held_out_points": int(len(gain)), "held_out_unchecked": unchecked, "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
 
 
 def _ascend(Y: np.ndarray, start: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
