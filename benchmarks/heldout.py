@@ -56,7 +56,7 @@ from halmstad import associations, keypoints, robust_similarity  # noqa: E402
 from meshmap.align import VerdictConfig, align  # noqa: E402
 from meshmap.align.global_search import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
-from meshmap.align.verdict import Terms, _distinct, judge  # noqa: E402
+from meshmap.align.verdict import Terms, distinct, judge  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
@@ -355,7 +355,7 @@ class Answers:
             scores = [cfg.score(list(p["terms"].values())) for p in r.placements]
             best = int(np.argsort(scores, kind="stable")[::-1][0])
             rivals = [s for p, s in zip(r.placements, scores) if p is not r.placements[best]
-                      and _distinct(p, r.placements[best], cfg)]
+                      and distinct(p, r.placements[best], cfg)]
             rows.append((scores[best], cfg.fit(list(r.placements[best]["terms"].values())), max(rivals, default=-np.inf),
                          r.placements[best]["error"] < SUCCESS, r.right))
         return cls(*map(np.array, zip(*rows)))

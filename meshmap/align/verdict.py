@@ -123,11 +123,13 @@ def judge(placements: list[dict], cfg: VerdictConfig, hinted: bool = False) -> t
         listed = [i for i in order[1:] if fits[i] > cfg.fit_threshold]
     kept = [best]
     for i in listed:
-        if all(_distinct(placements[i], placements[j], cfg) for j in kept):
+        if all(distinct(placements[i], placements[j], cfg) for j in kept):
             kept.append(int(i))
     return best, ("accepted" if len(kept) == 1 and (passes or hinted) else "ambiguous"), kept[1:]
 
 
-def _distinct(a: dict, b: dict, cfg: VerdictConfig) -> bool:
+def distinct(a: dict, b: dict, cfg: VerdictConfig) -> bool:
+    """Whether placements ``a`` and ``b`` are different answers: more than ``cfg.distinct`` m or
+    ``cfg.distinct_angle`` degrees apart."""
     turn = abs((a["rotation_deg"] - b["rotation_deg"] + 180) % 360 - 180)
     return bool(np.hypot(a["x"] - b["x"], a["y"] - b["y"]) > cfg.distinct or turn > cfg.distinct_angle)
