@@ -90,11 +90,17 @@ def cross_validation_folds(count: int, folds: int, seed: int = 0) -> tuple[np.nd
     return fold, np.vstack([np.ones(count, bool), fold[None, :] != np.arange(folds)[:, None]])
 
 
-def held_out_gain(M_d: np.ndarray, Y: np.ndarray, Y_held_out: np.ndarray, cap: float) -> np.ndarray:
+def held_out_gain(M_d: np.ndarray, Y: np.ndarray, Y_held_out: np.ndarray, cap: float,
+                  unchecked: np.ndarray | None = None) -> np.ndarray:
     """How much closer (px) each held-out point came to the target's walls under the warp than under the
-    similarity: distances capped at ``cap`` px, so points without a counterpart (furniture) weigh nothing."""
+    similarity: distances capped at ``cap`` px, so points without a counterpart (furniture) weigh nothing.
+
+    The check measures where the ascent without a point put it, ``Y_held_out``; the points ``unchecked``
+    (bool) are those the warp kept puts far from there (an ascent that drifts metres along the walls goes
+    where each fold's does not): the check says nothing about the warp there, and they count as having
+    lost their walls, -``cap``."""
     d = [np.minimum(sample(M_d, p, outside=FAR), cap) for p in (Y, Y_held_out)]
-    return d[0] - d[1]
+    return np.where(unchecked, -cap, d[0] - d[1]) if unchecked is not None else d[0] - d[1]
 
 
 def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndarray, free_after: np.ndarray,
