@@ -117,24 +117,32 @@ def enclosed(occupied: np.ndarray, free: np.ndarray, core: float, gap: float = 2
     cover: it would count against the right placement all round.
     """
     unknown = ~(occupied | free)
-    _, labels = cv2.connectedComponents(unknown.view(np.uint8), connectivity=4)
-    rim = np.unique(np.r_[labels[0], labels[-1], labels[:, 0], labels[:, -1]])
+    count, labels = cv2.connectedComponents(unknown.view(np.uint8), connectivity=4)
+    open_label = np.zeros(count, bool)
+    open_label[np.r_[labels[0], labels[-1], labels[:, 0], labels[:, -1]]] = True
+    open_label[0] = False  # the known cells
     wall = distance_map(occupied) <= gap
-    stop = wall | (unknown & np.isin(labels, rim[rim > 0]))  # a wall, or unexplored open to the border
-    opened = sum(_ray_opens(stop[:, ::k], wall[:, ::k])[:, ::k].astype(int) for k in (1, -1))
-    opened = opened + sum(_ray_opens(stop.T[:, ::k], wall.T[:, ::k])[:, ::k].T for k in (1, -1))
-    inside = free & ~wall & (opened <= open_sides)  # a free cell in a grown wall would stop its own rays ...
-    inside |= free & wall & (distance_map(inside) <= gap)  # ... but on a room's side of it, it is in the room
+    stop = wall | open_label[labels]  # a wall, or unexplored open to the border
+    inside = free & ~wall & (_rays_open(stop, wall) <= open_sides)  # a free cell in a grown wall would stop its
+    inside |= free & wall & (distance_map(inside) <= gap)  # own rays, but on a room's side of it, it is in the room
     depth = distance_map(distance_map(inside) > core)  # into the inside grown by core: > core is its closing
     return inside & (depth > 2 * core), occupied & (depth > core + gap)  # a wall's cells lie about core deep
 
 
-def _ray_opens(stop: np.ndarray, wall: np.ndarray) -> np.ndarray:
-    """Whether the ray along +column from each cell meets the border or a stop cell that is no wall first."""
-    h, w = stop.shape
-    first = np.minimum.accumulate(np.where(stop, np.arange(w), w)[:, ::-1], axis=1)[:, ::-1]  # first stop at or after
-    rows = np.broadcast_to(np.arange(h)[:, None], (h, w))
-    return (first == w) | ~wall[rows, np.minimum(first, w - 1)]
+def _rays_open(stop: np.ndarray, wall: np.ndarray) -> np.ndarray:
+    """How many of the four rays along the axes from each cell meet the border, or a ``stop`` cell that is no
+    ``wall``, before a wall: per axis the index of the next stop ahead and the last behind, each ray's end."""
+    opened = np.zeros(stop.shape, np.uint8)
+    for axis in (0, 1):
+        n = stop.shape[axis]
+        index = np.arange(n, dtype=np.int32).reshape((-1, 1) if axis == 0 else (1, -1))
+        edge = np.ones((1, stop.shape[1]) if axis == 0 else (stop.shape[0], 1), bool)  # the border opens
+        back = (slice(None, None, -1), slice(None)) if axis == 0 else (slice(None), slice(None, None, -1))
+        ahead = np.minimum.accumulate(np.where(stop, index, np.int32(n))[back], axis=axis)[back]
+        behind = np.maximum.accumulate(np.where(stop, index, np.int32(-1)), axis=axis) + 1
+        opened += np.take_along_axis(np.concatenate([~wall, edge], axis), ahead, axis)
+        opened += np.take_along_axis(np.concatenate([edge, ~wall], axis), behind, axis)
+    return opened
 
 
 def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
