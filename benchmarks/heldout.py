@@ -227,9 +227,11 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
             wrong = others[(bs.index(b) + j) % len(others)]
             for layout_of in (b, wrong):
                 path = cache / f"{case.name}__{layout_of.name}.json"
-                r = Result(**json.loads(path.read_text())) if path.is_file() else one(case, layout_of, layout_of is b)
+                cached = path.is_file()
+                r = Result(**json.loads(path.read_text())) if cached else one(case, layout_of, layout_of is b)
                 if r.right and r.chosen is None:  # (alignments cached before the choice was measured have none)
-                    r.chosen = choose(case, layout_of, r)
+                    r.chosen, cached = choose(case, layout_of, r), False
+                if not cached:
                     path.write_text(json.dumps(r.__dict__, default=float))
                 results.append(r)
                 print(f"  {case.name:24s} -> {layout_of.name:16s} {'error %6.2f m' % r.best_error if r.right else '':14s}"

@@ -114,11 +114,11 @@ def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped():
     with every point drifts along the walls where the folds' ascents, each without a quarter of the points, do
     not, and the held-out points, checked where their fold put them, spoke for a warp that put them elsewhere
     (2.6 cm worse than its similarity). Counted as having lost their walls there, they keep the similarity
-    where the warp went unchecked, and the result is no worse than the similarity. (Since the global search
-    scores only what lies inside the scan's own walls, its similarity here is another and the unchecked warp
-    is no longer fooled: 1 cm better than it; no seed of 5004-5011 fools it. What is checked is that the
-    held-out points are counted and the result stays no worse than the similarity.)"""
+    where the warp went unchecked, and the result is no worse than the similarity."""
     sensor, layout, _, _, rms = generated_office_scan(5003, 1.0, noise_seed=5003)
+    unchecked = align(sensor, layout, AlignConfig(optimize=dataclasses.replace(AlignConfig().optimize,
+                                                                               agreement=np.inf)))
+    assert rms(unchecked.forward) > rms(Similarity(unchecked.similarity)) + 0.02  # the check was fooled
     a = align(sensor, layout)
     assert rms(a.forward) <= rms(Similarity(a.similarity)) + 0.005
     assert a.nonrigid["held_out_unchecked"] > 0 and "from where they were checked" in a.nonrigid["summary"]

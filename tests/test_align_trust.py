@@ -10,13 +10,12 @@ import numpy as np
 import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
-from meshmap.align.global_search import Hints, enclosed
+from meshmap.align.global_search import Hints
 from meshmap.cli import main
-from meshmap.occupancy import OCCUPIED, OccupancyMap
-from meshmap.synth import ScanConfig, apartment_plan, degrade, generate_scan
+from meshmap.occupancy import OccupancyMap
+from meshmap.synth import ScanConfig, apartment_plan, generate_scan
 from meshmap.synth.plans import pentagon_plan, row_office_plan
 from test_align_synthetic import RES, l_flat_layout, office_layout, room_part, scan
-from test_synth_degrade import closed_room, noise
 
 
 def rms_error(alignment_map, s) -> float:
@@ -43,43 +42,6 @@ def test_scan_of_part_of_one_room_lands_in_that_room(angle):
     a = align(s.sensor, flat, AlignConfig(nonrigid=False))
     assert rms_error(a.forward, s) < 0.1
     assert a.summary()["scale"] == pytest.approx(1.0, abs=0.03)
-
-
-def leaky_room(name: str, seed: int):
-    """One room of a flat scanned alone, its windows and glass leaking free space up to 2.5 m beyond its walls
-    (a third to a half of the map's free space), and the flat."""
-    plan = apartment_plan(1, width=12.0, depth=9.0)
-    flat = plan.layout_map()
-    room = plan.rooms == next(r for r, n in plan.names.items() if n == name)
-    near = cv2.dilate(room.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
-    s = scan(OccupancyMap.from_masks(flat.occupied & near, room, RES), 35.0, 1.0, seed=8)
-    return s, degrade(s.sensor, noise(window=0.3, leak_range=2.5, leak_views=2.0), seed=seed), flat
-
-
-def test_free_space_leaked_beyond_the_walls_is_not_inside():
-    """The inside a placement's free space is scored by: none of what leaked through the windows, most of the
-    room's floor, the furniture standing in it but not the walls round it."""
-    room = closed_room()
-    leaky = degrade(room, noise(window=0.2, leak_range=1.5), seed=2)
-    leaky.grid[60:66, 80:86] = OCCUPIED  # a cupboard in the middle of the room
-    inside, clutter = enclosed(leaky.occupied, leaky.free, core=6.4, gap=2)
-    assert (leaky.free & ~room.free).sum() > 200 and not (inside & ~room.free).any()
-    assert inside.sum() > 0.6 * room.free.sum()
-    assert clutter[60:66, 80:86].all() and not (clutter & room.occupied).any()
-
-
-@pytest.mark.parametrize("name, seed", [("living room", 1), ("living room", 3), ("bedroom 1", 1)])
-def test_one_room_leaking_through_its_windows_keeps_its_own_placement(name, seed):
-    """Where the room truly is, its leaked free space lands outside the flat or across its walls; shrunk to
-    0.5-0.7 the leaks fit inside a room, which the free-space term preferred: every placement kept was
-    2.7-7 m off at those scales. Only the free space inside the scan's own walls is scored."""
-    s, sensor, flat = leaky_room(name, seed)
-    assert (sensor.free & ~s.sensor.free).sum() > 0.3 * sensor.free.sum()
-    a = align(sensor, flat, AlignConfig(nonrigid=False))
-    kept = [np.array(h["similarity"]) for h in a.hypotheses]
-    errors = [rms_error(lambda p, m=m: (m[:2, :2] @ p.T).T + m[:2, 2], s) for m in kept]
-    best = int(np.argmin(errors))
-    assert errors[best] < 0.1 and np.hypot(*kept[best][:2, 0]) == pytest.approx(1.0, abs=0.03)
 
 
 def test_symmetric_floor_is_ambiguous_until_a_hint_chooses(pentagon):

@@ -29,10 +29,6 @@ class SearchConfig:
     # near a sensor wall's spread (0.25 m leaves generated floors 1-2 cm off where their truth is 2 cm)
     wall_band: float = 0.1  # m of the sensor map: the last refinement fits the occupied cells this close to its
     # free space (both cells straddling a wall's face at 0.05 m/px), not clutter or the far side of thick walls
-    free_core: float = 0.32  # m of the sensor map (a coarse cell): the free space scored lies this far inside its
-    # own walls (meshmap.align.global_search.enclosed): off its rim, which coarse cells straddle, and off what
-    # leaked through windows and glass beyond the walls
-    pinhole: float = 0.1  # m of the sensor map: gaps in a ragged wall this narrow still stop a ray
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity

@@ -9,9 +9,7 @@ nearly as good: a room scanned alone fits every room of its size, and each is ke
 to be refined, judged and listed). A hypothesis scores the mean
 fitness of the sensor's walls minus ``free_weight`` times the share of the sensor's
 free space that lands on layout walls or outside: walls alone reward a partial scan
-squeezed into any room whose walls it can reach, free space does not fit there. Both are
-of what lies inside the sensor's own walls (:func:`enclosed`): not the free space leaked through
-windows and glass beyond them, nor the clutter standing within them. The
+squeezed into any room whose walls it can reach, free space does not fit there. The
 best hypotheses are refined at full resolution by a similarity-constrained gradient
 ascent on finer fitness maps (of the distance to the layout's wall faces, the last
 only for the sensor's walls next to its free space) and ranked by the same score.
@@ -25,7 +23,7 @@ import cv2
 import numpy as np
 
 from meshmap.align.config import SearchConfig
-from meshmap.align.fitness import distance_map, fitness_map, gradient_map, mean_fitness, sample
+from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
 from meshmap.geometry import smooth_1d
@@ -97,52 +95,6 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
         hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
         hyps = same.drop(hyps, cfg.keep, cfg.max_keep, 1 - cfg.ambiguity)
     return hyps
-
-
-def enclosed(occupied: np.ndarray, free: np.ndarray, core: float, gap: float = 2.0,
-             open_sides: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """What of a sensor map lies inside its own walls: the free cells at least ``core`` px in from the rim of
-    that inside, and the occupied cells within it (clutter, furniture, specks: no walls of the layout).
-
-    Free space seen through windows, glass walls and open doors fans out beyond the walls as far as the
-    depth range reaches; put where it truly is it lands outside the building or across a wall, where the
-    free-space term counts against the right placement, and shrinking the scan tucks it inside. A free
-    cell is inside when at most ``open_sides`` of the four rays along the axes from it leave the explored
-    area (meet an unknown cell open to the map's border, or the border) before they meet a wall (an
-    occupied cell, grown by ``gap`` px to close a ragged wall's pinholes): a room's cells meet walls all
-    round but for a gap, a leak's meet one only back towards the room. Unknown cells enclosed by known ones
-    (floor unseen under furniture, clutter's shadows) open no ray. The inside is closed by ``core`` (what
-    stands in the room, narrower than twice that, is within it; the walls round it are not) and its free
-    cells are kept ``core`` off its rim, which coarse cells straddling the layout's walls only partly
-    cover: it would count against the right placement all round.
-    """
-    unknown = ~(occupied | free)
-    count, labels = cv2.connectedComponents(unknown.view(np.uint8), connectivity=4)
-    open_label = np.zeros(count, bool)
-    open_label[np.r_[labels[0], labels[-1], labels[:, 0], labels[:, -1]]] = True
-    open_label[0] = False  # the known cells
-    wall = distance_map(occupied) <= gap
-    stop = wall | open_label[labels]  # a wall, or unexplored open to the border
-    inside = free & ~wall & (_rays_open(stop, wall) <= open_sides)  # a free cell in a grown wall would stop its
-    inside |= free & wall & (distance_map(inside) <= gap)  # own rays, but on a room's side of it, it is in the room
-    depth = distance_map(distance_map(inside) > core)  # into the inside grown by core: > core is its closing
-    return inside & (depth > 2 * core), occupied & (depth > core + gap)  # a wall's cells lie about core deep
-
-
-def _rays_open(stop: np.ndarray, wall: np.ndarray) -> np.ndarray:
-    """How many of the four rays along the axes from each cell meet the border, or a ``stop`` cell that is no
-    ``wall``, before a wall: per axis the index of the next stop ahead and the last behind, each ray's end."""
-    opened = np.zeros(stop.shape, np.uint8)
-    for axis in (0, 1):
-        n = stop.shape[axis]
-        index = np.arange(n, dtype=np.int32).reshape((-1, 1) if axis == 0 else (1, -1))
-        edge = np.ones((1, stop.shape[1]) if axis == 0 else (stop.shape[0], 1), bool)  # the border opens
-        back = (slice(None, None, -1), slice(None)) if axis == 0 else (slice(None), slice(None, None, -1))
-        ahead = np.minimum.accumulate(np.where(stop, index, np.int32(n))[back], axis=axis)[back]
-        behind = np.maximum.accumulate(np.where(stop, index, np.int32(-1)), axis=axis) + 1
-        opened += np.take_along_axis(np.concatenate([~wall, edge], axis), ahead, axis)
-        opened += np.take_along_axis(np.concatenate([edge, ~wall], axis), behind, axis)
-    return opened
 
 
 def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:

@@ -19,7 +19,7 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map
-from meshmap.align.global_search import Hints, Hypothesis, enclosed, global_search
+from meshmap.align.global_search import Hints, Hypothesis, global_search
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_space_gain, held_out_gain, wall_middle, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
@@ -68,13 +68,8 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     clock = Clock()
     with ThreadPoolExecutor(1) as pool:  # what needs one map alone runs on the other core
         faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
-        px = sensor.metres_to_pixels
-        seen = sensor.occupied & (distance_map(sensor.free) <= px(cfg.search.wall_band))
-        inside, clutter = enclosed(sensor.occupied, sensor.free, px(cfg.search.free_core), px(cfg.search.pinhole))
-        inside = inside if inside.any() else sensor.free  # a scan too small or open to have an inside: all of it
-        clutter = clutter if (sensor.occupied & ~clutter).any() else np.zeros_like(clutter)
-        cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied & ~clutter, inside,
-                                                                               seen & ~clutter))
+        seen = sensor.occupied & (distance_map(sensor.free) <= sensor.metres_to_pixels(cfg.search.wall_band))
+        cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
         M_d = faces.result()
         prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, cfg)  # the nonrigid stage's, of the maps alone
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
