@@ -93,7 +93,8 @@ class VerdictConfig:
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
     weights: tuple[float, ...] = (0.0, 0.2993, 0.0, 0.4028, -0.0589, 0.0, 0.2390)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out
-    threshold: float = 1.0199  # accept when the score exceeds this (and no distinct placement comes close) ...
+    threshold: float = 1.0289  # accept when the score exceeds this (and no distinct placement comes close): the
+    # lowest bar accepting no wrong placement, 1.0199, plus the margin a building left out of the fit needed ...
     fit_threshold: float = 0.6656  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
