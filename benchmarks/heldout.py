@@ -230,7 +230,7 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
                 cached = path.is_file()
                 r = Result(**json.loads(path.read_text())) if cached else one(case, layout_of, layout_of is b)
                 if r.right and r.chosen is None:  # (alignments cached before the choice was measured have none)
-                    r.chosen, cached = choose(case, layout_of, r), False
+                    r.chosen, cached = choose(case, layout_of, r.placements), False
                 if not cached:
                     path.write_text(json.dumps(r.__dict__, default=float))
                 results.append(r)
@@ -254,14 +254,14 @@ def one(case: Case, b: Building, right: bool) -> Result:
     placements[best]["error"] = rms(case, b, a.forward) if right else float("inf")
     return Result(case.name, case.building, b.name, right, placements, placements[best]["error"],
                   rms(case, b, Similarity.fit(case.src, case.dst)) if right else float("nan"), seconds,
-                  choose(case, b, Result(case.name, case.building, b.name, right, placements, 0, 0, 0)) if right else None)
+                  choose(case, b, placements) if right else None)
 
 
-def choose(case: Case, b: Building, r: Result) -> dict:
+def choose(case: Case, b: Building, placements: list[dict]) -> dict:
     """What a user gets who picks each right placement (within SUCCESS) from the list: aligned again with its
     place and rotation as hints, the status and the error of the answer (nonrigid stage included)."""
     out = {}
-    for i, p in enumerate(r.placements):
+    for i, p in enumerate(placements):
         if p["error"] < SUCCESS:
             a = align(case.sensor, b.layout, hints=Hints.from_user(b.layout, (p["x"], p["y"]), (p["rotation_deg"],)))
             out[str(i)] = [a.status, rms(case, b, a.forward)]
@@ -431,12 +431,15 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
     found = [r for r in one_room if min(p["error"] for p in r.placements) < SUCCESS]
     print(f"refused right: {len(refused)}, of them {len(one_room)} one-room scans ({len(found)} with a placement "
           f"within {SUCCESS:g} m among those judged, {len(one_room) - len(found)} without)")
-    ambiguous = [r for r in results if r.building in names and r.right and outcome(r, fitted[r.building])[0] == "ambiguous"]
-    chosen = [got for r in ambiguous for j, got in (r.chosen or {}).items() if got[0] == "accepted"
-              and any(int(j) in [i] + rivals for i, _, rivals in [judge(r.placements, fitted[r.building])])]
-    print(f"ambiguous right: {len(ambiguous)}, of them {len(chosen)} list a right placement that, chosen (--near X Y "
-          f"--rotation DEG as listed), is accepted" + (f" (median error {np.median([g[1] for g in chosen]):.3f} m)"
-                                                       if chosen else ""))
+    ambiguous, chosen = 0, []  # errors of the right listed placements that, chosen, are accepted
+    for r in results:
+        if r.building in names and r.right:
+            i, status, rivals = judge(r.placements, fitted[r.building])
+            if status == "ambiguous":
+                ambiguous += 1
+                chosen += [got[1] for j, got in (r.chosen or {}).items() if int(j) in [i] + rivals and got[0] == "accepted"]
+    print(f"ambiguous right: {ambiguous}, of them {len(chosen)} list a right placement that, chosen (--near X Y "
+          f"--rotation DEG as listed), is accepted" + (f" (median error {np.median(chosen):.3f} m)" if chosen else ""))
     above = []
     for name in names:  # the median error of the scans of several rooms against the best similarity's
         mine = [r for r in results if r.building == name and r.right and ONE_ROOM not in r.case]

@@ -263,8 +263,8 @@ def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, unchecked: 
     def closer(px: float, what: str) -> str:
         return f"{what} {abs(px) * res * 1000:.0f} mm {'closer to' if px > 0 else 'farther from'}"
 
-    evidence = (f"{closer(gain.mean(), 'control points held out of the ascent came')} the layout's walls"
-                f"{f' ({unchecked} of them put more than {agreement:g} m from where they were checked)' if unchecked else ''}, "
+    elsewhere = f" ({unchecked} of them put more than {agreement:g} m from where they were checked)" if unchecked else ""
+    evidence = (f"{closer(gain.mean(), 'control points held out of the ascent came')} the layout's walls{elsewhere}, "
                 f"{closer(free_gain, 'free cells off its free space landed')} it")
     if mean == 1.0:
         text = f"nonrigid kept: {evidence}"
@@ -273,7 +273,8 @@ def _decision(share: np.ndarray, gain: np.ndarray, free_gain: float, unchecked: 
     else:
         text = f"nonrigid kept on {100 * mean:.0f} % of the map, similarity elsewhere: under the warp {evidence}"
     return {"kept": round(mean, 4), "held_out_wall_gain_m": round(float(gain.mean()) * res, 5),
-            "held_out_points": int(len(gain)), "held_out_unchecked": unchecked, "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
+            "held_out_points": int(len(gain)), "held_out_unchecked": unchecked,
+            "free_space_gain_m": round(float(free_gain) * res, 5), "summary": text}
 
 
 def _ascend(Y: np.ndarray, start: np.ndarray, M_g: np.ndarray, columns: np.ndarray, layout: OccupancyMap,
