@@ -17,6 +17,8 @@ only for the sensor's walls next to its free space) and ranked by the same score
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import cv2
@@ -27,6 +29,8 @@ from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sampl
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
 from meshmap.geometry import smooth_1d
+
+WORKERS = 2  # threads of the coarse correlations: on 2 cores they cut the coarse search by a quarter to a third (E5)
 
 
 @dataclass(frozen=True)
@@ -144,17 +148,18 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     near = None if hints.near is None else (np.asarray(hints.near, float) / ratio, hints.radius / ratio.mean())
     centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
     found, floor = [], -np.inf
-    for scale in scales[np.argsort(np.abs(np.log(scales / nominal_scale)), kind="stable")]:  # the likeliest first
-        found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre,
-                            cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor)
-        best = max((h.score for h in found), default=-np.inf) + cfg.free_weight  # in the correlation's units
-        floor = best - cfg.alike * abs(best)  # lesser peaks below it are never kept: none is looked for
+    with ThreadPoolExecutor(WORKERS) as pool, _opencv_threads(1):  # the angles' DFTs side by side
+        for scale in scales[np.argsort(np.abs(np.log(scales / nominal_scale)), kind="stable")]:  # the likeliest first
+            found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre, pool,
+                                cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor)
+            best = max((h.score for h in found), default=-np.inf) + cfg.free_weight  # in the correlation's units
+            floor = best - cfg.alike * abs(best)  # lesser peaks below it are never kept: none is looked for
     return found
 
 
 def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
                F: np.ndarray, ratio: np.ndarray, free_weight: float, near: tuple[np.ndarray, float] | None,
-               centre: np.ndarray, peaks: int = 1, spacing: float = 1.0, close: float = 0.0,
+               centre: np.ndarray, pool: ThreadPoolExecutor, peaks: int = 1, spacing: float = 1.0, close: float = 0.0,
                floor: float = -np.inf) -> list[Hypothesis]:
     """For each angle, the translation maximising the coarse score of the sensor's cells and up to ``peaks`` - 1
     more that do locally, within ``close`` of it and above ``floor`` (:func:`_peaks`, ``spacing`` in coarse cells;
@@ -185,13 +190,17 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
         t *= (weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))[:, None, None]
         templates.append(t)
     corr = np.empty((len(angles), *shape), np.float32)
-    padded = np.zeros(shape, np.float32)
-    for a in range(len(angles)):
-        spectrum = 0.0
-        for m, t in zip(maps, templates):
-            padded[:th, :tw] = t[a]
-            spectrum = spectrum + cv2.mulSpectrums(m, cv2.dft(padded, nonzeroRows=th), 0, conjB=True)
-        corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
+
+    def correlate(first: int) -> None:  # every WORKERS-th angle from ``first``: OpenCV's DFTs release the GIL
+        padded = np.zeros(shape, np.float32)
+        for a in range(first, len(angles), WORKERS):
+            spectrum = 0.0
+            for m, t in zip(maps, templates):
+                padded[:th, :tw] = t[a]
+                spectrum = spectrum + cv2.mulSpectrums(m, cv2.dft(padded, nonzeroRows=th), 0, conjB=True)
+            corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
+
+    list(pool.map(correlate, range(WORKERS)))  # (list: a worker's exception is raised here)
     corr = corr.reshape(len(angles), -1)
     if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
         (px, py), r = near
@@ -306,6 +315,18 @@ class _Duplicates:
             if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
                 kept.append(i)
         return [hyps[i] for i in kept]
+
+
+@contextmanager
+def _opencv_threads(n: int):
+    """OpenCV's own threads set to ``n`` meanwhile: its parallel loops inside each small DFT fight the workers
+    that run whole DFTs side by side (two workers with OpenCV's two threads each: 1.3 times one, not 2)."""
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(n)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(before)
 
 
 def _padded(image: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
