@@ -81,9 +81,9 @@ def check_hints(args: argparse.Namespace) -> None:
 
 def _align(args: argparse.Namespace) -> None:
     import dataclasses
+    from concurrent.futures import ThreadPoolExecutor
 
-    from meshmap.align import AlignConfig, align
-    from meshmap.align.global_search import Hints
+    from meshmap.align.config import AlignConfig
     from meshmap.layouts import options_from_args, read_layout
     from meshmap.fileio import atomic_group, stage, write_image, write_json
     from meshmap.occupancy import OccupancyMap
@@ -98,8 +98,13 @@ def _align(args: argparse.Namespace) -> None:
         if Path(out).is_dir():
             raise MeshmapError(out, "is a directory; give the file's path")
     check_hints(args)
-    sensor = OccupancyMap.load(args.sensor, args.src_resolution)
-    plan = read_layout(args.layout, options_from_args(args, args.dst_resolution))
+    with ThreadPoolExecutor(1) as pool:  # the plan is read while the sensor map loads and the aligner is imported
+        reading = pool.submit(read_layout, args.layout, options_from_args(args, args.dst_resolution))
+        sensor = OccupancyMap.load(args.sensor, args.src_resolution)
+        from meshmap.align import align
+        from meshmap.align.global_search import Hints
+
+        plan = reading.result()
     layout = plan.map
     cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
                               nonrigid=not args.no_nonrigid)
