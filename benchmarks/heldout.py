@@ -102,6 +102,8 @@ class Result:
     seconds: float
     chosen: dict | None = None  # right cases: {placement index: [status, error m]} of each placement within
     # SUCCESS of the truth chosen as a user would from an ambiguous answer's list (--near X Y --rotation DEG)
+    near: float | None = None  # right cases: m, the error of the best placement with --near at the scan's true
+    # middle, as a user who knows the room gets it with --near X Y --force from a refusal
 
 
 # ------------------------------------------------------------------ data
@@ -231,6 +233,8 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
                 r = Result(**json.loads(path.read_text())) if cached else one(case, layout_of, layout_of is b)
                 if r.right and r.chosen is None:  # (alignments cached before the choice was measured have none)
                     r.chosen, cached = choose(case, layout_of, r.placements), False
+                if r.right and r.near is None:  # (nor the hint at the truth)
+                    r.near, cached = hinted(case, layout_of), False
                 if not cached:
                     path.write_text(json.dumps(r.__dict__, default=float))
                 results.append(r)
@@ -254,7 +258,7 @@ def one(case: Case, b: Building, right: bool) -> Result:
     placements[best]["error"] = rms(case, b, a.forward) if right else float("inf")
     return Result(case.name, case.building, b.name, right, placements, placements[best]["error"],
                   rms(case, b, Similarity.fit(case.src, case.dst)) if right else float("nan"), seconds,
-                  choose(case, b, placements) if right else None)
+                  choose(case, b, placements) if right else None, hinted(case, b) if right else None)
 
 
 def choose(case: Case, b: Building, placements: list[dict]) -> dict:
@@ -266,6 +270,14 @@ def choose(case: Case, b: Building, placements: list[dict]) -> dict:
             a = align(case.sensor, b.layout, hints=Hints.from_user(b.layout, (p["x"], p["y"]), (p["rotation_deg"],)))
             out[str(i)] = [a.status, rms(case, b, a.forward)]
     return out
+
+
+def hinted(case: Case, b: Building) -> float:
+    """m, the error of what a user who knows the room gets: aligned with --near at where the truth puts the
+    middle of the scan's explored cells (the point a placement is listed by), the best placement taken."""
+    centre = np.argwhere(~case.sensor.unknown).mean(0)[::-1][None]
+    x, y = b.layout.pixel_to_world(Similarity.fit(case.src, case.dst)(centre)).ravel()
+    return rms(case, b, align(case.sensor, b.layout, hints=Hints.from_user(b.layout, (x, y))).forward)
 
 
 def rms(case: Case, b: Building, mapping) -> float:
@@ -431,6 +443,11 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
     found = [r for r in one_room if min(p["error"] for p in r.placements) < SUCCESS]
     print(f"refused right: {len(refused)}, of them {len(one_room)} one-room scans ({len(found)} with a placement "
           f"within {SUCCESS:g} m among those judged, {len(one_room) - len(found)} without)")
+    near = [r.near for r in refused if r.near is not None]
+    if near:
+        print(f"refused right, told where the scan was made (--near X Y at its true middle, --force): "
+              f"{sum(e < SUCCESS for e in near)} of {len(near)} within {SUCCESS:g} m "
+              f"(median error {np.median([e for e in near if e < SUCCESS] or [np.nan]):.3f} m)")
     ambiguous, chosen = 0, []  # errors of the right listed placements that, chosen, are accepted
     for r in results:
         if r.building in names and r.right:

@@ -107,7 +107,8 @@ class Alignment:
         if self.status == "rejected":
             return (f"the alignment to the layout was rejected (verdict score {self.score:.2f}, forward fitness "
                     f"{self.fitness_forward:.2f}, reverse {self.fitness_reverse:.2f}): the scan may not belong to this "
-                    "layout; use --force to go on anyway")
+                    "layout, or too little of it fits (a noisy scan of one room); if you know where it was made, "
+                    "--near X Y --force takes the best placement there (--force alone the best anywhere)")
         return None
 
     # ------------------------------------------------------------------ I/O

@@ -126,6 +126,8 @@ def _align(args: argparse.Namespace) -> None:
     elif alignment.status == "ambiguous":
         print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well "
               "(choose with --near X Y or --rotation DEG):", file=sys.stderr)
+    elif alignment.status == "rejected":
+        print(f"meshmap align: {alignment.refusal()}", file=sys.stderr)
     if alignment.status == "ambiguous":
         for i, a in enumerate(alignment.alternatives, 1):
             print(f"  {i}. score {a['score']:.3f}: centre at ({a['x']:.2f}, {a['y']:.2f}) m, rotation "
