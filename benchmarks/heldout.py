@@ -7,7 +7,9 @@ hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
 meshmap.layouts, as a user's plan would be (the scans are made of the whole wall mass,
 the alignment sees the wall surfaces facing the inside); generated floors of meshmap.synth: flats of
 five sizes (homes), an office floor, a floor of identical offices in rows, a mirrored
-floor and a five-fold symmetric (pentagon) floor. Every plan and generated floor gets
+floor and a five-fold symmetric (pentagon) floor; and, never fitted on, only judged by the shipped verdict,
+the real SVG (CubiCasa5K) and DXF plans of ../shared/data/real_plans read by meshmap.layouts (their scans'
+wrong-building cases use the other buildings' layouts). Every plan and generated floor gets
 two synthetic scans (meshmap.synth.generate_scan: a furnished, bent scan of a connected
 part of the rooms, and a scan of one room only) converted to sensor maps by
 meshmap.convert, each map also degraded as a phone's sensor maps (meshmap.synth.degrade:
@@ -64,6 +66,12 @@ from meshmap.occupancy import OccupancyMap  # noqa: E402
 SHARED = REPO / ".." / "shared" / "data"
 IPA = ["office_a", "office_c", "office_d", "office_f", "office_g", "office_h", "office_i",
        "Freiburg52_scan", "Freiburg101_scan", "lab_a_scan", "lab_d_scan", "lab_f_scan"]
+# real SVG and DXF plans (../shared/data/real_plans, a development sample not to tune on): read by
+# meshmap.layouts as a user's plan is, scanned, aligned and judged, never fitted on (the school's DXF has no
+# walls, only its facade: nothing to align to)
+REAL = {"cubicasa_10052": ("home", "cubicasa/colorful_10052/model.svg"),
+        "cubicasa_maclaurin": ("home", "cubicasa/maclaurin_example/model.svg"),
+        "barcelona_pavilion": ("office", "dxf/barcelona_pavilion_plan.dxf")}
 SUCCESS = 1.0  # m RMS
 ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
@@ -88,6 +96,7 @@ class Building:
     kind: str  # home or office
     layout: OccupancyMap
     cases: list[Case] = field(default_factory=list)
+    fitted_on: bool = True  # False: never in a fit of the verdict, only judged (by the shipped one)
 
 
 @dataclass
@@ -206,6 +215,11 @@ def buildings(cache: Path) -> list[Building]:
     # leaves too few wrong placements in homes to fit its threshold on
     out += [synthetic(f"flat_{k + 1}", "home", apartment_plan(k + 1, width=w, depth=d), cache, 200 + k)
             for k, (w, d) in ((3, (13.5, 10.0)), (4, (10.5, 8.0)))]
+    for k, (name, (kind, path)) in enumerate(REAL.items()):
+        if (SHARED / "real_plans" / path).is_file():
+            seen, mass = drawing(SHARED / "real_plans" / path)
+            out.append(synthetic(name, kind, plan_from_layout(mass), cache, 400 + k, layout=seen))
+            out[-1].fitted_on = False
     return out
 
 
@@ -219,7 +233,7 @@ def code_version() -> str:
 
 
 def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
-    by_kind = {k: [b for b in bs if b.kind == k] for k in ("home", "office")}
+    by_kind = {k: [b for b in bs if b.kind == k and b.fitted_on] for k in ("home", "office")}
     results = []
     for b in bs:
         if only not in b.name:
@@ -478,7 +492,10 @@ def main() -> None:
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
     aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
     aligned.mkdir(exist_ok=True)
-    results = run(buildings(args.cache), args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
+    bs = buildings(args.cache)
+    everywhere = run(bs, args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
+    unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
+    results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
     names = list(dict.fromkeys(r.building for r in results))
     base = VerdictConfig()
     # a building is held out of every case it takes part in: its sensor maps and its layout
@@ -497,6 +514,9 @@ def main() -> None:
           f"fit threshold {base.fit_threshold}")
     print("\nThe shipped verdict on the same cases (fitted on them: not a held-out figure)")
     table(results, names, {b: base for b in names})
+    if unseen:
+        print("\nReal SVG and DXF plans read as a user's are (never fitted on): judged by the shipped verdict")
+        table(everywhere, unseen, {b: base for b in unseen})
     print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")
 
 
