@@ -187,6 +187,34 @@ def test_coarse_search_uses_the_coarse_maps_true_cell_size(monkeypatch):
     assert np.allclose(best.similarity(sensor_xy), m * 7 + 3, atol=0.05)
 
 
+def test_coarse_search_on_two_threads_finds_what_one_does(office, monkeypatch):
+    """The angles' correlations run side by side with OpenCV's own threads off: the same hypotheses, in the
+    same order, as one thread with OpenCV's threads on; and OpenCV's thread count is restored after."""
+    from contextlib import nullcontext
+
+    import cv2
+
+    from meshmap.align import global_search
+    from meshmap.align.config import SearchConfig
+
+    s = scan(office, 112.0, scale=1.25, keep_x=(0.0, 0.75), clutter=15, seed=112)
+    cells, free = (np.argwhere(m)[:, ::-1].astype(float) for m in (s.sensor.occupied, s.sensor.free))
+
+    def search():
+        return global_search._coarse_search(cells, free, office.occupied, office.free, 1.0, office.resolution,
+                                            SearchConfig())
+
+    before = cv2.getNumThreads()
+    two = search()
+    assert cv2.getNumThreads() == before
+    monkeypatch.setattr(global_search, "WORKERS", 1)
+    monkeypatch.setattr(global_search, "_opencv_threads", lambda n: nullcontext())
+    one = search()
+    assert len(two) == len(one) > 10
+    assert np.allclose([h.score for h in two], [h.score for h in one], atol=1e-6)
+    assert np.allclose([h.similarity.matrix for h in two], [h.similarity.matrix for h in one])
+
+
 def test_overlay_shows_what_was_read_from_the_layout(tmp_path):
     """On a drawn house (200 mm walls as two lines, doors, a window): outside hatched, wall surfaces dark,
     wall mass mid grey, openings orange, inside light, every pixel where the drawing says; legend below."""

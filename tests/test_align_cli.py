@@ -271,3 +271,19 @@ def test_hints_that_are_not_finite_numbers_are_refused(maps, tmp_path, capsys, h
     out_dir = tmp_path / "out"
     _fails(capsys, ["align", str(d / "sensor.yaml"), str(d / "layout.yaml"), "-o", str(out_dir / "a.json"), *hint],
            out_dir, hint[0])
+
+
+def test_align_says_why_it_rejects_and_what_a_user_who_knows_the_place_can_do(maps, tmp_path, capsys):
+    """A scan of another building: ALIGNMENT.json says rejected, and stderr says so in one line that names the
+    way on for a user who knows where the scan was made (--near X Y --force)."""
+    from test_align_synthetic import pavilion_layout
+
+    d, *_ = maps
+    s = scan(pavilion_layout(), 10.0, scale=1.0, keep_x=(0.0, 0.7))
+    s.sensor.save(tmp_path / "pavilion_scan.png")
+    out = tmp_path / "a.json"
+    assert main(["align", str(tmp_path / "pavilion_scan.yaml"), str(d / "layout.yaml"), "-o", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert json.loads(out.read_text())["status"] == "rejected"
+    said = [line for line in err if "rejected" in line]
+    assert len(said) == 1 and "--near X Y --force" in said[0], err

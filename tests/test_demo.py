@@ -16,6 +16,10 @@ BUNDLED = ROOT / "meshmap" / "samples" / "apartment"
 
 
 def test_make_samples_regenerates_the_bundled_samples_byte_for_byte(tmp_path):
+    """Every file byte for byte, but the truth's floats to 1e-12: the scan's bend axis is a PCA eigenvector,
+    whose last bit differs between numpy's LAPACK builds (numpy 2.4 against the one the samples were made with)."""
+    import numpy as np
+
     spec = importlib.util.spec_from_file_location("make_samples", ROOT / "samples" / "make_samples.py")
     make_samples = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(make_samples)
@@ -23,7 +27,15 @@ def test_make_samples_regenerates_the_bundled_samples_byte_for_byte(tmp_path):
     made = sorted(p.name for p in tmp_path.iterdir())
     assert made == sorted(p.name for p in BUNDLED.iterdir())
     for name in made:
-        assert (tmp_path / name).read_bytes() == (BUNDLED / name).read_bytes(), name
+        if name.endswith(".npz"):
+            new, old = np.load(tmp_path / name), np.load(BUNDLED / name)
+            assert new.files == old.files, name
+            for key in new.files:
+                same = (np.allclose(new[key], old[key], rtol=0, atol=1e-12) if new[key].dtype.kind == "f"
+                        else np.array_equal(new[key], old[key]))
+                assert new[key].shape == old[key].shape and same, f"{name}: {key}"
+        else:
+            assert (tmp_path / name).read_bytes() == (BUNDLED / name).read_bytes(), name
 
 
 def _site_packages() -> list[str]:
