@@ -320,7 +320,8 @@ class _Duplicates:
 @contextmanager
 def _opencv_threads(n: int):
     """OpenCV's own threads set to ``n`` meanwhile: its parallel loops inside each small DFT fight the workers
-    that run whole DFTs side by side (two workers with OpenCV's two threads each: 1.3 times one, not 2)."""
+    that run whole DFTs side by side (two workers with OpenCV's two threads each: 1.3 times one, not 2). The
+    setting is the process's: what else runs meanwhile (the pipeline's second core) runs with it too."""
     before = cv2.getNumThreads()
     cv2.setNumThreads(n)
     try:
