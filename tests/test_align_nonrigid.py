@@ -88,8 +88,8 @@ def test_held_out_points_follow_their_neighbours_but_never_pull_them():
     yy, xx = np.mgrid[0:100, 0:100].astype(np.float32)
     M_g = gradient_map(0.01 * xx - 0.001 * (yy - 50) ** 2)  # a drift right, a pull to row 50
     fold, columns = cross_validation_folds(len(X), 3)
-    W = coherency_weights(X, 20.0, columns=columns)
-    batch = coherent_ascent(X, M_g, W, step=1.0, min_motion=1e-4, max_iteration=500)
+    batch = coherent_ascent(X, M_g, coherency_weights(X, 20.0), step=1.0, min_motion=1e-4, max_iteration=500,
+                            columns=columns)
     for f in range(3):
         rest = fold != f
         alone = coherent_ascent(X[rest], M_g, coherency_weights(X[rest], 20.0), 1.0, 1e-4, 500)[0]

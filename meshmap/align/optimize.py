@@ -9,17 +9,10 @@ import numpy as np
 from meshmap.align.fitness import FAR, distance_map, sample
 
 
-def coherency_weights(X: np.ndarray, sigma: float, columns: np.ndarray | None = None) -> np.ndarray:
-    """W with w_ij = exp(-|x_i - x_j|^2 / 2 sigma_n^2), rows normalised to sum 1 (sigma in px).
-
-    ``columns`` (B, K) bool gives a batch (B, K, K): row i of batch b averages only the points j
-    with ``columns[b, j]``, so a point outside the columns moves with its neighbours but never
-    pulls them (held out of the ascent).
-    """
+def coherency_weights(X: np.ndarray, sigma: float) -> np.ndarray:
+    """W with w_ij = exp(-|x_i - x_j|^2 / 2 sigma_n^2), rows normalised to sum 1 (sigma in px)."""
     d2 = ((X[:, None, :] - X[None, :, :]) ** 2).sum(-1)
     W = np.exp(-d2 / (2.0 * sigma * sigma))
-    if columns is not None:
-        W = W[None] * columns[:, None, :]
     return W / np.maximum(W.sum(-1, keepdims=True), 1e-300)
 
 
@@ -31,21 +24,30 @@ class Ascent:
 
 
 def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, min_motion: float,
-                    max_iteration: int) -> list[Ascent]:
+                    max_iteration: int, columns: np.ndarray | None = None) -> list[Ascent]:
     """Alg. 1: dX = step * M_g(X'); dX' = W @ dX; X' += dX' until max |dx'| < min_motion (px).
 
-    ``W`` (K, K) is one ascent, (B, K, K) a batch of B ascents of the same points with their own
-    weights, each stopped on its own; one ``Ascent`` per batch. They start from ``X``, (K, 2), or
-    each from its own positions, (B, K, 2).
+    ``W`` (K, K) are the coherency weights (:func:`coherency_weights`). ``columns`` (B, K) bool gives
+    a batch of B ascents of the same points, each stopped on its own: in ascent b the points j with
+    ``columns[b, j]`` pull, each row of W renormalised over them, so a point outside the columns moves
+    with its neighbours but never pulls them (held out of the ascent); default one ascent of every point.
+    One ``Ascent`` per batch. They start from ``X``, (K, 2), or each from its own positions, (B, K, 2).
     ``step`` (px^2) turns the gradient (fitness per px) into a motion in px.
     """
-    W = W[None] if W.ndim == 2 else W
-    B, K = len(W), W.shape[-1]
+    K = len(W)
+    columns = np.ones((1, K), bool) if columns is None else np.asarray(columns, bool)
+    B = len(columns)
+    # ascent b's weights are W * columns[b] / (W @ columns[b]) by row: all B products are one of W with the
+    # (K, 2B) motions masked by their columns, which BLAS does 3-4 times faster than B products with 2 columns
+    share = (W @ columns.T.astype(float)).T[..., None]  # (B, K, 1)
+    mask = columns[..., None].astype(float)
     Xb = np.broadcast_to(np.asarray(X, float), (B, K, 2)).copy()
     iterations, converged = np.full(B, max_iteration), np.zeros(B, bool)
     for iteration in range(1, max_iteration + 1):
-        dX = W @ (step * sample(M_g, Xb.reshape(-1, 2)).reshape(B, K, 2))  # one product for the batch ...
-        dX[converged] = 0.0  # ... whose stopped ascents stay where they stopped
+        motion = mask * (step * sample(M_g, Xb.reshape(-1, 2)).reshape(B, K, 2))
+        dX = (W @ motion.transpose(1, 0, 2).reshape(K, 2 * B)).reshape(K, B, 2).transpose(1, 0, 2)
+        dX /= np.maximum(share, 1e-300)
+        dX[converged] = 0.0  # stopped ascents stay where they stopped
         Xb += dX
         done = ~converged & (np.sqrt((dX * dX).sum(-1).max(-1, initial=0.0)) < min_motion)
         iterations[done], converged[done] = iteration, True

@@ -283,9 +283,9 @@ def _ascend(Y: np.ndarray, start: np.ndarray, M_g: np.ndarray, columns: np.ndarr
     weights of the control points' positions Y under the similarity: one ascent per row of ``columns`` (the
     points that pull), on the gradient map ``M_g`` of ``sigma_f`` (m)."""
     px = layout.metres_to_pixels
-    W = coherency_weights(Y, sigma=px(opt.sigma_n), columns=columns)  # w_ij, fixed during the ascent
+    W = coherency_weights(Y, sigma=px(opt.sigma_n))  # w_ij, fixed during the ascent
     return coherent_ascent(start, M_g, W, step=opt.step * px(sigma_f) ** 2, min_motion=px(opt.min_motion),
-                           max_iteration=opt.max_iteration)
+                           max_iteration=opt.max_iteration, columns=columns)
 
 
 def _sample_cells(mask: np.ndarray, n: int) -> np.ndarray:
