@@ -38,15 +38,15 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
     columns = np.ones((1, K), bool) if columns is None else np.asarray(columns, bool)
     B = len(columns)
     # ascent b's weights are W * columns[b] / (W @ columns[b]) by row: all B products are one of W with the
-    # (K, 2B) motions masked by their columns, which BLAS does 3-4 times faster than B products with 2 columns
-    share = (W @ columns.T.astype(float)).T[..., None]  # (B, K, 1)
+    # (K, 2B) motions masked by their columns, about 3 times faster than B products with 2 columns each
+    norm = (W @ columns.T.astype(float)).T[..., None]  # (B, K, 1): each row's weight over the points that pull
     mask = columns[..., None].astype(float)
     Xb = np.broadcast_to(np.asarray(X, float), (B, K, 2)).copy()
     iterations, converged = np.full(B, max_iteration), np.zeros(B, bool)
     for iteration in range(1, max_iteration + 1):
         motion = mask * (step * sample(M_g, Xb.reshape(-1, 2)).reshape(B, K, 2))
         dX = (W @ motion.transpose(1, 0, 2).reshape(K, 2 * B)).reshape(K, B, 2).transpose(1, 0, 2)
-        dX /= np.maximum(share, 1e-300)
+        dX /= np.maximum(norm, 1e-300)
         dX[converged] = 0.0  # stopped ascents stay where they stopped
         Xb += dX
         done = ~converged & (np.sqrt((dX * dX).sum(-1).max(-1, initial=0.0)) < min_motion)
