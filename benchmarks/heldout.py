@@ -218,8 +218,8 @@ def buildings(cache: Path) -> list[Building]:
     for k, (name, (kind, path)) in enumerate(REAL.items()):
         if (SHARED / "real_plans" / path).is_file():
             seen, mass = drawing(SHARED / "real_plans" / path)
-            out.append(synthetic(name, kind, plan_from_layout(mass), cache, 400 + k, layout=seen))
-            out[-1].fitted_on = False
+            out.append(replace(synthetic(name, kind, plan_from_layout(mass), cache, 400 + k, layout=seen),
+                               fitted_on=False))
     return out
 
 
@@ -481,23 +481,10 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
           f"buildings{': ' + ', '.join(above) if above else ''}")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
-    parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this")
-    parser.add_argument("--reuse", action="store_true",
-                        help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")
-    args = parser.parse_args()
-    args.cache.mkdir(parents=True, exist_ok=True)
-    print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
-    aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
-    aligned.mkdir(exist_ok=True)
-    bs = buildings(args.cache)
-    everywhere = run(bs, args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
-    unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
-    results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
+def held_out(results: list[Result], base: VerdictConfig) -> None:
+    """The buildings fitted on: each judged by the verdict fitted on the others, the fit on all of them, and
+    the shipped verdict on the same cases."""
     names = list(dict.fromkeys(r.building for r in results))
-    base = VerdictConfig()
     # a building is held out of every case it takes part in: its sensor maps and its layout
     others = {b: [r for r in results if b not in (r.building, r.layout)] for b in names}
     if not all(others.values()):  # --only: every case involves the building aligned, nothing is left to fit on
@@ -514,6 +501,26 @@ def main() -> None:
           f"fit threshold {base.fit_threshold}")
     print("\nThe shipped verdict on the same cases (fitted on them: not a held-out figure)")
     table(results, names, {b: base for b in names})
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
+    parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this")
+    parser.add_argument("--reuse", action="store_true",
+                        help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")
+    args = parser.parse_args()
+    args.cache.mkdir(parents=True, exist_ok=True)
+    print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
+    aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
+    aligned.mkdir(exist_ok=True)
+    bs = buildings(args.cache)
+    everywhere = run(bs, args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
+    unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
+    results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
+    base = VerdictConfig()
+    if results:  # (--only a real plan: nothing fitted on to report)
+        held_out(results, base)
     if unseen:
         print("\nReal SVG and DXF plans read as a user's are (never fitted on): judged by the shipped verdict")
         table(everywhere, unseen, {b: base for b in unseen})

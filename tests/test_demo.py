@@ -31,9 +31,9 @@ def test_make_samples_regenerates_the_bundled_samples_byte_for_byte(tmp_path):
             new, old = np.load(tmp_path / name), np.load(BUNDLED / name)
             assert new.files == old.files, name
             for key in new.files:
-                same = (np.allclose(new[key], old[key], rtol=0, atol=1e-12) if new[key].dtype.kind == "f"
-                        else np.array_equal(new[key], old[key]))
-                assert new[key].shape == old[key].shape and same, f"{name}: {key}"
+                assert new[key].shape == old[key].shape, f"{name}: {key}"
+                assert (np.allclose(new[key], old[key], rtol=0, atol=1e-12) if new[key].dtype.kind == "f"
+                        else np.array_equal(new[key], old[key])), f"{name}: {key}"
         else:
             assert (tmp_path / name).read_bytes() == (BUNDLED / name).read_bytes(), name
 
