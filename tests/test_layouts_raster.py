@@ -181,9 +181,10 @@ def test_scan_aligns_to_a_grey_wall_drawing(tmp_path, outside):
     assert a.accepted
     ys, xs = np.nonzero(s.sensor.occupied)
     pts = np.c_[xs, ys][:: max(1, len(xs) // 300)].astype(float)
-    assert np.median(np.linalg.norm(a.forward(pts) - s.truth(pts), axis=1)) < 2.5   # px, 0.125 m: this scan's walls
-    # are the layout's own 2 px wall mass, free up to it, not a sensor's hits spread about a surface: its walls' middle
-    # lies a px behind the surface the drawing's face (1 px beyond that mass) matches; a real scan's middle is on it
+    assert np.median(np.linalg.norm(a.forward(pts) - s.truth(pts), axis=1)) < 3.0   # px, 0.15 m: this scan's walls
+    # are the layout's own 2 px wall mass, free up to it, not a sensor's hits spread about a surface: its walls' middle,
+    # which the search's last refinement and the control points fit, lies a px behind the surface the drawing's face
+    # (1 px beyond that mass) matches (2.2 px fitting the faces, 2.5 px the middles); a real scan's middle is on it
 
 
 def test_transparent_outside_of_an_rgba_drawing_is_outside(tmp_path):

@@ -29,6 +29,10 @@ class SearchConfig:
     # near a sensor wall's spread (0.25 m leaves generated floors 1-2 cm off where their truth is 2 cm)
     wall_band: float = 0.1  # m of the sensor map: the last refinement fits the occupied cells this close to its
     # free space (both cells straddling a wall's face at 0.05 m/px), not clutter or the far side of thick walls
+    wall_middle: float | None = 0.15  # m: ... each moved to the middle of its wall's band of cells this close
+    # (``OptimizeConfig.wall_middle``): depth noise spreads a wall's hits to either side of its surface, so the
+    # face next to free space stands in front of it and a room's faces make the room look small (degraded small
+    # scans came out 2-4 % large); None fits the faces
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity
@@ -91,11 +95,11 @@ class VerdictConfig:
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0, 0.2993, 0.0, 0.4028, -0.0589, 0.0, 0.2390)  # forward, contradiction and
+    weights: tuple[float, ...] = (0.0, 0.303, 0.0, 0.3992, -0.0576, 0.0, 0.2402)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out
-    threshold: float = 1.0289  # accept when the score exceeds this (and no distinct placement comes close): the
-    # lowest bar accepting no wrong placement, 1.0199, plus the margin a building left out of the fit needed ...
-    fit_threshold: float = 0.6656  # ... ambiguous when only the fit (the score without its evidence) exceeds
+    threshold: float = 1.019  # accept when the score exceeds this (and no distinct placement comes close): the
+    # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needed (none) ...
+    fit_threshold: float = 0.6644  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...

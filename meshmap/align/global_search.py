@@ -82,15 +82,15 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
     ``res`` the layout's metres per pixel.
     """
-    pts = _subsample(sensor_xy, cfg.max_points)
-    free_pts = _subsample(sensor_free_xy, cfg.max_points)
+    pts = subsample(sensor_xy, cfg.max_points)
+    free_pts = subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
     coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints)
     # a floor of look-alike rooms: every room a small scan fits is a hypothesis (the coarse score is flat among them)
     hyps = same.drop(coarse, cfg.hypotheses, cfg.max_hypotheses, cfg.alike)
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     F = layout_free.astype(np.float32)
-    walls = pts if sensor_wall_xy is None or not len(sensor_wall_xy) else _subsample(sensor_wall_xy, cfg.max_points)
+    walls = pts if sensor_wall_xy is None or not len(sensor_wall_xy) else subsample(sensor_wall_xy, cfg.max_points)
     for k, sigma in enumerate(cfg.refine_sigmas):
         M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
         M_g, step = gradient_map(M_f), (sigma / res) ** 2
@@ -336,7 +336,8 @@ def _padded(image: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return out
 
 
-def _subsample(xy: np.ndarray, n: int) -> np.ndarray:
+def subsample(xy: np.ndarray, n: int) -> np.ndarray:
+    """``n`` of the points (all when fewer), the same ones on every call."""
     if len(xy) <= n:
         return xy
     return xy[np.random.default_rng(0).choice(len(xy), n, replace=False)]

@@ -56,22 +56,27 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
     return [Ascent(x, int(n), bool(c)) for x, n, c in zip(Xb, iterations, converged)]
 
 
-def wall_middle(X: np.ndarray, occupied: np.ndarray, free: np.ndarray, radius: float) -> np.ndarray:
+def wall_middle(X: np.ndarray, occupied: np.ndarray, free_distance: np.ndarray, radius: float) -> np.ndarray:
     """Each point (x, y) moved to the mean of the occupied cells within ``radius`` px of its cell that face the
-    free space on its side (the way away from free space, the gradient of the distance to it, less than 90
-    degrees from its own): across a wall seen from one side, the middle of its band of cells; of a thin wall
-    seen from both, the middle of this side's half; along a wall, where it was."""
-    if not free.any() or not len(X):
+    free space on its side (the way away from free space, the gradient of ``free_distance``, the distance in
+    px of every cell to the nearest free one, less than 90 degrees from its own): across a wall seen from one
+    side, the middle of its band of cells; of a thin wall seen from both, the middle of this side's half;
+    along a wall, where it was."""
+    if not len(X) or not (free_distance == 0).any():
         return X
     h, w = occupied.shape
-    d = distance_map(free)
-    away = np.stack([np.gradient(d, axis=1), np.gradient(d, axis=0)], -1)  # (H, W, 2): away from the nearest free
     r = int(np.ceil(radius))
     dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
     disc = dx * dx + dy * dy <= radius * radius
     x0, y0 = (np.clip(np.rint(X[:, k]).astype(int), 0, n - 1) for k, n in ((0, w), (1, h)))
     cx, cy = np.clip(x0[:, None] + dx[disc], 0, w - 1), np.clip(y0[:, None] + dy[disc], 0, h - 1)  # (K, disc)
-    on = occupied[cy, cx] & ((away[cy, cx] * away[y0, x0][:, None]).sum(-1) > 0)
+
+    def away(x: np.ndarray, y: np.ndarray) -> np.ndarray:  # (..., 2): central differences at the cells only
+        d = free_distance
+        return np.stack([d[y, np.minimum(x + 1, w - 1)] - d[y, np.maximum(x - 1, 0)],
+                         d[np.minimum(y + 1, h - 1), x] - d[np.maximum(y - 1, 0), x]], -1)
+
+    on = occupied[cy, cx] & ((away(cx, cy) * away(x0, y0)[:, None]).sum(-1) > 0)
     n = on.sum(1)
     mean = np.c_[(on * cx).sum(1), (on * cy).sum(1)] / np.maximum(n, 1)[:, None]
     return np.where(n[:, None] > 0, mean, X)

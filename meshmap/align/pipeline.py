@@ -19,7 +19,7 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map
-from meshmap.align.global_search import Hints, Hypothesis, global_search
+from meshmap.align.global_search import Hints, Hypothesis, global_search, subsample
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_space_gain, held_out_gain, wall_middle, warp_share, with_counterpart)
 from meshmap.align.similarity import Similarity
@@ -68,17 +68,21 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     clock = Clock()
     with ThreadPoolExecutor(1) as pool:  # what needs one map alone runs on the other core
         faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
-        seen = sensor.occupied & (distance_map(sensor.free) <= sensor.metres_to_pixels(cfg.search.wall_band))
+        to_free = distance_map(sensor.free)
+        seen = sensor.occupied & (to_free <= sensor.metres_to_pixels(cfg.search.wall_band))
         cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
+        if cfg.search.wall_middle is not None:
+            walls = wall_middle(subsample(walls, cfg.search.max_points), sensor.occupied, to_free,
+                                sensor.metres_to_pixels(cfg.search.wall_middle))
         M_d = faces.result()
-        prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, cfg)  # the nonrigid stage's, of the maps alone
+        prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
                                    sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
         clock("global")
         M_g, X, shared = prepared.result()
     top = hypotheses[0].score
     contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
-    results = [_nonrigid_and_verdict(h, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
+    results = [_nonrigid_and_verdict(h, *X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
     centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
     placements = [_placement(r, centre, layout) for r in results]
     i, status, rivals = judge(placements, cfg.verdict, hinted=hints.near is not None)  # a rotation alone places nothing
@@ -94,19 +98,22 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     return best
 
 
-def _nonrigid_inputs(sensor: OccupancyMap, layout: OccupancyMap, M_d: np.ndarray,
-                     cfg: AlignConfig) -> tuple[list[np.ndarray], np.ndarray, tuple[np.ndarray, np.ndarray, Cells, np.ndarray]]:
-    """M_g of exp(-d^2 / 2 sigma_f^2) (one per ascent), the control points X (Good Features to Track) and what every contender's
-    verdict shares: the reverse fitness's and the free-space contradiction's distances, the cells mapped, the
-    free cells the warp is checked with."""
+def _nonrigid_inputs(sensor: OccupancyMap, layout: OccupancyMap, M_d: np.ndarray, to_free: np.ndarray, cfg: AlignConfig
+                     ) -> tuple[list[np.ndarray], tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, Cells, np.ndarray]]:
+    """M_g of exp(-d^2 / 2 sigma_f^2) (one per ascent); the control points X (Good Features to Track), as found
+    and moved to the middle of their walls (``OptimizeConfig.wall_middle``; ``to_free``: the sensor's distance
+    map of its free space); and what every contender's verdict shares: the reverse fitness's and the free-space
+    contradiction's distances, the cells mapped, the free cells the warp is checked with."""
     M_g = [gradient_map(fitness_map(layout.occupied, sigma=layout.metres_to_pixels(s), M_d=M_d))
            for s in cfg.optimize.sigma_f]
     px = sensor.metres_to_pixels
     X = control_points(sensor.occupied, sensor.free, px(cfg.points.min_distance), px(cfg.points.band), cfg.points)
+    middle = X if cfg.optimize.wall_middle is None else wall_middle(X, sensor.occupied, to_free,
+                                                                    px(cfg.optimize.wall_middle))
     shared = (distance_map(sensor.occupied), distance_map(layout.free),
               Cells.sample(sensor.occupied, sensor.free, ~sensor.unknown, layout.occupied, px(cfg.verdict.sigma),
                            cfg.verdict), _sample_cells(sensor.free, FREE_CELLS))
-    return M_g, X, shared
+    return M_g, (X, middle), shared
 
 
 def _content(m: OccupancyMap, margin: float, step: int = 1) -> tuple[np.ndarray, OccupancyMap]:
@@ -144,13 +151,14 @@ def _placements(a: Alignment) -> list[dict]:
     return list({id(p): p for p in [h["placement"] for h in a.hypotheses if "placement" in h] + a.alternatives}.values())
 
 
-def _nonrigid_and_verdict(h: Hypothesis, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
-                          shared: tuple[np.ndarray, np.ndarray, Cells, np.ndarray], layout: OccupancyMap,
-                          cfg: AlignConfig) -> Alignment:
-    """From one global hypothesis: the nonrigid stage (unless disabled), then the verdict's terms and score."""
+def _nonrigid_and_verdict(h: Hypothesis, corners: np.ndarray, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray],
+                          sensor: OccupancyMap, shared: tuple[np.ndarray, np.ndarray, Cells, np.ndarray],
+                          layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
+    """From one global hypothesis: the nonrigid stage (unless disabled) of the control points X, moved to their
+    walls' middles, then the verdict's terms and score; the evidence counts the ``corners`` (every control point
+    as found) that the similarity puts on a wall."""
     S = h.similarity
     sensor_distance, layout_free_distance, cells, free_cells = shared
-    corners = X  # every control point: the evidence counts those the similarity puts on a wall
     X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid, free_cells)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
                   ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents], nonrigid=kept)
@@ -206,7 +214,7 @@ def _inverse_near(a: Alignment) -> Callable[[np.ndarray], np.ndarray]:
 def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
               layout: OccupancyMap, opt: OptimizeConfig, enabled: bool,
               free_cells: np.ndarray) -> tuple[np.ndarray, PiecewiseAffine, PiecewiseAffine, list[Ascent], dict]:
-    """Sec. III-B: coherent ascent of S(X), X moved to the middle of the walls it lies on, once per ``opt.sigma_f``
+    """Sec. III-B: coherent ascent of S(X) (X on the middle of the walls it lies on), once per ``opt.sigma_f``
     (coarse to fine, each from where the last ended, on its gradient map of ``M_g``), each followed by its
     counterpart gate and, when that drops points, by the same ascent again; the piece-wise affine warp, kept only
     where control points held out of the ascent say it brought them closer to the layout's walls (where it put
@@ -218,8 +226,6 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarra
     why (``nonrigid`` of ALIGNMENT.json).
     """
     px = layout.metres_to_pixels
-    if opt.wall_middle is not None:
-        X = wall_middle(X, sensor.occupied, sensor.free, sensor.metres_to_pixels(opt.wall_middle))
     Y = S(X)
     box = _box(S, sensor.shape, layout.shape)
     if not (enabled and len(X)):
