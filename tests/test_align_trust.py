@@ -77,6 +77,23 @@ def test_one_office_of_identical_offices_is_ambiguous_listing_its_own():
     assert near.status == "accepted" and rms_error(near.forward, s) < 0.1  # within 1 m: the others are 3 m off
 
 
+def test_near_takes_the_room_whose_scan_covers_the_point_not_a_look_alike_whose_middle_is_as_close():
+    """--near X Y R: a point in the office scanned, 0.6-1 m off its middle, with R 5 m, so that the next offices'
+    middles (3 m away) are within R too: only a placement whose scan covers the point answers, so the office
+    scanned is accepted, not listed with its neighbours."""
+    plan = row_office_plan(offices=4)
+    layout = plan.layout_map()
+    office = plan.rooms == next(k for k, name in plan.names.items() if name == "office 3")
+    near = cv2.dilate(office.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    s = scan(OccupancyMap.from_masks(layout.occupied & near, office, RES), 75.0, 1.0, seed=4)
+    cells = layout.pixel_to_world(np.argwhere(office)[:, ::-1].astype(float))
+    off = np.linalg.norm(cells - true_centre(s, layout), axis=1)
+    point = cells[np.flatnonzero((off > 0.6) & (off < 1.0))[0]]
+    wide = Hints.from_user(layout, (*point, 5.0), rotation=(75.0,))
+    a = align(s.sensor, layout, hints=wide)
+    assert a.status == "accepted" and rms_error(a.forward, s) < 0.1
+
+
 def test_a_smaller_flat_is_not_accepted_inside_a_larger_one():
     """The failure the old verdict accepted: a whole small flat fits a larger flat's walls at scale 0.6-0.7."""
     small, large = apartment_plan(1, width=9.0, depth=7.0).layout_map(), apartment_plan(2, width=15.0, depth=11.0).layout_map()

@@ -64,8 +64,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def add_hint_arguments(p: argparse.ArgumentParser) -> None:
     """``--near`` and ``--rotation``: what the user knows of the placement, for symmetric or repetitive floors."""
     p.add_argument("--near", type=float, nargs="+", metavar=("X Y", "R"),
-                   help="a layout point (metres, the layout's frame, as the alternatives' centres are printed): only "
-                   "placements putting the middle of the scan within R (default 3) metres of it are searched")
+                   help="a layout point the scan covers (metres, the layout's frame; an alternative's printed centre "
+                   "is one): only placements covering it, whose middle lies within R (default 3) metres of it, are "
+                   "searched")
     p.add_argument("--rotation", type=float, nargs="+", metavar=("DEG", "TOL"),
                    help="only rotations within TOL (default 10) degrees of DEG (the 'rotation_deg' printed)")
 

@@ -31,6 +31,8 @@ from meshmap.errors import MeshmapError
 from meshmap.geometry import smooth_1d
 
 WORKERS = 2  # threads of the coarse correlations: on 2 cores they cut the coarse search by a quarter to a third (E5)
+COVER = 0.5  # m (layout): --near's point lies within this of the cells the scan explored (beyond how far the scan's
+# middle lies from them): the user knows a point of the place scanned, so a placement in the next room is no answer
 
 
 @dataclass(frozen=True)
@@ -46,7 +48,7 @@ class Hints:
     """What the user knows of the placement, in layout pixels and radians (``meshmap align --near/--rotation``)."""
 
     near: tuple[float, float] | None = None  # layout px: the sensor's explored centre lands ...
-    radius: float = 0.0  # ... within this many px of it
+    radius: float = 0.0  # ... within this many px of it, and the scan covers it (``COVER``)
     rotation: float | None = None  # the similarity's angle (radians) ...
     tolerance: float = np.deg2rad(10.0)  # ... within this
 
@@ -85,7 +87,9 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     pts = subsample(sensor_xy, cfg.max_points)
     free_pts = subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
-    coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints)
+    near = None if hints.near is None else _Near(hints, sensor_xy, sensor_free_xy, nominal_scale, res, cfg)
+    coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints,
+                            near)
     # a floor of look-alike rooms: every room a small scan fits is a hypothesis (the coarse score is flat among them)
     hyps = same.drop(coarse, cfg.hypotheses, cfg.max_hypotheses, cfg.alike)
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
@@ -97,6 +101,8 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
         # the last, finest fit only to the walls the sensor saw: clutter and the far side of thick walls pull it off
         fit = walls if k == len(cfg.refine_sigmas) - 1 else pts
         hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
+        if near is not None:  # a refinement that slid out of the hint is no answer to it (unless none stays in)
+            hyps = [h for h in hyps if near(h.similarity)] or hyps
         hyps = same.drop(hyps, cfg.keep, cfg.max_keep, 1 - cfg.ambiguity)
     return hyps
 
@@ -125,8 +131,29 @@ def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray
     return np.concatenate([angles, angles + np.pi])
 
 
+class _Near:
+    """``--near``: whether a similarity puts the scan's explored middle within the radius of the point and the
+    scan covers the point (the cell landing on it within ``reach`` sensor px of an explored one, ``COVER``).
+    Explored cells are those of the coarse search's grid (sensor px), the middle is theirs."""
+
+    def __init__(self, hints: Hints, sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, nominal_scale: float,
+                 res: float, cfg: SearchConfig):
+        cell = nominal_scale * res / cfg.coarse_cell  # coarse cells per sensor px
+        self.explored = np.vstack([_unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)])
+        self.centre = self.explored.mean(0)
+        self.point, self.radius = np.asarray(hints.near, float), hints.radius
+        off = np.sqrt(((self.explored - self.centre) ** 2).sum(1).min())  # how far the middle lies from them
+        self.reach = off + COVER / res / nominal_scale
+
+    def __call__(self, sim: Similarity) -> bool:
+        if np.hypot(*(sim(self.centre[None])[0] - self.point)) > self.radius:
+            return False
+        q = sim.inverse()(self.point[None])[0]
+        return bool(np.sqrt(((self.explored - q) ** 2).sum(1).min()) <= self.reach)
+
+
 def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res,
-                   cfg: SearchConfig, hints: Hints = Hints()) -> list[Hypothesis]:
+                   cfg: SearchConfig, hints: Hints = Hints(), near: _Near | None = None) -> list[Hypothesis]:
     factor = cfg.coarse_cell / res  # layout px per coarse cell, nominally
     h, w = layout_occupied.shape
     size = (max(1, round(w / factor)), max(1, round(h / factor)))  # (cols, rows)
@@ -145,8 +172,9 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     scales = nominal_scale * np.exp(np.arange(np.log(lo), np.log(hi) + 1e-9, np.log1p(cfg.scale_step)))
     cell = nominal_scale / factor
     occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
-    near = None if hints.near is None else (np.asarray(hints.near, float) / ratio, hints.radius / ratio.mean())
     centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
+    if near is not None:  # (point, radius) in coarse cells, the reach of the scan's cover in sensor px
+        near = (near.point / ratio, near.radius / ratio.mean(), near.reach)
     found, floor = [], -np.inf
     with ThreadPoolExecutor(WORKERS) as pool, _opencv_threads(1):  # the angles' DFTs side by side
         for scale in scales[np.argsort(np.abs(np.log(scales / nominal_scale)), kind="stable")]:  # the likeliest first
@@ -169,7 +197,8 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     share ``F`` are one correlation of the sum of both weighted spectra. ``scale`` is layout
     px per sensor px, ``ratio`` the layout px per coarse cell along x and y; ``near`` (a point and
     a radius in coarse cells), when given, keeps only translations that put the sensor's
-    ``centre`` (sensor px) within the radius of the point.
+    ``centre`` (sensor px) within the radius of the point and whose explored cells (``occ`` and ``free``)
+    cover it: the cell landing on the point lies within the reach (sensor px) of one of them.
     """
     pts = np.vstack([occ, free])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
@@ -202,16 +231,25 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
 
     list(pool.map(correlate, range(WORKERS)))  # (list: a worker's exception is raised here)
     corr = corr.reshape(len(angles), -1)
-    if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point
-        (px, py), r = near
+    if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point ...
+        (px, py), r, reach = near
         cx = scale / ratio[0] * (c[:, 0] * centre[0] - s[:, 0] * centre[1]) - x0[:, 0]
         cy = scale / ratio[1] * (s[:, 0] * centre[0] + c[:, 0] * centre[1]) - y0[:, 0]
         oy, ox = np.mgrid[-np.ceil(r):np.ceil(r) + 1, -np.ceil(r):np.ceil(r) + 1].reshape(2, -1)
         disc = ox ** 2 + oy ** 2 <= max(r, 0.5) ** 2
-        dy = (np.rint(py - cy)[:, None] + oy[disc]).astype(int) % shape[0]
-        dx = (np.rint(px - cx)[:, None] + ox[disc]).astype(int) % shape[1]
+        dy, dx = np.rint(py - cy)[:, None] + oy[disc], np.rint(px - cx)[:, None] + ox[disc]  # (angles, disc)
+        # ... that land a cell the scan explored, or one within its reach, on the point: template cell (tx, ty)
+        grown = int(np.ceil(reach * scale / ratio.mean()))
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grown + 1, 2 * grown + 1))
+        explored = np.stack([cv2.dilate(((a > 0) | (b > 0)).astype(np.uint8), kernel)
+                             for a, b in zip(*templates)]).astype(bool)
+        tx, ty = np.rint(px - dx).astype(int), np.rint(py - dy).astype(int)
+        at = (tx >= 0) & (tx < tw) & (ty >= 0) & (ty < th)
+        covers = np.zeros_like(at)
+        covers[at] = explored[np.broadcast_to(k, at.shape)[at], ty[at], tx[at]]
         allowed = np.zeros(corr.shape, bool)
-        allowed[k, dy * shape[1] + dx] = True
+        allowed[np.broadcast_to(k, at.shape)[covers],
+                ((dy.astype(int) % shape[0]) * shape[1] + dx.astype(int) % shape[1])[covers]] = True
         corr = np.where(allowed, corr, -np.inf)
     out = []
     for k, i in _peaks(corr.reshape(len(angles), *shape), peaks, spacing, close, floor):
