@@ -173,12 +173,12 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     cell = nominal_scale / factor
     occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
     centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
-    if near is not None:  # (point, radius) in coarse cells, the reach of the scan's cover in sensor px
-        near = (near.point / ratio, near.radius / ratio.mean(), near.reach)
+    # --near's point and radius in coarse cells, the reach of the scan's cover in sensor px
+    target = None if near is None else (near.point / ratio, near.radius / ratio.mean(), near.reach)
     found, floor = [], -np.inf
     with ThreadPoolExecutor(WORKERS) as pool, _opencv_threads(1):  # the angles' DFTs side by side
         for scale in scales[np.argsort(np.abs(np.log(scales / nominal_scale)), kind="stable")]:  # the likeliest first
-            found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, near, centre, pool,
+            found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, target, centre, pool,
                                 cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor)
             best = max((h.score for h in found), default=-np.inf) + cfg.free_weight  # in the correlation's units
             floor = best - cfg.alike * abs(best)  # lesser peaks below it are never kept: none is looked for
@@ -245,10 +245,11 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
                              for a, b in zip(*templates)]).astype(bool)
         tx, ty = np.rint(px - dx).astype(int), np.rint(py - dy).astype(int)
         at = (tx >= 0) & (tx < tw) & (ty >= 0) & (ty < th)
+        angle = np.broadcast_to(k, at.shape)
         covers = np.zeros_like(at)
-        covers[at] = explored[np.broadcast_to(k, at.shape)[at], ty[at], tx[at]]
+        covers[at] = explored[angle[at], ty[at], tx[at]]
         allowed = np.zeros(corr.shape, bool)
-        allowed[np.broadcast_to(k, at.shape)[covers],
+        allowed[angle[covers],
                 ((dy.astype(int) % shape[0]) * shape[1] + dx.astype(int) % shape[1])[covers]] = True
         corr = np.where(allowed, corr, -np.inf)
     out = []

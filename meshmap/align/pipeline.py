@@ -79,10 +79,10 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
                                    sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
         clock("global")
-        M_g, X, shared = prepared.result()
+        M_g, (corners, X), shared = prepared.result()  # the control points as found, and on their walls' middles
     top = hypotheses[0].score
     contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
-    results = [_nonrigid_and_verdict(h, *X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
+    results = [_nonrigid_and_verdict(h, corners, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
     centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
     placements = [_placement(r, centre, layout) for r in results]
     i, status, rivals = judge(placements, cfg.verdict, hinted=hints.near is not None)  # a rotation alone places nothing
