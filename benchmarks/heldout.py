@@ -55,7 +55,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 from halmstad import associations, keypoints, robust_similarity  # noqa: E402
 
-from meshmap.align import VerdictConfig, align  # noqa: E402
+from meshmap.align import AlignConfig, SearchConfig, VerdictConfig, align  # noqa: E402
 from meshmap.align.global_search import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import Terms, distinct, judge  # noqa: E402
@@ -97,6 +97,7 @@ class Building:
     layout: OccupancyMap
     cases: list[Case] = field(default_factory=list)
     fitted_on: bool = True  # False: never in a fit of the verdict, only judged (by the shipped one)
+    scale_known: bool = False  # its layout's units give its size (``Layout.scale_known``): searched as align does
 
 
 @dataclass
@@ -116,11 +117,13 @@ class Result:
 
 
 # ------------------------------------------------------------------ data
-def drawing(path: Path, resolution: float = 0.05) -> tuple[OccupancyMap, OccupancyMap]:
-    """A plan image read as users' plans are (meshmap.layouts, a bare image is a drawing): the map align sees
-    (occupied = wall surfaces facing the inside) and the plan the scans are made of (its whole wall mass)."""
+def drawing(path: Path, resolution: float = 0.05) -> tuple[OccupancyMap, OccupancyMap, bool]:
+    """A plan read as users' plans are (meshmap.layouts, a bare image is a drawing): the map align sees
+    (occupied = wall surfaces facing the inside), the plan the scans are made of (its whole wall mass) and
+    whether its units give its size."""
     layout = read_layout(path, LayoutOptions(resolution=resolution))
-    return layout.map, OccupancyMap.from_masks(layout.walls, layout.inside, resolution, origin=layout.map.origin)
+    return (layout.map, OccupancyMap.from_masks(layout.walls, layout.inside, resolution, origin=layout.map.origin),
+            layout.scale_known)
 
 
 def halmstad(env: str, kind: str, n: int) -> Building:
@@ -202,7 +205,7 @@ def buildings(cache: Path) -> list[Building]:
     for k, name in enumerate(IPA):
         path = SHARED / "ipa_floorplans" / f"{name}.png"
         if path.is_file():
-            seen, mass = drawing(path)
+            seen, mass, _ = drawing(path)  # a bare image: its scale unknown
             out.append(synthetic(name, "office", plan_from_layout(mass), cache, 100 + k, layout=seen))
     flats = [(12.0, 9.0), (9.0, 7.0), (15.0, 11.0)]
     out += [synthetic(f"flat_{k + 1}", "home", apartment_plan(k + 1, width=w, depth=d), cache, 200 + k)
@@ -217,9 +220,9 @@ def buildings(cache: Path) -> list[Building]:
             for k, (w, d) in ((3, (13.5, 10.0)), (4, (10.5, 8.0)))]
     for k, (name, (kind, path)) in enumerate(REAL.items()):
         if (SHARED / "real_plans" / path).is_file():
-            seen, mass = drawing(SHARED / "real_plans" / path)
+            seen, mass, known = drawing(SHARED / "real_plans" / path)
             out.append(replace(synthetic(name, kind, plan_from_layout(mass), cache, 400 + k, layout=seen),
-                               fitted_on=False))
+                               fitted_on=False, scale_known=known))
     return out
 
 
@@ -257,9 +260,14 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
     return results
 
 
+def config(b: Building) -> AlignConfig:
+    """What ``meshmap align`` searches with on the layout of ``b``."""
+    return AlignConfig(search=SearchConfig().for_layout(b.scale_known))
+
+
 def one(case: Case, b: Building, right: bool) -> Result:
     t = time.perf_counter()
-    a = align(case.sensor, b.layout)
+    a = align(case.sensor, b.layout, config(b))
     seconds = time.perf_counter() - t
     placements = []
     for h in a.hypotheses:
@@ -281,7 +289,8 @@ def choose(case: Case, b: Building, placements: list[dict]) -> dict:
     out = {}
     for i, p in enumerate(placements):
         if p["error"] < SUCCESS:
-            a = align(case.sensor, b.layout, hints=Hints.from_user(b.layout, (p["x"], p["y"]), (p["rotation_deg"],)))
+            a = align(case.sensor, b.layout, config(b),
+                      hints=Hints.from_user(b.layout, (p["x"], p["y"]), (p["rotation_deg"],)))
             out[str(i)] = [a.status, rms(case, b, a.forward)]
     return out
 
@@ -291,7 +300,7 @@ def hinted(case: Case, b: Building) -> float:
     middle of the scan's explored cells (the point a placement is listed by), the best placement taken."""
     centre = np.argwhere(~case.sensor.unknown).mean(0)[::-1][None]
     x, y = b.layout.pixel_to_world(Similarity.fit(case.src, case.dst)(centre)).ravel()
-    return rms(case, b, align(case.sensor, b.layout, hints=Hints.from_user(b.layout, (x, y))).forward)
+    return rms(case, b, align(case.sensor, b.layout, config(b), hints=Hints.from_user(b.layout, (x, y))).forward)
 
 
 def rms(case: Case, b: Building, mapping) -> float:

@@ -218,8 +218,9 @@ def test_scale_range_default_comes_from_the_search_config():
     sub = parser.add_subparsers()
     commands.add_commands(sub)
     assert parser.parse_args(["align", "s.yaml", "l.yaml", "-o", "a.json"]).scale_range is None  # filled in by _align
-    lo, hi = SearchConfig().scale_range
-    assert f"(default {lo:g} {hi:g})" in " ".join(sub.choices["align"].format_help().split())
+    (lo, hi), (known_lo, known_hi) = SearchConfig().scale_range, SearchConfig().known_scale_range
+    assert f"(default {lo:g} {hi:g}; {known_lo:g} {known_hi:g} for a DXF or SVG" in " ".join(
+        sub.choices["align"].format_help().split())
 
 
 def test_saved_triangles_must_be_the_warp_nodes_triangulation(maps, tmp_path, capsys):

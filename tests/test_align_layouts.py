@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -130,6 +131,48 @@ def test_dxf_without_units_is_read_in_the_unit_its_size_says_and_without_walls_i
     (tmp_path / "c.dxf").write_text("garbage")
     with pytest.raises(MeshmapError, match="not a readable DXF"):
         load_layout(tmp_path / "c.dxf", 0.05)
+
+
+def _two_rooms_dxf(path):
+    """An L-shaped hall 8 m x 5 m and, 4 m beside it, a room of its shape at half its size, in metres (an L: no
+    turn of it fits itself)."""
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    hall = np.array([(0, 0), (8, 0), (8, 5), (5, 5), (5, 2), (0, 2)], float)
+    for corner, size in ((0.0, 1.0), (12.0, 0.5)):
+        msp.add_lwpolyline(hall * size + (corner, 0), close=True, dxfattribs={"layer": "WALLS"})
+    doc.saveas(path)
+    return path
+
+
+def test_a_plan_whose_units_give_its_size_is_searched_at_about_the_scans_scale(tmp_path, capsys):
+    """A room scanned alone fits any room of its shape, whatever its size: under a plan whose scale is a guess (a
+    raster with a resolution) the small room's scan fits the hall at twice its scale as well as the small room,
+    and the answer is ambiguous; the DXF's units say the hall is 8 m, the scan's metres say the room is 4 m."""
+    plan = read_layout(_two_rooms_dxf(tmp_path / "plan.dxf"), LayoutOptions(0.05))
+    assert plan.scale_known and plan.format == "dxf"
+    layout = plan.map
+    layout.save(tmp_path / "plan.png")  # the same plan as a raster: its scale unknown
+    assert not read_layout(tmp_path / "plan.yaml", LayoutOptions()).scale_known
+    s = scan(layout, 20.0, scale=1.0, keep_x=(0.7, 1.0), clutter=5)  # the small room only, at the plan's scale
+    s.sensor.save(tmp_path / "sensor.png")
+    runs = {}
+    for name in ("plan.yaml", "plan.dxf"):
+        out = tmp_path / f"{name}.json"
+        assert main(["align", str(tmp_path / "sensor.yaml"), str(tmp_path / name), "--dst-resolution", "0.05",
+                     "-o", str(out)]) == 0
+        runs[name] = (json.loads(out.read_text()), capsys.readouterr().err)
+    raster, err = runs["plan.yaml"]
+    assert raster["status"] == "ambiguous" and "scale searched" not in err
+    assert sorted(round(a["scale"], 1) for a in raster["alternatives"]) == [1.0, 2.0]  # the small room, the hall
+    drawn, err = runs["plan.dxf"]
+    assert drawn["status"] == "accepted" and "scale searched 0.87 to 1.15" in err
+    assert drawn["parameters"]["search"]["scale_range"] == [0.87, 1.15]
+    p = np.argwhere(s.sensor.occupied)[:, ::-1].astype(float)
+    a = np.array(drawn["similarity"]) @ np.c_[p, np.ones(len(p))].T
+    assert np.percentile(np.linalg.norm(a[:2].T - s.truth(p), axis=1), 95) * 0.05 < 0.1  # m
 
 
 @pytest.mark.skipif(not (HALMSTAD / "maps").is_dir(), reason="Halmstad data (../shared) not available")

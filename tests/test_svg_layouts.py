@@ -95,21 +95,24 @@ def test_elliptical_arcs_are_drawn(tmp_path):
     assert plan.inside.sum() * 0.04 ** 2 == pytest.approx(np.pi * 4.0 ** 2, rel=0.05)
 
 
-@pytest.mark.parametrize("attrs, unit", [
-    ('width="10m" height="6m" viewBox="0 0 1000 600"', 0.01),           # physical size, 1:1
-    ('width="10000mm" height="6000mm" viewBox="0 0 1000 600"', 0.01),
-    ('width="100mm" height="60mm" viewBox="0 0 1000 600"', 0.01),       # printed at 1:100 (said on the page)
-    ('width="1000" height="600" viewBox="0 0 1000 600"', 0.02),         # no physical size: the default
-    ('viewBox="0 0 1000 600"', 0.02),
+@pytest.mark.parametrize("attrs, unit, known", [
+    ('width="10m" height="6m" viewBox="0 0 1000 600"', 0.01, True),           # physical size, 1:1
+    ('width="10000mm" height="6000mm" viewBox="0 0 1000 600"', 0.01, True),
+    ('width="100mm" height="60mm" viewBox="0 0 1000 600"', 0.01, True),       # printed at 1:100 (said on the page)
+    ('width="1000" height="600" viewBox="0 0 1000 600"', 0.02, False),        # no physical size: the default
+    ('viewBox="0 0 1000 600"', 0.02, False),
 ])
-def test_units_come_from_the_page_size(tmp_path, attrs, unit):
+def test_units_come_from_the_page_size(tmp_path, attrs, unit, known):
+    """... and only a unit the drawing gives says how big the building is (align then searches scales near 1)."""
     scale = '<text x="900" y="580">1:100</text>' if "100mm" in attrs else ""
     path = _write(tmp_path, f'<rect x="100" y="100" width="800" height="400" fill="none" stroke="#000" '
                   f'stroke-width="5"/>{scale}', attrs)
     plan = read_layout(path, LayoutOptions(resolution=0.05))
     assert plan.metres_per_unit == pytest.approx(unit)
     assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(800 * 400 * unit ** 2, rel=0.05)
-    assert read_layout(path, LayoutOptions(resolution=0.05, svg_unit=0.03)).metres_per_unit == 0.03  # --svg-unit
+    assert plan.scale_known == known
+    given = read_layout(path, LayoutOptions(resolution=0.05, svg_unit=0.03))  # --svg-unit
+    assert given.metres_per_unit == 0.03 and given.scale_known
 
 
 def test_a_small_page_without_a_scale_is_taken_as_1_to_100(tmp_path):
@@ -117,6 +120,7 @@ def test_a_small_page_without_a_scale_is_taken_as_1_to_100(tmp_path):
                   'width="100mm" height="60mm" viewBox="0 0 100 60"')
     plan = read_layout(path, LayoutOptions(resolution=0.05))
     assert plan.metres_per_unit == pytest.approx(0.1) and any("1:100 assumed" in n for n in plan.notes)
+    assert not plan.scale_known  # a guess: align searches every scale
 
 
 def test_wall_selector_picks_the_wall_layer_of_a_plain_svg(tmp_path):
@@ -202,7 +206,7 @@ def test_printed_room_dimensions_check_and_overrule_the_unit(tmp_path, cm_per_un
     path = _write(tmp_path, f'<g class="Floorplan">{body}{wall}</g>', f'viewBox="0 0 {800 * k} {400 * k}"')
     plan = read_layout(path, LayoutOptions(resolution=0.05))
     assert plan.metres_per_unit == pytest.approx(expected, rel=0.02)
-    assert any("printed dimensions of 2 rooms" in n for n in plan.notes)
+    assert any("printed dimensions of 2 rooms" in n for n in plan.notes) and plan.scale_known
 
 
 def test_use_references_and_css_classes_are_drawn(tmp_path):

@@ -33,8 +33,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--overlay", help="also write an overlay PNG (the layout as read: inside, walls, outside, openings; warped "
                    "sensor map, motion arrows; a legend and what was read below)")
     p.add_argument("--scale-range", type=float, nargs=2, metavar=("LO", "HI"),
-                   help="sensor-to-layout scale searched, relative to the resolutions' ratio "
-                   f"(default {' '.join(f'{v:g}' for v in SearchConfig.scale_range)})")
+                   help="sensor-to-layout scale searched, relative to the resolutions' ratio (default "
+                   f"{' '.join(f'{v:g}' for v in SearchConfig.scale_range)}; "
+                   f"{' '.join(f'{v:g}' for v in SearchConfig.known_scale_range)} for a DXF or SVG whose units give "
+                   "its size, which the scan, in metres, then has)")
     p.add_argument("--src-resolution", type=float, help="metres per pixel of a bare sensor image (or override)")
     p.add_argument("--dst-resolution", type=float,
                    help="metres per pixel of a bare layout image (or override), and the raster of SVG/DXF (default 0.02, coarser for drawings over ~5 Mpx)")
@@ -90,9 +92,8 @@ def _align(args: argparse.Namespace) -> None:
     from meshmap.occupancy import OccupancyMap
 
     base = AlignConfig()
-    lo, hi = base.search.scale_range if args.scale_range is None else args.scale_range
-    if not 0 < lo < hi:
-        raise MeshmapError(None, f"--scale-range needs 0 < LO < HI, got {lo} {hi}")
+    if args.scale_range is not None and not 0 < args.scale_range[0] < args.scale_range[1]:
+        raise MeshmapError(None, "--scale-range needs 0 < LO < HI, got {:g} {:g}".format(*args.scale_range))
     if args.overlay and Path(args.overlay).suffix.lower() != ".png":  # checked before the costly alignment
         raise MeshmapError(args.overlay, "the overlay must be a .png")
     for out in filter(None, (args.output, args.overlay)):
@@ -107,8 +108,10 @@ def _align(args: argparse.Namespace) -> None:
 
         plan = reading.result()
     layout = plan.map
-    cfg = dataclasses.replace(base, search=dataclasses.replace(base.search, scale_range=(lo, hi)),
-                              nonrigid=not args.no_nonrigid)
+    search = base.search.for_layout(plan.scale_known)  # a plan in its units: the scan's scale is about 1
+    if args.scale_range is not None:
+        search = dataclasses.replace(search, scale_range=tuple(args.scale_range))
+    cfg = dataclasses.replace(base, search=search, nonrigid=not args.no_nonrigid)
     alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation))
     picture = None
     if args.overlay:
@@ -120,6 +123,9 @@ def _align(args: argparse.Namespace) -> None:
         if picture is not None:
             write_image(stage(staged, args.overlay), picture)
     print(f"meshmap align: read {plan.summary()}", file=sys.stderr)  # after success: an error stays one line
+    if plan.scale_known and args.scale_range is None:
+        print("meshmap align: scale searched {:g} to {:g}: the plan's units give its size (--scale-range to "
+              "widen)".format(*search.scale_range), file=sys.stderr)
     if alignment.too_little():
         n = len(alignment.alternatives)
         print(f"meshmap align: ambiguous: the scan fits {'1 place' if n == 1 else f'{n} places'}, but too little of "

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 
 @dataclass(frozen=True)
 class SearchConfig:
     """Global stage: correlative search over rotations x scales x all translations."""
 
-    scale_range: tuple[float, float] = (0.5, 2.0)  # relative to the resolutions' ratio
+    scale_range: tuple[float, float] = (0.5, 2.0)  # relative to the resolutions' ratio, where it may be off: a
+    # raster plan's resolution is an estimate (Halmstad's, taken as 0.02 m/px, are 0.83 and 1.16 of their scans')
+    known_scale_range: tuple[float, float] = (0.87, 1.15)  # ... and where the plan's own units give its size
+    # (``Layout.scale_known``: a DXF, an SVG in cm or on a physical page): a metric scan fits it at scale 1 but
+    # for the scan's drift (phones' VIO a few %) and the drawing's accuracy (printed dimensions agree to 10 %),
+    # and a room scanned alone can no longer take a room of half or twice its size
     coarse_cell: float = 0.32  # m, cell of the exhaustive FFT level
     sigma: float = 1.0  # m, fitness neighbourhood of the search (the paper's sigma_f)
     free_weight: float = 1.0  # score = walls' fitness - free_weight * share of sensor free space off the layout's
@@ -38,6 +43,10 @@ class SearchConfig:
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity
     max_keep: int = 12  # ... and up to this many in all when they score within 1 - `ambiguity` of the best
     max_points: int = 2000  # occupied sensor cells used by the refinement
+
+    def for_layout(self, scale_known: bool) -> "SearchConfig":
+        """The search of a layout whose scale is known (``known_scale_range`` searched) or not (``scale_range``)."""
+        return replace(self, scale_range=self.known_scale_range) if scale_known else self
 
 
 @dataclass(frozen=True)

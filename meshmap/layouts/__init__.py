@@ -90,6 +90,12 @@ class Layout:
         ``"ros"``, ``"image"``, ``"svg"`` or ``"dxf"``.
     notes : list of str
         What was assumed while reading, said out loud.
+    scale_known : bool
+        Whether the raster's size follows from a unit of length of the drawing (a DXF's units, an SVG's
+        physical page or centimetres, printed room dimensions, a unit option): a metric scan then fits it
+        at its resolutions' ratio. False for raster images and ROS maps, whose resolution may be an
+        estimate (the Halmstad layouts, taken as 0.02 m/px, are 0.83 and 1.16 of their scans' scale), and
+        for drawings whose scale was assumed.
     """
 
     map: OccupancyMap
@@ -104,6 +110,7 @@ class Layout:
     metres_per_unit: float | None = None
     format: str = "image"
     notes: list[str] = field(default_factory=list)
+    scale_known: bool = False
 
     @property
     def path(self) -> Path | None:

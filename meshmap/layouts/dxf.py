@@ -129,7 +129,7 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     return Layout(m, wall | cavities & ~openings_mask, inside, outside, openings_mask & ~wall, rooms=rooms,
                   texts={_text(label): xy for _, label, xy in reversed(texts)},
                   text_anchors=[(text, xy) for text, _, xy in texts], drawing_to_pixel=to_px, metres_per_unit=scale,
-                  format="dxf", notes=notes)
+                  format="dxf", notes=notes, scale_known=True)  # a unit of length, given, stated or told by its sizes
 
 
 def open_dxf(path: str | Path):

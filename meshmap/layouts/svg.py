@@ -100,7 +100,7 @@ class Drawing:
 def read_svg(path: Path, options: LayoutOptions) -> Layout:
     """An SVG floor plan as a layout: walls, openings, inside, room polygons and texts."""
     drawing = parse_svg(path, options.svg_walls)
-    unit, notes = svg_unit(drawing, options.svg_unit)
+    unit, notes, known = svg_unit(drawing, options.svg_unit)
     res, chosen = drawing_resolution(drawing.viewbox[2] * unit, drawing.viewbox[3] * unit, options.resolution)
     notes += chosen
     to_px, shape = _page(drawing.viewbox, unit / res, options.svg_flip_y, path)
@@ -138,7 +138,8 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
         texts.setdefault(text, xy)
     outside = _reaches_border(~m.free & ~walls)
     return Layout(m, walls, inside, outside, openings, rooms=rooms, texts=texts,
-                  text_anchors=anchors, drawing_to_pixel=to_px, metres_per_unit=unit, format="svg", notes=notes)
+                  text_anchors=anchors, drawing_to_pixel=to_px, metres_per_unit=unit, format="svg", notes=notes,
+                  scale_known=known)
 
 
 def rasterise_svg(path: str | Path, resolution: float, unit: float = DEFAULT_UNIT,
@@ -279,29 +280,32 @@ def _length(value, node) -> float:
     return float(m.group(1)) * (float(getattr(node, "font_size", 16.0) or 16.0) if m.group(2) else 1.0)
 
 
-def svg_unit(drawing: Drawing, unit: float | None) -> tuple[float, list[str]]:
-    """Metres per user unit and what was assumed, in the order of the module docstring; the rooms' printed
-    dimensions (``13'9" x 10'1"`` in a room group) check the choice and overrule one they contradict."""
+def svg_unit(drawing: Drawing, unit: float | None) -> tuple[float, list[str], bool]:
+    """Metres per user unit, what was assumed, in the order of the module docstring, and whether the drawing's
+    size follows from it (a unit given, CubiCasa5K's centimetres, a physical page at its printed or a 1:1
+    scale, the rooms' printed dimensions), not from a guess (a page's 1:100, ``DEFAULT_UNIT``); the rooms'
+    printed dimensions (``13'9" x 10'1"`` in a room group) check the choice and overrule one they contradict."""
     if unit is not None:
         if not unit > 0:
             raise MeshmapError(None, f"--svg-unit must be a positive number of metres per unit, got {unit}")
-        return unit, [f"{unit:g} m per SVG unit (given)"]
-    chosen, notes = _unit_from_structure(drawing)
+        return unit, [f"{unit:g} m per SVG unit (given)"], True
+    chosen, notes, known = _unit_from_structure(drawing)
     printed = _printed_unit(drawing)
     if printed is None:
-        return (DEFAULT_UNIT if chosen is None else chosen), notes
+        return (DEFAULT_UNIT if chosen is None else chosen), notes, known
     per_unit, rooms = printed
     if chosen is not None and abs(per_unit / chosen - 1) <= 0.1:
         return chosen, [*notes, f"the printed dimensions of {rooms} rooms agree to "
-                                f"{abs(per_unit / chosen - 1) * 100:.1f} %"]
+                                f"{abs(per_unit / chosen - 1) * 100:.1f} %"], True
     return per_unit, [f"{per_unit:.4g} m per unit from the printed dimensions of {rooms} rooms"
-                      + (f" (not {chosen:g}: {'; '.join(notes)})" if chosen is not None else "")]
+                      + (f" (not {chosen:g}: {'; '.join(notes)})" if chosen is not None else "")], True
 
 
-def _unit_from_structure(drawing: Drawing) -> tuple[float | None, list[str]]:
-    """Metres per user unit from the drawing's structure or page size; None with the default's note."""
+def _unit_from_structure(drawing: Drawing) -> tuple[float | None, list[str], bool]:
+    """Metres per user unit from the drawing's structure or page size (None with the default's note), and
+    whether it is the drawing's own (not a scale assumed)."""
     if drawing.cubicasa:
-        return CUBICASA_UNIT, ["CubiCasa5K structure: 1 unit = 1 cm assumed (--svg-unit to override)"]
+        return CUBICASA_UNIT, ["CubiCasa5K structure: 1 unit = 1 cm assumed (--svg-unit to override)"], True
     m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*", drawing.width)
     scale = next((s for s in (scale_of(t) for t, _, _ in drawing.texts) if s), None)
     if m and m.group(2).lower() in PHYSICAL and (m.group(2).lower() != "px" or scale):
@@ -310,12 +314,12 @@ def _unit_from_structure(drawing: Drawing) -> tuple[float | None, list[str]]:
         side = max(drawing.viewbox[2:]) * per_unit
         if scale:
             return per_unit * scale, [f"page {drawing.width} wide at the printed scale 1:{scale:g}: "
-                                      f"{per_unit * scale:g} m per unit"]
+                                      f"{per_unit * scale:g} m per unit"], True
         if side >= 2.0:
-            return per_unit, [f"page {drawing.width} wide at 1:1: {per_unit:g} m per unit"]
+            return per_unit, [f"page {drawing.width} wide at 1:1: {per_unit:g} m per unit"], True
         return per_unit * 100, [f"page {drawing.width} wide and no printed scale: 1:100 assumed, "
-                                f"{per_unit * 100:g} m per unit (--svg-unit to override)"]
-    return None, [f"no physical size: {DEFAULT_UNIT:g} m per unit assumed (--svg-unit to override)"]
+                                f"{per_unit * 100:g} m per unit (--svg-unit to override)"], False
+    return None, [f"no physical size: {DEFAULT_UNIT:g} m per unit assumed (--svg-unit to override)"], False
 
 
 def _printed_unit(drawing: Drawing) -> tuple[float, int] | None:
