@@ -237,14 +237,17 @@ def code_version() -> str:
 
 def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
     by_kind = {k: [b for b in bs if b.kind == k and b.fitted_on] for k in ("home", "office")}
+    real = [b for b in bs if not b.fitted_on]
     results = []
     for b in bs:
         if only not in b.name:
             continue
         others = [o for o in by_kind[b.kind] if o is not b]
         for j, case in enumerate(b.cases):
-            wrong = others[(bs.index(b) + j) % len(others)]
-            for layout_of in (b, wrong):
+            wrong = [others[(bs.index(b) + j) % len(others)]]
+            if b in real and len(real) > 1:  # and another real plan's, which its units have searched at scale ~1
+                wrong.append(real[(real.index(b) + 1) % len(real)])
+            for layout_of in (b, *wrong):
                 path = cache / f"{case.name}__{layout_of.name}.json"
                 cached = path.is_file()
                 r = Result(**json.loads(path.read_text())) if cached else one(case, layout_of, layout_of is b)
