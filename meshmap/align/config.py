@@ -74,12 +74,12 @@ class OptimizeConfig:
     # cells this close that face the same free space, the middle of its wall's band of cells: where the surface
     # is, which the layout's face is. The corners lie on the cells next to free space, which stops a cell or more
     # in front of the surface (its hits spread around it); None leaves them there
-    min_motion: float = 1e-3  # m, min_motion (stopping at 1 cm in the 1 m ascent: Halmstad 0.174 m RMS, not 0.164)
+    min_motion: float = 1e-3  # m, min_motion (1 cm in the 1 m ascent left Halmstad at 0.174 m RMS, not 0.164)
     counterpart: tuple[float | None, ...] = (0.3, 0.15)  # m, one per ascent: control points still farther than
     # this from every layout wall after it have no counterpart in the layout (furniture, glass, noise) and are
     # dropped before it is run again (and from every later one); None keeps them all
     max_iteration: int = 2000  # max_iteration: an ascent on a wrong building may never settle (a 100 m floor's
-    # on a small flat's plan hit 10 000 in 12 of 16 ascents: 1.5 minutes); right ones end within 600 (E5 230),
+    # ascents on a small lab's plan hit 10 000 in 12 of 16: 1.5 minutes); right ones end within 600 (E5 230),
     # but for a few noisy maps' first, 1 m ascent (up to 4000, still moving a mm per step)
     folds: int = 4  # the warp is cross-validated: each fold of the control points is held out of one more ascent,
     # in which it only follows its neighbours, and says whether the warp brought it closer to the layout's walls
