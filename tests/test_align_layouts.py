@@ -186,3 +186,26 @@ def test_halmstad_svg_rasterises_like_its_png(env):
     assert svg.shape == png.shape
     assert (svg.grid == png.grid).mean() > 0.99
     assert (svg.occupied & png.occupied).sum() > 0.98 * png.occupied.sum()
+
+
+def test_a_scan_of_a_cad_plan_is_labelled_searching_near_its_scale(tmp_path):
+    """label reads the DXF, whose millimetres give its size, and searches the mesh's (metres) scale near 1: the
+    alignment it writes says so, and every vertex lands where the scan's truth puts it."""
+    import trimesh
+
+    from meshmap.occupancy import OccupancyMap
+    from meshmap.synth import ScanConfig, generate_scan, plan_from_layout
+
+    path = _dxf(tmp_path / "plan.dxf")
+    plan = read_layout(path, LayoutOptions(0.05))
+    floor = plan_from_layout(OccupancyMap.from_masks(plan.walls, plan.inside, 0.05, origin=plan.map.origin))
+    scan = generate_scan(floor, ScanConfig(seed=5, up="z"))
+    scan.save(tmp_path / "scan")
+    out = tmp_path / "out" / "labelled.ply"
+    assert main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(path), "--layout-resolution", "0.05",
+                 "-o", str(out), "-q", "--intermediate"]) == 0
+    alignment = json.loads((tmp_path / "out" / "labelled_alignment.json").read_text())
+    assert alignment["status"] == "accepted" and alignment["parameters"]["search"]["scale_range"] == [0.87, 1.15]
+    v = trimesh.load(out, process=False).metadata["_ply_raw"]["vertex"]["data"]
+    placed = np.c_[v["layout_x"], v["layout_y"]]  # layout px
+    assert np.median(np.linalg.norm(placed - plan.map.world_to_pixel(scan.true_xy), axis=1)) * 0.05 < 0.1  # m (0.03)
