@@ -209,3 +209,46 @@ def test_a_scan_of_a_cad_plan_is_labelled_searching_near_its_scale(tmp_path):
     v = trimesh.load(out, process=False).metadata["_ply_raw"]["vertex"]["data"]
     placed = np.c_[v["layout_x"], v["layout_y"]]  # layout px
     assert np.median(np.linalg.norm(placed - plan.map.world_to_pixel(scan.true_xy), axis=1)) * 0.05 < 0.1  # m (0.03)
+
+
+def _pavilion_dxf(path):
+    """A 12 x 7 m pavilion in metres: walls on three sides, its south side a glass facade (layer "Glass", an
+    opening), a partition with a 1 m door and a short wall."""
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    for a, b in [((0, 0), (0, 7)), ((0, 7), (12, 7)), ((12, 7), (12, 0)), ((7, 7), (7, 3)), ((7, 2), (7, 0)),
+                 ((0, 4.5), (3, 4.5))]:
+        msp.add_line(a, b, dxfattribs={"layer": "A-WALL"})
+    msp.add_line((0, 0), (12, 0), dxfattribs={"layer": "Glass"})
+    doc.saveas(path)
+    return path
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_a_glass_facade_closes_the_plan_but_is_no_wall_to_fit(tmp_path, seed):
+    """The glass closes the inside off from the page, yet a sensor sees through it: the wall surfaces are the
+    walls' alone. Scored against a surface along the glass, these scans fit too little of the layout to be
+    accepted (reverse fitness 0.73); without it they are accepted and land where their truth puts them."""
+    import trimesh
+
+    from meshmap.occupancy import OccupancyMap
+    from meshmap.synth import ScanConfig, generate_scan, plan_from_layout
+
+    path = _pavilion_dxf(tmp_path / "pavilion.dxf")
+    plan = read_layout(path, LayoutOptions(0.05))
+    assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(12 * 7, rel=0.03)  # closed by the glass
+    (gx, gy), (wx, wy) = np.round(plan.map.world_to_pixel(np.array([[5.0, 0.0], [12.0, 3.5]]))).astype(int)
+    assert plan.openings[gy, gx] and not plan.map.occupied[gy - 2:gy + 3, gx].any()  # the glass: no surface
+    assert plan.map.occupied[wy, wx - 2:wx + 3].any()  # the east wall's inner face
+    floor = plan_from_layout(OccupancyMap.from_masks(plan.walls, plan.inside, 0.05, origin=plan.map.origin))
+    scan = generate_scan(floor, ScanConfig(seed=seed, up="z"))
+    scan.save(tmp_path / "scan")
+    out = tmp_path / "out" / "labelled.ply"
+    assert main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(path), "--layout-resolution", "0.05",
+                 "-o", str(out), "-q", "--intermediate"]) == 0
+    assert json.loads((tmp_path / "out" / "labelled_alignment.json").read_text())["status"] == "accepted"
+    v = trimesh.load(out, process=False).metadata["_ply_raw"]["vertex"]["data"]
+    placed = np.c_[v["layout_x"], v["layout_y"]]  # layout px
+    assert np.median(np.linalg.norm(placed - plan.map.world_to_pixel(scan.true_xy), axis=1)) * 0.05 < 0.1  # m
