@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
@@ -36,11 +37,18 @@ SVG = """<svg xmlns="http://www.w3.org/2000/svg" width="1800" height="1500" view
 
 def test_svg_is_rasterised_at_the_chosen_resolution(tmp_path):
     (tmp_path / "plan.svg").write_text(SVG)
-    m = load_layout(tmp_path / "plan.svg", 0.05, svg_unit=0.01)  # 1 unit = 1 cm: 18 m x 15 m
+    plan = read_layout(tmp_path / "plan.svg", LayoutOptions(0.05, svg_unit=0.01))  # 1 unit = 1 cm: 18 m x 15 m
+    m = plan.map
     assert m.shape == (300, 360) and m.resolution == 0.05
-    assert m.occupied[20, 20:340].mean() > 0.95  # the top wall, at y = 100 units = row 20
-    assert m.occupied[20:60, 140].mean() > 0.9 and not m.occupied[70, 140]  # the wall at x = 700 with a door
+    assert plan.walls[20, 20:340].mean() > 0.95  # the top wall, at y = 100 units = row 20
+    assert plan.walls[20:60, 140].mean() > 0.9 and not plan.walls[70, 140]  # the wall at x = 700 with a door
     assert m.unknown[5, 5] and m.free[150, 100]  # translucent grey outside, white inside
+    # the wall surface alignment fits, one pixel (the mass's edge, or its anti-aliased grey) on the face towards
+    # the inside: below the top wall, on both sides of the partition
+    top, face = np.flatnonzero(plan.walls[:40, 100]), np.flatnonzero(m.occupied[:40, 100])
+    assert len(face) == 1 and top.max() <= face[0] <= top.max() + 1
+    mass, faces = np.flatnonzero(plan.walls[40, 120:160]) + 120, np.flatnonzero(m.occupied[40, 120:160]) + 120
+    assert len(faces) == 2 and mass.min() - 1 <= faces[0] <= mass.min() and mass.max() <= faces[1] <= mass.max() + 1
 
 
 @pytest.mark.parametrize("x0, y0", [(0, 0), (-7.0, 3.0)])
@@ -181,11 +189,17 @@ def test_halmstad_svg_rasterises_like_its_png(env):
     from meshmap.occupancy import OccupancyMap
 
     base = HALMSTAD / "maps" / env / "layout" / f"{env}_layout"
-    svg = load_layout(base.with_suffix(".svg"), 0.02, svg_unit=0.02, svg_flip_y=True)
-    png = OccupancyMap.load(base.with_suffix(".png"), 0.02)
+    svg = read_layout(base.with_suffix(".svg"), LayoutOptions(0.02, svg_unit=0.02, svg_flip_y=True))
+    png = OccupancyMap.load(base.with_suffix(".png"), 0.02)  # its pixels as a robot map (ROS thresholds)
     assert svg.shape == png.shape
-    assert (svg.grid == png.grid).mean() > 0.99
-    assert (svg.occupied & png.occupied).sum() > 0.98 * png.occupied.sum()
+    assert (svg.map.free == png.free).mean() > 0.99
+    assert (svg.walls & png.occupied).sum() > 0.98 * png.occupied.sum()
+    # what alignment fits: the same wall surfaces as the PNG read as a drawing, as a user's bare image is
+    # (within a pixel: the SVG's anti-aliased grey edge is its face)
+    drawn = read_layout(base.with_suffix(".png"), LayoutOptions(0.02)).map.occupied
+    near = [cv2.dilate(m.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0 for m in (drawn, svg.map.occupied)]
+    assert (svg.map.occupied & near[0]).sum() > 0.98 * svg.map.occupied.sum()
+    assert (drawn & near[1]).sum() > 0.98 * drawn.sum()
 
 
 def test_a_scan_of_a_cad_plan_is_labelled_searching_near_its_scale(tmp_path):

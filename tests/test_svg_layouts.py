@@ -66,6 +66,12 @@ def test_cubicasa_classes_give_walls_openings_and_named_rooms(tmp_path):
     assert at(plan.inside, 770, 300) and not at(plan.openings, 770, 300)    # the swing arc is floor, not wall
     assert at(plan.inside, 150, 200)                                       # so is the cabinet (furniture)
     assert not plan.map.occupied[126:169, 357:399].any()                     # no swing arc drawn as wall
+    # alignment fits the walls' faces only (a sensor sees no more of a 10 cm wall): the outer wall's one pixel
+    # row facing the kitchen, none on its outer face nor in its mass, none where the window is (glass)
+    (c, r0), (_, r1) = px(200, 490), px(200, 500)
+    face = np.flatnonzero(plan.map.occupied[r0 - 3:r1 + 3, c]) + r0 - 3
+    assert len(face) == 1 and plan.walls[face[0], c] and plan.inside[face[0] - 1, c] and at(plan.walls, 200, 495)
+    assert not plan.map.occupied[r0 - 3:r1 + 3, px(400, 495)[0]].any() and at(plan.map.free, 400, 495)
     rooms = {r.kind: r for r in plan.rooms}
     assert set(rooms) == {"Space Kitchen", "Space Undefined"}
     assert (rooms["Space Kitchen"].name, rooms["Space Kitchen"].number) == ("KITCHEN", "")  # printed name

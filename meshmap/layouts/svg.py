@@ -21,7 +21,9 @@ openings is painted as a viewer would (white page, fill and stroke composited wi
 colour and opacity, even-odd fills) and the grey picture is classified with the ROS trinary
 rule: dark strokes and fills are walls, white is free, translucent grey (a building's outside,
 as in the Halmstad layouts) unknown. Either way free space that reaches the page border, with
-the openings closed, is outside.
+the openings closed, is outside. ``Layout.walls`` keeps the walls whole; the map alignment fits
+(``Layout.map.occupied``) has only their surface, the pixels next to the inside (a sensor sees no
+more of a wall), as every reader gives it; openings are free there, gaps.
 
 Painting: at twice the resolution, averaged down, so thin strokes are covered as an
 anti-aliasing viewer covers them; fills take the fine pixels whose centres are inside,
@@ -50,7 +52,8 @@ from shapely import Polygon
 
 from meshmap.errors import MeshmapError
 from meshmap.layouts import Layout, LayoutOptions, Room, drawing_resolution, rooms_mask
-from meshmap.layouts.raster import _reaches_border  # the one flood from the image border
+from meshmap.layouts.raster import (CAVITY, _reaches_border,  # the one flood from the image border
+                                    surface_of, without_cavities)
 from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
@@ -127,10 +130,12 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     closed = walls | openings
     free = ~closed & ~grey_unknown
     page = _reaches_border(free & ~swing)
-    inside = (free & ~page) | (room_mask & ~closed)
+    # free slivers outside the rooms (a window's or a leaf's stroke beyond the wall, which keeps the page out) are
+    # no room, as in the other readers
+    inside, _ = without_cavities((free & ~page) | (room_mask & ~closed), CAVITY / res, room_mask)
     grid = np.full(shape, UNKNOWN, np.uint8)
     grid[inside | openings] = FREE
-    grid[walls] = OCCUPIED
+    grid[surface_of(inside) & ~openings] = OCCUPIED  # the wall surface facing the inside, as every reader gives
     m = OccupancyMap(grid, float(res), path=path)
     anchors = [(text, tuple(float(v) for v in to_px[:2, :2] @ xy + to_px[:2, 2])) for text, xy, _ in drawing.texts]
     texts: dict[str, tuple[float, float]] = {}
