@@ -164,24 +164,38 @@ def test_drawing_without_free_space_is_one_line_error(tmp_path, capsys):
     assert not (tmp_path / "r.png").exists()
 
 
-@pytest.mark.parametrize("outside", [0, 190], ids=["black-outside", "grey-outside"])
-def test_scan_aligns_to_a_grey_wall_drawing(tmp_path, outside):
-    """Read with ROS thresholds the same image is refused (grey outside: no occupied cells) or placed
-    326 px wrong and rejected (black outside: every outside cell a wall)."""
-    from meshmap.align import align
-    from test_align_synthetic import office_layout, scan
+def _office_drawing(outside: int):
+    """test_align_synthetic's office floor drawn as a plan: white inside, 3 px walls of grey 130, the outside in
+    ``outside``; the floor (its truth), the image and its walls."""
+    from test_align_synthetic import office_layout
 
     truth = office_layout()
     img = np.where(truth.free, 255, outside).astype(np.uint8)
     walls = cv2.dilate(truth.occupied.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)  # thick, grey
     img[walls] = 130
+    return truth, img, walls
+
+
+def _median_error(a, s) -> float:
+    """px: the median distance from where the alignment puts the scan's walls to where they are."""
+    ys, xs = np.nonzero(s.sensor.occupied)
+    pts = np.c_[xs, ys][:: max(1, len(xs) // 300)].astype(float)
+    return float(np.median(np.linalg.norm(a.forward(pts) - s.truth(pts), axis=1)))
+
+
+@pytest.mark.parametrize("outside", [0, 190], ids=["black-outside", "grey-outside"])
+def test_scan_aligns_to_a_grey_wall_drawing(tmp_path, outside):
+    """Read with ROS thresholds the same image is refused (grey outside: no occupied cells) or placed
+    326 px wrong and rejected (black outside: every outside cell a wall)."""
+    from meshmap.align import align
+    from test_align_synthetic import scan
+
+    truth, img, _ = _office_drawing(outside)
     plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
     s = scan(truth, 25.0, scale=1.1, keep_x=(0.0, 0.7), clutter=5)
     a = align(s.sensor, plan.map)
     assert a.accepted
-    ys, xs = np.nonzero(s.sensor.occupied)
-    pts = np.c_[xs, ys][:: max(1, len(xs) // 300)].astype(float)
-    assert np.median(np.linalg.norm(a.forward(pts) - s.truth(pts), axis=1)) < 3.0   # px, 0.15 m: this scan's walls
+    assert _median_error(a, s) < 3.0   # px, 0.15 m: this scan's walls
     # are the layout's own 2 px wall mass, free up to it, not a sensor's hits spread about a surface: its walls' middle,
     # which the search's last refinement and the control points fit, lies a px behind the surface the drawing's face
     # (1 px beyond that mass) matches (2.2 px fitting the faces, 2.5 px the middles); a real scan's middle is on it
@@ -204,3 +218,37 @@ def test_white_between_a_walls_two_lines_is_wall_and_room_corners_stay_inside(tm
     _check_reading(plan, inside, outside)
     assert plan.walls[y0 + 50, x0 + 3] and plan.walls[y0 + 3, x0 + 50]
     assert plan.inside[y0 + 7, x0 + 7]                                 # a room's very corner
+
+
+def _legs(img, free_mask, count, seed=0, grey=60):
+    """Furniture drawn in as a plan draws it for a robot: the legs of tables and chairs, 2 x 2 px (0.1 m) dots."""
+    ys, xs = np.nonzero(cv2.erode(free_mask.astype(np.uint8), np.ones((9, 9), np.uint8)))
+    for k in np.random.default_rng(seed).choice(len(ys), count, replace=False):
+        img[ys[k]:ys[k] + 2, xs[k]:xs[k] + 2] = grey
+    return img
+
+
+def test_furniture_legs_drawn_in_are_floor_and_a_pillar_stays_a_wall(tmp_path):
+    img, inside, outside = _plan(130, 190, pillar=90)
+    legs = _legs(img.copy(), inside, 200) != img
+    plan = read_layout(_write(tmp_path, np.where(legs, 60, img).astype(np.uint8)), LayoutOptions(RES))
+    assert plan.inside[legs].all() and not plan.walls[legs].any()          # a sensor sees the floor round them
+    assert not (plan.map.occupied & cv2.dilate(legs.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)).any()
+    c = int(7 / RES), int(5 / RES)
+    assert plan.walls[c[0] - 10:c[0] + 10, c[1] - 10:c[1] + 10].all()      # the 1 m pillar is a wall still
+    assert any("specks smaller than 0.25 m" in n for n in plan.notes)
+
+
+def test_scan_aligns_to_a_drawing_with_its_furniture_drawn_in(tmp_path):
+    """Read as walls, the legs drawn in the offices are walls the scan never saw on floor it did: the search
+    put this scan 12 m off, shrunk, and the verdict refused it."""
+    from meshmap.align import align
+    from test_align_synthetic import scan
+
+    truth, img, walls = _office_drawing(190)
+    img = _legs(img, truth.free & ~walls, 600, seed=3)
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    s = scan(truth, 25.0, scale=1.1, keep_x=(0.0, 0.45), clutter=5)
+    a = align(s.sensor, plan.map)
+    assert a.accepted
+    assert _median_error(a, s) < 3.0   # px, 0.15 m

@@ -106,11 +106,11 @@ class VerdictConfig:
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0, 0.3045, 0.0, 0.3991, -0.0564, 0.0, 0.2399)  # forward, contradiction and
+    weights: tuple[float, ...] = (0.0, 0.3049, 0.0, 0.3991, -0.0564, 0.0, 0.2396)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out
-    threshold: float = 1.0182  # accept when the score exceeds this (and no distinct placement comes close): the
+    threshold: float = 1.0176  # accept when the score exceeds this (and no distinct placement comes close): the
     # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needed (none) ...
-    fit_threshold: float = 0.665  # ... ambiguous when only the fit (the score without its evidence) exceeds
+    fit_threshold: float = 0.6653  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...

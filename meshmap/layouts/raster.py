@@ -13,7 +13,9 @@ a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots s
   pillars and courtyards, and free slivers narrower than ``CAVITY`` (between a wall's two
   lines), all kept whole in ``Layout.walls``; the map's wall *surface*
   (``Layout.map.occupied``) is only the one-pixel boundary facing the inside, which is all
-  a sensor can see of a wall (a scan's wall must not fit anywhere inside a solid mass).
+  a sensor can see of a wall (a scan's wall must not fit anywhere inside a solid mass);
+* **specks**, pieces standing free in the building smaller than ``SPECK`` both ways (the legs
+  of furniture drawn in, dots, marks), are floor: no wall is that small.
 
 ``LayoutOptions.layout_reading`` (``--layout-reading ros|drawing``) forces either reading.
 """
@@ -38,6 +40,9 @@ MODE_WIDTHS = 4  # a darker mode counts only beyond this many half-widths of the
 PAGE_BORDER = 0.5  # share of free border pixels above which the free space at the border is a blank page
 CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is wall, not room
 DOOR_WIDTH = 1.2  # m, the widest gap in an outer wall that still closes the building off from a blank page
+SPECK = 0.25  # m: a drawn piece standing free and smaller than this (both ways) is no wall: a structural pillar
+# is larger; chair and table legs, dots and marks are not
+PIECE = 1.0  # m: pieces standing free up to this size are said (pillars and furniture alike)
 READINGS = ("ros", "drawing")
 
 
@@ -98,9 +103,17 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     hist = np.bincount(grey[paper], minlength=256).astype(float)
     threshold, bright = free_threshold(hist)
     free = paper & (grey >= threshold)
-    border = _border(free)
     notes = [f"read as a drawing: free = grey >= {threshold:g} (half-way from its white {bright} "
              "to the next grey)"]
+    specks, count = small_pieces(~free, SPECK / resolution)
+    if count:  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
+        free |= specks
+        notes.append(f"{count} specks smaller than {SPECK:g} m standing free (furniture legs, marks) taken as floor")
+    pieces = small_pieces(~free, PIECE / resolution)[1]
+    if pieces:  # said, not guessed at: a pillar and a plant pot look alike
+        notes.append(f"{pieces} pieces {SPECK:g}-{PIECE:g} m across standing free kept as walls (pillars, or furniture "
+                     "drawn in)")
+    border = _border(free)
     outside = np.zeros(grey.shape, bool)
     if border.mean() > PAGE_BORDER:                            # a white page around the building
         outside |= blank_page(free, DOOR_WIDTH / resolution)
@@ -144,6 +157,14 @@ def free_threshold(hist: np.ndarray) -> tuple[float, int]:
     half_width = bright - (int(below[-1]) if len(below) else 0)
     darker = modes[modes < bright - MODE_WIDTHS * half_width]
     return (bright + (int(darker[-1]) if len(darker) else 0)) / 2, bright
+
+
+def small_pieces(mask: np.ndarray, size: float) -> tuple[np.ndarray, int]:
+    """The 8-connected pieces of ``mask`` narrower than ``size`` px along both axes, and how many."""
+    _, comp, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
+    small = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) < size
+    small[0] = False  # the background
+    return small[comp], int(small.sum())
 
 
 def surface_of(inside: np.ndarray) -> np.ndarray:
