@@ -105,11 +105,13 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     free = paper & (grey >= threshold)
     notes = [f"read as a drawing: free = grey >= {threshold:g} (half-way from its white {bright} "
              "to the next grey)"]
-    specks, count = small_pieces(~free, SPECK / resolution)
-    if count:  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
-        free |= specks
-        notes.append(f"{count} specks smaller than {SPECK:g} m standing free (furniture legs, marks) taken as floor")
-    pieces = small_pieces(~free, PIECE / resolution)[1]
+    comp, size = pieces_of(~free)
+    speck = size < SPECK / resolution
+    if speck.any():  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
+        free |= speck[comp]
+        notes.append(f"{speck.sum()} specks smaller than {SPECK:g} m standing free (furniture legs, marks) taken "
+                     "as floor")
+    pieces = int(np.count_nonzero(~speck & (size < PIECE / resolution)))
     if pieces:  # said, not guessed at: a pillar and a plant pot look alike
         notes.append(f"{pieces} pieces {SPECK:g}-{PIECE:g} m across standing free kept as walls (pillars, or furniture "
                      "drawn in)")
@@ -159,12 +161,13 @@ def free_threshold(hist: np.ndarray) -> tuple[float, int]:
     return (bright + (int(darker[-1]) if len(darker) else 0)) / 2, bright
 
 
-def small_pieces(mask: np.ndarray, size: float) -> tuple[np.ndarray, int]:
-    """The 8-connected pieces of ``mask`` narrower than ``size`` px along both axes, and how many."""
+def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 8-connected pieces of ``mask``: each pixel's piece (0 off the mask) and each piece's size, the
+    longer side of its bounding box in px (infinite for 0, which is no piece)."""
     _, comp, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
-    small = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) < size
-    small[0] = False  # the background
-    return small[comp], int(small.sum())
+    size = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]).astype(float)
+    size[0] = np.inf
+    return comp, size
 
 
 def surface_of(inside: np.ndarray) -> np.ndarray:
