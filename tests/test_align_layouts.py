@@ -205,24 +205,31 @@ def test_halmstad_svg_rasterises_like_its_png(env):
 def test_a_scan_of_a_cad_plan_is_labelled_searching_near_its_scale(tmp_path):
     """label reads the DXF, whose millimetres give its size, and searches the mesh's (metres) scale near 1: the
     alignment it writes says so, and every vertex lands where the scan's truth puts it."""
+    path = _dxf(tmp_path / "plan.dxf")
+    alignment, error = _label_a_scan_of(path, tmp_path, seed=5)
+    assert alignment["status"] == "accepted" and alignment["parameters"]["search"]["scale_range"] == [0.87, 1.15]
+    assert error < 0.1  # m (0.03)
+
+
+def _label_a_scan_of(path, tmp_path, seed):
+    """``meshmap label`` of a mesh scan generated from the DXF's walls (seed ``seed``), at 0.05 m/px: the alignment
+    it writes and the median distance (m) from where its vertices land to where the scan's truth puts them."""
     import trimesh
 
     from meshmap.occupancy import OccupancyMap
     from meshmap.synth import ScanConfig, generate_scan, plan_from_layout
 
-    path = _dxf(tmp_path / "plan.dxf")
     plan = read_layout(path, LayoutOptions(0.05))
     floor = plan_from_layout(OccupancyMap.from_masks(plan.walls, plan.inside, 0.05, origin=plan.map.origin))
-    scan = generate_scan(floor, ScanConfig(seed=5, up="z"))
+    scan = generate_scan(floor, ScanConfig(seed=seed, up="z"))
     scan.save(tmp_path / "scan")
     out = tmp_path / "out" / "labelled.ply"
     assert main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(path), "--layout-resolution", "0.05",
                  "-o", str(out), "-q", "--intermediate"]) == 0
     alignment = json.loads((tmp_path / "out" / "labelled_alignment.json").read_text())
-    assert alignment["status"] == "accepted" and alignment["parameters"]["search"]["scale_range"] == [0.87, 1.15]
     v = trimesh.load(out, process=False).metadata["_ply_raw"]["vertex"]["data"]
     placed = np.c_[v["layout_x"], v["layout_y"]]  # layout px
-    assert np.median(np.linalg.norm(placed - plan.map.world_to_pixel(scan.true_xy), axis=1)) * 0.05 < 0.1  # m (0.03)
+    return alignment, float(np.median(np.linalg.norm(placed - plan.map.world_to_pixel(scan.true_xy), axis=1))) * 0.05
 
 
 def _pavilion_dxf(path):
@@ -245,24 +252,12 @@ def test_a_glass_facade_closes_the_plan_but_is_no_wall_to_fit(tmp_path, seed):
     """The glass closes the inside off from the page, yet a sensor sees through it: the wall surfaces are the
     walls' alone. Scored against a surface along the glass, these scans fit too little of the layout to be
     accepted (reverse fitness 0.73); without it they are accepted and land where their truth puts them."""
-    import trimesh
-
-    from meshmap.occupancy import OccupancyMap
-    from meshmap.synth import ScanConfig, generate_scan, plan_from_layout
-
     path = _pavilion_dxf(tmp_path / "pavilion.dxf")
     plan = read_layout(path, LayoutOptions(0.05))
     assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(12 * 7, rel=0.03)  # closed by the glass
     (gx, gy), (wx, wy) = np.round(plan.map.world_to_pixel(np.array([[5.0, 0.0], [12.0, 3.5]]))).astype(int)
     assert plan.openings[gy, gx] and not plan.map.occupied[gy - 2:gy + 3, gx].any()  # the glass: no surface
     assert plan.map.occupied[wy, wx - 2:wx + 3].any()  # the east wall's inner face
-    floor = plan_from_layout(OccupancyMap.from_masks(plan.walls, plan.inside, 0.05, origin=plan.map.origin))
-    scan = generate_scan(floor, ScanConfig(seed=seed, up="z"))
-    scan.save(tmp_path / "scan")
-    out = tmp_path / "out" / "labelled.ply"
-    assert main(["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(path), "--layout-resolution", "0.05",
-                 "-o", str(out), "-q", "--intermediate"]) == 0
-    assert json.loads((tmp_path / "out" / "labelled_alignment.json").read_text())["status"] == "accepted"
-    v = trimesh.load(out, process=False).metadata["_ply_raw"]["vertex"]["data"]
-    placed = np.c_[v["layout_x"], v["layout_y"]]  # layout px
-    assert np.median(np.linalg.norm(placed - plan.map.world_to_pixel(scan.true_xy), axis=1)) * 0.05 < 0.1  # m
+    alignment, error = _label_a_scan_of(path, tmp_path, seed)
+    assert alignment["status"] == "accepted"
+    assert error < 0.1  # m

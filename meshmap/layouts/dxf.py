@@ -124,10 +124,8 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
                                  "--dxf-layers")
     texts = _labels(items, px)
     _name_rooms(rooms, texts)
-    # an opening is a gap, not a wall, also where it closes the building off from the page (glass, outer doors):
-    # a sensor sees through it or past it, so the wall surfaces are the walls' alone
-    surface = surface_of(inside & ~openings_mask) & ~openings_mask
-    m = OccupancyMap.from_masks(surface, inside, res, origin=(float(lo[0]), float(lo[1]), 0.0), path=path)
+    origin = (float(lo[0]), float(lo[1]), 0.0)
+    m = OccupancyMap.from_masks(surface_of(inside, openings_mask), inside, res, origin=origin, path=path)
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
     return Layout(m, wall | cavities & ~openings_mask, inside, outside, openings_mask & ~wall, rooms=rooms,
                   texts={_text(label): xy for _, label, xy in reversed(texts)},

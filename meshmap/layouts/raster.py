@@ -170,10 +170,17 @@ def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return comp, size
 
 
-def surface_of(inside: np.ndarray) -> np.ndarray:
-    """The wall surface of an inside: the pixels outside it 4-adjacent to it (what a sensor sees of a wall)."""
+def surface_of(inside: np.ndarray, openings: np.ndarray | None = None) -> np.ndarray:
+    """The wall surface of an inside: the pixels outside it 4-adjacent to it (what a sensor sees of a wall).
+
+    ``openings`` (doors, windows, glass) are gaps, not walls, also where they close the building off from
+    the page: a sensor sees through them or past them, so they and what lies beyond them are no surface.
+    """
+    if openings is not None:
+        inside = inside & ~openings
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    return cv2.dilate(inside.view(np.uint8), cross).view(bool) & ~inside
+    surface = cv2.dilate(inside.view(np.uint8), cross).view(bool) & ~inside
+    return surface if openings is None else surface & ~openings
 
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:

@@ -135,7 +135,7 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     inside, _ = without_cavities((free & ~page) | (room_mask & ~closed), CAVITY / res, room_mask)
     grid = np.full(shape, UNKNOWN, np.uint8)
     grid[inside | openings] = FREE
-    grid[surface_of(inside) & ~openings] = OCCUPIED  # the wall surface facing the inside, as every reader gives
+    grid[surface_of(inside, openings)] = OCCUPIED  # the wall surface facing the inside, as every reader gives
     m = OccupancyMap(grid, float(res), path=path)
     anchors = [(text, tuple(float(v) for v in to_px[:2, :2] @ xy + to_px[:2, 2])) for text, xy, _ in drawing.texts]
     texts: dict[str, tuple[float, float]] = {}
