@@ -112,7 +112,7 @@ def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
     img = cv2.GaussianBlur(occupied.astype(np.float32), (0, 0), 1.5)
     gx = cv2.Sobel(img, cv2.CV_32F, 1, 0)
     gy = cv2.Sobel(img, cv2.CV_32F, 0, 1)
-    mag = np.hypot(gx, gy)
+    mag = cv2.magnitude(gx, gy)  # np.hypot: 15 ms more on a 1600 px plan
     keep = mag > 0.05 * mag.max()
     theta = np.mod(np.arctan2(gy[keep], gx[keep]), np.pi)
     hist = np.bincount((theta / np.pi * bins).astype(int) % bins, weights=mag[keep], minlength=bins)
@@ -212,21 +212,22 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     # OpenCV's float32 DFTs (packed real spectra, only the template's rows transformed first): 1.5 times
     # numpy's, which is slower in float32 than in float64
     k = np.arange(len(angles))[:, None]
-    maps, templates = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)], []
+    maps, templates, weights = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)], [], []
     for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
-        t = np.zeros((len(angles), th, tw), np.float32)
-        t[k, iy[:, part], ix[:, part]] = 1.0
-        t *= (weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))[:, None, None]
-        templates.append(t)
+        t = np.zeros((len(angles), th, tw), bool)
+        t[k, iy[:, part], ix[:, part]] = True
+        templates.append(t)  # each cell once, weighed by the count of its angle's cells in the spectra's sum
+        weights.append(weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))
     corr = np.empty((len(angles), *shape), np.float32)
 
     def correlate(first: int) -> None:  # every WORKERS-th angle from ``first``: OpenCV's DFTs release the GIL
         padded = np.zeros(shape, np.float32)
         for a in range(first, len(angles), WORKERS):
-            spectrum = 0.0
+            products = []
             for m, t in zip(maps, templates):
                 padded[:th, :tw] = t[a]
-                spectrum = spectrum + cv2.mulSpectrums(m, cv2.dft(padded, nonzeroRows=th), 0, conjB=True)
+                products.append(cv2.mulSpectrums(m, cv2.dft(padded, nonzeroRows=th), 0, conjB=True))
+            spectrum = cv2.addWeighted(products[0], weights[0][a], products[1], weights[1][a], 0.0)
             corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
 
     list(pool.map(correlate, range(WORKERS)))  # (list: a worker's exception is raised here)
@@ -241,7 +242,7 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
         # ... that land a cell the scan explored, or one within its reach, on the point: template cell (tx, ty)
         grown = int(np.ceil(reach * scale / ratio.mean()))
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grown + 1, 2 * grown + 1))
-        explored = np.stack([cv2.dilate(((a > 0) | (b > 0)).astype(np.uint8), kernel)
+        explored = np.stack([cv2.dilate((a | b).astype(np.uint8), kernel)
                              for a, b in zip(*templates)]).astype(bool)
         tx, ty = np.rint(px - dx).astype(int), np.rint(py - dy).astype(int)
         at = (tx >= 0) & (tx < tw) & (ty >= 0) & (ty < th)
