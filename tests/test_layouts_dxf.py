@@ -271,3 +271,55 @@ def test_walls_by_colour_when_no_layer_says_walls_and_weights_are_equal(tmp_path
     assert not plan.walls[at(3, 2)] and not plan.walls[at(7, 2.6)]
     assert plan.inside[at(5, 5)] and plan.inside[at(3, 2.5)]
     assert any("white/black (ACI 7)" in n for n in plan.notes)
+
+
+def _workshop(path):
+    """A 12 x 6 m workshop (cm) drawn as people draw without layers: everything on layer 0, the outer walls
+    heavy (0.7 mm), the two partitions (x 400 and 800, a 90 cm doorway in each at y 100-190) at the default
+    weight, each door drawn ajar (its leaf 30 degrees open, a 30 degree arc), a label in each room."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 5
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (1200, 0), (1200, 600), (0, 600)], close=True, dxfattribs={"lineweight": 70})
+    for x in (400, 800):
+        msp.add_line((x, 0), (x, 100))
+        msp.add_line((x, 190), (x, 600))
+        msp.add_arc((x, 100), 90, 60, 90)                             # the leaf from the hinge at y 100, ajar
+        msp.add_line((x, 100), (x + 90 * np.cos(np.radians(60)), 100 + 90 * np.sin(np.radians(60))))
+    for x, name in ((200, "Kitchen"), (600, "Office"), (1000, "Workshop")):
+        msp.add_text(name, dxfattribs={"insert": (x, 400), "height": 20})
+    doc.saveas(path)
+    return path
+
+
+def test_light_partitions_are_walls_when_the_heavy_lines_alone_leave_the_labels_in_one_room(tmp_path):
+    """The heaviest line weight alone would be the outer walls: one room round three labels. Every layer not
+    named as something else parts them, so it is the reading; the doors drawn ajar are openings."""
+    plan = read_layout(_workshop(tmp_path / "workshop.dxf"), LayoutOptions(RES))
+    assert plan.walls[_px(plan, 400, 400)] and plan.walls[_px(plan, 800, 300)] and plan.walls[_px(plan, 0, 300)]
+    assert any("leave the 3 room labels in 1 room, not 3" in n for n in plan.notes)
+    arc = (400 + 90 * np.cos(np.radians(75)), 100 + 90 * np.sin(np.radians(75)))
+    assert plan.openings[_px(plan, *arc)] and not plan.walls[_px(plan, *arc)]
+    out = tmp_path / "rooms.png"
+    assert main(["segment", str(tmp_path / "workshop.dxf"), "-o", str(out), "--resolution", str(RES)]) == 0
+    rooms = {r["name"]: r["area_m2"] for r in json.loads(out.with_suffix(".json").read_text())["rooms"]}
+    assert set(rooms) >= {"Kitchen", "Office", "Workshop"}
+    assert all(rooms[n] == pytest.approx(24, rel=0.1) for n in ("Kitchen", "Office", "Workshop"))
+
+
+def test_wall_layer_that_encloses_nothing_gives_way_to_the_outline_on_another(tmp_path):
+    """A layer of new partitions ("Wand (neu)") is the only one named as walls, the building's outline is
+    on "Base", a table on "Table": the partitions alone enclose nothing, so every layer not named as
+    something else is read; the table is still furniture."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    _rect(msp, 0, 0, 8, 5, "Base")
+    msp.add_line((5, 0), (5, 3.5), dxfattribs={"layer": "Wand (neu)"})
+    msp.add_line((5.2, 0), (5.2, 3.5), dxfattribs={"layer": "Wand (neu)"})
+    _rect(msp, 1, 1, 2.6, 1.8, "Table")
+    doc.saveas(tmp_path / "olymp.dxf")
+    plan = read_layout(tmp_path / "olymp.dxf", LayoutOptions(RES))
+    assert any("layers Wand (neu) alone (by name) enclose" in n for n in plan.notes)
+    assert plan.walls[_px(plan, 0, 2.5)] and plan.walls[_px(plan, 5, 2)] and not plan.walls[_px(plan, 1.8, 1)]
+    assert plan.inside.sum() * RES * RES == pytest.approx(8 * 5 - 0.2 * 3.5, rel=0.05)

@@ -12,10 +12,13 @@ case-insensitive, in several languages; block references expanded, an entity on 
   column, poteau, ...) or on the layers ``--dxf-layers`` matches; when no layer name says
   wall, the heaviest line weight among the layers that are not rooms, openings, texts or
   furniture; with all weights equal the colour that draws the most line length (walls are
-  drawn twice and round every room), else all of those layers;
+  drawn twice and round every room), else all of those layers. A choice by name, weight or
+  colour gives way to every layer not named as something else when it encloses little of its
+  own extent (a layer of new partitions, the building's outline on another) or when that
+  parts the room labels into more rooms (outer walls drawn heavy, the partitions light);
 * **openings**: door and window layers and blocks (door, tür, porte, puerta, window, fenêtre,
-  glass, crystal, ...) and the arcs of door swings (a quarter turn of door radius) wherever
-  they are drawn: gaps, not walls (``Layout.openings``);
+  glass, crystal, ...) and the arcs of door swings (of door radius, turning 10-100 degrees:
+  ajar to wide open) wherever they are drawn: gaps, not walls (``Layout.openings``);
 * **rooms**: closed polylines on room, area, space and zone layers (``ROOM_WORDS``) become
   :class:`~meshmap.layouts.Room` polygons in layout px, named and numbered from the TEXT,
   MTEXT and attribute texts inside them (:mod:`meshmap.layouts.texts`); dimensions, areas
@@ -59,15 +62,19 @@ OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip",
                "sanit", "text", "txt", "anno", "label", "dim", "cote", "cota", "bemaß", "bemass", "hatch",
                "schraff", "hach", "grid", "axe", "axis", "achse", "defpoints", "title", "frame", "cartouche",
                "floor", "flooring", "boden", "sol", "stair", "escal", "treppe", "roof", "dach", "toit", "projection",
-               "hidden", "elec", "hvac", "light", "ceiling", "plafond", "decke", "viewport", "symbol", "cancel")
+               "hidden", "elec", "hvac", "light", "ceiling", "plafond", "decke", "viewport", "symbol", "cancel",
+               "table", "tisch", "desk", "chair", "stuhl", "sofa", "couch", "bench", "shelf", "shelv", "regal",
+               "schrank", "cabinet", "border", "rahmen", "cadre", "sheet", "plot")
 WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
-DOOR_SWING = (60.0, 100.0)  # degrees an arc of a door swing turns
+DOOR_SWING = (10.0, 100.0)  # degrees an arc of a door swing turns: drawn ajar (a leaf 15-40 degrees open) to wide open
 EXTENT = (3.0, 500.0)  # m, plausible building extents
 TEXT_HEIGHT = (0.05, 1.5)  # m, plausible model-space text heights of a plan
 TYPICAL_EXTENT = 30.0  # m: the tie-break between units that all look plausible
 MAX_PIXELS = 20000  # px per side of the raster
+ENCLOSES = 0.25  # share of its lines' extent below which a choice of walls encloses little (a plan: a half or more)
+TRIAL_RESOLUTION = 0.1  # m/px at which the wall choices are tried against each other
 # $INSUNITS code -> metres (AutoCAD's table; 0 = unitless)
 UNITS = {1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0, 8: 2.54e-8, 9: 2.54e-5,
          10: 0.9144, 11: 1e-10, 12: 1e-9, 13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 17: 1e9, 18: 1.495978707e11,
@@ -90,11 +97,13 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     scale, notes = drawing_unit(doc, options.dxf_unit, path)
     tol = 0.1 * (options.resolution or DEFAULT_RESOLUTION) / scale  # curves flattened to a tenth of a pixel or finer
     items = list(_flatten(doc.modelspace()))
-    walls, how = _wall_entities(items, options.dxf_layers, scale, doc)
     openings = [e for e, layer, blocks in items if e.dxftype() in ENTITIES and _is_opening(e, layer, blocks, scale)]
     rings = [(ring, layer) for e, layer, _ in items if _is_room(e, layer)
              for ring in [_path_points(e, tol)] if len(ring) >= 3]
-    wall_lines, opening_lines = _polylines(walls, tol), _polylines(openings, tol)
+    opening_lines = _polylines(openings, tol)
+    walls, how = _enclosing(_wall_entities(items, options.dxf_layers, scale, doc), opening_lines,
+                            [r for r, _ in rings], [xy for _, _, xy in _labels(items, lambda p: p)], scale, tol)
+    wall_lines = _polylines(walls, tol)
     if not wall_lines and not rings:
         raise MeshmapError(path, "no wall lines and no room polygons in the drawing"
                            + (f" on layers matching {options.dxf_layers!r}" if options.dxf_layers else ""))
@@ -300,39 +309,96 @@ def _length(e, tol: float) -> float:
     return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) >= 2 else 0.0
 
 
-def _wall_entities(items, layers: str | None, scale: float, doc) -> tuple[list, str]:
-    """The wall entities and a note saying how they were chosen (see the module docstring)."""
+def _wall_entities(items, layers: str | None, scale: float, doc) -> list[tuple[list, str, str]]:
+    """The choices of wall entities as (entities, their layers, why), the preferred first and, when it
+    differs, every layer not named as something else last (see the module docstring)."""
     geometry = [(e, layer) for e, layer, blocks in items
                 if e.dxftype() in ENTITIES and not _is_opening(e, layer, blocks, scale) and not _is_room(e, layer)]
+
+    def choice(chosen: list, why: str) -> tuple[list, str, str]:
+        return [e for e, _ in chosen], ", ".join(sorted({layer for _, layer in chosen})), why
+
     if layers is not None:
         pattern = re.compile(layers, re.IGNORECASE)
-        walls = [e for e, layer in geometry if pattern.search(layer)]
-        return walls, f"walls: layers matching {layers!r}"
+        return [([e for e, layer in geometry if pattern.search(layer)], f"matching {layers!r}", "")]
     named = [(e, layer) for e, layer in geometry if _matches(layer, WALL_WORDS)]
-    if named:
-        return [e for e, _ in named], f"walls: layers {', '.join(sorted({layer for _, layer in named}))} (by name)"
     rest = [(e, layer) for e, layer in geometry
-            if not _matches(layer, OTHER_WORDS) and not _matches(layer, ROOM_WORDS)]
+            if not _matches(layer, OTHER_WORDS + ROOM_WORDS + WALL_WORDS)]
+    every = [choice(named + rest, "every layer not named as something else")] if rest else []
+    if named:
+        return [choice(named, "by name"), *every]
+    unnamed = "no layer named as walls: "
     if not rest:
-        return [], "no wall layers"
+        return [([], "", "no wall layers")]
     weights = np.array([_lineweight(e, doc) for e, _ in rest])
+    colours = [_colour(e, doc) for e, _ in rest]
     if len(set(weights.tolist())) > 1:
-        heavy = weights == weights.max()
-        chosen = [rest[i] for i in np.flatnonzero(heavy)]
-        how = f"the heaviest line weight, {weights.max() / 100:g} mm"
+        chosen = [rest[i] for i in np.flatnonzero(weights == weights.max())]
+        how = f"{unnamed}the heaviest line weight, {weights.max() / 100:g} mm"
+    elif len(set(colours)) > 1:  # walls, drawn twice per wall and round every room, draw the most line
+        lengths = np.array([_length(e, 0.05 / scale) for e, _ in rest])
+        totals = {c: lengths[[k == c for k in colours]].sum() for c in set(colours)}
+        top = max(totals, key=totals.get)
+        chosen = [r for r, c in zip(rest, colours) if c == top]
+        how = (f"{unnamed}line weights all equal, the colour drawing the most line: {_colour_name(top)} "
+               f"({totals[top] / max(lengths.sum(), 1e-12):.0%} of it)")
     else:
-        colours = [_colour(e, doc) for e, _ in rest]
-        if len(set(colours)) > 1:  # walls, drawn twice per wall and round every room, draw the most line
-            lengths = np.array([_length(e, 0.05 / scale) for e, _ in rest])
-            totals = {c: lengths[[k == c for k in colours]].sum() for c in set(colours)}
-            top = max(totals, key=totals.get)
-            chosen = [r for r, c in zip(rest, colours) if c == top]
-            how = (f"line weights all equal, the colour drawing the most line: {_colour_name(top)} "
-                   f"({totals[top] / max(lengths.sum(), 1e-12):.0%} of it)")
-        else:
-            chosen, how = rest, "every layer not named as something else"
-    return [e for e, _ in chosen], (f"walls: layers {', '.join(sorted({layer for _, layer in chosen}))} "
-                                    f"(no layer named as walls: {how}; --dxf-layers to choose)")
+        return [choice(rest, unnamed + every[0][2])]
+    return [choice(chosen, how), *every]
+
+
+def _enclosing(choices: list[tuple[list, str, str]], opening_lines: list[np.ndarray], rings: list[np.ndarray],
+               labels: list[tuple[float, float]], scale: float, tol: float) -> tuple[list, str]:
+    """The wall entities of the first choice, unless the last (every layer not named as something else)
+    encloses what it does not: the first encloses less than ``ENCLOSES`` of its own lines' extent while the
+    last does not, or the last parts the room labels (``labels``: anchors, drawing units) into more rooms;
+    and a note saying which and why. Each is tried on a raster of ``TRIAL_RESOLUTION``; a choice's rooms
+    are its inside with gaps up to a door's width closed."""
+    walls, layers, why = choices[0]
+    if len(choices) > 1:
+        (first, rooms), (last, parted) = (_trial(_polylines(c[0], tol), opening_lines, rings, labels, scale)
+                                          for c in (choices[0], choices[-1]))
+        if first < ENCLOSES <= last or parted > rooms:
+            because = (f"enclose {first:.0%} of their extent" if first < ENCLOSES <= last else
+                       f"leave the {len(labels)} room labels in {rooms} room{'s' * (rooms != 1)}, not {parted}")
+            walls, layers, why = *choices[-1][:2], f"{choices[-1][2]}: layers {layers} alone ({why}) {because}"
+    if not why:  # --dxf-layers
+        return walls, f"walls: layers {layers}"
+    return walls, f"walls: layers {layers} ({why}{'' if why == 'by name' else '; --dxf-layers to choose'})"
+
+
+def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings: list[np.ndarray],
+           labels: list[tuple[float, float]], scale: float) -> tuple[float, int]:
+    """The share of its lines' extent the walls enclose, and how many of its rooms hold a label (drawing
+    units in, at ``TRIAL_RESOLUTION``)."""
+    from meshmap.layouts.raster import blank_page
+
+    if not wall_lines:
+        return 0.0, 0
+    drawn = np.vstack(wall_lines) * scale
+    lo, hi = drawn.min(0) - MARGIN, drawn.max(0) + MARGIN
+    w, h = (int(np.ceil(v)) for v in (hi - lo) / TRIAL_RESOLUTION)
+    if max(w, h) > MAX_PIXELS:
+        return 0.0, 0
+
+    def px(points: np.ndarray) -> np.ndarray:
+        q = (np.asarray(points, float).reshape(-1, 2) * scale - lo) / TRIAL_RESOLUTION
+        return np.c_[q[:, 0], h - q[:, 1]]
+
+    wall = _draw((h, w), [px(p) for p in wall_lines], 1)
+    gaps = _draw((h, w), [px(p) for p in opening_lines], 1)
+    filled = rooms_mask([Room(px(r)) for r in rings], (h, w))
+    inside = ~wall & ~(blank_page(~wall & ~gaps, DOOR_WIDTH[1] / TRIAL_RESOLUTION) & ~filled)
+    extent = ((drawn.max(0) - drawn.min(0)) / TRIAL_RESOLUTION).prod()
+    door = int(np.ceil(DOOR_WIDTH[1] / TRIAL_RESOLUTION)) | 1
+    closed = wall.astype(np.uint8)
+    for kernel in (np.ones((1, door), np.uint8), np.ones((door, 1), np.uint8)):  # doorways closed, corners not
+        closed |= cv2.morphologyEx(wall.astype(np.uint8), cv2.MORPH_CLOSE, kernel)
+    _, rooms = cv2.connectedComponents((inside & ~closed.view(bool)).view(np.uint8), connectivity=4)
+    at = np.round(px(np.asarray(labels, float))).astype(int) if labels else np.zeros((0, 2), int)
+    at = at[(at[:, 0] >= 0) & (at[:, 0] < w) & (at[:, 1] >= 0) & (at[:, 1] < h)]
+    held = rooms[at[:, 1], at[:, 0]]
+    return float(inside.sum() / max(extent, 1.0)), int(len(np.unique(held[held > 0])))
 
 
 def _flatten(space, layer: str | None = None, blocks: tuple[str, ...] = ()):
