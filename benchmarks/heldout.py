@@ -1,6 +1,6 @@
 """Held-out evaluation of ``meshmap align`` and its verdict, one building left out at a time.
 
-    python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME] [--reuse]
+    python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME] [--reuse] [--plans DIR]
 
 Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
 hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
@@ -9,7 +9,10 @@ the alignment sees the wall surfaces facing the inside); generated floors of mes
 five sizes (homes), an office floor, a floor of identical offices in rows, a mirrored
 floor and a five-fold symmetric (pentagon) floor; and, never fitted on, only judged by the shipped verdict,
 the real SVG (CubiCasa5K) and DXF plans of ../shared/data/real_plans read by meshmap.layouts (their scans'
-wrong-building cases use the other buildings' layouts). Every plan and generated floor gets
+wrong-building cases use the other buildings' layouts), and so is every SVG and DXF plan in ``--plans DIR``
+(plans the team has never seen: named ``plan_<file name>``, a home below ``HOME_AREA`` of inside, else an
+office, for the fitted buildings their wrong-building cases pair them with; their other wrong-building case is
+the next of these plans). Every plan and generated floor gets
 two synthetic scans (meshmap.synth.generate_scan: a furnished, bent scan of a connected
 part of the rooms, and a scan of one room only) converted to sensor maps by
 meshmap.convert, each map also degraded as a phone's sensor maps (meshmap.synth.degrade:
@@ -47,6 +50,7 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
@@ -72,6 +76,9 @@ IPA = ["office_a", "office_c", "office_d", "office_f", "office_g", "office_h", "
 REAL = {"cubicasa_10052": ("home", "cubicasa/colorful_10052/model.svg"),
         "cubicasa_maclaurin": ("home", "cubicasa/maclaurin_example/model.svg"),
         "barcelona_pavilion": ("office", "dxf/barcelona_pavilion_plan.dxf")}
+PLAN, PLAN_SUFFIXES = "plan_", (".svg", ".dxf")  # --plans: vector plans, whose units give their size
+ENCLOSED = 0.75  # a one-room scan is of a room walled in at least this share of its rim (not a balcony)
+HOME_AREA = 300.0  # m^2 of inside: a --plans plan smaller is paired with homes, a larger one with offices
 SUCCESS = 1.0  # m RMS
 ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
@@ -119,11 +126,11 @@ class Result:
 # ------------------------------------------------------------------ data
 def drawing(path: Path, resolution: float = 0.05) -> tuple[OccupancyMap, OccupancyMap, bool]:
     """A plan read as users' plans are (meshmap.layouts, a bare image is a drawing): the map align sees
-    (occupied = wall surfaces facing the inside), the plan the scans are made of (its whole wall mass) and
-    whether its units give its size."""
+    (occupied = wall surfaces facing the inside), the plan the scans are made of (its whole wall mass, its
+    doors and windows gaps a scan walks and sees through) and whether its units give its size."""
     layout = read_layout(path, LayoutOptions(resolution=resolution))
-    return (layout.map, OccupancyMap.from_masks(layout.walls, layout.inside, resolution, origin=layout.map.origin),
-            layout.scale_known)
+    mass = OccupancyMap.from_masks(layout.walls, layout.inside | layout.openings, resolution, origin=layout.map.origin)
+    return layout.map, mass, layout.scale_known
 
 
 def halmstad(env: str, kind: str, n: int) -> Building:
@@ -157,7 +164,8 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int, layout: Occupa
         layout = read_layout(saved["yaml"], LayoutOptions(layout_reading="drawing")).map
     b = Building(name, kind, layout)
     areas = {r: (plan.rooms == r).sum() * plan.resolution ** 2 for r in plan.names}
-    rooms = [r for r, a in areas.items() if 10 <= a <= 80] or [max(areas, key=areas.get)]
+    rooms = ([r for r, a in areas.items() if 10 <= a <= 80 and enclosed(plan, r) >= ENCLOSED]
+             or [max(areas, key=areas.get)])
     fraction = (0.25, 0.45) if len(areas) > 12 else (0.5, 0.7)
     for what in ("part", "room"):
         d = cache / f"{name}_{what}"
@@ -195,7 +203,15 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int, layout: Occupa
     return b
 
 
-def buildings(cache: Path) -> list[Building]:
+def enclosed(plan, room: int) -> float:
+    """The share of a room's rim that is wall or door: a balcony, terrace or carport open to the outside
+    has little, and a scan of it alone no walls to align."""
+    inner = plan.rooms == room
+    rim = (cv2.dilate(inner.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & ~inner
+    return float((plan.walls | plan.doors)[rim].mean())
+
+
+def buildings(cache: Path, plans: Path | None = None) -> list[Building]:
     from meshmap.synth import apartment_plan, office_plan, plan_from_layout
     from meshmap.synth.plans import mirrored_plan, pentagon_plan, row_office_plan
 
@@ -223,6 +239,12 @@ def buildings(cache: Path) -> list[Building]:
             seen, mass, known = drawing(SHARED / "real_plans" / path)
             out.append(replace(synthetic(name, kind, plan_from_layout(mass), cache, 400 + k, layout=seen),
                                fitted_on=False, scale_known=known))
+    unseen = sorted(p for p in (plans.iterdir() if plans else []) if p.suffix.lower() in PLAN_SUFFIXES)
+    for k, path in enumerate(unseen):
+        seen, mass, known = drawing(path)
+        kind = "home" if seen.free.sum() * seen.resolution ** 2 < HOME_AREA else "office"
+        out.append(replace(synthetic(f"{PLAN}{path.stem}", kind, plan_from_layout(mass), cache, 500 + k, layout=seen),
+                           fitted_on=False, scale_known=known))
     return out
 
 
@@ -245,8 +267,9 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
         others = [o for o in by_kind[b.kind] if o is not b]
         for j, case in enumerate(b.cases):
             wrong = [others[(bs.index(b) + j) % len(others)]]
-            if b in real and len(real) > 1:  # and another real plan's, which its units have searched at scale ~1
-                wrong.append(real[(real.index(b) + 1) % len(real)])
+            group = [o for o in real if o.name.startswith(PLAN) == b.name.startswith(PLAN)]  # --plans apart
+            if b in group and len(group) > 1:  # and another real plan's, which its units have searched at scale ~1
+                wrong.append(group[(group.index(b) + 1) % len(group)])
             for layout_of in (b, *wrong):
                 path = cache / f"{case.name}__{layout_of.name}.json"
                 cached = path.is_file()
@@ -521,12 +544,13 @@ def main() -> None:
     parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this")
     parser.add_argument("--reuse", action="store_true",
                         help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")
+    parser.add_argument("--plans", type=Path, help="a folder of SVG and DXF plans never seen, also scanned and judged")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
     aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
     aligned.mkdir(exist_ok=True)
-    bs = buildings(args.cache)
+    bs = buildings(args.cache, args.plans)
     everywhere = run(bs, args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
     unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
     results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
@@ -534,7 +558,7 @@ def main() -> None:
     if results:  # (--only a real plan: nothing fitted on to report)
         held_out(results, base)
     if unseen:
-        print("\nReal SVG and DXF plans read as a user's are (never fitted on): judged by the shipped verdict")
+        print("\nReal SVG and DXF plans read as a user's (never fitted on): judged by the shipped verdict")
         table(everywhere, unseen, {b: base for b in unseen})
     print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")
 
