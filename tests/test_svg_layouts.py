@@ -243,3 +243,36 @@ def test_segment_turns_an_svg_upside_down_with_svg_flip_y(tmp_path):
     up, down = (cv2.imread(str(tmp_path / name), cv2.IMREAD_UNCHANGED) > 0 for name in ("up.png", "down.png"))
     assert up.shape == down.shape and not np.array_equal(up, down)
     assert (up == down[::-1]).mean() > 0.98  # the raster's rounding may shift a row
+
+
+def _two_storeys(tmp_path):
+    """A CubiCasa5K house of two storeys, as its editor saves it: a Floorplan group each, on the same page,
+    the upper one hidden; downstairs a 10 x 4 m living room, upstairs a 4 x 4 m bedroom (cm, 10 cm walls)."""
+    def storey(k, x1, name, hidden):
+        walls = "".join(f'<g class="Wall"><polygon points="{p}"/></g>' for p in (
+            f"100,100 {x1 + 10},100 {x1 + 10},110 100,110", f"100,490 {x1 + 10},490 {x1 + 10},500 100,500",
+            "100,100 110,100 110,500 100,500", f"{x1},100 {x1 + 10},100 {x1 + 10},500 {x1},500"))
+        style = ' style="display: none;"' if hidden else ""
+        return (f'<g class="Floor"{style}><g id="Floor-{k}" '
+                f'class="Floorplan Floor-{k}"><g class="Space Undefined"><polygon points="110,110 {x1},110 {x1},490 '
+                f'110,490"/><g class="TextLabel NameLabel"><text x="300" y="300">{name}</text></g></g>{walls}</g></g>')
+    body = f'<g id="Model" class="Model v1-1">{storey(1, 1100, "Living", False)}{storey(2, 500, "Bedroom", True)}</g>'
+    return _write(tmp_path, body, 'width="1200" height="600" viewBox="0 0 1200 600"', "house.svg")
+
+
+def test_a_house_of_two_storeys_is_read_as_shown_and_the_other_storey_by_choice(tmp_path):
+    from meshmap.cli import main
+
+    path = _two_storeys(tmp_path)
+    shown = read_layout(path, LayoutOptions(resolution=0.05))
+    assert any("storeys: 2 in the drawing, read as shown: 1" in n for n in shown.notes)
+    assert [r.name for r in shown.rooms] == ["Living"]
+    assert shown.inside.sum() * 0.05 ** 2 == pytest.approx(9.9 * 3.8, rel=0.03)
+    upstairs = read_layout(path, LayoutOptions(resolution=0.05, svg_floor=2))
+    assert [r.name for r in upstairs.rooms] == ["Bedroom"] and any("2 read" in n for n in upstairs.notes)
+    assert upstairs.inside.sum() * 0.05 ** 2 == pytest.approx(3.9 * 3.8, rel=0.03)
+    out = tmp_path / "rooms.png"
+    assert main(["segment", str(path), "--svg-floor", "2", "-o", str(out)]) == 0
+    assert [r["name"] for r in json.loads(out.with_suffix(".json").read_text())["rooms"]] == ["Bedroom"]
+    assert main(["segment", str(path), "--svg-floor", "3", "-o", str(tmp_path / "no.png")]) == 2
+    assert not (tmp_path / "no.png").exists()

@@ -30,7 +30,7 @@ OPTIONS = {"force": bool, "per_room": bool, "resolution": float, "up": str}
 # how the layout is read: every LayoutOptions field (the command line's options), its ``resolution`` as
 # ``layout_resolution``
 LAYOUT_COLUMNS = {("layout_resolution" if f.name == "resolution" else f.name):
-                  next((t for t in (bool, float) if t.__name__ in str(f.type)), str)
+                  next((t for t in (bool, float, int) if t.__name__ in str(f.type)), str)
                   for f in dataclasses.fields(LayoutOptions)}
 PATH_COLUMNS = ("mesh", "layout", "rooms", "names")
 COLUMNS = ("id", *PATH_COLUMNS, "floor", "options", *LAYOUT_COLUMNS)
@@ -162,7 +162,7 @@ def _value(path: Path, where: str, key: str, value, kind: type):
         result = kind(value)
     except (TypeError, ValueError):
         raise MeshmapError(path, f"{where}: {key} must be a {kind.__name__}, got {value!r}") from None
-    if kind is float and not result > 0:
+    if kind in (float, int) and not result > 0:
         raise MeshmapError(path, f"{where}: {key} must be positive, got {value!r}")
     return result
 

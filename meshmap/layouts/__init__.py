@@ -42,6 +42,7 @@ class LayoutOptions:
     svg_unit: float | None = None  # m per SVG user unit; None: from the drawing (meshmap.layouts.svg), else 0.02
     svg_walls: str | None = None  # regular expression of the SVG wall classes / ids / layers (default: Wall, ...)
     svg_flip_y: bool = False  # turn the SVG picture upside down (the Halmstad SVGs are stored flipped)
+    svg_floor: int | None = None  # the storey of a CubiCasa5K SVG of several (1 = the first); None: as shown
     dxf_unit: float | None = None  # m per DXF drawing unit; None: from $INSUNITS
     dxf_layers: str | None = None  # regular expression of the DXF wall layers
     layout_reading: str | None = None  # "ros" or "drawing"; None: ROS for a map YAML, drawing for a bare image
@@ -176,7 +177,8 @@ def rooms_mask(rooms: list[Room], shape: tuple[int, int], holes: bool = False) -
 
 
 def add_svg_options(parser) -> None:
-    """``--svg-unit``, ``--svg-walls`` and ``--svg-flip-y`` on an argparse parser (align, segment, label)."""
+    """``--svg-unit``, ``--svg-walls``, ``--svg-flip-y`` and ``--svg-floor`` on an argparse parser (align, segment,
+    label)."""
     parser.add_argument("--svg-unit", type=float, metavar="M",
                         help="metres per SVG user unit (default: from the drawing: CubiCasa5K cm, a physical "
                         "width/height, a printed 1:N scale, else 0.02)")
@@ -185,6 +187,9 @@ def add_svg_options(parser) -> None:
                         "matches whole, case-insensitive (default: Wall, Walls, Mur, Wand, A-WALL...; without any, "
                         "every dark shape)")
     parser.add_argument("--svg-flip-y", action="store_true", help="turn an SVG layout upside down (as the Halmstad SVGs)")
+    parser.add_argument("--svg-floor", type=int, metavar="N",
+                        help="the storey to read of an SVG drawing several (CubiCasa5K's Floorplan groups, 1 = the "
+                        "first; default: the one the drawing shows)")
 
 
 def add_reading_options(parser) -> None:
@@ -207,6 +212,7 @@ MAX_EXTENT = 500.0  # m, the largest building a layout may show (the DXF unit gu
 def options_from_args(args, resolution: float | None = None) -> LayoutOptions:
     """The :class:`LayoutOptions` of the arguments :func:`add_svg_options` and :func:`add_reading_options` added."""
     return LayoutOptions(resolution, svg_unit=args.svg_unit, svg_walls=args.svg_walls, svg_flip_y=args.svg_flip_y,
+                         svg_floor=args.svg_floor,
                          dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers, layout_reading=args.layout_reading)
 
 

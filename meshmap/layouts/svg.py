@@ -57,7 +57,8 @@ from meshmap.layouts.raster import (CAVITY, _reaches_border,  # the one flood fr
 from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
-__all__ = ["read_svg", "rasterise_svg", "parse_svg", "parse_transform", "svg_unit", "MAX_SIDE", "DEFAULT_UNIT"]
+__all__ = ["read_svg", "rasterise_svg", "parse_svg", "one_storey", "parse_transform", "svg_unit", "MAX_SIDE",
+           "DEFAULT_UNIT"]
 
 DEFAULT_UNIT = 0.02  # m per user unit when the drawing says nothing (the Halmstad layouts)
 CUBICASA_UNIT = 0.01  # m per user unit: CubiCasa5K SVGs are in centimetres
@@ -98,12 +99,14 @@ class Drawing:
     texts: list[tuple[str, np.ndarray, int]] = field(default_factory=list)  # text, (x, y) user, room group
     groups: list[str] = field(default_factory=list)  # room groups' classes ("Space Kitchen")
     cubicasa: bool = False
+    notes: list[str] = field(default_factory=list)  # what was read of it (which storey)
 
 
 def read_svg(path: Path, options: LayoutOptions) -> Layout:
     """An SVG floor plan as a layout: walls, openings, inside, room polygons and texts."""
-    drawing = parse_svg(path, options.svg_walls)
+    drawing = parse_svg(path, options.svg_walls, floor=options.svg_floor)
     unit, notes, known = svg_unit(drawing, options.svg_unit)
+    notes += drawing.notes
     res, chosen = drawing_resolution(drawing.viewbox[2] * unit, drawing.viewbox[3] * unit, options.resolution)
     notes += chosen
     to_px, shape = _page(drawing.viewbox, unit / res, options.svg_flip_y, path)
@@ -157,11 +160,13 @@ def rasterise_svg(path: str | Path, resolution: float, unit: float = DEFAULT_UNI
     return OccupancyMap(classify(_paint(drawing.shapes, to_px, shape), path=path), float(resolution), path=path)
 
 
-def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: str | Path | None = None) -> Drawing:
+def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: str | Path | None = None,
+              floor: int | None = None) -> Drawing:
     """Read an SVG (a path, or a file object with the document) into a :class:`Drawing`.
 
     ``walls``: regular expression the class tokens, id or layer label of wall shapes (or their
     groups) match whole, case-insensitive; default ``WALLS``. ``name``: the file errors name.
+    ``floor``: the storey of a drawing of several to read (:func:`one_storey`; default as shown).
     """
     import svgelements as se
 
@@ -169,8 +174,10 @@ def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: 
         name = source
     if isinstance(source, (str, Path)) and not Path(source).is_file():
         raise MeshmapError(name, "no such file")
+    text = Path(source).read_text(encoding="utf-8", errors="replace") if isinstance(source, (str, Path)) else source.read()
+    text, floor_notes = one_storey(text, floor, name)
     try:
-        doc = se.SVG.parse(str(source) if isinstance(source, (str, Path)) else source, reify=True)
+        doc = se.SVG.parse(io.StringIO(text), reify=True)
     except Exception as exc:  # svgelements raises what its XML parser raises
         why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MeshmapError(name, f"not a readable SVG ({why})") from None
@@ -182,7 +189,8 @@ def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: 
         raise MeshmapError(name, f"--svg-walls {walls!r} is not a regular expression ({exc})") from None
     root = np.array(_matrix(se.Matrix(doc.viewbox_transform or "")))  # user units -> svgelements' px
     to_user = np.linalg.inv(root)
-    drawing = Drawing(_viewbox(doc, root, name), str(doc.values.get("attributes", {}).get("width", "")))
+    drawing = Drawing(_viewbox(doc, root, name), str(doc.values.get("attributes", {}).get("width", "")),
+                      notes=floor_notes)
     classes: set[str] = set()
 
     def walk(node, role: str, group: int) -> None:
@@ -215,6 +223,54 @@ def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: 
     walk(doc, "", -1)
     drawing.cubicasa = "Floorplan" in classes and bool({"Space", "Wall"} & classes)
     return drawing
+
+
+def one_storey(text: str, floor: int | None = None, name: str | Path | None = None) -> tuple[str, list[str]]:
+    """The SVG document showing one storey of several, and a note saying which.
+
+    A CubiCasa5K drawing of a house has a ``Floorplan`` group per storey, each at the same place
+    on the page and all but one hidden (``display: none``), as its editor shows them. ``floor``
+    (1 = the first in the document) is shown and the others hidden; by default the drawing is
+    read as shown. A drawing of one storey (or none tagged) comes back as it is.
+    """
+    if "Floorplan" not in text:
+        return text, []
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise MeshmapError(name, f"not a readable SVG ({exc})") from None
+    parent = {child: node for node in root.iter() for child in node}
+    floors = [g for g in root.iter() if "Floorplan" in (g.get("class") or "").split()]
+
+    def hidden(node) -> bool:
+        return node.get("display") == "none" or bool(re.search(r"display\s*:\s*none", node.get("style") or ""))
+
+    def chain(node):  # the node and its ancestors
+        while node is not None:
+            yield node
+            node = parent.get(node)
+
+    shown = [k for k, g in enumerate(floors) if not any(hidden(n) for n in chain(g))]
+    if floor is not None and not 1 <= floor <= len(floors):
+        raise MeshmapError(name, f"--svg-floor {floor}: the drawing has {len(floors)} storey"
+                                 f"{'s' * (len(floors) != 1)} (Floorplan groups)")
+    if len(floors) < 2:
+        return text, []
+    if floor is None:
+        which = ", ".join(str(k + 1) for k in shown) or "none"
+        return text, [f"storeys: {len(floors)} in the drawing, read as shown: {which} (--svg-floor N for another)"]
+    for k, g in enumerate(floors):
+        if k == floor - 1:
+            for node in chain(g):
+                node.attrib.pop("display", None)
+                node.set("style", re.sub(r"display\s*:\s*none\s*;?", "", node.get("style") or ""))
+        else:
+            g.set("style", f"{g.get('style') or ''};display: none")
+    for prefix, uri in re.findall(r'xmlns:?([\w-]*)="([^"]+)"', text[:4000]):
+        ET.register_namespace(prefix, uri)  # written back with the document's own prefixes
+    return ET.tostring(root, encoding="unicode"), [f"storeys: {len(floors)} in the drawing, {floor} read (--svg-floor)"]
 
 
 def parse_transform(text: str) -> np.ndarray:
