@@ -1,6 +1,6 @@
 """Held-out evaluation of ``meshmap align`` and its verdict, one building left out at a time.
 
-    python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME] [--reuse] [--plans DIR]
+    python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME[,NAME]] [--reuse] [--plans DIR]
 
 Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
 hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
@@ -262,7 +262,7 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
     real = [b for b in bs if not b.fitted_on]
     results = []
     for b in bs:
-        if only not in b.name:
+        if not any(part in b.name for part in only.split(",")):
             continue
         others = [o for o in by_kind[b.kind] if o is not b]
         for j, case in enumerate(b.cases):
@@ -541,7 +541,8 @@ def held_out(results: list[Result], base: VerdictConfig) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
-    parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this")
+    parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this "
+                        "(or one of these, comma-separated)")
     parser.add_argument("--reuse", action="store_true",
                         help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")
     parser.add_argument("--plans", type=Path, help="a folder of SVG and DXF plans never seen, also scanned and judged")

@@ -276,3 +276,26 @@ def test_a_house_of_two_storeys_is_read_as_shown_and_the_other_storey_by_choice(
     assert [r["name"] for r in json.loads(out.with_suffix(".json").read_text())["rooms"]] == ["Bedroom"]
     assert main(["segment", str(path), "--svg-floor", "3", "-o", str(tmp_path / "no.png")]) == 2
     assert not (tmp_path / "no.png").exists()
+
+
+def test_a_balconys_open_sides_are_no_wall_surface(tmp_path):
+    """A room drawn beyond the walls (CubiCasa's Space Outdoor Balcony, 2 m deep below the flat's 10 cm outer
+    wall, railed by nothing drawn) is inside, but its open sides are no surface for alignment: a sensor sees
+    nothing there. The wall it shares with the flat has a face towards it."""
+    walls = "".join(f'<g class="Wall"><polygon points="{p}"/></g>' for p in (
+        "100,100 710,100 710,110 100,110", "100,490 710,490 710,500 100,500",
+        "100,100 110,100 110,500 100,500", "700,100 710,100 710,500 700,500"))
+    body = (f'<g class="Floorplan Floor-1"><g class="Space Kitchen"><polygon points="110,110 700,110 700,490 '
+            f'110,490"/></g><g class="Space Outdoor Balcony"><polygon points="110,500 700,500 700,700 110,700"/>'
+            f'</g>{walls}</g>')
+    plan = read_layout(_write(tmp_path, body, 'width="800" height="800" viewBox="0 0 800 800"'),
+                       LayoutOptions(resolution=0.05))
+    px = lambda x, y: tuple(np.round(plan.drawing_to_pixel[:2, :2] @ (x, y) + plan.drawing_to_pixel[:2, 2]).astype(int))  # noqa: E731
+    (c, r) = px(400, 600)
+    assert plan.inside[r, c]                                               # the balcony is floor
+    column = np.flatnonzero(plan.map.occupied[:, c])
+    assert len(column) == 3                                                # the flat's faces, and the shared wall's
+    _, bottom = px(400, 700)                                               # towards the balcony; not its open edge
+    assert column.max() < bottom - 10
+    _, left = px(105, 600)
+    assert not plan.map.occupied[px(400, 520)[1]:bottom + 3, left - 3:left + 3].any()

@@ -134,9 +134,10 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     texts = _labels(items, px)
     _name_rooms(rooms, texts)
     origin = (float(lo[0]), float(lo[1]), 0.0)
-    m = OccupancyMap.from_masks(surface_of(inside, openings_mask), inside, res, origin=origin, path=path)
+    solid = wall | cavities & ~openings_mask
+    m = OccupancyMap.from_masks(surface_of(inside, openings_mask, solid), inside, res, origin=origin, path=path)
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
-    return Layout(m, wall | cavities & ~openings_mask, inside, outside, openings_mask & ~wall, rooms=rooms,
+    return Layout(m, solid, inside, outside, openings_mask & ~wall, rooms=rooms,
                   texts={_text(label): xy for _, label, xy in reversed(texts)},
                   text_anchors=[(text, xy) for text, _, xy in texts], drawing_to_pixel=to_px, metres_per_unit=scale,
                   format="dxf", notes=notes, scale_known=True)  # a unit of length, given, stated or told by its sizes

@@ -170,17 +170,22 @@ def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return comp, size
 
 
-def surface_of(inside: np.ndarray, openings: np.ndarray | None = None) -> np.ndarray:
+def surface_of(inside: np.ndarray, openings: np.ndarray | None = None, walls: np.ndarray | None = None) -> np.ndarray:
     """The wall surface of an inside: the pixels outside it 4-adjacent to it (what a sensor sees of a wall).
 
     ``openings`` (doors, windows, glass) are gaps, not walls, also where they close the building off from
     the page: a sensor sees through them or past them, so they and what lies beyond them are no surface.
+    ``walls``, where a drawing draws them (SVG, DXF): only those are surface. A room drawn beyond its walls
+    (a balcony, a terrace, an entrance's step: 10-25 % of CubiCasa apartments' surface) ends in the open,
+    with nothing there to see; in a raster drawing whatever bounds the inside is its wall.
     """
     if openings is not None:
         inside = inside & ~openings
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
     surface = cv2.dilate(inside.view(np.uint8), cross).view(bool) & ~inside
-    return surface if openings is None else surface & ~openings
+    if openings is not None:
+        surface &= ~openings
+    return surface if walls is None else surface & walls
 
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:

@@ -135,10 +135,12 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     page = _reaches_border(free & ~swing)
     # free slivers outside the rooms (a window's or a leaf's stroke beyond the wall, which keeps the page out) are
     # no room, as in the other readers
-    inside, _ = without_cavities((free & ~page) | (room_mask & ~closed), CAVITY / res, room_mask)
+    inside, cavities = without_cavities((free & ~page) | (room_mask & ~closed), CAVITY / res, room_mask)
     grid = np.full(shape, UNKNOWN, np.uint8)
     grid[inside | openings] = FREE
-    grid[surface_of(inside, openings)] = OCCUPIED  # the wall surface facing the inside, as every reader gives
+    # the walls' surface facing the inside, as every reader gives it: of the walls tagged, where they are (a
+    # balcony's open side is none), else of whatever bounds the inside, as in a raster drawing
+    grid[surface_of(inside, openings, walls | cavities if walls_tagged else None)] = OCCUPIED
     m = OccupancyMap(grid, float(res), path=path)
     anchors = [(text, tuple(float(v) for v in to_px[:2, :2] @ xy + to_px[:2, 2])) for text, xy, _ in drawing.texts]
     texts: dict[str, tuple[float, float]] = {}
