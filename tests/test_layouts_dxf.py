@@ -309,8 +309,9 @@ def test_light_partitions_are_walls_when_the_heavy_lines_alone_leave_the_labels_
 
 def test_wall_layer_that_encloses_nothing_gives_way_to_the_outline_on_another(tmp_path):
     """A layer of new partitions ("Wand (neu)") is the only one named as walls, the building's outline is
-    on "Base", a table on "Table": the partitions alone enclose nothing, so every layer not named as
-    something else is read; the table is still furniture."""
+    on "Base", a table on "Table", a cupboard on "Furniture 4", a virtual partition across the room: the
+    partitions alone enclose nothing, so every layer not named as something else is read; the furniture and
+    the virtual partition (named a wall and virtual) are still not walls."""
     doc = ezdxf.new()
     doc.header["$INSUNITS"] = 6
     msp = doc.modelspace()
@@ -318,8 +319,11 @@ def test_wall_layer_that_encloses_nothing_gives_way_to_the_outline_on_another(tm
     msp.add_line((5, 0), (5, 3.5), dxfattribs={"layer": "Wand (neu)"})
     msp.add_line((5.2, 0), (5.2, 3.5), dxfattribs={"layer": "Wand (neu)"})
     _rect(msp, 1, 1, 2.6, 1.8, "Table")
+    _rect(msp, 6, 1, 7, 3, "Furniture 4")
+    msp.add_line((0, 4), (8, 4), dxfattribs={"layer": "I-321G - Virtual Partition"})  # a line on the floor plan only
     doc.saveas(tmp_path / "olymp.dxf")
     plan = read_layout(tmp_path / "olymp.dxf", LayoutOptions(RES))
     assert any("layers Wand (neu) alone (by name) enclose" in n for n in plan.notes)
     assert plan.walls[_px(plan, 0, 2.5)] and plan.walls[_px(plan, 5, 2)] and not plan.walls[_px(plan, 1.8, 1)]
+    assert not plan.walls[_px(plan, 6, 2)] and not plan.walls[_px(plan, 3, 4)]
     assert plan.inside.sum() * RES * RES == pytest.approx(8 * 5 - 0.2 * 3.5, rel=0.05)

@@ -64,7 +64,10 @@ OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip",
                "floor", "flooring", "boden", "sol", "stair", "escal", "treppe", "roof", "dach", "toit", "projection",
                "hidden", "elec", "hvac", "light", "ceiling", "plafond", "decke", "viewport", "symbol", "cancel",
                "table", "tisch", "desk", "chair", "stuhl", "sofa", "couch", "bench", "shelf", "shelv", "regal",
-               "schrank", "cabinet", "border", "rahmen", "cadre", "sheet", "plot")
+               "schrank", "cabinet", "border", "rahmen", "cadre", "sheet", "plot", "furniture", "furnishing",
+               "mobilier", "mobiliario", "möblierung", "einrichtung", "dimension", "bemaßung", "bemassung", "cotation",
+               "annotation", "equipment", "sanitary", "plumbing", "electrical", "power", "schraffur", "symbol",
+               "virtual", "virtuell", "imaginary", "fictive")  # whole words: a stem takes only _ENDINGS
 WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
@@ -75,6 +78,7 @@ TYPICAL_EXTENT = 30.0  # m: the tie-break between units that all look plausible
 MAX_PIXELS = 20000  # px per side of the raster
 ENCLOSES = 0.25  # share of its lines' extent below which a choice of walls encloses little (a plan: a half or more)
 TRIAL_RESOLUTION = 0.1  # m/px at which the wall choices are tried against each other
+MIN_ENCLOSED = 1.0  # m^2: walls enclosing less enclose nothing
 # $INSUNITS code -> metres (AutoCAD's table; 0 = unitless)
 UNITS = {1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0, 8: 2.54e-8, 9: 2.54e-5,
          10: 0.9144, 11: 1e-10, 12: 1e-9, 13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 17: 1e9, 18: 1.495978707e11,
@@ -322,7 +326,8 @@ def _wall_entities(items, layers: str | None, scale: float, doc) -> list[tuple[l
     if layers is not None:
         pattern = re.compile(layers, re.IGNORECASE)
         return [([e for e, layer in geometry if pattern.search(layer)], f"matching {layers!r}", "")]
-    named = [(e, layer) for e, layer in geometry if _matches(layer, WALL_WORDS)]
+    # a layer named as walls and as something else ("Virtual Partition", "Wall hatch") is that something else
+    named = [(e, layer) for e, layer in geometry if _matches(layer, WALL_WORDS) and not _matches(layer, OTHER_WORDS)]
     rest = [(e, layer) for e, layer in geometry
             if not _matches(layer, OTHER_WORDS + ROOM_WORDS + WALL_WORDS)]
     every = [choice(named + rest, "every layer not named as something else")] if rest else []
@@ -391,6 +396,8 @@ def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings:
     filled = rooms_mask([Room(px(r)) for r in rings], (h, w))
     inside = ~wall & ~(blank_page(~wall & ~gaps, DOOR_WIDTH[1] / TRIAL_RESOLUTION) & ~filled)
     extent = ((drawn.max(0) - drawn.min(0)) / TRIAL_RESOLUTION).prod()
+    if inside.sum() * TRIAL_RESOLUTION ** 2 < MIN_ENCLOSED:  # a line or two: their extent is no building's
+        return 0.0, 0
     door = int(np.ceil(DOOR_WIDTH[1] / TRIAL_RESOLUTION)) | 1
     closed = wall.astype(np.uint8)
     for kernel in (np.ones((1, door), np.uint8), np.ones((door, 1), np.uint8)):  # doorways closed, corners not
