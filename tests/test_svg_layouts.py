@@ -276,6 +276,8 @@ def test_a_house_of_two_storeys_is_read_as_shown_and_the_other_storey_by_choice(
     assert [r["name"] for r in json.loads(out.with_suffix(".json").read_text())["rooms"]] == ["Bedroom"]
     assert main(["segment", str(path), "--svg-floor", "3", "-o", str(tmp_path / "no.png")]) == 2
     assert not (tmp_path / "no.png").exists()
+    with pytest.raises(MeshmapError, match="has 1 storey "):  # a drawing that tags no storeys is one
+        read_layout(_cubicasa(tmp_path), LayoutOptions(resolution=0.05, svg_floor=2))
 
 
 def test_a_balconys_open_sides_are_no_wall_surface(tmp_path):

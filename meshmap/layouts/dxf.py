@@ -66,8 +66,8 @@ OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip",
                "table", "tisch", "desk", "chair", "stuhl", "sofa", "couch", "bench", "shelf", "shelv", "regal",
                "schrank", "cabinet", "border", "rahmen", "cadre", "sheet", "plot", "furniture", "furnishing",
                "mobilier", "mobiliario", "möblierung", "einrichtung", "dimension", "bemaßung", "bemassung", "cotation",
-               "annotation", "equipment", "sanitary", "plumbing", "electrical", "power", "schraffur", "symbol",
-               "virtual", "virtuell", "imaginary", "fictive")  # whole words: a stem takes only _ENDINGS
+               "annotation", "equipment", "sanitary", "plumbing", "electrical", "power", "schraffur", "virtual",
+               "virtuell", "imaginary", "fictive")  # whole words: a stem here takes only the _ENDINGS
 WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)

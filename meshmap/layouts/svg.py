@@ -235,16 +235,22 @@ def one_storey(text: str, floor: int | None = None, name: str | Path | None = No
     (1 = the first in the document) is shown and the others hidden; by default the drawing is
     read as shown. A drawing of one storey (or none tagged) comes back as it is.
     """
-    if "Floorplan" not in text:
-        return text, []
     import xml.etree.ElementTree as ET
 
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise MeshmapError(name, f"not a readable SVG ({exc})") from None
+    root = None
+    if "Floorplan" in text:
+        try:
+            root = ET.fromstring(text)
+        except ET.ParseError as exc:  # svgelements' parser, more lenient, says whether it is readable at all
+            if floor is not None:
+                raise MeshmapError(name, f"not a readable SVG ({exc})") from None
+    floors = [] if root is None else [g for g in root.iter() if "Floorplan" in (g.get("class") or "").split()]
+    if floor is not None and not 1 <= floor <= max(len(floors), 1):  # untagged: one storey
+        raise MeshmapError(name, f"--svg-floor {floor}: the drawing has {max(len(floors), 1)} storey"
+                                 f"{'s' * (len(floors) > 1)} (CubiCasa5K Floorplan groups)")
+    if len(floors) < 2:
+        return text, []
     parent = {child: node for node in root.iter() for child in node}
-    floors = [g for g in root.iter() if "Floorplan" in (g.get("class") or "").split()]
 
     def hidden(node) -> bool:
         return node.get("display") == "none" or bool(re.search(r"display\s*:\s*none", node.get("style") or ""))
@@ -255,11 +261,6 @@ def one_storey(text: str, floor: int | None = None, name: str | Path | None = No
             node = parent.get(node)
 
     shown = [k for k, g in enumerate(floors) if not any(hidden(n) for n in chain(g))]
-    if floor is not None and not 1 <= floor <= len(floors):
-        raise MeshmapError(name, f"--svg-floor {floor}: the drawing has {len(floors)} storey"
-                                 f"{'s' * (len(floors) != 1)} (Floorplan groups)")
-    if len(floors) < 2:
-        return text, []
     if floor is None:
         which = ", ".join(str(k + 1) for k in shown) or "none"
         return text, [f"storeys: {len(floors)} in the drawing, read as shown: {which} (--svg-floor N for another)"]
