@@ -57,9 +57,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from halmstad import associations, keypoints, robust_similarity  # noqa: E402
+from halmstad import ENVS, associations, keypoints, robust_similarity  # noqa: E402
 
-from meshmap.align import AlignConfig, SearchConfig, VerdictConfig, align  # noqa: E402
+from meshmap.align import AlignConfig, VerdictConfig, align  # noqa: E402
 from meshmap.align.global_search import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import Terms, distinct, judge  # noqa: E402
@@ -288,7 +288,7 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
 
 def config(b: Building) -> AlignConfig:
     """What ``meshmap align`` searches with on the layout of ``b``."""
-    return AlignConfig(search=SearchConfig().for_layout(b.scale_known))
+    return AlignConfig().for_layout(b.scale_known)
 
 
 def one(case: Case, b: Building, right: bool) -> Result:
@@ -335,14 +335,17 @@ def rms(case: Case, b: Building, mapping) -> float:
 
 
 # ------------------------------------------------------------------ the verdict, fitted and judged
-def fit(results: list[Result], base: VerdictConfig, nested: bool = True) -> VerdictConfig:
+def fit(results: list[Result], base: VerdictConfig, nested: bool = True, learn_weights: bool = True) -> VerdictConfig:
     """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
     threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and the
     most right ones, raised by the margin a nested leave-one-building-out says a building it was not
     fitted on needs (:func:`margin`); and the fit threshold (on the score without its evidence) at which the
     most right-building cases are not refused and wrong-building ones rejected (each bar the middle of its
     best range). Wrong places in the right building are left out of the regression (in a symmetric floor
-    they look exactly right; the ambiguity rule answers for them) but not out of the thresholds."""
+    they look exactly right; the ambiguity rule answers for them) but not out of the thresholds.
+    ``learn_weights`` False keeps ``base``'s weights and fits the bars alone (``--known-scale``)."""
+    if not learn_weights:
+        return _bars(results, base, base, nested, learn_weights)
     pos = [p for r in results if r.right for p in r.placements if p["error"] < SUCCESS]
     neg = [p for r in results if not r.right for p in r.placements]
     X = np.array([list(p["terms"].values()) for p in pos + neg])
@@ -356,7 +359,12 @@ def fit(results: list[Result], base: VerdictConfig, nested: bool = True) -> Verd
             break
         used &= ~wrong
     weights = tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
-    cfg = replace(base, weights=weights)
+    return _bars(results, replace(base, weights=weights), base, nested)
+
+
+def _bars(results: list[Result], cfg: VerdictConfig, base: VerdictConfig, nested: bool,
+          learn_weights: bool = True) -> VerdictConfig:
+    """:func:`fit`'s thresholds for ``cfg``'s weights."""
     a = Answers.of(results, cfg)
 
     def best_of(of, key) -> float:
@@ -371,13 +379,13 @@ def fit(results: list[Result], base: VerdictConfig, nested: bool = True) -> Verd
     # to accept: no wrong placement, then the most right ones (nothing rejected meanwhile: the rest is ambiguous)
     cfg = replace(cfg, fit_threshold=-np.inf)
     threshold = best_of("score", lambda c: (c[:, 1] == 0) * 1e6 + c[:, 0])
-    threshold += margin(results, base) if nested else 0.0
+    threshold += margin(results, base, learn_weights) if nested else 0.0
     cfg = replace(cfg, threshold=round(threshold, 4))
     # to fit: the most right-building cases not refused and wrong-building ones rejected
     return replace(cfg, fit_threshold=best_of("fit", lambda c: c[:, 0] - c[:, 2]))
 
 
-def margin(results: list[Result], base: VerdictConfig) -> float:
+def margin(results: list[Result], base: VerdictConfig, learn_weights: bool = True) -> float:
     """How far above its fitted value the accepting threshold must be for no building to have a wrong
     placement accepted when it is held out of the fit: each building of ``results`` is left out of a fit on
     the others (weights and threshold) and judged with it, and the largest raise it needs is the margin.
@@ -393,7 +401,7 @@ def margin(results: list[Result], base: VerdictConfig) -> float:
         held = [r for r in results if r.building == b]
         if not inner:
             continue
-        cfg = fit(inner, base, nested=False)
+        cfg = fit(inner, base, nested=False, learn_weights=learn_weights)
         wrong = Answers.of(held, cfg).tallies(replace(cfg, fit_threshold=-np.inf), score=cfg.threshold + raises)[:, 1]
         need = max(need, float(raises[np.argmax(wrong == 0)]) if (wrong == 0).any() else raises[-1])
     return need
@@ -516,19 +524,20 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
           f"buildings{': ' + ', '.join(above) if above else ''}")
 
 
-def held_out(results: list[Result], base: VerdictConfig) -> None:
+def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = True) -> VerdictConfig:
     """The buildings fitted on: each judged by the verdict fitted on the others, the fit on all of them, and
-    the shipped verdict on the same cases."""
+    the shipped verdict on the same cases (``learn_weights`` False: the shipped weights kept, the bars fitted); returns
+    the fit on all of them."""
     names = list(dict.fromkeys(r.building for r in results))
     # a building is held out of every case it takes part in: its sensor maps and its layout
     others = {b: [r for r in results if b not in (r.building, r.layout)] for b in names}
     if not all(others.values()):  # --only: every case involves the building aligned, nothing is left to fit on
         print("\n(nothing to fit the verdict on without the building aligned: judged by the shipped VerdictConfig)")
-    fitted = {b: fit(others[b], base) if others[b] else base for b in names}
+    fitted = {b: fit(others[b], base, learn_weights=learn_weights) if others[b] else base for b in names}
     print("\nLeave one building out: the verdict fitted on the others, judged on it "
           "(right-building and wrong-building cases of its sensor maps)")
     table(results, names, fitted)
-    everything = fit(results, base)
+    everything = fit(results, base, learn_weights=learn_weights)
     print(f"\nterms {', '.join(TERMS)}")
     print(f"fitted on all buildings: weights {everything.weights}, threshold {everything.threshold}, "
           f"fit threshold {everything.fit_threshold}")
@@ -536,6 +545,7 @@ def held_out(results: list[Result], base: VerdictConfig) -> None:
           f"fit threshold {base.fit_threshold}")
     print("\nThe shipped verdict on the same cases (fitted on them: not a held-out figure)")
     table(results, names, {b: base for b in names})
+    return everything
 
 
 def main() -> None:
@@ -546,21 +556,30 @@ def main() -> None:
     parser.add_argument("--reuse", action="store_true",
                         help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")
     parser.add_argument("--plans", type=Path, help="a folder of SVG and DXF plans never seen, also scanned and judged")
+    parser.add_argument("--known-scale", action="store_true",
+                        help="align the generated and ipa buildings as plans whose units give their size (as an SVG's "
+                        "or a DXF's do), fit the verdict's bars for such plans (its weights kept) leaving one building "
+                        "out, and judge the real plans by the bars fitted on all of them (VerdictConfig.known_*)")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
     aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
-    aligned.mkdir(exist_ok=True)
     bs = buildings(args.cache, args.plans)
+    if args.known_scale:  # (the Halmstad layouts' scale is an estimate, 0.83 and 1.16 of their scans': not known)
+        bs = [replace(b, scale_known=True) for b in bs if b.name not in ENVS]
+        aligned = aligned / "known-scale"
+    aligned.mkdir(parents=True, exist_ok=True)
     everywhere = run(bs, args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
     unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
     results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
-    base = VerdictConfig()
-    if results:  # (--only a real plan: nothing fitted on to report)
-        held_out(results, base)
+    base = VerdictConfig().for_layout(args.known_scale)
+    everything = held_out(results, base, learn_weights=not args.known_scale) if results else base  # (--only a real plan)
     if unseen:
-        print("\nReal SVG and DXF plans read as a user's (never fitted on): judged by the shipped verdict")
-        table(everywhere, unseen, {b: base for b in unseen})
+        judge_by, said = ((everything, "the bars fitted on all the buildings above") if args.known_scale else
+                          (None, "the shipped verdict"))
+        print(f"\nReal SVG and DXF plans read as a user's (never fitted on): judged by {said}")
+        table(everywhere, unseen, {b.name: judge_by or VerdictConfig().for_layout(b.scale_known)
+                                   for b in bs if b.name in unseen})
     print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")
 
 

@@ -239,7 +239,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         found = layout_rooms(plan, cfg.segment, user)        # the drawing's rooms first, segmentation for the rest
         vertices, faces = load_arrays(mesh_path)
         # a plan in its own units: the mesh, in metres, is at scale 1 to it
-        cfg = replace(cfg, align=replace(cfg.align, search=cfg.align.search.for_layout(plan.scale_known)))
+        cfg = replace(cfg, align=cfg.align.for_layout(plan.scale_known))
         labelling = label_vertices(vertices, faces, layout, found.labels, cfg, force, step, path=mesh_path,
                                    hints=Hints.from_user(layout, near, rotation))
 

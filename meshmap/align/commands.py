@@ -108,10 +108,10 @@ def _align(args: argparse.Namespace) -> None:
 
         plan = reading.result()
     layout = plan.map
-    search = base.search.for_layout(plan.scale_known)  # a plan in its units: the scan's scale is about 1
+    cfg = base.for_layout(plan.scale_known)  # a plan in its units: the scan's scale is about 1, the bars its own
     if args.scale_range is not None:
-        search = dataclasses.replace(search, scale_range=tuple(args.scale_range))
-    cfg = dataclasses.replace(base, search=search, nonrigid=not args.no_nonrigid)
+        cfg = dataclasses.replace(cfg, search=dataclasses.replace(cfg.search, scale_range=tuple(args.scale_range)))
+    cfg = dataclasses.replace(cfg, nonrigid=not args.no_nonrigid)
     alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation))
     picture = None
     if args.overlay:
@@ -125,7 +125,7 @@ def _align(args: argparse.Namespace) -> None:
     print(f"meshmap align: read {plan.summary()}", file=sys.stderr)  # after success: an error stays one line
     if plan.scale_known and args.scale_range is None:
         print("meshmap align: scale searched {:g} to {:g}: the plan's units give its size (--scale-range to "
-              "widen)".format(*search.scale_range), file=sys.stderr)
+              "widen)".format(*cfg.search.scale_range), file=sys.stderr)
     if alignment.too_little():
         n = len(alignment.alternatives)
         print(f"meshmap align: ambiguous: the scan fits {'1 place' if n == 1 else f'{n} places'}, but too little of "

@@ -106,18 +106,28 @@ class VerdictConfig:
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0, 0.3049, 0.0, 0.3991, -0.0564, 0.0, 0.2396)  # forward, contradiction and
+    weights: tuple[float, ...] = (0.0, 0.3057, 0.0, 0.3997, -0.0555, 0.0, 0.2391)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out
-    threshold: float = 1.0176  # accept when the score exceeds this (and no distinct placement comes close): the
+    threshold: float = 1.017  # accept when the score exceeds this (and no distinct placement comes close): the
     # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needed (none) ...
-    fit_threshold: float = 0.6653  # ... ambiguous when only the fit (the score without its evidence) exceeds
+    fit_threshold: float = 0.6644  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
+    # both bars where the plan's units give its size (``Layout.scale_known``: an SVG, a DXF), the weights kept:
+    # there a placement of another building cannot take a room of half or twice its size (``benchmarks/
+    # heldout.py --known-scale`` fits them on the generated and ipa buildings aligned so)
+    known_threshold: float = 1.017
+    known_fit_threshold: float = 0.6644
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
     distinct: float = 1.0  # m (layout) ...
     distinct_angle: float = 10.0  # ... or degrees: placements this far apart are different answers
     max_points: int = 20_000  # occupied cells sampled for each fitness
+
+    def for_layout(self, scale_known: bool) -> "VerdictConfig":
+        """The verdict of a layout whose scale is known (the ``known_`` bars) or not."""
+        return replace(self, threshold=self.known_threshold, fit_threshold=self.known_fit_threshold) \
+            if scale_known else self
 
     def score(self, terms) -> float:
         """w . terms (a :class:`~meshmap.align.verdict.Terms` or its vector): how well and how much of the scan fits."""
@@ -138,3 +148,7 @@ class AlignConfig:
     optimize: OptimizeConfig = field(default_factory=OptimizeConfig)
     verdict: VerdictConfig = field(default_factory=VerdictConfig)
     nonrigid: bool = True  # False: the global similarity only
+
+    def for_layout(self, scale_known: bool) -> "AlignConfig":
+        """The alignment of a layout whose scale is known or not: its search range and its verdict's bars."""
+        return replace(self, search=self.search.for_layout(scale_known), verdict=self.verdict.for_layout(scale_known))
