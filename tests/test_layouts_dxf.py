@@ -327,3 +327,19 @@ def test_wall_layer_that_encloses_nothing_gives_way_to_the_outline_on_another(tm
     assert plan.walls[_px(plan, 0, 2.5)] and plan.walls[_px(plan, 5, 2)] and not plan.walls[_px(plan, 1.8, 1)]
     assert not plan.walls[_px(plan, 6, 2)] and not plan.walls[_px(plan, 3, 4)]
     assert plan.inside.sum() * RES * RES == pytest.approx(8 * 5 - 0.2 * 3.5, rel=0.05)
+
+
+def test_named_walls_of_two_buildings_on_one_sheet_stay_the_walls_despite_a_circle_round_the_site(tmp_path):
+    """Two 4 x 3 m sheds 40 m apart on "Walls" (they enclose a fifth of their lines' extent), a 25 m circle round
+    the site on layer 0: the named walls enclose rooms, so they are the walls (every layer would make the site
+    inside)."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    for x in (0, 40):
+        _rect(msp, x, 0, x + 4, 3, "Walls")
+    msp.add_circle((22, 1.5), 25)
+    doc.saveas(tmp_path / "site.dxf")
+    plan = read_layout(tmp_path / "site.dxf", LayoutOptions(RES))
+    assert any("Walls (by name)" in n for n in plan.notes)
+    assert plan.inside.sum() * RES * RES == pytest.approx(2 * 4 * 3, rel=0.1)

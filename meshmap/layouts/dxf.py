@@ -13,9 +13,9 @@ case-insensitive, in several languages; block references expanded, an entity on 
   wall, the heaviest line weight among the layers that are not rooms, openings, texts or
   furniture; with all weights equal the colour that draws the most line length (walls are
   drawn twice and round every room), else all of those layers. A choice by name, weight or
-  colour gives way to every layer not named as something else when it encloses little of its
-  own extent (a layer of new partitions, the building's outline on another) or when that
-  parts the room labels into more rooms (outer walls drawn heavy, the partitions light);
+  colour gives way to every layer not named as something else when it encloses no room (a
+  layer of new partitions, the building's outline on another) or when that parts the room
+  labels into more rooms (outer walls drawn heavy, the partitions light);
 * **openings**: door and window layers and blocks (door, tür, porte, puerta, window, fenêtre,
   glass, crystal, ...) and the arcs of door swings (of door radius, turning 10-100 degrees:
   ajar to wide open) wherever they are drawn: gaps, not walls (``Layout.openings``);
@@ -76,9 +76,8 @@ EXTENT = (3.0, 500.0)  # m, plausible building extents
 TEXT_HEIGHT = (0.05, 1.5)  # m, plausible model-space text heights of a plan
 TYPICAL_EXTENT = 30.0  # m: the tie-break between units that all look plausible
 MAX_PIXELS = 20000  # px per side of the raster
-ENCLOSES = 0.25  # share of its lines' extent below which a choice of walls encloses little (a plan: a half or more)
+ROOM_AREA = 4.0  # m^2: walls enclosing less enclose no room (a choice of walls that does gives way, see _enclosing)
 TRIAL_RESOLUTION = 0.1  # m/px at which the wall choices are tried against each other
-MIN_ENCLOSED = 1.0  # m^2: walls enclosing less enclose nothing
 # $INSUNITS code -> metres (AutoCAD's table; 0 = unitless)
 UNITS = {1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0, 8: 2.54e-8, 9: 2.54e-5,
          10: 0.9144, 11: 1e-10, 12: 1e-9, 13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 17: 1e9, 18: 1.495978707e11,
@@ -356,16 +355,17 @@ def _wall_entities(items, layers: str | None, scale: float, doc) -> list[tuple[l
 def _enclosing(choices: list[tuple[list, str, str]], opening_lines: list[np.ndarray], rings: list[np.ndarray],
                labels: list[tuple[float, float]], scale: float, tol: float) -> tuple[list, str]:
     """The wall entities of the first choice, unless the last (every layer not named as something else)
-    encloses what it does not: the first encloses less than ``ENCLOSES`` of its own lines' extent while the
-    last does not, or the last parts the room labels (``labels``: anchors, drawing units) into more rooms;
-    and a note saying which and why. Each is tried on a raster of ``TRIAL_RESOLUTION``; a choice's rooms
-    are its inside with gaps up to a door's width closed."""
+    encloses what it does not: the first less than ``ROOM_AREA`` and the last more, or the last parts the
+    room labels (``labels``: anchors, drawing units) into more rooms; and a note saying which and why. Each
+    is tried on a raster of ``TRIAL_RESOLUTION``; a choice's rooms are its inside with gaps up to a door's
+    width closed. (Not a share of the lines' extent: two buildings on one sheet have a wide one, and every
+    layer may hold a circle round the site.)"""
     walls, layers, why = choices[0]
     if len(choices) > 1:
         (first, rooms), (last, parted) = (_trial(_polylines(c[0], tol), opening_lines, rings, labels, scale)
                                           for c in (choices[0], choices[-1]))
-        if first < ENCLOSES <= last or parted > rooms:
-            because = (f"enclose {first:.0%} of their extent" if first < ENCLOSES <= last else
+        if first < ROOM_AREA <= last or parted > rooms:
+            because = (f"enclose {first:.1f} m^2" if first < ROOM_AREA <= last else
                        f"leave the {len(labels)} room labels in {rooms} room{'s' * (rooms != 1)}, not {parted}")
             walls, layers, why = *choices[-1][:2], f"{choices[-1][2]}: layers {layers} alone ({why}) {because}"
     if not why:  # --dxf-layers
@@ -375,8 +375,8 @@ def _enclosing(choices: list[tuple[list, str, str]], opening_lines: list[np.ndar
 
 def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings: list[np.ndarray],
            labels: list[tuple[float, float]], scale: float) -> tuple[float, int]:
-    """The share of its lines' extent the walls enclose, and how many of its rooms hold a label (drawing
-    units in, at ``TRIAL_RESOLUTION``)."""
+    """The area (m^2) the walls enclose, and how many of its rooms hold a label (drawing units in, at
+    ``TRIAL_RESOLUTION``)."""
     from meshmap.layouts.raster import blank_page
 
     if not wall_lines:
@@ -395,9 +395,6 @@ def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings:
     gaps = _draw((h, w), [px(p) for p in opening_lines], 1)
     filled = rooms_mask([Room(px(r)) for r in rings], (h, w))
     inside = ~wall & ~(blank_page(~wall & ~gaps, DOOR_WIDTH[1] / TRIAL_RESOLUTION) & ~filled)
-    extent = ((drawn.max(0) - drawn.min(0)) / TRIAL_RESOLUTION).prod()
-    if inside.sum() * TRIAL_RESOLUTION ** 2 < MIN_ENCLOSED:  # a line or two: their extent is no building's
-        return 0.0, 0
     door = int(np.ceil(DOOR_WIDTH[1] / TRIAL_RESOLUTION)) | 1
     closed = wall.astype(np.uint8)
     for kernel in (np.ones((1, door), np.uint8), np.ones((door, 1), np.uint8)):  # doorways closed, corners not
@@ -406,7 +403,7 @@ def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings:
     at = np.round(px(np.asarray(labels, float))).astype(int) if labels else np.zeros((0, 2), int)
     at = at[(at[:, 0] >= 0) & (at[:, 0] < w) & (at[:, 1] >= 0) & (at[:, 1] < h)]
     held = rooms[at[:, 1], at[:, 0]]
-    return float(inside.sum() / max(extent, 1.0)), int(len(np.unique(held[held > 0])))
+    return float(inside.sum() * TRIAL_RESOLUTION ** 2), int(len(np.unique(held[held > 0])))
 
 
 def _flatten(space, layer: str | None = None, blocks: tuple[str, ...] = ()):
