@@ -112,11 +112,13 @@ class VerdictConfig:
     # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needed (none) ...
     fit_threshold: float = 0.6644  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
-    # both bars where the plan's units give its size (``Layout.scale_known``: an SVG, a DXF), the weights kept:
-    # there a placement of another building cannot take a room of half or twice its size (``benchmarks/
-    # heldout.py --known-scale`` fits them on the generated and ipa buildings aligned so)
-    known_threshold: float = 1.017
-    known_fit_threshold: float = 0.6644
+    # both bars where the plan's units give its size (``Layout.scale_known``: an SVG, a DXF), the weights kept,
+    # fitted by ``benchmarks/heldout.py --known-scale`` on the generated and ipa buildings aligned so. They are
+    # higher, not lower: a placement of another building can no longer take a room of half or twice its size,
+    # but a flat scanned at its own scale fits another flat's rooms of that size better than ones shrunk to fit
+    # (at the bars above, 2 wrong flats of 168 cases were accepted at their known scale)
+    known_threshold: float = 1.0305
+    known_fit_threshold: float = 0.6865
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
