@@ -106,19 +106,19 @@ class VerdictConfig:
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0, 0.3057, 0.0, 0.3997, -0.0555, 0.0, 0.2391)  # forward, contradiction and
+    weights: tuple[float, ...] = (0.0, 0.2619, 0.0, 0.4467, -0.0571, 0.0, 0.2343)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out
-    threshold: float = 1.017  # accept when the score exceeds this (and no distinct placement comes close): the
-    # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needed (none) ...
-    fit_threshold: float = 0.6644  # ... ambiguous when only the fit (the score without its evidence) exceeds
+    threshold: float = 1.0362  # accept when the score exceeds this (and no distinct placement comes close): the
+    # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needed (0.014) ...
+    fit_threshold: float = 0.6825  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
     # both bars where the plan's units give its size (``Layout.scale_known``: an SVG, a DXF), the weights kept,
-    # fitted by ``benchmarks/heldout.py --known-scale`` on the generated and ipa buildings aligned so. They are
-    # higher, not lower: a placement of another building can no longer take a room of half or twice its size,
-    # but a flat scanned at its own scale fits another flat's rooms of that size better than ones shrunk to fit
-    # (at the bars above, 2 wrong flats of 168 cases were accepted at their known scale)
-    known_threshold: float = 1.0305
-    known_fit_threshold: float = 0.6865
+    # fitted by ``benchmarks/heldout.py --known-scale`` on the generated and ipa buildings aligned so: there a
+    # placement of another building can no longer take a room of half or twice its size, but a flat scanned at
+    # its own scale fits another flat's rooms of that size (with last round's weights the bars above accepted
+    # 2 wrong flats of those 168 cases)
+    known_threshold: float = 1.0319
+    known_fit_threshold: float = 0.6991
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
