@@ -39,14 +39,17 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
     B = len(columns)
     # ascent b's weights are W * columns[b] / (W @ columns[b]) by row: all B products are one of W with the
     # (K, 2B) motions masked by their columns, about 3 times faster than B products with 2 columns each
-    norm = (W @ columns.T.astype(float)).T[..., None]  # (B, K, 1): each row's weight over the points that pull
+    norm = np.maximum((W @ columns.T.astype(float)).T[..., None], 1e-300)  # (B, K, 1): each row's weight over
+    # the points that pull
     mask = columns[..., None].astype(float)
+    # the product in float32, 2.5 times faster than in float64 (a wrong building's 2000 iterations of 600 points
+    # took minutes): the gradient it spreads is float32 already (M_g, sampled by remap at float32 positions)
+    W32 = W.astype(np.float32)
     Xb = np.broadcast_to(np.asarray(X, float), (B, K, 2)).copy()
     iterations, converged = np.full(B, max_iteration), np.zeros(B, bool)
     for iteration in range(1, max_iteration + 1):
-        motion = mask * (step * sample(M_g, Xb.reshape(-1, 2)).reshape(B, K, 2))
-        dX = (W @ motion.transpose(1, 0, 2).reshape(K, 2 * B)).reshape(K, B, 2).transpose(1, 0, 2)
-        dX /= np.maximum(norm, 1e-300)
+        motion = (mask * (step * sample(M_g, Xb.reshape(-1, 2)).reshape(B, K, 2))).astype(np.float32)
+        dX = (W32 @ motion.transpose(1, 0, 2).reshape(K, 2 * B)).reshape(K, B, 2).transpose(1, 0, 2) / norm
         dX[converged] = 0.0  # stopped ascents stay where they stopped
         Xb += dX
         done = ~converged & (np.sqrt((dX * dX).sum(-1).max(-1, initial=0.0)) < min_motion)
