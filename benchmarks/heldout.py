@@ -335,17 +335,8 @@ def rms(case: Case, b: Building, mapping) -> float:
 
 
 # ------------------------------------------------------------------ the verdict, fitted and judged
-def fit(results: list[Result], base: VerdictConfig, nested: bool = True, learn_weights: bool = True) -> VerdictConfig:
-    """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
-    threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and the
-    most right ones, raised by the margin a nested leave-one-building-out says a building it was not
-    fitted on needs (:func:`margin`); and the fit threshold (on the score without its evidence) at which the
-    most right-building cases are not refused and wrong-building ones rejected (each bar the middle of its
-    best range). Wrong places in the right building are left out of the regression (in a symmetric floor
-    they look exactly right; the ambiguity rule answers for them) but not out of the thresholds.
-    ``learn_weights`` False keeps ``base``'s weights and fits the bars alone (``--known-scale``)."""
-    if not learn_weights:
-        return _bars(results, base, base, nested, learn_weights)
+def regressed_weights(results: list[Result]) -> tuple[float, ...]:
+    """:func:`fit`'s weights: the logistic regression, a term against its meaning left out, unit L1 norm."""
     pos = [p for r in results if r.right for p in r.placements if p["error"] < SUCCESS]
     neg = [p for r in results if not r.right for p in r.placements]
     X = np.array([list(p["terms"].values()) for p in pos + neg])
@@ -358,13 +349,19 @@ def fit(results: list[Result], base: VerdictConfig, nested: bool = True, learn_w
         if not wrong.any():
             break
         used &= ~wrong
-    weights = tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
-    return _bars(results, replace(base, weights=weights), base, nested)
+    return tuple(round(float(v), 4) for v in weights / np.abs(weights).sum())  # unit L1 norm: readable
 
 
-def _bars(results: list[Result], cfg: VerdictConfig, base: VerdictConfig, nested: bool,
-          learn_weights: bool = True) -> VerdictConfig:
-    """:func:`fit`'s thresholds for ``cfg``'s weights."""
+def fit(results: list[Result], base: VerdictConfig, nested: bool = True, learn_weights: bool = True) -> VerdictConfig:
+    """Weights by logistic regression of right placements (< 1 m) against wrong-building ones; then the
+    threshold at which the answers (:func:`judge`, ambiguity included) accept no wrong placement and the
+    most right ones, raised by the margin a nested leave-one-building-out says a building it was not
+    fitted on needs (:func:`margin`); and the fit threshold (on the score without its evidence) at which the
+    most right-building cases are not refused and wrong-building ones rejected (each bar the middle of its
+    best range). Wrong places in the right building are left out of the regression (in a symmetric floor
+    they look exactly right; the ambiguity rule answers for them) but not out of the thresholds.
+    ``learn_weights`` False keeps ``base``'s weights and fits the bars alone (``--known-scale``)."""
+    cfg = replace(base, weights=regressed_weights(results)) if learn_weights else base
     a = Answers.of(results, cfg)
 
     def best_of(of, key) -> float:

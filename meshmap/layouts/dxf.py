@@ -104,8 +104,9 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     rings = [(ring, layer) for e, layer, _ in items if _is_room(e, layer)
              for ring in [_path_points(e, tol)] if len(ring) >= 3]
     opening_lines = _polylines(openings, tol)
+    labels = _labels(items, lambda p: p)  # drawing units: the wall choice is tried before the raster is known
     walls, how = _enclosing(_wall_entities(items, options.dxf_layers, scale, doc), opening_lines,
-                            [r for r, _ in rings], [xy for _, _, xy in _labels(items, lambda p: p)], scale, tol)
+                            [r for r, _ in rings], [xy for _, _, xy in labels], scale, tol)
     wall_lines = _polylines(walls, tol)
     if not wall_lines and not rings:
         raise MeshmapError(path, "no wall lines and no room polygons in the drawing"
@@ -134,7 +135,7 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     if not inside.any():
         raise MeshmapError(path, f"the drawing's walls enclose no space ({how}); choose the wall layers with "
                                  "--dxf-layers")
-    texts = _labels(items, px)
+    texts = [(text, label, tuple(float(v) for v in px(np.array(xy)))) for text, label, xy in labels]
     _name_rooms(rooms, texts)
     origin = (float(lo[0]), float(lo[1]), 0.0)
     solid = wall | cavities & ~openings_mask
