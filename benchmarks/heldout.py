@@ -36,7 +36,10 @@ layout is right), "ambiguous" answers listing several placements. Errors are of 
 right-building cases: of the placement given (the nonrigid result) or, for an ambiguous
 answer, of the listed placement closest to the truth as the user gets it who chooses it
 from the list (aligned again with --near X Y --rotation DEG as listed; its similarity's
-error if that is not accepted); "ref" is the best similarity fitted to the truth. The fit on all buildings is printed last: it is the shipped VerdictConfig.
+error if that is not accepted); "ref" is the best similarity fitted to the truth. Each table ends with what
+the nonrigid stage did to the right answers: per building, their median error against that of their similarity
+alone (the warp's cross-validation judged by the truth, whatever the verdict). The fit on all buildings is
+printed last: it is the shipped VerdictConfig.
 """
 
 from __future__ import annotations
@@ -121,6 +124,8 @@ class Result:
     # SUCCESS of the truth chosen as a user would from an ambiguous answer's list (--near X Y --rotation DEG)
     near: float | None = None  # right cases: m, the error of the best placement with --near at the scan's true
     # middle, as a user who knows the room gets it with --near X Y --force from a refusal
+    similarity_error: float | None = None  # right cases: m, the best placement's similarity alone (before the
+    # warp), to tell what the nonrigid stage did
 
 
 # ------------------------------------------------------------------ data
@@ -303,10 +308,12 @@ def one(case: Case, b: Building, right: bool) -> Result:
         p["error"] = rms(case, b, Similarity(np.array(p["similarity"]))) if right else float("inf")
         placements.append(p)
     best = next(i for i, p in enumerate(placements) if np.allclose(p["similarity"], a.similarity))
+    similarity_error = placements[best]["error"] if right else None
     placements[best]["error"] = rms(case, b, a.forward) if right else float("inf")
     return Result(case.name, case.building, b.name, right, placements, placements[best]["error"],
                   rms(case, b, Similarity.fit(case.src, case.dst)) if right else float("nan"), seconds,
-                  choose(case, b, placements) if right else None, hinted(case, b) if right else None)
+                  choose(case, b, placements) if right else None, hinted(case, b) if right else None,
+                  similarity_error)
 
 
 def choose(case: Case, b: Building, placements: list[dict]) -> dict:
@@ -519,6 +526,27 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
             above.append(f"{name} {median:.3f} > {np.median([r.reference for r in mine]):.3f}")
     print(f"scans of several rooms: median error above the best similarity's on {len(above)} of {len(names)} "
           f"buildings{': ' + ', '.join(above) if above else ''}")
+    warp_against_similarity(results, names)
+
+
+def warp_against_similarity(results: list[Result], names: list[str], worse: float = 0.002) -> None:
+    """What the nonrigid stage did to the right answers (the best placement within SUCCESS, whatever the verdict
+    said of it): each building's median error against its similarity alone's, and the cases it made worse by
+    more than ``worse`` m. The verdict does not enter: this is the warp's cross-validation judged by the truth."""
+    mine = {name: [r for r in results if r.building == name and r.right and r.similarity_error is not None
+                   and r.best_error < SUCCESS] for name in names}
+    measured = [name for name in names if mine[name]]
+    if not measured:  # (alignments cached before the similarity's error was kept)
+        return
+    above = [f"{name} {np.median([r.best_error for r in mine[name]]):.3f} > "
+             f"{np.median([r.similarity_error for r in mine[name]]):.3f}" for name in measured
+             if np.median([r.best_error for r in mine[name]]) > np.median([r.similarity_error for r in mine[name]])]
+    cases = [r for name in measured for r in mine[name]]
+    hurt = [f"{r.case} {r.best_error:.3f} > {r.similarity_error:.3f}" for r in cases
+            if r.best_error > r.similarity_error + worse]
+    print(f"the warp against the similarity alone (right answers): median error above it on {len(above)} of "
+          f"{len(measured)} buildings{': ' + ', '.join(above) if above else ''}; {len(hurt)} of {len(cases)} "
+          f"answers more than {1000 * worse:g} mm worse{': ' + ', '.join(hurt) if hurt else ''}")
 
 
 def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = True) -> VerdictConfig:
