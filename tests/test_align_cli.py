@@ -287,4 +287,7 @@ def test_align_says_why_it_rejects_and_what_a_user_who_knows_the_place_can_do(ma
     err = capsys.readouterr().err.strip().splitlines()
     assert json.loads(out.read_text())["status"] == "rejected"
     said = [line for line in err if "rejected" in line]
-    assert len(said) == 1 and "--near X Y --force" in said[0], err
+    assert len(said) == 1 and "--near X Y --force" in said[0] and "--rotation DEG" in said[0], err
+    best = max((h["placement"] for h in json.loads(out.read_text())["hypotheses"] if "placement" in h),
+               key=lambda p: p["score"])  # the best judged is listed first
+    assert f"judged: ({best['x']:.1f}, {best['y']:.1f}) m at {best['rotation_deg']:.0f} deg" in said[0], err

@@ -11,6 +11,7 @@ import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
 from meshmap.align.global_search import Hints
+from meshmap.align.similarity import Similarity
 from meshmap.cli import main
 from meshmap.occupancy import OccupancyMap
 from meshmap.synth import ScanConfig, apartment_plan, generate_scan
@@ -161,6 +162,28 @@ def test_alignment_files_without_status_load_and_contradictions_are_refused(pent
     with pytest.raises(Exception, match="status 'accepted' with accepted False"):
         Alignment.load(tmp_path / "bad.json")
     assert Alignment.load(_saved(a, tmp_path)).alternatives == a.alternatives
+
+
+def test_a_refusal_lists_the_placements_judged_so_a_user_can_choose_the_place_and_the_way_round(pentagon):
+    """Told where a refused scan was made, a user still gets it turned in place when a room's shape fits as well
+    turned (heldout.py: each of the scans --near left more than 1 m off): a refusal lists the distinct placements
+    judged, best first, at most four, the right one among them here, with what each hint takes."""
+    import dataclasses
+
+    layout, s = pentagon
+    a = align(s.sensor, layout, AlignConfig(nonrigid=False))
+    best = max((h["placement"] for h in a.hypotheses if "placement" in h), key=lambda p: p["score"])
+    echo = {**best, "x": best["x"] + 0.3, "rotation_deg": best["rotation_deg"] + 3.0, "score": best["score"] - 1e-3}
+    refused = dataclasses.replace(a, status="rejected", accepted=False,  # as a noisy scan's fit below the bar is
+                                  hypotheses=a.hypotheses + [{"similarity": best["similarity"], "placement": echo}])
+    listed = refused.placements_judged()
+    assert listed[0] is best and echo not in listed and len(listed) == 4  # five fit; the same place once
+    assert [p["score"] for p in listed] == sorted((p["score"] for p in listed), reverse=True)
+    right = [p for p in listed if rms_error(Similarity(np.asarray(p["similarity"])), s) < 0.3]
+    text = refused.refusal()
+    assert "--near X Y --force" in text and "--rotation DEG" in text and "\n" not in text
+    assert all(f"({p['x']:.1f}, {p['y']:.1f}) m at {p['rotation_deg']:.0f} deg" in text for p in listed)
+    assert len(right) == 1  # one of the five rotations is the truth's
 
 
 def _saved(a: Alignment, tmp_path) -> str:

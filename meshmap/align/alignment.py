@@ -7,7 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from meshmap.align.config import VerdictConfig
 from meshmap.align.similarity import Similarity
+from meshmap.align.verdict import distinct
 from meshmap.align.warp import PiecewiseAffine, is_delaunay
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_path, read_json, write_json
@@ -105,11 +107,27 @@ class Alignment:
                     "--near X Y (a layout point the scan covers, metres) or --rotation DEG [TOL], or --force to take "
                     "the best")
         if self.status == "rejected":
+            judged = "; ".join(f"({p['x']:.1f}, {p['y']:.1f}) m at {p['rotation_deg']:.0f} deg, score {p['score']:.2f}"
+                               for p in self.placements_judged())
             return (f"the alignment to the layout was rejected (verdict score {self.score:.2f}, forward fitness "
                     f"{self.fitness_forward:.2f}, reverse {self.fitness_reverse:.2f}): the scan may not belong to this "
-                    "layout, or too little of it fits (a noisy scan of one room); if you know where it was made, "
-                    "--near X Y --force takes the best placement there (--force alone the best anywhere)")
+                    "layout, or too little of it fits (a noisy scan of one room)"
+                    + (f"; the best placements judged: {judged}" if judged else "")
+                    + "; if you know where it was made, --near X Y --force takes the best placement there (--force "
+                    "alone the best anywhere), and --rotation DEG which way round: a room turned in place fits "
+                    "about as well")
         return None
+
+    def placements_judged(self, most: int = 4) -> list[dict]:
+        """Up to ``most`` of the placements the verdict judged, best first, each a different answer from every
+        better one (:func:`meshmap.align.verdict.distinct`): where else, or which way round, the scan may go."""
+        given = self.parameters.get("verdict", {})
+        cfg = VerdictConfig(**{k: given[k] for k in ("distinct", "distinct_angle") if k in given})
+        kept: list[dict] = []
+        for p in sorted((h["placement"] for h in self.hypotheses if "placement" in h), key=lambda p: -p["score"]):
+            if len(kept) < most and all(distinct(p, q, cfg) for q in kept):
+                kept.append(p)
+        return kept
 
     # ------------------------------------------------------------------ I/O
     def to_json(self) -> dict:
