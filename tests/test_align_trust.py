@@ -186,6 +186,30 @@ def test_a_refusal_lists_the_placements_judged_so_a_user_can_choose_the_place_an
     assert len(right) == 1  # one of the five rotations is the truth's
 
 
+def test_the_overlay_of_an_ambiguous_answer_outlines_each_placement_listed_and_numbers_them(pentagon):
+    """Which to choose is easier seen than read: under each listed placement but the one drawn in full, the rim
+    of what the scan explored, in its own colour; an accepted answer's picture has none."""
+    import cv2
+
+    from meshmap.align.overlay import LISTED_BGR, render_overlay
+
+    layout, s = pentagon
+    a = align(s.sensor, layout, AlignConfig(nonrigid=False))
+    assert a.status == "ambiguous" and len(a.alternatives) == 5
+    picture = render_overlay(s.sensor, layout, a)
+    painted = np.all(picture == LISTED_BGR, axis=2)
+    contours, _ = cv2.findContours((~s.sensor.unknown).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    rim = max((c[:, 0].astype(float) for c in contours), key=len)
+    for p in a.alternatives[1:]:  # each rim where that placement puts it (within the line's rasterisation)
+        xy = np.rint(Similarity(np.asarray(p["similarity"]))(rim)).astype(int)
+        near = cv2.dilate(painted.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        assert near[xy[:, 1], xy[:, 0]].mean() > 0.95
+    assert painted[s.truth(rim).astype(int)[:, 1], s.truth(rim).astype(int)[:, 0]].mean() < 0.5  # not the best's
+    near = Hints.from_user(layout, tuple(true_centre(s, layout)))
+    hinted = align(s.sensor, layout, AlignConfig(nonrigid=False), near)
+    assert hinted.status == "accepted" and not np.all(render_overlay(s.sensor, layout, hinted) == LISTED_BGR, 2).any()
+
+
 def _saved(a: Alignment, tmp_path) -> str:
     return str(a.save(tmp_path / "a.json"))
 

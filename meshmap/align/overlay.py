@@ -1,7 +1,10 @@
 """The overlay picture (paper, Fig. 6 style): the layout as read, warped sensor map in colour, motion arrows.
 
 Given a :class:`~meshmap.layouts.Layout`, the layout part shows what was read and a legend band
-below the map (``Layout.summary()`` included); given only its OccupancyMap, the map in grey.
+below the map (``Layout.summary()`` included); given only its OccupancyMap, the map in grey. An
+ambiguous or rejected alignment also shows the other placements it lists (its ``alternatives``, or
+the placements judged of a refusal): the rim of what the scan explored under each, every placement
+numbered at its centre as ``meshmap align`` prints them, so that a user sees which to choose with ``--near``.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from meshmap.occupancy import OccupancyMap
 OCCUPIED_BGR = (40, 40, 220)  # sensor walls
 FREE_BGR = (200, 235, 200)  # sensor free space, blended half over the layout
 ARROW_BGR = (200, 90, 0)  # control point motions of the nonrigid stage
+LISTED_BGR = (200, 0, 200)  # the rim of the scan's explored area under the other placements an answer lists
 # the layout as read (meshmap.layouts.Layout)
 INSIDE_BGR = (245, 245, 245)
 UNREAD_BGR = (215, 215, 215)  # neither inside, outside nor wall (enclosed, unreachable space)
@@ -55,7 +59,37 @@ def render_overlay(sensor: OccupancyMap, layout, alignment: Alignment, step: int
         cv2.arrowedLine(canvas, (int(round(x0)), int(round(y0))), (int(round(x1)), int(round(y1))), ARROW_BGR,
                         1, cv2.LINE_AA, tipLength=0.3)
         cv2.circle(canvas, (int(round(x1)), int(round(y1))), 2, ARROW_BGR, -1, cv2.LINE_AA)
-    return canvas if plan is None else np.vstack([canvas, legend_band(w, plan.summary())])
+    listed = _listed(alignment)
+    _draw_listed(canvas, sensor, layout, listed)
+    if plan is None:
+        return canvas
+    legend = LEGEND + ([(LISTED_BGR, "other placements listed (numbered as printed)")] if len(listed) > 1 else [])
+    return np.vstack([canvas, legend_band(w, plan.summary(), legend)])
+
+
+def _listed(alignment: Alignment) -> list[dict]:
+    """The placements an answer lists, best (the one drawn in full) first: an ambiguous answer's alternatives,
+    a refusal's placements judged, none for an accepted one."""
+    if alignment.status == "ambiguous":
+        return alignment.alternatives
+    return alignment.placements_judged() if alignment.status == "rejected" else []
+
+
+def _draw_listed(canvas: np.ndarray, sensor: OccupancyMap, layout: OccupancyMap, listed: list[dict]) -> None:
+    """The rim of the scan's explored area under each listed placement but the first (drawn in full already),
+    then every placement's number at its centre, 1 for the first, as ``meshmap align`` prints them."""
+    if len(listed) < 2:
+        return
+    contours, _ = cv2.findContours((~sensor.unknown).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    rims = [c[:, 0].astype(float) for c in contours]
+    for p in listed[1:]:
+        S = Similarity(np.asarray(p["similarity"]))
+        rims_there = [np.rint(S(rim)).astype(np.int32) for rim in rims]
+        cv2.polylines(canvas, rims_there, True, LISTED_BGR, 1, cv2.LINE_8)  # not anti-aliased: one colour, as listed
+    for k, p in enumerate(listed, 1):
+        x, y = np.rint(layout.world_to_pixel(np.array([[p["x"], p["y"]]], float))[0]).astype(int)
+        for colour, thickness in (((255, 255, 255), 4), ((0, 0, 0), 1)):  # a white rim: legible on any colour
+            cv2.putText(canvas, str(k), (int(x) - 5, int(y) + 6), FONT, 0.6, colour, thickness, cv2.LINE_AA)
 
 
 def layout_picture(plan) -> np.ndarray:
@@ -74,15 +108,15 @@ def layout_picture(plan) -> np.ndarray:
     return picture
 
 
-def legend_band(width: int, summary: str) -> np.ndarray:
-    """A white band ``width`` px wide: the ``LEGEND`` swatches, then ``summary`` wrapped to the width."""
+def legend_band(width: int, summary: str, legend: list[tuple[tuple[int, int, int], str]] = LEGEND) -> np.ndarray:
+    """A white band ``width`` px wide: the ``legend`` swatches, then ``summary`` wrapped to the width."""
     ascii_text = unicodedata.normalize("NFKD", summary).encode("ascii", "ignore").decode()  # Hershey fonts: ASCII
 
     def size(text: str) -> int:
         return cv2.getTextSize(text, FONT, FONT_SCALE, 1)[0][0]
 
     items, x, row = [], 4, 0  # (x, row, colour, label)
-    for colour, label in LEGEND:
+    for colour, label in legend:
         need = 14 + size(label) + 12
         if x > 4 and x + need > width:
             x, row = 4, row + 1
