@@ -119,12 +119,15 @@ class Alignment:
         return None
 
     def placements_judged(self, most: int = 4) -> list[dict]:
-        """Up to ``most`` of the placements the verdict judged, best first, each a different answer from every
-        better one (:func:`meshmap.align.verdict.distinct`): where else, or which way round, the scan may go."""
+        """Up to ``most`` of the placements the verdict judged, this alignment's own first, then by score, each a
+        different answer from every one before it (:func:`meshmap.align.verdict.distinct`): where else, or which
+        way round, the scan may go."""
         given = self.parameters.get("verdict", {})
         cfg = VerdictConfig(**{k: given[k] for k in ("distinct", "distinct_angle") if k in given})
+        judged = [h["placement"] for h in self.hypotheses if "placement" in h]
+        own = [not np.allclose(p["similarity"], self.similarity) for p in judged]  # False (first) for its own
         kept: list[dict] = []
-        for p in sorted((h["placement"] for h in self.hypotheses if "placement" in h), key=lambda p: -p["score"]):
+        for _, _, p in sorted(zip(own, [-p["score"] for p in judged], judged), key=lambda t: t[:2]):
             if len(kept) < most and all(distinct(p, q, cfg) for q in kept):
                 kept.append(p)
         return kept
