@@ -538,9 +538,9 @@ def warp_against_similarity(results: list[Result], names: list[str], worse: floa
     measured = [name for name in names if mine[name]]
     if not measured:  # (alignments cached before the similarity's error was kept)
         return
-    above = [f"{name} {np.median([r.best_error for r in mine[name]]):.3f} > "
-             f"{np.median([r.similarity_error for r in mine[name]]):.3f}" for name in measured
-             if np.median([r.best_error for r in mine[name]]) > np.median([r.similarity_error for r in mine[name]])]
+    medians = {name: (np.median([r.best_error for r in mine[name]]),  # the warp's, the similarity's
+                      np.median([r.similarity_error for r in mine[name]])) for name in measured}
+    above = [f"{name} {warp:.3f} > {alone:.3f}" for name, (warp, alone) in medians.items() if warp > alone]
     cases = [r for name in measured for r in mine[name]]
     hurt = [f"{r.case} {r.best_error:.3f} > {r.similarity_error:.3f}" for r in cases
             if r.best_error > r.similarity_error + worse]

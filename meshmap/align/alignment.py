@@ -9,7 +9,7 @@ import numpy as np
 
 from meshmap.align.config import VerdictConfig
 from meshmap.align.similarity import Similarity
-from meshmap.align.verdict import distinct
+from meshmap.align.verdict import distinct_answers
 from meshmap.align.warp import PiecewiseAffine, is_delaunay
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_path, read_json, write_json
@@ -120,17 +120,14 @@ class Alignment:
 
     def placements_judged(self, most: int = 4) -> list[dict]:
         """Up to ``most`` of the placements the verdict judged, this alignment's own first, then by score, each a
-        different answer from every one before it (:func:`meshmap.align.verdict.distinct`): where else, or which
+        different answer from every one before it (:func:`meshmap.align.verdict.distinct_answers`): where else, or which
         way round, the scan may go."""
         given = self.parameters.get("verdict", {})
         cfg = VerdictConfig(**{k: given[k] for k in ("distinct", "distinct_angle") if k in given})
         judged = [h["placement"] for h in self.hypotheses if "placement" in h]
-        own = [not np.allclose(p["similarity"], self.similarity) for p in judged]  # False (first) for its own
-        kept: list[dict] = []
-        for _, _, p in sorted(zip(own, [-p["score"] for p in judged], judged), key=lambda t: t[:2]):
-            if len(kept) < most and all(distinct(p, q, cfg) for q in kept):
-                kept.append(p)
-        return kept
+        order = sorted(range(len(judged)), key=lambda i: (not np.allclose(judged[i]["similarity"], self.similarity),
+                                                          -judged[i]["score"]))  # its own (False) first
+        return [judged[i] for i in distinct_answers(judged, order, cfg, most)]
 
     # ------------------------------------------------------------------ I/O
     def to_json(self) -> dict:

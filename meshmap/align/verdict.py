@@ -121,11 +121,18 @@ def judge(placements: list[dict], cfg: VerdictConfig, hinted: bool = False) -> t
         listed = [i for i in order[1:] if scores[i] > close]
     else:  # it fits, and so may others: every place that fits
         listed = [i for i in order[1:] if fits[i] > cfg.fit_threshold]
-    kept = [best]
-    for i in listed:
-        if all(distinct(placements[i], placements[j], cfg) for j in kept):
-            kept.append(int(i))
+    kept = distinct_answers(placements, [best, *listed], cfg)
     return best, ("accepted" if len(kept) == 1 and (passes or hinted) else "ambiguous"), kept[1:]
+
+
+def distinct_answers(placements: list[dict], order, cfg: VerdictConfig, most: int | None = None) -> list[int]:
+    """The indices of ``order`` (into ``placements``), in that order, of the placements that are a different
+    answer (:func:`distinct`) from every one kept before them, up to ``most``."""
+    kept: list[int] = []
+    for i in order:
+        if (most is None or len(kept) < most) and all(distinct(placements[i], placements[j], cfg) for j in kept):
+            kept.append(int(i))
+    return kept
 
 
 def distinct(a: dict, b: dict, cfg: VerdictConfig) -> bool:
