@@ -1,6 +1,7 @@
 """Held-out evaluation of ``meshmap align`` and its verdict, one building left out at a time.
 
     python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME[,NAME]] [--reuse] [--plans DIR]
+                                 [--keep-weights] [--known-scale]
 
 Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
 hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
@@ -26,7 +27,8 @@ against offices (wrong-building cases). Each alignment keeps every placement it 
 (the contenders); the verdict's weights and threshold are then fitted on all buildings
 but one (logistic regression of right placements against wrong-building placements,
 the threshold just above every wrong-building placement) and the building left out is
-judged with them, as the pipeline would (:func:`meshmap.align.verdict.judge`).
+judged with them, as the pipeline would (:func:`meshmap.align.verdict.judge`); with
+``--keep-weights`` only the two bars are fitted so, the shipped weights kept (as ``--known-scale`` does).
 
 A right-building case succeeds when its best placement is within 1 m RMS of the truth
 and accepted; a wrong-building case when it is rejected. "accepted wrong" counts
@@ -585,6 +587,8 @@ def main() -> None:
                         help="align the generated and ipa buildings as plans whose units give their size (as an SVG's "
                         "or a DXF's do), fit the verdict's bars for such plans (its weights kept) leaving one building "
                         "out, and judge the real plans by the bars fitted on all of them (VerdictConfig.known_*)")
+    parser.add_argument("--keep-weights", action="store_true",
+                        help="fit only the verdict's bars leaving one building out, the shipped weights kept")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
@@ -598,7 +602,8 @@ def main() -> None:
     unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
     results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
     base = VerdictConfig().for_layout(args.known_scale)
-    everything = held_out(results, base, learn_weights=not args.known_scale) if results else base  # (--only a real plan)
+    everything = held_out(results, base, learn_weights=not (args.known_scale or args.keep_weights)) \
+        if results else base  # (--only a real plan)
     if unseen:
         judge_by, said = ((everything, "the bars fitted on all the buildings above") if args.known_scale else
                           (None, "the shipped verdict"))

@@ -66,6 +66,14 @@ def dilate(mask: np.ndarray, radius: int) -> np.ndarray:
     return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
 
 
+def specks(mask: np.ndarray, extent: float) -> np.ndarray:
+    """The cells of the 8-connected pieces of ``mask`` spanning less than ``extent`` cells along both axes."""
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    small = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) < extent
+    small[0] = False  # the background
+    return small[labels]
+
+
 def bounding_box(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice]:
     """(rows, cols) slices of the box around the mask's True cells grown by ``margin`` cells, cut at the
     image's edge; empty for an empty mask (with no margin)."""

@@ -29,11 +29,13 @@ def rms_error(mapping, s: Scan) -> float:
 
 
 def with_shelves(s: Scan, layout: OccupancyMap, seed: int) -> OccupancyMap:
-    """The scan with furniture along every wall, 0.2-0.35 m in front of it: walls the ascent is drawn to."""
+    """The scan with furniture along half of its walls' length, 0.2-0.35 m in front of them, in pieces up to
+    1 m long (the layout's 20 px blocks, half of them kept): walls the ascent is drawn to."""
     M_d = cv2.distanceTransform((~layout.occupied).astype(np.uint8), cv2.DIST_L2, 5)
     ly, lx = np.nonzero((M_d > 4) & (M_d < 7) & layout.free)
-    pick = np.random.default_rng(seed).choice(len(ly), 1500, replace=False)
-    ij = np.rint(s.similarity.inverse()(np.c_[lx[pick], ly[pick]].astype(float))).astype(int)
+    blocks = np.random.default_rng(seed).random((layout.shape[0] // 20 + 1, layout.shape[1] // 20 + 1)) < 0.5
+    kept = blocks[ly // 20, lx // 20]
+    ij = np.rint(s.similarity.inverse()(np.c_[lx[kept], ly[kept]].astype(float))).astype(int)
     h, w = s.sensor.shape
     ij = ij[(ij >= 0).all(1) & (ij[:, 0] < w) & (ij[:, 1] < h)]
     occupied, free = s.sensor.occupied.copy(), s.sensor.free.copy()
@@ -113,9 +115,10 @@ def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped():
     """A generated office scanned with drift and given a very noisy sensor's faults (clutter, leaks): the ascent
     with every point drifts along the walls where the folds' ascents, each without a quarter of the points, do
     not, and the held-out points, checked where their fold put them, spoke for a warp that put them elsewhere
-    (2.6 cm worse than its similarity). Counted as having lost their walls there, they keep the similarity
-    where the warp went unchecked, and the result is no worse than the similarity."""
-    sensor, layout, _, _, rms = generated_office_scan(5003, 1.0, noise_seed=5003)
+    (25 cm worse than its similarity; refused, as it should be). Counted as having lost their walls there, they
+    keep the similarity where the warp went unchecked, and the result is no worse than the similarity. (With
+    specks taken as walls, the scan of office 5003 showed this; without, its ascents agree.)"""
+    sensor, layout, _, _, rms = generated_office_scan(5001, 1.0, noise_seed=1)
     unchecked = align(sensor, layout, AlignConfig(optimize=dataclasses.replace(AlignConfig().optimize,
                                                                                agreement=np.inf)))
     assert rms(unchecked.forward) > rms(Similarity(unchecked.similarity)) + 0.02  # the check was fooled

@@ -13,6 +13,7 @@ from meshmap.align import AlignConfig, Alignment, align
 from meshmap.align.global_search import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.cli import main
+from meshmap.geometry import specks
 from meshmap.occupancy import OccupancyMap
 from meshmap.synth import ScanConfig, apartment_plan, generate_scan
 from meshmap.synth.plans import pentagon_plan, row_office_plan
@@ -256,3 +257,32 @@ def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
     assert judge([place(0.7, 0.1), place(0.69, 0.1, x=5.0)], cfg, hinted=True)[1] == "ambiguous"  # both fit as well
     assert judge([place(0.7, 0.4), place(0.3, 0.1, x=5.0)], cfg)[1] == "accepted"
     assert judge([place(0.7, 0.4), place(0.68, 0.4, x=5.0)], cfg) == (0, "ambiguous", [1])  # a rival as good
+
+
+def test_specks_are_not_walls_the_layout_must_explain():
+    """A sensor's depth outliers (single occupied cells all over its free space, a fifth of its occupied cells)
+    are no walls: aligned as unknown, the scan is accepted with the share of its walls explained of the clean
+    scan (counted as walls, 5 % of them dragged the warp metres and had the scan refused). A 1 m wall and an L
+    of two 0.4 m walls stay walls; a cell, a diagonal string 0.24 m across and a 0.2 m block are specks at 0.3 m."""
+    layout = office_layout()
+    s = scan(layout, 30.0, 1.0, keep_x=(0.0, 0.6), seed=4)
+    rng = np.random.default_rng(0)
+    ys, xs = np.nonzero(s.sensor.free)
+    pick = rng.choice(len(ys), int(0.25 * s.sensor.occupied.sum()), replace=False)
+    occupied = s.sensor.occupied.copy()
+    occupied[ys[pick], xs[pick]] = True
+    specked = OccupancyMap.from_masks(occupied, s.sensor.free & ~occupied, RES)
+    clean, noisy = align(s.sensor, layout), align(specked, layout)
+    assert clean.status == noisy.status == "accepted" and rms_error(noisy.forward, s) < 0.1
+    assert abs(noisy.terms["explained"] - clean.terms["explained"]) < 0.02
+
+    grid, cell = np.zeros((60, 60), bool), 0.02  # m per px
+    grid[5, 5:55] = True  # a wall 1 m long
+    grid[20:40, 10] = grid[39, 10:30] = True  # an L of two 0.4 m walls
+    grid[50:60, 50:60] = True  # a pillar 0.2 m wide: kept at 0.2 m, a speck at 0.3
+    grid[30, 40] = True
+    grid[45:57, 20:32] = np.eye(12, dtype=bool)  # a diagonal string of cells 0.24 m across, one 8-connected piece
+    flagged = specks(grid, extent=round(0.3 / cell))
+    assert flagged[30, 40] and flagged[45, 20] and flagged[56, 31] and flagged[55, 55]
+    assert not flagged[5].any() and not flagged[20:40, 10].any() and not flagged[39, 10:30].any()
+    assert not specks(grid, extent=round(0.2 / cell))[55, 55] and flagged.sum() == 1 + 12 + 100

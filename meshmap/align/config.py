@@ -107,9 +107,11 @@ class VerdictConfig:
     # walls closer to a layout wall are explained
     # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
     weights: tuple[float, ...] = (0.0, 0.2619, 0.0, 0.4467, -0.0571, 0.0, 0.2343)  # forward, contradiction and
-    # area came out against their meaning (they add nothing the others do not) and were left out
-    threshold: float = 1.0362  # accept when the score exceeds this (and no distinct placement comes close): the
-    # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needed (0.014) ...
+    # area came out against their meaning (they add nothing the others do not) and were left out. Kept since
+    # specks are left out (the bars refitted): refitted, they weigh the warp's distortion twice and the forward
+    # fitness in, refuse 5 of E5's 28 maps held out and accept as many wrong (``heldout.py``, README)
+    threshold: float = 1.0251  # accept when the score exceeds this (and no distinct placement comes close): the
+    # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needs (none now) ...
     fit_threshold: float = 0.6825  # ... ambiguous when only the fit (the score without its evidence) exceeds
     # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
     # both bars where the plan's units give its size (``Layout.scale_known``: an SVG, a DXF), the weights kept,
@@ -117,8 +119,8 @@ class VerdictConfig:
     # placement of another building can no longer take a room of half or twice its size, but a flat scanned at
     # its own scale fits another flat's rooms of that size (with last round's weights the bars above accepted
     # 2 wrong flats of those 168 cases)
-    known_threshold: float = 1.0319
-    known_fit_threshold: float = 0.6991
+    known_threshold: float = 1.0262
+    known_fit_threshold: float = 0.7005
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
@@ -150,6 +152,8 @@ class AlignConfig:
     optimize: OptimizeConfig = field(default_factory=OptimizeConfig)
     verdict: VerdictConfig = field(default_factory=VerdictConfig)
     nonrigid: bool = True  # False: the global similarity only
+    speck: float = 0.3  # m of the sensor map: its occupied pieces spanning less than this either way are specks
+    # (depth outliers, passers-by), not walls, and are aligned as unknown
 
     def for_layout(self, scale_known: bool) -> "AlignConfig":
         """The alignment of a layout whose scale is known or not: its search range and its verdict's bars."""

@@ -26,8 +26,8 @@ from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import Cells, judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
-from meshmap.geometry import bounding_box
-from meshmap.occupancy import OccupancyMap
+from meshmap.geometry import bounding_box, specks
+from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.progress import Clock
 
 __all__ = ["align"]
@@ -47,6 +47,8 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     """
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
+    sensor = _without_specks(sensor, cfg.speck)
+    _check_alignable(sensor, f"sensor map without its specks (occupied pieces under {cfg.speck:g} m)")
     # both maps cut to what they hold (the layout with the reach of its widest fitness map): every image-wide
     # step (distance and fitness maps, FFTs, corners) costs by the pixel, and most of a plan's image is empty
     s0, sensor_part = _content(sensor, sensor.metres_to_pixels(SENSOR_MARGIN),
@@ -308,6 +310,21 @@ def _box(S: Similarity, src_shape: tuple[int, int], dst_shape: tuple[int, int]) 
     lo, hi = corners.min(0), corners.max(0)
     margin = (hi - lo).max()
     return lo - margin, hi + margin
+
+
+def _without_specks(m: OccupancyMap, extent: float) -> OccupancyMap:
+    """The map with its specks (occupied pieces spanning less than ``extent`` m either way) unknown.
+
+    A real sensor's depth outliers and passers-by leave specks all over its free space. No plan draws them:
+    taken as walls they are control points the warp drags onto the layout's walls, and cells no placement
+    explains, so that a right placement of a noisy scan looks as unexplained as a wrong one of a clean scan.
+    """
+    small = specks(m.occupied, m.metres_to_pixels(extent))
+    if not small.any():
+        return m
+    grid = m.grid.copy()
+    grid[small] = UNKNOWN
+    return dataclasses.replace(m, grid=grid)
 
 
 def _check_alignable(m: OccupancyMap, what: str) -> None:
