@@ -124,6 +124,11 @@ def test_unalignable_maps_raise_one_line_errors(office):
     tiny.grid[5:8, 5:8] = 0
     with pytest.raises(MeshmapError, match="too small"):
         align(tiny, office)
+    specks = scan(office, 0.0, scale=1.0).sensor  # the free space strewn with single occupied cells, no walls
+    specks.grid[specks.grid == 0] = 254
+    specks.grid[::7, ::7][specks.grid[::7, ::7] == 254] = 0
+    with pytest.raises(MeshmapError, match=r"sensor map without its specks \(occupied pieces under 0.3 m\) has no "):
+        align(specks, office)
 
 
 def _rigid(matrix: np.ndarray, shape: tuple[int, int]) -> Alignment:

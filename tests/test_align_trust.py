@@ -275,6 +275,8 @@ def test_specks_are_not_walls_the_layout_must_explain():
     clean, noisy = align(s.sensor, layout), align(specked, layout)
     assert clean.status == noisy.status == "accepted" and rms_error(noisy.forward, s) < 0.1
     assert abs(noisy.terms["explained"] - clean.terms["explained"]) < 0.02
+    added = int(specked.occupied.sum() - s.sensor.occupied.sum())  # some touch a wall or each other: kept
+    assert clean.summary()["specks"] == 0 and 0.9 * added <= noisy.summary()["specks"] <= added
 
     grid, cell = np.zeros((60, 60), bool), 0.02  # m per px
     grid[5, 5:55] = True  # a wall 1 m long

@@ -79,6 +79,7 @@ class Alignment:
             "scale": round(sim.scale, 5),
             "rotation_deg": round(float(np.degrees(sim.angle)), 3),
             "translation_px": [round(float(v), 2) for v in self.similarity[:2, 2]],
+            "specks": self.inputs.get("sensor", {}).get("specks", 0),  # the sensor's occupied cells left out
             "control_points": k,
             "max_motion_px": round(float(motion.max()), 2),
             "hypotheses": len(self.hypotheses),

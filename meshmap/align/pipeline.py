@@ -47,6 +47,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     """
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
+    occupied = int(sensor.occupied.sum())
     sensor = _without_specks(sensor, cfg.speck)
     _check_alignable(sensor, f"sensor map without its specks (occupied pieces under {cfg.speck:g} m)")
     # both maps cut to what they hold (the layout with the reach of its widest fitness map): every image-wide
@@ -63,6 +64,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
         p["x"], p["y"] = (round(float(v), 3) for v in layout.pixel_to_world(np.asarray(p.pop("xy_px")) + l0))
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
+    best.inputs["sensor"]["specks"] = occupied - int(sensor.occupied.sum())  # occupied cells aligned as unknown
     return best
 
 
