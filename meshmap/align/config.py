@@ -109,7 +109,7 @@ class VerdictConfig:
     weights: tuple[float, ...] = (0.0, 0.2619, 0.0, 0.4467, -0.0571, 0.0, 0.2343)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out. Kept since
     # specks are left out (the bars refitted): refitted, they weigh the warp's distortion twice and the forward
-    # fitness in, refuse 5 of E5's 28 maps held out and accept as many wrong (``heldout.py``, README)
+    # fitness in, refuse 5 of E5's 28 maps held out and still accept a wrong one (``heldout.py``, README)
     threshold: float = 1.0251  # accept when the score exceeds this (and no distinct placement comes close): the
     # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needs (none now) ...
     fit_threshold: float = 0.6825  # ... ambiguous when only the fit (the score without its evidence) exceeds
