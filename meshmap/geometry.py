@@ -66,12 +66,19 @@ def dilate(mask: np.ndarray, radius: int) -> np.ndarray:
     return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
 
 
+def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 8-connected pieces of ``mask``: each pixel's piece (0 off the mask) and each piece's size, the
+    longer side of its bounding box in px (infinite for 0, which is no piece)."""
+    _, comp, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
+    size = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]).astype(float)
+    size[0] = np.inf
+    return comp, size
+
+
 def specks(mask: np.ndarray, extent: float) -> np.ndarray:
-    """The cells of the 8-connected pieces of ``mask`` spanning less than ``extent`` cells along both axes."""
-    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    small = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) < extent
-    small[0] = False  # the background
-    return small[labels]
+    """The cells of the 8-connected pieces of ``mask`` (bool) spanning less than ``extent`` cells along both axes."""
+    comp, size = pieces_of(mask)
+    return size[comp] < extent
 
 
 def bounding_box(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice]:

@@ -29,7 +29,7 @@ import numpy as np
 
 from meshmap.errors import MeshmapError
 from meshmap.fileio import read_image
-from meshmap.geometry import bounding_box, smooth_1d
+from meshmap.geometry import bounding_box, pieces_of, smooth_1d
 from meshmap.layouts import Layout, LayoutOptions
 from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, grey_image, read_ros_yaml
 
@@ -159,15 +159,6 @@ def free_threshold(hist: np.ndarray) -> tuple[float, int]:
     half_width = bright - (int(below[-1]) if len(below) else 0)
     darker = modes[modes < bright - MODE_WIDTHS * half_width]
     return (bright + (int(darker[-1]) if len(darker) else 0)) / 2, bright
-
-
-def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The 8-connected pieces of ``mask``: each pixel's piece (0 off the mask) and each piece's size, the
-    longer side of its bounding box in px (infinite for 0, which is no piece)."""
-    _, comp, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
-    size = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]).astype(float)
-    size[0] = np.inf
-    return comp, size
 
 
 def surface_of(inside: np.ndarray, openings: np.ndarray | None = None, walls: np.ndarray | None = None) -> np.ndarray:
