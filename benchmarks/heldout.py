@@ -162,8 +162,7 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int, layout: Occupa
     The layout aligned to is ``layout`` (the plan's own drawing) or the plan saved as a map and read
     as a drawing, as a user's layout would be."""
     from meshmap.convert import convert
-    from meshmap.label import mesh_to_pixels
-    from meshmap.synth import WALL, ScanConfig, generate_scan
+    from meshmap.synth import ScanConfig, generate_scan
     from meshmap.synth.degrade import SensorNoise, degrade
 
     if layout is None:
@@ -190,10 +189,7 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int, layout: Occupa
             except MeshmapError as exc:  # a laser map's tiny rooms: no floor, no walls
                 print(f"  {name} {what} seed {s}: {exc}; the next seed", flush=True)
                 continue
-            wall = np.flatnonzero(scan.kind == WALL)
-            wall = wall[np.random.default_rng(0).choice(len(wall), min(3000, len(wall)), replace=False)]
-            src = mesh_to_pixels(result.map, np.asarray(scan.mesh.vertices)[wall])
-            dst = layout.world_to_pixel(scan.true_xy[wall])
+            src, dst = wall_truth(scan, result.map, layout)
             ref = np.sqrt(np.mean(np.sum((Similarity.fit(src, dst)(src) - dst) ** 2, 1))) * layout.resolution
             if ref > TRUTH:  # seen in one-room scans of halls: to look into in convert; no case to judge by
                 print(f"  {name} {what} seed {s}: its truth fits no similarity within {ref:.2f} m; the next seed")
@@ -208,6 +204,17 @@ def synthetic(name: str, kind: str, plan, cache: Path, seed: int, layout: Occupa
         noisy = degrade(clean.sensor, SensorNoise.random(rng), seed=seed + 10 * k + 7)
         b.cases.append(Case(name, f"{clean.name}_noisy", noisy, clean.src, clean.dst))
     return b
+
+
+def wall_truth(scan, sensor: OccupancyMap, layout: OccupancyMap) -> tuple[np.ndarray, np.ndarray]:
+    """A scan's truth: 3000 of its wall vertices (a fixed choice), in the sensor map made of it and in the
+    layout (sensor px, layout px)."""
+    from meshmap.label import mesh_to_pixels
+    from meshmap.synth import WALL
+
+    wall = np.flatnonzero(scan.kind == WALL)
+    wall = wall[np.random.default_rng(0).choice(len(wall), min(3000, len(wall)), replace=False)]
+    return mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
 
 
 def enclosed(plan, room: int) -> float:

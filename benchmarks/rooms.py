@@ -1,0 +1,141 @@
+"""Every room of generated floors scanned alone: does ``meshmap align`` place it, list it or refuse it?
+
+    python benchmarks/rooms.py [--cache /tmp/meshmap-rooms] [--only NAME[,NAME]]
+
+A room scanned alone is where the aligner is weakest: a rectangle fits every room of its size, so a floor
+of look-alike rooms has many right-looking places and the answer should be ``ambiguous`` listing the
+scan's own room, never ``accepted`` somewhere else. ``benchmarks/heldout.py`` scans one room of each
+building; this scans every room of 8-40 m^2 of floors it does not use (flats and offices of other seeds,
+a longer row of identical offices, a smaller five-fold floor), each with meshmap.synth.generate_scan (the
+room alone, furnished, 1 degree of drift), converted by meshmap.convert and again degraded as a phone's
+sensor maps (meshmap.synth.degrade, a random level from clean to very noisy), and aligns it to its floor's
+layout read as a drawing, as a user's plan is, with the shipped configuration. Nothing is fitted here: the
+verdict's bars are those heldout.py fitted on its own buildings, so every number is held out.
+
+Per floor and in total: ``accepted`` right (within 1 m), ``ambiguous`` listing a placement within 1 m,
+``ambiguous`` not listing one, ``refused`` with a right placement among those judged and without one,
+and ``acc.wrong``: accepted more than 1 m off (a wrong room given as the answer: the failure that must not
+happen). Scans are made from fixed seeds and cached under --cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from heldout import wall_truth  # noqa: E402  (a scan's truth, as heldout.py samples it)
+from meshmap.align import align  # noqa: E402
+from meshmap.align.similarity import Similarity  # noqa: E402
+from meshmap.errors import MeshmapError  # noqa: E402
+from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
+from meshmap.occupancy import OccupancyMap  # noqa: E402
+
+SUCCESS = 1.0  # m
+AREA = (8.0, 40.0)  # m^2, rooms scanned (smaller ones have too little wall to align; larger are halls)
+COLUMNS = ("accepted", "ambiguous listed", "ambiguous not listed", "refused listed", "refused not listed", "acc.wrong")
+
+
+def floors():
+    """The floors scanned: none is one of heldout.py's (other seeds, sizes and repetitions)."""
+    from meshmap.synth import apartment_plan, office_plan
+    from meshmap.synth.plans import pentagon_plan, row_office_plan
+
+    return {**{f"flat_s{k}": apartment_plan(k, width=w, depth=d)
+               for k, (w, d) in ((6, (11.0, 8.5)), (7, (13.0, 9.5)), (8, (10.0, 8.0)))},
+            "office_s5": office_plan(5, width=26.0, depth=14.0), "office_s6": office_plan(6),
+            "rows_12": row_office_plan(offices=12, office_width=3.2, office_depth=3.8),
+            "pentagon_10": pentagon_plan(radius=10.0)}
+
+
+def room_scans(name: str, plan, cache: Path, seed: int):
+    """(room name, clean or degraded, sensor map, truth src px, truth dst px) of every room of ``plan`` in AREA."""
+    from meshmap.convert import convert
+    from meshmap.synth import ScanConfig, generate_scan
+    from meshmap.synth.degrade import SensorNoise, degrade
+
+    layout = read_layout(plan.save(cache / name / "plan")["yaml"], LayoutOptions(layout_reading="drawing")).map
+    out = []
+    for k, (room, label) in enumerate(sorted(plan.names.items())):
+        if not AREA[0] <= (plan.rooms == room).sum() * plan.resolution ** 2 <= AREA[1]:
+            continue
+        d = cache / name / f"room_{room}"
+        if not (d / "truth.npz").is_file():
+            scan = generate_scan(plan, ScanConfig(seed=seed + k, scanned_rooms=[room], bend_deg=1.0))
+            try:
+                result = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+            except MeshmapError as exc:  # a room too small or bare to make a map of
+                print(f"  {name} {label}: {exc}", flush=True)
+                continue
+            src, dst = wall_truth(scan, result.map, layout)
+            d.mkdir(parents=True, exist_ok=True)
+            result.map.save(d / "map.png")
+            np.savez(d / "truth.npz", src=src, dst=dst)
+        truth = np.load(d / "truth.npz")
+        clean = OccupancyMap.load(d / "map.yaml")
+        rng = np.random.default_rng(seed + k + 7)
+        noisy = degrade(clean, SensorNoise.random(rng), seed=seed + k + 7)
+        out += [(label, "clean", clean, truth["src"], truth["dst"]), (label, "degraded", noisy, truth["src"], truth["dst"])]
+    return layout, out
+
+
+def outcome(a, src: np.ndarray, dst: np.ndarray, res: float) -> tuple[str, float]:
+    """The column of COLUMNS an answer falls in, and the error (m) of the placement given."""
+    def error(mapping) -> float:
+        return float(np.sqrt(np.mean(np.sum((mapping(src) - dst) ** 2, 1)))) * res
+
+    given = error(a.forward)
+    judged = [error(Similarity(np.asarray(h["placement"]["similarity"]))) for h in a.hypotheses if "placement" in h]
+    listed = [error(Similarity(np.asarray(p["similarity"]))) for p in a.alternatives]
+    if a.status == "accepted":
+        return ("accepted" if given < SUCCESS else "acc.wrong"), given
+    if a.status == "ambiguous":
+        return ("ambiguous listed" if min(listed, default=np.inf) < SUCCESS else "ambiguous not listed"), given
+    return ("refused listed" if min(judged, default=np.inf) < SUCCESS else "refused not listed"), given
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-rooms"))
+    parser.add_argument("--only", default="", help="only the floors whose name contains one of these (comma-separated)")
+    args = parser.parse_args()
+    print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
+    total, seconds, errors = Counter(), [], []
+    rows = []
+    for i, (name, plan) in enumerate(floors().items()):
+        if args.only and not any(o and o in name for o in args.only.split(",")):
+            continue
+        layout, scans = room_scans(name, plan, args.cache, seed=700 + 50 * i)
+        tally = Counter()
+        for label, kind, sensor, src, dst in scans:
+            t = time.perf_counter()
+            a = align(sensor, layout)
+            seconds.append(time.perf_counter() - t)
+            column, error = outcome(a, src, dst, layout.resolution)
+            tally[column] += 1
+            if column == "accepted":
+                errors.append(error)
+            print(f"  {name:12s} {label:14s} {kind:8s} {a.status:9s} {column:20s} {error:7.2f} m, "
+                  f"{len(a.alternatives)} listed, {seconds[-1]:.2f} s", flush=True)
+        total.update(tally)
+        rows.append((name, len(scans), tally))
+    print(f"\n{'floor':12s} {'scans':>5s} " + " ".join(f"{c:>20s}" for c in COLUMNS))
+    for name, n, tally in rows + [("total", sum(n for _, n, _ in rows), total)]:
+        print(f"{name:12s} {n:5d} " + " ".join(f"{tally[c]:20d}" for c in COLUMNS))
+    if errors:
+        print(f"accepted right: median error {np.median(errors):.3f} m, worst {max(errors):.3f} m")
+    if seconds:
+        print(f"align(): median {np.median(seconds):.2f} s; load average after {os.getloadavg()[0]:.2f} (1 min)")
+
+
+if __name__ == "__main__":
+    main()
