@@ -60,14 +60,19 @@ def test_symmetric_floor_is_ambiguous_until_a_hint_chooses(pentagon):
         assert chosen.status == "accepted" and rms_error(chosen.forward, s) < 0.15
 
 
+def one_office(offices: int):
+    """A floor of 2 x ``offices`` identical offices in rows, its "office 3" (the row's second) and a scan of it."""
+    plan = row_office_plan(offices=offices)
+    layout = plan.layout_map()
+    office = plan.rooms == next(k for k, name in plan.names.items() if name == "office 3")
+    near = cv2.dilate(office.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    return layout, office, scan(OccupancyMap.from_masks(layout.occupied & near, office, RES), 75.0, 1.0, seed=4)
+
+
 def test_one_office_of_identical_offices_is_ambiguous_listing_its_own():
     """One office of a row of identical ones fits each of them: the answer lists them all, its own among them,
     each once; --near its centre (within 1 m) and its rotation accept it."""
-    plan = row_office_plan(offices=4)
-    layout = plan.layout_map()
-    office = plan.rooms == next(k for k, name in plan.names.items() if name == "office 3")  # the row's second
-    near = cv2.dilate(office.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
-    s = scan(OccupancyMap.from_masks(layout.occupied & near, office, RES), 75.0, 1.0, seed=4)
+    layout, _, s = one_office(4)
     a = align(s.sensor, layout)
     assert a.status == "ambiguous" and len(a.alternatives) >= 4  # the row's four offices, its door at the same place
     centres = np.array([[p["x"], p["y"]] for p in a.alternatives])
@@ -83,11 +88,7 @@ def test_near_takes_the_room_whose_scan_covers_the_point_not_a_look_alike_whose_
     """--near X Y R: a point in the office scanned, 0.6-1 m off its middle, with R 5 m, so that the next offices'
     middles (3 m away) are within R too: only a placement whose scan covers the point answers, so the office
     scanned is accepted, not listed with its neighbours."""
-    plan = row_office_plan(offices=4)
-    layout = plan.layout_map()
-    office = plan.rooms == next(k for k, name in plan.names.items() if name == "office 3")
-    near = cv2.dilate(office.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
-    s = scan(OccupancyMap.from_masks(layout.occupied & near, office, RES), 75.0, 1.0, seed=4)
+    layout, office, s = one_office(4)
     cells = layout.pixel_to_world(np.argwhere(office)[:, ::-1].astype(float))
     off = np.linalg.norm(cells - true_centre(s, layout), axis=1)
     point = cells[np.flatnonzero((off > 0.6) & (off < 1.0))[0]]
@@ -288,3 +289,20 @@ def test_specks_are_not_walls_the_layout_must_explain():
     assert flagged[30, 40] and flagged[45, 20] and flagged[56, 31] and flagged[55, 55]
     assert not flagged[5].any() and not flagged[20:40, 10].any() and not flagged[39, 10:30].any()
     assert not specks(grid, extent=round(0.2 / cell))[55, 55] and flagged.sum() == 1 + 12 + 100
+
+
+def test_an_answer_listing_as_many_placements_as_it_may_says_more_may_fit():
+    """In a corridor of 24 identical offices one office fits more places than an answer lists (12): the answer
+    is ambiguous and says so, in align's message and in label's refusal, so that a user whose office is not
+    listed knows to say where with --near, which then accepts it. Four offices fit 8 places (each turned round
+    too): all are listed, and nothing more is said."""
+    layout, _, s = one_office(12)
+    a = align(s.sensor, layout)
+    assert a.status == "ambiguous" and len(a.alternatives) == AlignConfig().search.max_keep and a.list_is_full()
+    assert "more places may fit as well" in a.refusal()
+    near = align(s.sensor, layout, hints=Hints.from_user(layout, (*true_centre(s, layout), 1.0), rotation=(75.0,)))
+    assert near.status == "accepted" and rms_error(near.forward, s) < 0.1
+    layout, _, s = one_office(2)
+    few = align(s.sensor, layout)
+    assert few.status == "ambiguous" and len(few.alternatives) == 8 and not few.list_is_full()
+    assert "more places" not in few.refusal()

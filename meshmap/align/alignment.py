@@ -95,18 +95,28 @@ class Alignment:
         threshold although it fits), rather than because distinct placements score as well."""
         return self.status == "ambiguous" and self.score <= self.parameters.get("verdict", {}).get("threshold", np.inf)
 
+    def list_is_full(self) -> bool:
+        """Ambiguous with as many placements as an answer lists (``SearchConfig.max_keep``): in a floor of more
+        look-alike rooms than that (a corridor of identical offices) the scan's own may be one not listed."""
+        return self.status == "ambiguous" and len(self.alternatives) >= self.parameters.get("search", {}).get(
+            "max_keep", np.inf)
+
+    def full_list_note(self) -> str:
+        """`` (the most an answer lists: more places may fit as well)`` when :meth:`list_is_full`, else ``""``."""
+        return " (the most an answer lists: more places may fit as well)" if self.list_is_full() else ""
+
     def refusal(self) -> str | None:
         """Why labelling through this alignment would be a guess (one line), or None when it is accepted."""
         if self.status == "ambiguous":
             where = "; ".join(f"({a['x']:.1f}, {a['y']:.1f}) m at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
             if self.too_little():
                 places = "at " + where if len(self.alternatives) == 1 else f"in {len(self.alternatives)} places ({where})"
-                return (f"the scan fits the layout {places}, but too little of it to tell its place from any other "
-                        "of its shape (one room alone fits every room like it): choose with --near X Y (a layout "
-                        "point the scan covers, metres), or --force to take the best")
-            return (f"{len(self.alternatives)} placements fit the layout about equally well ({where}): choose with "
-                    "--near X Y (a layout point the scan covers, metres) or --rotation DEG [TOL], or --force to take "
-                    "the best")
+                return (f"the scan fits the layout {places}{self.full_list_note()}, but too little of it to tell its "
+                        "place from any other of its shape (one room alone fits every room like it): choose with "
+                        "--near X Y (a layout point the scan covers, metres), or --force to take the best")
+            return (f"{len(self.alternatives)} placements fit the layout about equally well ({where})"
+                    f"{self.full_list_note()}: choose with --near X Y (a layout point the scan covers, metres) or "
+                    "--rotation DEG [TOL], or --force to take the best")
         if self.status == "rejected":
             judged = "; ".join(f"({p['x']:.1f}, {p['y']:.1f}) m at {p['rotation_deg']:.0f} deg, score {p['score']:.2f}"
                                for p in self.placements_judged())

@@ -128,11 +128,12 @@ def _align(args: argparse.Namespace) -> None:
               "widen)".format(*cfg.search.scale_range), file=sys.stderr)
     if alignment.too_little():
         n = len(alignment.alternatives)
-        print(f"meshmap align: ambiguous: the scan fits {'1 place' if n == 1 else f'{n} places'}, but too little of "
-              "it to tell its place from any other of its shape (choose with --near X Y):", file=sys.stderr)
+        print(f"meshmap align: ambiguous: the scan fits {'1 place' if n == 1 else f'{n} places'}"
+              f"{alignment.full_list_note()}, but too little of it to tell its place from any other of its shape "
+              "(choose with --near X Y):", file=sys.stderr)
     elif alignment.status == "ambiguous":
-        print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well "
-              "(choose with --near X Y or --rotation DEG):", file=sys.stderr)
+        print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well"
+              f"{alignment.full_list_note()} (choose with --near X Y or --rotation DEG):", file=sys.stderr)
     elif alignment.status == "rejected":
         print(f"meshmap align: {alignment.refusal()}", file=sys.stderr)
     if alignment.status == "ambiguous":
