@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align.global_search import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
 from test_align_synthetic import office_layout, pavilion_layout, scan
@@ -262,6 +265,48 @@ def test_layout_distance_is_from_the_walls_faces_however_thick_the_walls_are_dra
         d = face_distance(walls & ~inside, inside)
         assert np.allclose(d[30, 10:30], np.arange(20) + 0.5, atol=0.01)  # k cells into the room: k + 0.5
         assert d[30, 9] == pytest.approx(0.5) and (thickness == 1 or d[30, 5] == pytest.approx(4.5))
+
+
+def test_sided_distances_keep_a_partitions_two_faces_apart():
+    """A partition two cells thick between two rooms: to either face the distance is half a cell on its two
+    cells, one plateau four cells wide; to the faces looking +x (the right room's side) it grows into the left
+    room through the partition, and to those looking -x the other way."""
+    from meshmap.align.fitness import SIDES, face_distance, sided_face_distance
+
+    free = np.zeros((20, 30), bool)
+    free[2:18, 2:28] = True
+    free[:, 14:16] = False
+    walls = ~free
+    d, sided = face_distance(walls, free), sided_face_distance(walls, free)
+    assert np.allclose(d[10, 13:17], 0.5)  # the plateau: a wall's band of cells fits as well straddling it
+    plus_x, minus_x = (sided[[tuple(v) for v in SIDES.tolist()].index(k)] for k in ((1, 0), (-1, 0)))
+    assert np.allclose(plus_x[10, 12:18], [3.5, 2.5, 1.5, 0.5, 0.5, 1.5])
+    assert np.allclose(minus_x[10, 12:19], [1.5, 0.5, 0.5, 1.5, 2.5, 3.5, 4.5])
+
+
+def test_a_room_scanned_alone_between_partitions_is_placed_at_its_size_on_sided_faces():
+    """A flat's living room scanned alone (furnished, converted), most of its walls partitions 0.1 m thick, placed
+    near where the user says it is with ``SearchConfig.sided``: within 1 cm of the truth's best similarity, its
+    scale within 0.5 %. Matched to either face of a partition (the default), its walls' bands of cells are pulled
+    onto the partitions' middles: 0.19 m off, 3.5 % large."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.synth import WALL, ScanConfig, apartment_plan, generate_scan
+
+    plan = apartment_plan(7, width=13.0, depth=9.5)
+    room = next(k for k, name in plan.names.items() if name == "living room")
+    scan = generate_scan(plan, ScanConfig(seed=753, scanned_rooms=[room], bend_deg=1.0))
+    c = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces))
+    layout = plan.layout_map()
+    wall = np.flatnonzero(scan.kind == WALL)[::4]
+    src, dst = mesh_to_pixels(c.map, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    truth = Similarity.fit(src, dst)
+    centre = layout.pixel_to_world(truth(np.argwhere(~c.map.unknown).mean(0)[::-1][None]))[0]
+    sided = AlignConfig(search=dataclasses.replace(AlignConfig().search, sided=True), nonrigid=False)
+    a = align(c.map, layout, sided, Hints.from_user(layout, (*centre, 1.0)))
+    S = Similarity(a.similarity)
+    rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
+    assert rms(S) < rms(truth) + 0.01 and S.scale / truth.scale == pytest.approx(1.0, abs=0.005)
 
 
 @pytest.mark.parametrize("kind", ["office", "apartment"])

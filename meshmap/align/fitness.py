@@ -35,6 +35,58 @@ def face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
     return distance_map(front | back) + np.float32(0.5)
 
 
+SIDES = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])  # the way a wall face's free side looks: +x, -x, +y, -y
+
+
+def sided_face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """:func:`face_distance` to the faces whose free side looks along each of ``SIDES``, (4, H, W) px.
+
+    Two faces a thin wall apart (a partition's, 0.1 m) are one plateau of the distance to either: a
+    sensor wall's band of cells, spread around its surface, fits best straddling both, half the wall's
+    thickness off its own face, and a room scanned alone fits 1-5 % large (``benchmarks/rooms.py``). A
+    sensor wall cell knows which way its free space lies (:func:`meshmap.align.optimize.free_side`);
+    matched only to the faces looking that way, it is pulled back onto its own.
+    """
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    grow = lambda mask: cv2.dilate(mask.astype(np.uint8), cross) > 0  # noqa: E731
+    front = grow(occupied) & ~occupied & grow(free)  # as in face_distance
+    out = np.empty((len(SIDES), *occupied.shape), np.float32)
+    for k, (dx, dy) in enumerate(SIDES):
+        facing = front & _shifted(occupied, dx, dy)  # the occupied cell behind it at (x - dx, y - dy)
+        back = occupied & _shifted(facing, -dx, -dy)
+        out[k] = distance_map(facing | back) + np.float32(0.5) if back.any() else FAR
+    return out
+
+
+def side_of(normals: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """The index into ``SIDES`` nearest each unit vector (N, 2) once turned by ``rotation`` (2 x 2), or
+    ``len(SIDES)`` for a zero vector: a cell with free space either side (a wall one cell thin, seen from both)
+    is on both faces."""
+    normals = np.asarray(normals, float)
+    side = np.argmax(normals @ np.asarray(rotation).T @ SIDES.T, axis=1)
+    return np.where(normals.any(1), side, len(SIDES))
+
+
+def sample_sided(fields, xy: np.ndarray, sides: np.ndarray, outside: float = 0.0) -> np.ndarray:
+    """:func:`sample` of ``fields[sides[i]]`` at each point i: one field per side of ``SIDES`` and one of
+    every face (:func:`side_of`)."""
+    xy, sides = np.asarray(xy, float).reshape(-1, 2), np.asarray(sides)
+    out = np.empty((len(xy), *np.shape(fields[0])[2:]))
+    for k in np.unique(sides):
+        at = sides == k
+        out[at] = sample(fields[k], xy[at], outside)
+    return out
+
+
+def _shifted(mask: np.ndarray, dx: int, dy: int) -> np.ndarray:
+    """out[y, x] = mask[y - dy, x - dx], False beyond the image."""
+    out = np.zeros_like(mask)
+    h, w = mask.shape
+    out[max(dy, 0):h + min(dy, 0), max(dx, 0):w + min(dx, 0)] = mask[max(-dy, 0):h - max(dy, 0),
+                                                                     max(-dx, 0):w - max(dx, 0)]
+    return out
+
+
 def fitness_map(occupied: np.ndarray, sigma: float, M_d: np.ndarray | None = None) -> np.ndarray:
     """M_f = exp(-d^2 / 2 sigma^2) of M_d (computed from ``occupied`` unless given); sigma in px."""
     d = distance_map(occupied) if M_d is None else M_d

@@ -20,12 +20,13 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Callable
 
 import cv2
 import numpy as np
 
 from meshmap.align.config import SearchConfig
-from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample
+from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample, sample_sided, side_of
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
 from meshmap.geometry import smooth_1d
@@ -74,13 +75,21 @@ class Hints:
 
 def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,
                   layout_free: np.ndarray, layout_distance: np.ndarray, nominal_scale: float, res: float,
-                  cfg: SearchConfig, hints: Hints = Hints(), sensor_wall_xy: np.ndarray | None = None) -> list[Hypothesis]:
+                  cfg: SearchConfig, hints: Hints = Hints(), sensor_wall_xy: np.ndarray | None = None,
+                  sensor_wall_sides: np.ndarray | None = None,
+                  layout_sided: Callable[[], np.ndarray] | None = None) -> list[Hypothesis]:
     """Best similarity hypotheses, best first, taking sensor pixels to layout pixels.
 
     ``sensor_xy`` (N, 2) are the sensor's occupied cells, ``sensor_free_xy`` (M, 2) its free
     cells, ``sensor_wall_xy`` the occupied cells next to its free space (the walls it saw,
     fitted by the last refinement; default and when empty: all occupied cells);
-    ``layout_distance`` is the layout's distance M_d (px) to its wall faces.
+    ``layout_distance`` is the layout's distance M_d (px) to its wall faces. With ``layout_sided``, giving
+    the distance to the faces looking along each of :data:`~meshmap.align.fitness.SIDES`
+    (:func:`~meshmap.align.fitness.sided_face_distance`; called when the last refinement needs it, so that it
+    may be computed meanwhile), and ``sensor_wall_sides``, unit vectors from
+    each of ``sensor_wall_xy`` to the free space it faces ((0, 0): free either side), the last refinement
+    matches each wall cell to the faces looking its way only (a partition's two faces would pull a wall's band
+    of cells onto its middle), one with free space either side to every face.
     ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
     ``res`` the layout's metres per pixel.
     """
@@ -94,13 +103,20 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     hyps = same.drop(coarse, cfg.hypotheses, cfg.max_hypotheses, cfg.alike)
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     F = layout_free.astype(np.float32)
-    walls = pts if sensor_wall_xy is None or not len(sensor_wall_xy) else subsample(sensor_wall_xy, cfg.max_points)
+    seen = sensor_wall_xy is not None and len(sensor_wall_xy)
+    walls = subsample(sensor_wall_xy, cfg.max_points) if seen else pts
+    sides = None if not seen or sensor_wall_sides is None or layout_sided is None else \
+        subsample(sensor_wall_sides, cfg.max_points)  # (the same choice of points as the walls')
     for k, sigma in enumerate(cfg.refine_sigmas):
-        M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance)
-        M_g, step = gradient_map(M_f), (sigma / res) ** 2
-        # the last, finest fit only to the walls the sensor saw: clutter and the far side of thick walls pull it off
-        fit = walls if k == len(cfg.refine_sigmas) - 1 else pts
-        hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight) for h in hyps]
+        last, step = k == len(cfg.refine_sigmas) - 1, (sigma / res) ** 2
+        # the last, finest fit only to the walls the sensor saw: clutter and the far side of thick walls pull it
+        # off; each on the faces looking its way, where the sensor says that
+        fit, normals = (walls, sides) if last else (pts, None)
+        M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance) if normals is None else \
+            fitness_map(None, sigma / res, M_d=np.concatenate([layout_sided(), layout_distance[None]]))
+        M_g = gradient_map(M_f) if normals is None else [gradient_map(m) for m in M_f]
+        hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight, normals)
+                for h in hyps]
         if near is not None:  # a refinement that slid out of the hint is no answer to it (unless none stays in)
             hyps = [h for h in hyps if near(h.similarity)] or hyps
         hyps = same.drop(hyps, cfg.keep, cfg.max_keep, 1 - cfg.ambiguity)
@@ -310,20 +326,28 @@ def _peaks(corr: np.ndarray, count: int, spacing: float, close: float,
 
 
 def _refine(sim: Similarity, pts: np.ndarray, free_pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray,
-            F: np.ndarray, step: float, scale_bounds: tuple[float, float], free_weight: float) -> Hypothesis:
-    sim = similarity_ascent(sim, pts, M_g, step, scale_bounds)
-    walls, free = mean_fitness(M_f, sim(pts)), mean_fitness(F, sim(free_pts))
+            F: np.ndarray, step: float, scale_bounds: tuple[float, float], free_weight: float,
+            normals: np.ndarray | None = None) -> Hypothesis:
+    sim = similarity_ascent(sim, pts, M_g, step, scale_bounds, normals=normals)
+    walls = mean_fitness(M_f, sim(pts)) if normals is None else \
+        float(sample_sided(M_f, sim(pts), side_of(normals, sim.rotation)).mean())
+    free = mean_fitness(F, sim(free_pts))
     return Hypothesis(sim, walls - free_weight * (1.0 - free), walls, free)
 
 
 def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: float,
                       scale_bounds: tuple[float, float], min_motion: float = 0.05,
-                      max_iteration: int = 200) -> Similarity:
+                      max_iteration: int = 200, normals: np.ndarray | None = None) -> Similarity:
     """Gradient ascent of the mean fitness with every point's motion constrained to one similarity
-    whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness)."""
+    whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness).
+
+    With ``normals`` (unit vectors, source frame: each point's free side) ``M_g`` is one gradient map per
+    side of :data:`~meshmap.align.fitness.SIDES` and a last one of every face, and each point climbs the one
+    its normal turns to (:func:`~meshmap.align.fitness.side_of`)."""
     fit, y = Similarity.fitter(pts, scale_bounds=scale_bounds), sim(pts)
     for _ in range(max_iteration):
-        new = fit(y + step * sample(M_g, y))
+        g = sample(M_g, y) if normals is None else sample_sided(M_g, y, side_of(normals, sim.rotation))
+        new = fit(y + step * g)
         moved = new(pts)
         if np.abs(moved - y).max() < min_motion:
             return new

@@ -73,16 +73,28 @@ def wall_middle(X: np.ndarray, occupied: np.ndarray, free_distance: np.ndarray, 
     disc = dx * dx + dy * dy <= radius * radius
     x0, y0 = (np.clip(np.rint(X[:, k]).astype(int), 0, n - 1) for k, n in ((0, w), (1, h)))
     cx, cy = np.clip(x0[:, None] + dx[disc], 0, w - 1), np.clip(y0[:, None] + dy[disc], 0, h - 1)  # (K, disc)
-
-    def away(x: np.ndarray, y: np.ndarray) -> np.ndarray:  # (..., 2): central differences at the cells only
-        d = free_distance
-        return np.stack([d[y, np.minimum(x + 1, w - 1)] - d[y, np.maximum(x - 1, 0)],
-                         d[np.minimum(y + 1, h - 1), x] - d[np.maximum(y - 1, 0), x]], -1)
-
-    on = occupied[cy, cx] & ((away(cx, cy) * away(x0, y0)[:, None]).sum(-1) > 0)
+    away = _away_from_free(free_distance, cx, cy), _away_from_free(free_distance, x0, y0)
+    on = occupied[cy, cx] & ((away[0] * away[1][:, None]).sum(-1) > 0)
     n = on.sum(1)
     mean = np.c_[(on * cx).sum(1), (on * cy).sum(1)] / np.maximum(n, 1)[:, None]
     return np.where(n[:, None] > 0, mean, X)
+
+
+def free_side(X: np.ndarray, free_distance: np.ndarray) -> np.ndarray:
+    """Unit vectors (K, 2) from each point's cell towards the free space it faces: down the gradient of
+    ``free_distance`` (px to the nearest free cell); (0, 0) where that is flat (no free space near)."""
+    h, w = free_distance.shape
+    x, y = (np.clip(np.rint(X[:, k]).astype(int), 0, n - 1) for k, n in ((0, w), (1, h)))
+    toward = -_away_from_free(free_distance, x, y).astype(float)
+    length = np.linalg.norm(toward, axis=1, keepdims=True)
+    return np.divide(toward, length, out=np.zeros_like(toward), where=length > 0)
+
+
+def _away_from_free(free_distance: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(..., 2): the gradient of ``free_distance`` at the cells (x, y), by central differences there only."""
+    d, (h, w) = free_distance, free_distance.shape
+    return np.stack([d[y, np.minimum(x + 1, w - 1)] - d[y, np.maximum(x - 1, 0)],
+                     d[np.minimum(y + 1, h - 1), x] - d[np.maximum(y - 1, 0), x]], -1)
 
 
 def with_counterpart(X: np.ndarray, M_d: np.ndarray, max_distance: float) -> np.ndarray:

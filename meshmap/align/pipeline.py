@@ -18,10 +18,11 @@ from threadpoolctl import threadpool_limits
 from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
-from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map
+from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map, sided_face_distance
 from meshmap.align.global_search import Hints, Hypothesis, global_search, subsample
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
-                                    free_space_gain, held_out_gain, wall_middle, warp_share, with_counterpart)
+                                    free_side, free_space_gain, held_out_gain, wall_middle, warp_share,
+                                    with_counterpart)
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import Cells, judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
@@ -72,16 +73,19 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     clock = Clock()
     with ThreadPoolExecutor(1) as pool:  # what needs one map alone runs on the other core
         faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
+        sided = pool.submit(sided_face_distance, layout.occupied, layout.free) if cfg.search.sided else None
         to_free = distance_map(sensor.free)
         seen = sensor.occupied & (to_free <= sensor.metres_to_pixels(cfg.search.wall_band))
         cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
+        walls = subsample(walls, cfg.search.max_points)
+        sides = free_side(walls, to_free)  # the way each faces (before moving to its wall's middle)
         if cfg.search.wall_middle is not None:
-            walls = wall_middle(subsample(walls, cfg.search.max_points), sensor.occupied, to_free,
-                                sensor.metres_to_pixels(cfg.search.wall_middle))
+            walls = wall_middle(walls, sensor.occupied, to_free, sensor.metres_to_pixels(cfg.search.wall_middle))
         M_d = faces.result()
         prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
-                                   sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls)
+                                   sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls,
+                                   sides, None if sided is None else sided.result)
         clock("global")
         M_g, (corners, X), shared = prepared.result()  # the control points as found, and on their walls' middles
     top = hypotheses[0].score

@@ -57,6 +57,11 @@ class Similarity:
         return float(np.hypot(self.matrix[0, 0], self.matrix[1, 0]))
 
     @property
+    def rotation(self) -> np.ndarray:
+        """The 2 x 2 rotation alone (the linear part without its scale)."""
+        return self.matrix[:2, :2] / self.scale
+
+    @property
     def angle(self) -> float:
         return float(np.arctan2(self.matrix[1, 0], self.matrix[0, 0]))
 
