@@ -33,7 +33,7 @@ judged with them, as the pipeline would (:func:`meshmap.align.verdict.judge`); w
 A right-building case succeeds when its best placement is within 1 m RMS of the truth
 and accepted; a wrong-building case when it is rejected. "accepted wrong" counts
 accepted placements more than 1 m off (wrong building, or the wrong place in the right
-one), "refused right" right-building cases rejected (the user gets nothing although the
+one; each is named below the table, with its score and the bar it passed), "refused right" right-building cases rejected (the user gets nothing although the
 layout is right), "ambiguous" answers listing several placements. Errors are of the
 right-building cases: of the placement given (the nonrigid result) or, for an ambiguous
 answer, of the listed placement closest to the truth as the user gets it who chooses it
@@ -508,6 +508,16 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
         print(f"{name:16s} {len(mine):5d} {counts[0]:7d} {counts[1]:9d} {counts[2]:9d} {counts[3]:5d} "
               f"{np.median(errors):8.3f} {np.max(errors):7.2f} {np.median(refs):6.3f} "
               f"{np.median([r.seconds for r in mine]):8.2f}")
+    wrong = []  # each accepted wrong answer, with its score and the bar it passed
+    for r in results:
+        if r.building in names and tallies(r, *outcome(r, fitted[r.building]))[1]:
+            i = judge(r.placements, fitted[r.building])[0]
+            off = f"{r.placements[i]['error']:.2f} m off" if r.right else "another building"
+            wrong.append(f"{r.case} -> {r.layout} ({off}, score "
+                         f"{fitted[r.building].score(list(r.placements[i]['terms'].values())):.4f} > "
+                         f"{fitted[r.building].threshold:.4f})")
+    if wrong:
+        print(f"accepted wrong: {'; '.join(wrong)}")
     refused = [r for r in results if r.building in names and r.right and outcome(r, fitted[r.building])[0] == "rejected"]
     one_room = [r for r in refused if ONE_ROOM in r.case]
     found = [r for r in one_room if min(p["error"] for p in r.placements) < SUCCESS]

@@ -41,10 +41,10 @@ class SearchConfig:
     sided: bool = False  # True: the last refinement matches each wall cell the sensor saw to the layout's faces
     # looking its way only (``fitness.sided_face_distance``): a partition's two faces, 0.1 m apart, pull a wall's
     # band of cells onto its middle, and refined from the truth the 24 rooms of rooms.py's flats scanned alone came
-    # out 0.3-5 % large, 0.074 m off in the median (sided: 0.026 m, their truth 0.023 m). Not the default: placed
-    # as exactly, rooms of other buildings fit as well as right ones, the verdict's fit bar refitted held out
-    # rises (0.6825 to 0.7109) and refuses 68 of rooms.py's 158 rooms with their own judged (23 now), and at known
-    # scale one wrong flat was accepted held out (README, *Every room alone*)
+    # out 0.3-5 % large, 0.074 m off in the median (sided: 0.026 m, their truth 0.023 m). Not the default: held
+    # out at known scale it accepted a wrong flat (a part scan placed as exactly in another flat), and rooms.py
+    # lists or accepts 78 rooms' own against 85, the verdict having been fitted on rooms placed large (README,
+    # *Every room alone*)
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity
