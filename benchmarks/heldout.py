@@ -398,6 +398,18 @@ def fit(results: list[Result], base: VerdictConfig, nested: bool = True, learn_w
     return replace(cfg, fit_threshold=best_of("fit", lambda c: c[:, 0] - c[:, 2]))
 
 
+def fit_plateau(results: list[Result], cfg: VerdictConfig, within: int = 2) -> tuple[float, float, int, int]:
+    """How sharply the fit bar is fitted: the lowest and highest fit bars (``cfg``'s weights and accepting bar)
+    whose objective in :func:`fit` (right-building cases not refused and wrong-building ones rejected) comes
+    within ``within`` cases of its best, with the objective's best and its least over those bars. A plateau
+    wide against the placements' spread lets third-decimal changes in them move the bar fitted."""
+    a = Answers.of(results, cfg)
+    bars = np.unique([cfg.fit(list(p["terms"].values())) for r in results for p in r.placements])
+    key = (lambda c: c[:, 0] - c[:, 2])(a.tallies(cfg, fit=bars))
+    near = bars[key >= key.max() - within]
+    return float(near.min()), float(near.max()), int(key.max()), int(key[(bars >= near.min()) & (bars <= near.max())].min())
+
+
 def margin(results: list[Result], base: VerdictConfig, learn_weights: bool = True) -> float:
     """How far above its fitted value the accepting threshold must be for no building to have a wrong
     placement accepted when it is held out of the fit: each building of ``results`` is left out of a fit on
@@ -587,6 +599,9 @@ def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = T
           f"fit threshold {everything.fit_threshold}")
     print(f"shipped VerdictConfig:   weights {base.weights}, threshold {base.threshold}, "
           f"fit threshold {base.fit_threshold}")
+    lo, hi, best, least = fit_plateau(results, everything)
+    print(f"the fit bar's objective within 2 cases of its best ({best} of {len(results)}) from {lo:.4f} to "
+          f"{hi:.4f} (at least {least} between)")
     print("\nThe shipped verdict on the same cases (fitted on them: not a held-out figure)")
     table(results, names, {b: base for b in names})
     return everything
