@@ -15,7 +15,12 @@ verdict's bars are those heldout.py fitted on its own buildings, so every number
 Per floor and in total: ``accepted`` right (within 1 m), ``ambiguous`` listing a placement within 1 m,
 ``ambiguous`` not listing one, ``refused`` with a right placement among those judged and without one,
 and ``acc.wrong``: accepted more than 1 m off (a wrong room given as the answer: the failure that must not
-happen). Scans are made from fixed seeds and cached under --cache.
+happen). Every answer not accepted is aligned again as its message tells the user, with ``--near X Y`` at the
+middle of the room scanned (its default radius, 3 m), and counted again: accepted within 1 m; ambiguous still
+(a rectangular room fits as well turned round) but accepted once ``--rotation DEG`` of its placement nearest the
+truth is added, as the user who picks it from the list and the overlay does; accepted wrong; or still not
+accepted, its best placement within 1 m (what ``--force`` would then label with) or not.
+Scans are made from fixed seeds and cached under --cache.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 from heldout import wall_truth  # noqa: E402  (a scan's truth, as heldout.py samples it)
 from meshmap.align import align  # noqa: E402
+from meshmap.align.global_search import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
@@ -43,6 +49,8 @@ from meshmap.occupancy import OccupancyMap  # noqa: E402
 SUCCESS = 1.0  # m
 AREA = (8.0, 40.0)  # m^2, rooms scanned (smaller ones have too little wall to align; larger are halls)
 COLUMNS = ("accepted", "ambiguous listed", "ambiguous not listed", "refused listed", "refused not listed", "acc.wrong")
+NEAR = ("accepted", "accepted choosing the rotation listed", "acc.wrong", "not accepted, best within 1 m",
+        "not accepted, best farther")
 
 
 def floors():
@@ -103,13 +111,32 @@ def outcome(a, src: np.ndarray, dst: np.ndarray, res: float) -> tuple[str, float
     return ("refused listed" if min(judged, default=np.inf) < SUCCESS else "refused not listed"), given
 
 
+def near_outcome(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.ndarray) -> str:
+    """The answer aligned again with ``--near X Y`` at the truth's middle of the scan's explored cells (layout
+    metres, the CLI's default radius), as a column of NEAR."""
+    truth = Similarity.fit(src, dst)
+    middle = layout.pixel_to_world(truth(np.argwhere(~sensor.unknown).mean(0)[::-1][None]))[0]
+    def error(mapping) -> float:
+        return float(np.sqrt(np.mean(np.sum((mapping(src) - dst) ** 2, 1)))) * layout.resolution
+
+    a = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle)))
+    if a.status == "ambiguous":  # the user picks the placement that is right from the list
+        pick = min(a.alternatives, key=lambda p: error(Similarity(np.asarray(p["similarity"]))))
+        chosen = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle), rotation=(pick["rotation_deg"],)))
+        if chosen.status == "accepted":
+            return NEAR[1] if error(chosen.forward) < SUCCESS else NEAR[2]
+    if a.status == "accepted":
+        return NEAR[0] if error(a.forward) < SUCCESS else NEAR[2]
+    return NEAR[3] if error(a.forward) < SUCCESS else NEAR[4]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-rooms"))
     parser.add_argument("--only", default="", help="only the floors whose name contains one of these (comma-separated)")
     args = parser.parse_args()
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
-    total, seconds, errors = Counter(), [], []
+    total, seconds, errors, near = Counter(), [], [], Counter()
     rows = []
     for i, (name, plan) in enumerate(floors().items()):
         if args.only and not any(o and o in name for o in args.only.split(",")):
@@ -124,8 +151,10 @@ def main() -> None:
             tally[column] += 1
             if column == "accepted":
                 errors.append(error)
+            told = "" if column == "accepted" else near_outcome(sensor, layout, src, dst)
+            near[told] += bool(told)
             print(f"  {name:12s} {label:14s} {kind:8s} {a.status:9s} {column:20s} {error:7.2f} m, "
-                  f"{len(a.alternatives)} listed, {seconds[-1]:.2f} s", flush=True)
+                  f"{len(a.alternatives)} listed, {seconds[-1]:.2f} s{'; --near: ' + told if told else ''}", flush=True)
         total.update(tally)
         rows.append((name, len(scans), tally))
     print(f"\n{'floor':12s} {'scans':>5s} " + " ".join(f"{c:>20s}" for c in COLUMNS))
@@ -133,6 +162,9 @@ def main() -> None:
         print(f"{name:12s} {n:5d} " + " ".join(f"{tally[c]:20d}" for c in COLUMNS))
     if errors:
         print(f"accepted right: median error {np.median(errors):.3f} m, worst {max(errors):.3f} m")
+    if near:
+        print(f"not accepted, aligned again with --near X Y at the room's middle ({sum(near.values())}): "
+              + ", ".join(f"{near[c]} {c}" for c in NEAR))
     if seconds:
         print(f"align(): median {np.median(seconds):.2f} s; load average after {os.getloadavg()[0]:.2f} (1 min)")
 
