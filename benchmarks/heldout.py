@@ -33,8 +33,8 @@ judged with them, as the pipeline would (:func:`meshmap.align.verdict.judge`); w
 A right-building case succeeds when its best placement is within 1 m RMS of the truth
 and accepted; a wrong-building case when it is rejected. "accepted wrong" counts
 accepted placements more than 1 m off (wrong building, or the wrong place in the right
-one; each is named below the table, with its score and the bar it passed), "refused right" right-building cases rejected (the user gets nothing although the
-layout is right), "ambiguous" answers listing several placements. Errors are of the
+one; each is named below the table, with its score and the bar it passed), "refused right"
+right-building cases rejected (the user gets nothing although the layout is right), "ambiguous" answers listing several placements. Errors are of the
 right-building cases: of the placement given (the nonrigid result) or, for an ambiguous
 answer, of the listed placement closest to the truth as the user gets it who chooses it
 from the list (aligned again with --near X Y --rotation DEG as listed; its similarity's
@@ -395,7 +395,12 @@ def fit(results: list[Result], base: VerdictConfig, nested: bool = True, learn_w
     threshold += margin(results, base, learn_weights) if nested else 0.0
     cfg = replace(cfg, threshold=round(threshold, 4))
     # to fit: the most right-building cases not refused and wrong-building ones rejected
-    return replace(cfg, fit_threshold=best_of("fit", lambda c: c[:, 0] - c[:, 2]))
+    return replace(cfg, fit_threshold=best_of("fit", fit_objective))
+
+
+def fit_objective(tallies: np.ndarray) -> np.ndarray:
+    """What the fit bar is fitted to, per row of :meth:`Answers.tallies`: successes less right cases refused."""
+    return tallies[:, 0] - tallies[:, 2]
 
 
 def fit_plateau(results: list[Result], cfg: VerdictConfig, within: int = 2) -> tuple[float, float, int, int]:
@@ -405,9 +410,10 @@ def fit_plateau(results: list[Result], cfg: VerdictConfig, within: int = 2) -> t
     wide against the placements' spread lets third-decimal changes in them move the bar fitted."""
     a = Answers.of(results, cfg)
     bars = np.unique([cfg.fit(list(p["terms"].values())) for r in results for p in r.placements])
-    key = (lambda c: c[:, 0] - c[:, 2])(a.tallies(cfg, fit=bars))
+    key = fit_objective(a.tallies(cfg, fit=bars))
     near = bars[key >= key.max() - within]
-    return float(near.min()), float(near.max()), int(key.max()), int(key[(bars >= near.min()) & (bars <= near.max())].min())
+    between = key[(bars >= near.min()) & (bars <= near.max())]
+    return float(near.min()), float(near.max()), int(key.max()), int(between.min())
 
 
 def margin(results: list[Result], base: VerdictConfig, learn_weights: bool = True) -> float:

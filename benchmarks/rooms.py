@@ -96,10 +96,15 @@ def room_scans(name: str, plan, cache: Path, seed: int):
     return layout, out
 
 
+def rms(mapping, src: np.ndarray, dst: np.ndarray, res: float) -> float:
+    """RMS error (m) of a mapping of the truth's sensor px ``src`` against their layout px ``dst``."""
+    return float(np.sqrt(np.mean(np.sum((mapping(src) - dst) ** 2, 1)))) * res
+
+
 def outcome(a, src: np.ndarray, dst: np.ndarray, res: float) -> tuple[str, float]:
     """The column of COLUMNS an answer falls in, and the error (m) of the placement given."""
     def error(mapping) -> float:
-        return float(np.sqrt(np.mean(np.sum((mapping(src) - dst) ** 2, 1)))) * res
+        return rms(mapping, src, dst, res)
 
     given = error(a.forward)
     judged = [error(Similarity(np.asarray(h["placement"]["similarity"]))) for h in a.hypotheses if "placement" in h]
@@ -116,8 +121,9 @@ def near_outcome(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, ds
     metres, the CLI's default radius), as a column of NEAR."""
     truth = Similarity.fit(src, dst)
     middle = layout.pixel_to_world(truth(np.argwhere(~sensor.unknown).mean(0)[::-1][None]))[0]
+
     def error(mapping) -> float:
-        return float(np.sqrt(np.mean(np.sum((mapping(src) - dst) ** 2, 1)))) * layout.resolution
+        return rms(mapping, src, dst, layout.resolution)
 
     a = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle)))
     if a.status == "ambiguous":  # the user picks the placement that is right from the list

@@ -26,13 +26,21 @@ def face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
     0.05 m/px, whose outer walls are seen from inside only. Without free space next to the walls it
     is that distance.
     """
-    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    grow = lambda mask: cv2.dilate(mask.astype(np.uint8), cross) > 0  # noqa: E731
-    front = grow(occupied) & ~occupied & grow(free)  # the inside's side of a face: free, or a gap before it
-    back = occupied & grow(front)  # the occupied side
+    front = _face_front(occupied, free)
+    back = occupied & _grown(front)  # the occupied side
     if not back.any():
         return distance_map(occupied)
     return distance_map(front | back) + np.float32(0.5)
+
+
+def _grown(mask: np.ndarray) -> np.ndarray:
+    """``mask`` and its 4-neighbours."""
+    return cv2.dilate(mask.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))) > 0
+
+
+def _face_front(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """The inside's side of a layout's wall faces: free cells next to its occupied ones, or a gap before them."""
+    return _grown(occupied) & ~occupied & _grown(free)
 
 
 SIDES = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])  # the way a wall face's free side looks: +x, -x, +y, -y
@@ -47,9 +55,7 @@ def sided_face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
     sensor wall cell knows which way its free space lies (:func:`meshmap.align.optimize.free_side`);
     matched only to the faces looking that way, it is pulled back onto its own.
     """
-    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    grow = lambda mask: cv2.dilate(mask.astype(np.uint8), cross) > 0  # noqa: E731
-    front = grow(occupied) & ~occupied & grow(free)  # as in face_distance
+    front = _face_front(occupied, free)
     out = np.empty((len(SIDES), *occupied.shape), np.float32)
     for k, (dx, dy) in enumerate(SIDES):
         facing = front & _shifted(occupied, dx, dy)  # the occupied cell behind it at (x - dx, y - dy)

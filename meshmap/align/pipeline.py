@@ -78,7 +78,8 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
         seen = sensor.occupied & (to_free <= sensor.metres_to_pixels(cfg.search.wall_band))
         cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
         walls = subsample(walls, cfg.search.max_points)
-        sides = free_side(walls, to_free)  # the way each faces (before moving to its wall's middle)
+        sides = None if sided is None else free_side(walls, to_free)  # the way each faces (before moving to its
+        # wall's middle)
         if cfg.search.wall_middle is not None:
             walls = wall_middle(walls, sensor.occupied, to_free, sensor.metres_to_pixels(cfg.search.wall_middle))
         M_d = faces.result()
