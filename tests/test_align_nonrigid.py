@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -10,11 +11,13 @@ import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
 from meshmap.align.fitness import gradient_map
-from meshmap.align.optimize import coherency_weights, coherent_ascent, cross_validation_folds, held_out_gain
+from meshmap.align.optimize import coherency_weights, coherent_ascent, cross_validation_folds, held_out_gain, warp_share
 from meshmap.align.similarity import Similarity
 from meshmap.occupancy import OccupancyMap
 from test_align_synthetic import Scan, office_layout, scan
 
+PAVILION = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real_plans" / "dxf" / \
+    "barcelona_pavilion_plan.dxf"
 ALWAYS = AlignConfig(optimize=dataclasses.replace(AlignConfig().optimize, folds=0))  # the warp, unchecked
 
 
@@ -134,3 +137,44 @@ def test_held_out_point_the_warp_puts_elsewhere_counts_as_having_lost_its_wall()
     assert np.allclose(held_out_gain(M_d, Y, held_out, cap=5.0), [3.0, 3.0])
     # the warp kept agrees with the first's check, slid the second along the wall, far from where it was checked
     assert np.allclose(held_out_gain(M_d, Y, held_out, cap=5.0, unchecked=np.array([False, True])), [3.0, -5.0])
+
+
+def test_the_free_space_can_veto_a_warp_but_never_speak_for_it_alone():
+    """Two groups of held-out points 100 px apart (the region 10 px): the first came 2 px closer to the walls,
+    the second 1 px farther; their free cells came closer by as much as ``free``."""
+    Y = np.r_[np.zeros((5, 2)), np.full((5, 2), 100.0)]
+    gain, off = np.r_[np.full(5, 2.0), np.full(5, -1.0)], np.ones(10)
+
+    def share(free_first: float, free_second: float, region: float | None = 10.0) -> np.ndarray:
+        free = np.r_[np.full(5, free_first), np.full(5, free_second)]
+        return np.round(warp_share(Y, gain, free, off, Y[[0, 5]], region), 3)
+
+    assert share(0.0, 0.0).tolist() == [1.0, 0.0]  # kept where the points came closer, not elsewhere
+    assert share(0.0, 3.0).tolist() == [1.0, 0.0]  # the free cells' 3 px do not outweigh points 1 px farther
+    assert share(-3.0, 0.0).tolist() == [0.0, 0.0]  # but 3 px deeper in the walls outweigh points 2 px closer
+    assert share(0.0, 0.0, None).tolist() == [1.0, 1.0]  # the whole map at once: the mean gain 0.5 px
+    assert share(0.0, 5.0, None).tolist() == [1.0, 1.0]
+    assert share(-2.0, 0.0, None).tolist() == [0.0, 0.0]
+
+
+@pytest.mark.skipif(not PAVILION.is_file(), reason="../shared/data/real_plans is not here")
+def test_the_warp_that_slides_free_standing_walls_along_themselves_is_not_kept():
+    """A part scan of the Barcelona Pavilion's real DXF (free-standing walls, no rooms), generated as
+    benchmarks/heldout.py makes it: the warp slides the walls along themselves, its held-out points come
+    2 mm farther from the walls and its free cells 3 mm less deep in them. Adding the two gains kept 66 %
+    of that warp, 0.048 m RMS against the similarity's 0.024; the free space alone no longer keeps it."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.synth import WALL, ScanConfig, generate_scan, plan_from_layout
+
+    plan = read_layout(PAVILION, LayoutOptions(resolution=0.05))
+    mass = OccupancyMap.from_masks(plan.walls, plan.inside | plan.openings, 0.05, origin=plan.map.origin)
+    scan = generate_scan(plan_from_layout(mass), ScanConfig(seed=1402, scanned_fraction=(0.5, 0.7)))
+    sensor = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
+    wall = np.flatnonzero(scan.kind == WALL)[::4]
+    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), plan.map.world_to_pixel(scan.true_xy[wall])
+    a = align(sensor, plan.map, AlignConfig().for_layout(plan.scale_known))
+    rms = [float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * 0.05 for f in (a.forward, Similarity(a.similarity))]
+    assert a.accepted and rms[1] < 0.03
+    assert rms[0] <= rms[1] + 0.005 and a.nonrigid["kept"] < 0.5

@@ -166,18 +166,23 @@ def _nearest(points: np.ndarray, sites: np.ndarray, block: int = 4096) -> np.nda
 def warp_share(Y: np.ndarray, gain: np.ndarray, free_gain: np.ndarray, free_off: np.ndarray, nodes: np.ndarray,
                region: float | None) -> np.ndarray:
     """Share (0 to 1) of the warp's motion to keep at each of ``nodes`` (px): 1 where, around it (Gaussian
-    of ``region`` px at ``Y``), the held-out points' mean ``gain`` plus the free cells' mean ``free_gain``
-    (over the ``free_off`` cells off the layout's free space) is positive, else 0, smoothed with the same
-    Gaussian so that the kept and the dropped parts join without folds. ``region`` None decides for the
-    whole map at once."""
+    of ``region`` px at ``Y``), the held-out points' mean ``gain`` is positive and stays so with the free
+    cells' mean ``free_gain`` (over the ``free_off`` cells off the layout's free space) added, else 0,
+    smoothed with the same Gaussian so that the kept and the dropped parts join without folds. ``region``
+    None decides for the whole map at once.
+
+    The held-out points say whether the warp fits walls it was not fitted to; the free space can only
+    veto it (shelves along the walls pull a warp past them): a warp that slides walls along themselves
+    leaves the points' distances as they were and may still put a few free cells less deep in a wall."""
     if region is None:
-        better = gain.mean() + free_gain.sum() / max(free_off.sum(), 1.0) > 0
-        return np.full(len(nodes), float(better))
+        wall = gain.mean()
+        return np.full(len(nodes), float(wall > 0 and wall + free_gain.sum() / max(free_off.sum(), 1.0) > 0))
 
     def gaussian(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.exp(-((a[:, None, :] - b[None, :, :]) ** 2).sum(-1) / (2.0 * region * region))
 
     G = gaussian(Y, Y)
-    better = (G @ gain / G.sum(1) + G @ free_gain / np.maximum(G @ free_off, 1e-9) > 0).astype(float)
+    wall = G @ gain / G.sum(1)
+    better = ((wall > 0) & (wall + G @ free_gain / np.maximum(G @ free_off, 1e-9) > 0)).astype(float)
     K = gaussian(nodes, Y)
     return (K @ better) / np.maximum(K.sum(1), 1e-300)

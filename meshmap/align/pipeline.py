@@ -227,7 +227,8 @@ def _nonrigid(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarra
     (coarse to fine, each from where the last ended, on its gradient map of ``M_g``), each followed by its
     counterpart gate and, when that drops points, by the same ascent again; the piece-wise affine warp, kept only
     where control points held out of the ascent say it brought them closer to the layout's walls (where it put
-    them, near where their fold's ascent did) and no more of the sensor's free space lands off the layout's.
+    them, near where their fold's ascent did) and the sensor's free space landing off the layout's free space
+    does not outweigh that (:func:`~meshmap.align.optimize.warp_share`).
 
     ``free_cells`` (sensor px) are the free cells the warp is checked with.
     Returns the control points kept (source px), the warp (identity when ``enabled`` is False), the whole
