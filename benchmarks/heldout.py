@@ -50,7 +50,6 @@ import argparse
 import json
 import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -271,7 +270,9 @@ def code_version() -> str:
     return hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()[:12]
 
 
-def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
+def run(bs: list[Building], only: str, cache: Path, reuse: bool = False) -> list[Result]:
+    """Every case of the buildings named in ``only`` against its own layout and another building's; each
+    alignment saved under ``cache`` and, with ``reuse``, read from there when a run saved it."""
     by_kind = {k: [b for b in bs if b.kind == k and b.fitted_on] for k in ("home", "office")}
     real = [b for b in bs if not b.fitted_on]
     results = []
@@ -286,7 +287,7 @@ def run(bs: list[Building], only: str, cache: Path) -> list[Result]:
                 wrong.append(group[(group.index(b) + 1) % len(group)])
             for layout_of in (b, *wrong):
                 path = cache / f"{case.name}__{layout_of.name}.json"
-                cached = path.is_file()
+                cached = reuse and path.is_file()
                 r = Result(**json.loads(path.read_text())) if cached else one(case, layout_of, layout_of is b)
                 if r.right and r.chosen is None:  # (alignments cached before the choice was measured have none)
                     r.chosen, cached = choose(case, layout_of, r.placements), False
@@ -619,7 +620,9 @@ def main() -> None:
     parser.add_argument("--only", default="", help="only align the sensor maps of buildings whose name contains this "
                         "(or one of these, comma-separated)")
     parser.add_argument("--reuse", action="store_true",
-                        help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too)")
+                        help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too); "
+                        "every run saves its own there (runs with --only side by side, then one with --reuse: the "
+                        "whole table)")
     parser.add_argument("--plans", type=Path, help="a folder of SVG and DXF plans never seen, also scanned and judged")
     parser.add_argument("--known-scale", action="store_true",
                         help="align the generated and ipa buildings as plans whose units give their size (as an SVG's "
@@ -636,7 +639,7 @@ def main() -> None:
         bs = [replace(b, scale_known=True) for b in bs if b.name not in ENVS]
         aligned = aligned / "known-scale"
     aligned.mkdir(parents=True, exist_ok=True)
-    everywhere = run(bs, args.only, aligned if args.reuse else Path(tempfile.mkdtemp()))
+    everywhere = run(bs, args.only, aligned, args.reuse)
     unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
     results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
     base = VerdictConfig().for_layout(args.known_scale)
