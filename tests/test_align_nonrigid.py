@@ -141,7 +141,8 @@ def test_held_out_point_the_warp_puts_elsewhere_counts_as_having_lost_its_wall()
 
 def test_the_free_space_can_veto_a_warp_but_never_speak_for_it_alone():
     """Two groups of held-out points 100 px apart (the region 10 px): the first came 2 px closer to the walls,
-    the second 1 px farther; their free cells came closer by as much as ``free``."""
+    the second 1 px farther; each group's free cells landed ``free_first`` and ``free_second`` px less deep in
+    the layout's walls."""
     Y = np.r_[np.zeros((5, 2)), np.full((5, 2), 100.0)]
     gain, off = np.r_[np.full(5, 2.0), np.full(5, -1.0)], np.ones(10)
 
