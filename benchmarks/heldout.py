@@ -1,7 +1,7 @@
 """Held-out evaluation of ``meshmap align`` and its verdict, one building left out at a time.
 
     python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME[,NAME]] [--reuse] [--plans DIR]
-                                 [--keep-weights] [--known-scale]
+                                 [--keep-weights] [--known-scale] [--against DIGEST]
 
 Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
 hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
@@ -587,6 +587,28 @@ def warp_against_similarity(results: list[Result], names: list[str], worse: floa
           f"answers more than {1000 * worse:g} mm worse{': ' + ', '.join(hurt) if hurt else ''}")
 
 
+def against(results: list[Result], other: Path, by: float = 0.002) -> None:
+    """Each right-building answer (the pipeline's, nonrigid stage included) against the same case's in another
+    code's alignments (``other``: their folder under --cache): how many are better or worse by more than ``by``
+    m, each of those named, and the cases whose best placement crossed SUCCESS either way (the verdict aside:
+    its statuses are the tables')."""
+    pairs = [(r, Result(**json.loads((other / f"{r.case}__{r.layout}.json").read_text()))) for r in results
+             if r.right and (other / f"{r.case}__{r.layout}.json").is_file()]
+    if not pairs:
+        print(f"\n(no case of this run is in {other})")
+        return
+    changed = sorted(((r.best_error - o.best_error, r, o) for r, o in pairs if abs(r.best_error - o.best_error) > by),
+                     key=lambda t: t[0])
+    crossed = [f"{r.case} {o.best_error:.2f} -> {r.best_error:.2f} m" for r, o in pairs
+               if (r.best_error < SUCCESS) != (o.best_error < SUCCESS)]
+    better, worse = [t for t in changed if t[0] < 0], [t for t in changed if t[0] > 0]
+    print(f"\nAgainst {other.name} (right answers in both: {len(pairs)}): {len(better)} better and {len(worse)} worse "
+          f"by more than {1000 * by:g} mm, {len(crossed)} crossing {SUCCESS:g} m"
+          + "".join(f"\n  {r.case:32s} -> {r.layout:18s} {o.best_error:7.3f} -> {r.best_error:7.3f} m"
+                    for _, r, o in changed)
+          + ("\n  crossing: " + ", ".join(crossed) if crossed else ""))
+
+
 def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = True) -> VerdictConfig:
     """The buildings fitted on: each judged by the verdict fitted on the others, the fit on all of them, and
     the shipped verdict on the same cases (``learn_weights`` False: the shipped weights kept, the bars fitted); returns
@@ -623,6 +645,9 @@ def main() -> None:
                         help="reuse the alignments a run of the same meshmap code saved under --cache (seconds too); "
                         "every run saves its own there (runs with --only side by side, then one with --reuse: the "
                         "whole table)")
+    parser.add_argument("--against", metavar="DIGEST",
+                        help="also compare each right answer with another code's alignments under --cache "
+                        "(aligned-DIGEST, as a run of that code saved them): which got better or worse")
     parser.add_argument("--plans", type=Path, help="a folder of SVG and DXF plans never seen, also scanned and judged")
     parser.add_argument("--known-scale", action="store_true",
                         help="align the generated and ipa buildings as plans whose units give their size (as an SVG's "
@@ -651,6 +676,11 @@ def main() -> None:
         print(f"\nReal SVG and DXF plans read as a user's (never fitted on): judged by {said}")
         table(everywhere, unseen, {b.name: judge_by or VerdictConfig().for_layout(b.scale_known)
                                    for b in bs if b.name in unseen})
+    if args.against:
+        other = args.cache / f"aligned-{args.against}" / ("known-scale" if args.known_scale else "")
+        if not other.is_dir():
+            raise SystemExit(f"heldout.py: no alignments under {other}")
+        against(everywhere, other)
     print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")
 
 
