@@ -602,7 +602,7 @@ def against(results: list[Result], other: Path, by: float = 0.002) -> None:
     crossed = [f"{r.case} {o.best_error:.2f} -> {r.best_error:.2f} m" for r, o in pairs
                if (r.best_error < SUCCESS) != (o.best_error < SUCCESS)]
     better, worse = [t for t in changed if t[0] < 0], [t for t in changed if t[0] > 0]
-    print(f"\nAgainst {other.name} (right answers in both: {len(pairs)}): {len(better)} better and {len(worse)} worse "
+    print(f"\nAgainst {other} (right answers in both: {len(pairs)}): {len(better)} better and {len(worse)} worse "
           f"by more than {1000 * by:g} mm, {len(crossed)} crossing {SUCCESS:g} m"
           + "".join(f"\n  {r.case:32s} -> {r.layout:18s} {o.best_error:7.3f} -> {r.best_error:7.3f} m"
                     for _, r, o in changed)
@@ -664,6 +664,10 @@ def main() -> None:
         bs = [replace(b, scale_known=True) for b in bs if b.name not in ENVS]
         aligned = aligned / "known-scale"
     aligned.mkdir(parents=True, exist_ok=True)
+    other = None if args.against is None else args.cache / f"aligned-{args.against}" / aligned.relative_to(
+        args.cache / f"aligned-{code_version()}")  # (known-scale alignments against known-scale ones)
+    if other is not None and not other.is_dir():  # said before the hour of aligning, not after
+        raise SystemExit(f"heldout.py: no alignments under {other}")
     everywhere = run(bs, args.only, aligned, args.reuse)
     unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
     results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
@@ -676,10 +680,7 @@ def main() -> None:
         print(f"\nReal SVG and DXF plans read as a user's (never fitted on): judged by {said}")
         table(everywhere, unseen, {b.name: judge_by or VerdictConfig().for_layout(b.scale_known)
                                    for b in bs if b.name in unseen})
-    if args.against:
-        other = args.cache / f"aligned-{args.against}" / ("known-scale" if args.known_scale else "")
-        if not other.is_dir():
-            raise SystemExit(f"heldout.py: no alignments under {other}")
+    if other is not None:
         against(everywhere, other)
     print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")
 
