@@ -592,8 +592,8 @@ def against(results: list[Result], other: Path, by: float = 0.002) -> None:
     code's alignments (``other``: their folder under --cache): how many are better or worse by more than ``by``
     m, each of those named, and the cases whose best placement crossed SUCCESS either way (the verdict aside:
     its statuses are the tables')."""
-    pairs = [(r, Result(**json.loads((other / f"{r.case}__{r.layout}.json").read_text()))) for r in results
-             if r.right and (other / f"{r.case}__{r.layout}.json").is_file()]
+    saved = [(r, other / f"{r.case}__{r.layout}.json") for r in results if r.right]
+    pairs = [(r, Result(**json.loads(path.read_text()))) for r, path in saved if path.is_file()]
     if not pairs:
         print(f"\n(no case of this run is in {other})")
         return
@@ -659,13 +659,12 @@ def main() -> None:
     args.cache.mkdir(parents=True, exist_ok=True)
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
     aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
+    other = None if args.against is None else args.cache / f"aligned-{args.against}"
     bs = buildings(args.cache, args.plans)
     if args.known_scale:  # (the Halmstad layouts' scale is an estimate, 0.83 and 1.16 of their scans': not known)
         bs = [replace(b, scale_known=True) for b in bs if b.name not in ENVS]
-        aligned = aligned / "known-scale"
+        aligned, other = aligned / "known-scale", other and other / "known-scale"
     aligned.mkdir(parents=True, exist_ok=True)
-    other = None if args.against is None else args.cache / f"aligned-{args.against}" / aligned.relative_to(
-        args.cache / f"aligned-{code_version()}")  # (known-scale alignments against known-scale ones)
     if other is not None and not other.is_dir():  # said before the hour of aligning, not after
         raise SystemExit(f"heldout.py: no alignments under {other}")
     everywhere = run(bs, args.only, aligned, args.reuse)
