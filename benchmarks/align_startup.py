@@ -56,6 +56,8 @@ lap("write ALIGNMENT.json")
 plan.summary()
 lap("the layout's summary")
 print(json.dumps(laps))
+import gc
+gc.freeze()  # as the console script (meshmap.cli.run) ends
 """
 
 

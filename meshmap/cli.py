@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 import os
 import sys
 from pathlib import Path
@@ -299,5 +300,14 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def run() -> None:
+    """The console script: :func:`main`, then the process's end, with no search for cycles among what is left:
+    the interpreter's exit would look through every object the command made (20-40 ms of a 1 s ``align``)
+    although the end of the process frees them all. (Not in :func:`main`, which tests call in-process.)"""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

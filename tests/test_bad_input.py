@@ -169,3 +169,17 @@ def test_a_layout_read_at_a_wrong_resolution_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "plan.png" in err and "resolution" in err
     assert not (tmp_path / "big.png").exists()
+
+
+def test_the_console_script_exits_with_the_commands_code(tmp_path):
+    """``meshmap`` as a process (``meshmap.cli.run``, which skips the exit's search for cycles): an error is one
+    line and exit code 2, as :func:`main` returns in-process."""
+    import subprocess
+    import sys
+
+    missing = tmp_path / "nope.png"
+    proc = subprocess.run([sys.executable, "-m", "meshmap.cli", "align", str(missing), str(missing), "-o",
+                           str(tmp_path / "a.json")], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and str(missing) in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "a.json").exists()

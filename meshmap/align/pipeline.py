@@ -48,7 +48,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     """
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
-    occupied = int(sensor.occupied.sum())
+    occupied = int(np.count_nonzero(sensor.occupied))
     sensor = _without_specks(sensor, cfg.speck)
     _check_alignable(sensor, f"sensor map without its specks (occupied pieces under {cfg.speck:g} m)")
     # both maps cut to what they hold (the layout with the reach of its widest fitness map): every image-wide
@@ -65,7 +65,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
         p["x"], p["y"] = (round(float(v), 3) for v in layout.pixel_to_world(np.asarray(p.pop("xy_px")) + l0))
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
-    best.inputs["sensor"]["specks"] = occupied - int(sensor.occupied.sum())  # occupied cells aligned as unknown
+    best.inputs["sensor"]["specks"] = occupied - int(np.count_nonzero(sensor.occupied))  # occupied cells aligned as unknown
     return best
 
 
@@ -336,11 +336,12 @@ def _without_specks(m: OccupancyMap, extent: float) -> OccupancyMap:
 
 
 def _check_alignable(m: OccupancyMap, what: str) -> None:
-    n = int(m.occupied.sum())
+    occupied = m.occupied
+    n = np.count_nonzero(occupied)
     if n == 0:
         raise MeshmapError(m.path, f"the {what} has no occupied cells")
-    yx = np.argwhere(m.occupied)
-    extent = float(np.hypot(*(yx.max(0) - yx.min(0)))) * m.resolution
+    rows, cols = bounding_box(occupied)  # (np.argwhere of a plan's walls: 7 ms)
+    extent = float(np.hypot(rows.stop - rows.start - 1, cols.stop - cols.start - 1)) * m.resolution
     if n < MIN_OCCUPIED_CELLS or extent < MIN_EXTENT:
         raise MeshmapError(m.path, f"the {what} is too small to align ({n} occupied cells spanning {extent:.2f} m; "
                                    f"needs {MIN_OCCUPIED_CELLS} cells over {MIN_EXTENT} m)")
