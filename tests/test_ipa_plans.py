@@ -41,3 +41,23 @@ def test_plan_reads_as_its_truth_with_walls_round_every_room(name):
     rim = rooms & (cv2.erode(truth.astype(np.float32), np.ones((3, 3))) != cv2.dilate(truth.astype(np.float32), np.ones((3, 3))))
     share = np.bincount(truth[rim & near], minlength=truth.max() + 1)[1:] / np.bincount(truth[rim], minlength=truth.max() + 1)[1:]
     assert share.min() >= 0.5, f"room {share.argmin() + 1} has walls along {share.min():.0%} of its rim"
+
+
+@pytest.mark.parametrize("name", ["office_f", "lab_a_scan"])
+def test_plan_with_its_rooms_painted_reads_as_the_grey_plan(tmp_path, name):
+    """Every truth room painted in a colour (benchmarks/colour_plans.py, which reads all twelve), as PNG and as
+    JPEG: the inside is the grey plan's. Read as grey, office_f painted had no inside (every white pixel a
+    pastel) and its walls' greys were taken for free space once the pastels were left out of the histogram."""
+    spec = importlib.util.spec_from_file_location(
+        "colour_plans", Path(__file__).resolve().parents[1] / "benchmarks" / "colour_plans.py")
+    colour = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(colour)
+    bench = _benchmark()
+    base = read_layout(DATA / f"{name}.png", LayoutOptions(bench.RES))
+    painted = colour.paint(cv2.imread(str(DATA / f"{name}.png"), cv2.IMREAD_GRAYSCALE),
+                           bench.truth_rooms(DATA / f"{name}_gt.png"), seed=0)
+    for suffix, params in ((".png", []), (".jpg", [cv2.IMWRITE_JPEG_QUALITY, 75])):
+        cv2.imwrite(str(tmp_path / f"p{suffix}"), painted, params)
+        plan = read_layout(tmp_path / f"p{suffix}", LayoutOptions(bench.RES))
+        inside, of, walls = colour.compare(base, plan)
+        assert inside >= 0.99 and of >= 0.98 and 0.97 <= walls <= 1.03, (suffix, inside, of, walls)

@@ -252,3 +252,62 @@ def test_scan_aligns_to_a_drawing_with_its_furniture_drawn_in(tmp_path):
     a = align(s.sensor, plan.map)
     assert a.accepted
     assert _median_error(a, s) < 3.0   # px, 0.15 m
+
+
+PASTELS = np.array([(250, 225, 200), (195, 248, 255), (205, 240, 205), (240, 210, 225)], np.uint8)  # BGR: light
+# blue, light yellow, mint, lavender
+
+
+def _painted(img, rooms):
+    """The grey drawing in colour (BGR), each room's pixels (``rooms``: ids from 1, 0 elsewhere) in a pastel."""
+    out = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
+    out[rooms > 0] = PASTELS[(rooms[rooms > 0] - 1) % len(PASTELS)]
+    return out
+
+
+@pytest.mark.parametrize("wall, outside, suffix", [(0, 255, ".png"), (120, 190, ".png"), (120, 190, ".jpg")],
+                         ids=["black-on-white-page", "grey-walls", "grey-walls-jpeg"])
+def test_rooms_painted_in_colours_are_floor(tmp_path, wall, outside, suffix):
+    """Read as grey, the pastels were greys between the page's white and the walls': a plan with every room painted
+    had no inside at all (one-line error), one with some painted lost those rooms."""
+    img, inside, true_outside = _plan(wall, outside)
+    rooms = inside * (1 + (np.arange(img.shape[1]) >= img.shape[1] // 2))      # the two rooms, two colours
+    path = tmp_path / f"plan{suffix}"
+    cv2.imwrite(str(path), _painted(img, rooms), [cv2.IMWRITE_JPEG_QUALITY, 75])
+    plan = read_layout(path, LayoutOptions(RES))
+    _check_reading(plan, inside, true_outside)
+    assert any("painted in light colours" in n for n in plan.notes)
+
+
+def test_walls_drawn_in_a_strong_colour_stay_walls(tmp_path):
+    """Renovation plans draw walls red or blue: strong colours (pure red is L* 53) bound the painted rooms."""
+    img, inside, outside = _plan(0, 255, thick=6)
+    colour = _painted(img, inside.astype(np.int32))
+    walls = img < 128
+    colour[walls & (np.arange(img.shape[1]) < img.shape[1] // 2)] = (0, 0, 255)     # red on the left
+    colour[walls & (np.arange(img.shape[1]) >= img.shape[1] // 2)] = (160, 60, 0)   # dark blue on the right
+    plan = read_layout(_write(tmp_path, colour), LayoutOptions(RES))
+    _check_reading(plan, inside, outside)
+
+
+def test_scan_aligns_to_a_drawing_with_its_rooms_painted(tmp_path):
+    """The offices painted in patches (fills change at doors and along corridors, as estate plans colour rooms),
+    grey walls, grey outside: the scan aligns as to the grey drawing."""
+    from meshmap.align import align
+    from test_align_synthetic import scan
+
+    truth, img, walls = _office_drawing(190)
+    ys, xs = np.mgrid[:img.shape[0], :img.shape[1]]
+    patches = np.where(img == 255, 1 + (xs // 90 + 2 * (ys // 70)) % len(PASTELS), 0)
+    path = tmp_path / "plan.jpg"
+    cv2.imwrite(str(path), _painted(img, patches), [cv2.IMWRITE_JPEG_QUALITY, 75])
+    plan = read_layout(path, LayoutOptions(RES))
+    grey = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    rim = cv2.dilate(grey.inside.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    core = cv2.erode(grey.inside.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    assert not (plan.inside & ~rim).any()                              # the grey drawing's inside, up to its rim
+    assert (core & ~plan.inside).sum() <= 0.001 * core.sum()           # (JPEG greys a pastel next to a wall)
+    s = scan(truth, 25.0, scale=1.1, keep_x=(0.0, 0.7), clutter=5)
+    a = align(s.sensor, plan.map)
+    assert a.accepted
+    assert _median_error(a, s) < 3.0   # px, 0.15 m, as the grey drawing's

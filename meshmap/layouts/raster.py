@@ -15,7 +15,10 @@ a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots s
   (``Layout.map.occupied``) is only the one-pixel boundary facing the inside, which is all
   a sensor can see of a wall (a scan's wall must not fit anywhere inside a solid mass);
 * **specks**, pieces standing free in the building smaller than ``SPECK`` both ways (the legs
-  of furniture drawn in, dots, marks), are floor: no wall is that small.
+  of furniture drawn in, dots, marks), are floor: no wall is that small;
+* **colour fills**, rooms painted in a light colour (estate and presentation plans colour each room),
+  are floor too (:func:`colour_fills`), read as the page's white: the grey threshold then lies where
+  the same plan's in grey would.
 
 ``LayoutOptions.layout_reading`` (``--layout-reading ros|drawing``) forces either reading.
 """
@@ -43,6 +46,11 @@ DOOR_WIDTH = 1.2  # m, the widest gap in an outer wall that still closes the bui
 SPECK = 0.25  # m: a drawn piece standing free and smaller than this (both ways) is no wall: a structural pillar
 # is larger; chair and table legs, dots and marks are not
 PIECE = 1.0  # m: pieces standing free up to this size are said (pillars and furniture alike)
+FILL_LIGHTNESS = 60.0  # CIE L*: a colour at least this light is a room's fill, not a wall: walls drawn in colour
+# are dark or strong to stand out on white (pure red is L* 53, blue 32), fills pale (pastels 80-98) ...
+FILL_CHROMA = 8.0  # ... and at least this colourful (CIE a*b* chroma): greys are 0, JPEG's colour noise on them a
+# few units, pastel fills 15-30
+SEAM_DARKER = 5.0  # CIE L*: a seam between two fills is at most this much darker than the darker of them
 READINGS = ("ros", "drawing")
 
 
@@ -69,16 +77,18 @@ def read_raster(path: Path, options: LayoutOptions) -> Layout:
         raise MeshmapError(path, "a bare layout image needs its resolution (metres per pixel)")
     else:
         m, image_path, negate = OccupancyMap(np.zeros((0, 0), np.uint8), options.resolution), path, False
-    grey, alpha = grey_image(read_image(image_path), image_path)
+    image = read_image(image_path)
+    grey, alpha = grey_image(image, image_path)
     if negate:
         grey = 255 - grey
-    inside, walls, outside, surface, notes = read_drawing(grey, alpha, m.resolution, image_path)
+    inside, walls, outside, surface, notes = read_drawing(grey, alpha, m.resolution, image_path,
+                                                          fills=None if negate else colour_fills(image))
     m = OccupancyMap.from_masks(surface, inside, m.resolution, origin=m.origin, mesh_to_map=m.mesh_to_map, path=path)
     return Layout(m, walls, inside, outside, np.zeros(m.shape, bool), format=fmt, notes=notes)
 
 
 def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: float = 0.05,
-                 path: Path | None = None):
+                 path: Path | None = None, fills: np.ndarray | None = None):
     """Inside, walls, outside and wall surface of a drawn floor plan (see the module docstring).
 
     Parameters
@@ -91,6 +101,9 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         Metres per pixel: a white page reaches in through gaps wider than ``DOOR_WIDTH`` only.
     path : path, optional
         For error messages.
+    fills : (H, W) bool, optional
+        Pixels painted in a light colour (:func:`colour_fills`): free, read as the page's white (255) so that
+        a room's pastel is no darker grey for the threshold to stop above.
 
     Returns
     -------
@@ -100,11 +113,17 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         What the reading assumed, said out loud.
     """
     paper = np.ones(grey.shape, bool) if alpha is None else alpha > 0
+    filled = paper & fills if fills is not None and fills.any() else None
+    if filled is not None:  # read as if painted white: the threshold then lies where the grey plan's would
+        grey = np.where(filled, np.uint8(255), grey)
     hist = np.bincount(grey[paper], minlength=256).astype(float)
     threshold, bright = free_threshold(hist)
     free = paper & (grey >= threshold)
     notes = [f"read as a drawing: free = grey >= {threshold:g} (half-way from its white {bright} "
              "to the next grey)"]
+    if filled is not None:
+        notes.append(f"{filled.sum() * resolution ** 2:.1f} m^2 painted in light colours (L* >= {FILL_LIGHTNESS:g}, "
+                     f"chroma >= {FILL_CHROMA:g}) taken as floor")
     comp, size = pieces_of(~free)
     speck = size < SPECK / resolution
     if speck.any():  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
@@ -137,6 +156,37 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         raise MeshmapError(path, "the drawing's free space has no walls around it")
     walls = ~inside & ~outside | surface
     return inside, walls, outside, surface, notes
+
+
+def colour_fills(image: np.ndarray) -> np.ndarray | None:
+    """The pixels of a colour image painted in a light colour, CIE L* >= ``FILL_LIGHTNESS`` and chroma >=
+    ``FILL_CHROMA``: the rooms of a plan that colours them; None for an image without colour.
+
+    Read as grey, a room's pastel is a grey between the page's white and the walls', and the half-way rule of
+    :func:`free_threshold` stops above it: such a plan had no inside at all.
+    """
+    if image.ndim != 3 or image.shape[2] < 3:
+        return None
+    b, g, r = cv2.split(image)[:3]
+    if not (cv2.countNonZero(cv2.absdiff(b, g).reshape(-1)) or cv2.countNonZero(cv2.absdiff(g, r).reshape(-1))):
+        return None  # a grey image stored in colour (Halmstad's, the ipa plans): 4 ms, no Lab
+    bgr = cv2.merge([b, g, r])
+    if bgr.dtype != np.uint8:  # scaled as grey_image scales them: integers by their range, floats 0..1 or 0..255
+        top = float(np.iinfo(bgr.dtype).max) if np.issubdtype(bgr.dtype, np.integer) else \
+            1.0 if np.nanmax(bgr, initial=0.0) <= 1.0 else 255.0
+        bgr = np.clip(np.nan_to_num(bgr.astype(np.float32)) * (255.0 / top), 0, 255).astype(np.uint8)
+    lab = cv2.cvtColor(bgr, cv2.COLOR_BGR2Lab)  # 8 bit: L* x 255 / 100, a* + 128, b* + 128
+    a, b = (lab[..., k].astype(np.int16) - 128 for k in (1, 2))
+    L = lab[..., 0]
+    fills = (L >= FILL_LIGHTNESS * 255 / 100) & (a * a + b * b >= FILL_CHROMA ** 2)
+    # where two fills meet (a doorway between rooms of two colours), anti-aliasing and JPEG's chroma blur mix them
+    # into a line of light grey (blue and yellow: chroma 2) that would be read as a wall across the doorway: a
+    # pixel between fills (their closing) as light as the darkest of them near it is a seam; a thin wall's pixels
+    # blurred into the fills either side are darker than both
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+    between = cv2.morphologyEx(fills.view(np.uint8), cv2.MORPH_CLOSE, disk).view(bool) & ~fills
+    darkest = cv2.erode(np.where(fills, L, np.uint8(255)), disk)
+    return fills | (between & (L.astype(np.int16) >= darkest.astype(np.int16) - SEAM_DARKER * 255 / 100))
 
 
 def free_threshold(hist: np.ndarray) -> tuple[float, int]:
