@@ -301,3 +301,22 @@ def test_a_balconys_open_sides_are_no_wall_surface(tmp_path):
     assert column.max() < bottom - 10
     _, left = px(105, 600)
     assert not plan.map.occupied[px(400, 520)[1]:bottom + 3, left - 3:left + 3].any()
+
+
+def test_rooms_painted_in_colours_are_floor_in_an_untagged_drawing(tmp_path):
+    """Nothing says wall, so the drawing is read as a viewer shows it: a mid blue room (luma 0.69) was a grey the
+    ROS rule reads as unknown, and the room was not inside; a light yellow one and the black walls read as before."""
+    body = ('<rect x="100" y="100" width="400" height="400" fill="#8cb4e6"/>'     # mid blue
+            '<rect x="500" y="100" width="400" height="400" fill="#fff8c3"/>'     # light yellow
+            '<rect x="100" y="100" width="800" height="400" fill="none" stroke="#000" stroke-width="8"/>'
+            '<line x1="500" y1="100" x2="500" y2="250" stroke="#c00000" stroke-width="8"/>'  # a dark red partition
+            '<line x1="500" y1="350" x2="500" y2="500" stroke="#c00000" stroke-width="8"/>')
+    plan = read_layout(_write(tmp_path, body), LayoutOptions(resolution=0.05))
+    px = 0.02 / 0.05  # user units at 0.02 m to pixels at 0.05 m
+    rooms = np.zeros(plan.inside.shape, bool)
+    rooms[int(110 * px):int(490 * px), int(110 * px):int(890 * px)] = True
+    import cv2
+
+    near = cv2.dilate(rooms.view(np.uint8), np.ones((9, 9), np.uint8)).view(bool)
+    assert plan.inside[rooms].mean() > 0.97 and not (plan.inside & ~near).any()
+    assert plan.walls[int(200 * px), int(500 * px)] and not plan.inside[int(200 * px), int(500 * px)]

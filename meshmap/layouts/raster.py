@@ -175,10 +175,7 @@ def colour_fills(image: np.ndarray) -> np.ndarray | None:
         top = float(np.iinfo(bgr.dtype).max) if np.issubdtype(bgr.dtype, np.integer) else \
             1.0 if np.nanmax(bgr, initial=0.0) <= 1.0 else 255.0
         bgr = np.clip(np.nan_to_num(bgr.astype(np.float32)) * (255.0 / top), 0, 255).astype(np.uint8)
-    lab = cv2.cvtColor(bgr, cv2.COLOR_BGR2Lab)  # 8 bit: L* x 255 / 100, a* + 128, b* + 128
-    a, b = (lab[..., k].astype(np.int16) - 128 for k in (1, 2))
-    L = lab[..., 0]
-    fills = (L >= FILL_LIGHTNESS * 255 / 100) & (a * a + b * b >= FILL_CHROMA ** 2)
+    fills, L = fill_colours(bgr)
     # where two fills meet (a doorway between rooms of two colours), anti-aliasing and JPEG's chroma blur mix them
     # into a line of light grey (blue and yellow: chroma 2) that would be read as a wall across the doorway: a
     # pixel between fills (their closing) as light as the darkest of them near it is a seam; a thin wall's pixels
@@ -187,6 +184,15 @@ def colour_fills(image: np.ndarray) -> np.ndarray | None:
     between = cv2.morphologyEx(fills.view(np.uint8), cv2.MORPH_CLOSE, disk).view(bool) & ~fills
     darkest = cv2.erode(np.where(fills, L, np.uint8(255)), disk)
     return fills | (between & (L.astype(np.int16) >= darkest.astype(np.int16) - SEAM_DARKER * 255 / 100))
+
+
+def fill_colours(bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which of the colours (..., 3) uint8 BGR are a room's fill, CIE L* >= ``FILL_LIGHTNESS`` and chroma >=
+    ``FILL_CHROMA``, and their lightness (8 bit: L* x 255 / 100)."""
+    lab = cv2.cvtColor(np.ascontiguousarray(bgr).reshape(-1, 1, 3), cv2.COLOR_BGR2Lab).reshape(bgr.shape)
+    a, b = (lab[..., k].astype(np.int16) - 128 for k in (1, 2))  # a*, b* (8 bit: + 128)
+    L = lab[..., 0]
+    return (L >= FILL_LIGHTNESS * 255 / 100) & (a * a + b * b >= FILL_CHROMA ** 2), L
 
 
 def free_threshold(hist: np.ndarray) -> tuple[float, int]:

@@ -53,7 +53,7 @@ from shapely import Polygon
 from meshmap.errors import MeshmapError
 from meshmap.layouts import Layout, LayoutOptions, Room, drawing_resolution, rooms_mask
 from meshmap.layouts.raster import (CAVITY, _reaches_border,  # the one flood from the image border
-                                    surface_of, without_cavities)
+                                    fill_colours, surface_of, without_cavities)
 from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
@@ -330,7 +330,10 @@ def _style(shape, to_user: np.ndarray) -> tuple[tuple[float, float] | None, tupl
 
 
 def _grey(colour) -> float:
-    """Luma of an svgelements colour in [0, 1]."""
+    """Luma of an svgelements colour in [0, 1]; white for a room's fill colour (``raster.fill_colours``: a light
+    colour, as a plan paints its rooms; a mid blue's luma is a grey the ROS rule reads as unknown)."""
+    if fill_colours(np.array([[colour.blue, colour.green, colour.red]], np.uint8))[0][0]:
+        return 1.0
     return (0.299 * colour.red + 0.587 * colour.green + 0.114 * colour.blue) / 255.0
 
 
