@@ -311,3 +311,98 @@ def test_scan_aligns_to_a_drawing_with_its_rooms_painted(tmp_path):
     a = align(s.sensor, plan.map)
     assert a.accepted
     assert _median_error(a, s) < 3.0   # px, 0.15 m, as the grey drawing's
+
+
+FINE = 0.02  # m per px: a plan drawn for print, its walls 0.1-0.2 m several pixels, its door swings hairlines
+
+
+def _swing(img, hinge, radius, start_deg, leaf=True, grey=0):
+    """A door's swing drawn as plans draw it: the arc its leaf's edge sweeps from ``start_deg`` through 90
+    degrees about the hinge (px), and the leaf open at its end; 1 px anti-aliased hairlines."""
+    px = lambda v: tuple(int(t) for t in np.rint(np.asarray(v) * 16))  # noqa: E731 (4 fractional bits)
+    cv2.ellipse(img, px(hinge), (int(round(radius * 16)),) * 2, 0, start_deg, start_deg + 90, grey, 1, cv2.LINE_AA,
+                shift=4)
+    if leaf:
+        end = np.deg2rad(start_deg + 90)
+        cv2.line(img, px(hinge), px(np.asarray(hinge) + radius * np.array([np.cos(end), np.sin(end)])), grey, 1,
+                 cv2.LINE_AA, shift=4)
+
+
+def _two_rooms_fine():
+    """Two 5 x 4 m rooms side by side at ``FINE``, walls 0.15 m black, a 0.9 m doorway in the wall between them
+    (its hinge at the doorway's top end, on the right room's side), grey outside."""
+    h, w = int(6 / FINE), int(13 / FINE)
+    img = np.full((h, w), 190, np.uint8)
+    t = int(0.15 / FINE)
+    x0, y0, x1, y1 = (int(v / FINE) for v in (1, 1, 11.3, 5.15))
+    img[y0:y1, x0:x1] = 0
+    img[y0 + t:y1 - t, x0 + t:x1 - t] = 255
+    xm = (x0 + x1) // 2
+    img[y0:y1, xm - t // 2:xm + t - t // 2] = 0
+    door = (int(2.5 / FINE), int(3.4 / FINE))
+    img[door[0]:door[1], xm - t // 2:xm + t - t // 2] = 255
+    return img, (xm + t - t // 2 - 0.5, door[0] - 0.5), (door[1] - door[0]) * 1.0
+
+
+def test_door_swings_drawn_in_hairlines_are_floor_and_no_wall(tmp_path):
+    """Read as ink, leaf and arc closed the doorway and were 2.3 m of wall surface no sensor sees; a leafless arc
+    and a swing at 30 degrees (a door in a slanted wall) are swings too."""
+    img, hinge, width = _two_rooms_fine()
+    plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
+    _swing(img, hinge, width, 0)                                      # into the right room, down from the hinge
+    _swing(img, (int(3 / FINE), int(3 / FINE)), 0.8 / FINE, 30, leaf=False)  # leafless, in the left room
+    _swing(img, (int(8 / FINE), int(2 / FINE)), 0.8 / FINE, 30)       # turned 30 degrees, in the right room
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(FINE))
+    assert any(n.startswith("3 door swings") for n in plan.notes), plan.notes
+    # the plain plan's inside and wall surface, but for the pixels where the hairlines touch the walls
+    assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+
+
+@pytest.mark.parametrize("shape", ["large-arc", "corner", "table", "half-circle"])
+def test_hairlines_that_are_no_swing_stay(tmp_path, shape):
+    """An arc of 2 m radius (a bay's outline), two hairlines meeting at a right angle (a counter's), a round
+    table's hairline circle and a half circle of door radius are not a door's swing: they stay ink."""
+    img, _, _ = _two_rooms_fine()
+    c = (int(8 / FINE), int(3 / FINE))
+    if shape == "large-arc":
+        _swing(img, (int(6 / FINE), int(1.3 / FINE)), 2.0 / FINE, 0, leaf=False)
+    elif shape == "corner":
+        cv2.polylines(img, [np.array([[c[0] - 45, c[1] - 45], [c[0] - 45, c[1] + 0], [c[0] + 0, c[1] + 0]])], False, 0, 1,
+                      cv2.LINE_AA)
+    elif shape == "table":
+        cv2.circle(img, c, int(0.45 / FINE), 0, 1, cv2.LINE_AA)
+    else:
+        cv2.ellipse(img, c, (int(0.8 / FINE),) * 2, 0, 0, 180, 0, 1, cv2.LINE_AA)
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(FINE))
+    assert not any("door swings" in n for n in plan.notes), plan.notes
+
+
+def test_a_scan_aligns_to_a_plan_drawing_its_door_swings_as_to_the_plan_without(tmp_path):
+    """A generated flat drawn at 0.02 m/px with a swing at each of its doors (benchmarks/door_swings.py, which
+    aligns heldout.py's 36 scans of nine floors so): its scan placed within 1 cm of where the plain plan puts it."""
+    import importlib.util
+    from pathlib import Path
+
+    from meshmap.align import align
+    from meshmap.convert import convert
+    from meshmap.synth import ScanConfig, apartment_plan, generate_scan
+
+    spec = importlib.util.spec_from_file_location(
+        "door_swings", Path(__file__).resolve().parents[1] / "benchmarks" / "door_swings.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    plan = apartment_plan(1, width=12.0, depth=9.0)
+    k = plan.resolution / FINE
+    image = bench.finer(np.where(plan.layout_map().free, 255, np.where(plan.walls, 0, 205)).astype(np.uint8), k)
+    swung = image.copy()
+    doors = bench.draw_swings(swung, plan.doors, plan.layout_map().free, k, 0)
+    plain, swings = (read_layout(_write(tmp_path, im, f"{n}.png"), LayoutOptions(FINE)) for n, im in
+                     (("plain", image), ("swings", swung)))
+    assert any(n.startswith(f"{doors} door swings") for n in swings.notes), swings.notes
+    scan = generate_scan(plan, ScanConfig(seed=7, scanned_fraction=(0.5, 0.7)))
+    sensor = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
+    a, b = align(sensor, plain.map), align(sensor, swings.map)
+    assert a.accepted and b.accepted
+    ys, xs = np.nonzero(sensor.occupied)
+    pts = np.c_[xs, ys][::20].astype(float)
+    assert np.median(np.linalg.norm(a.forward(pts) - b.forward(pts), axis=1)) * FINE < 0.01

@@ -16,6 +16,8 @@ a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots s
   a sensor can see of a wall (a scan's wall must not fit anywhere inside a solid mass);
 * **specks**, pieces standing free in the building smaller than ``SPECK`` both ways (the legs
   of furniture drawn in, dots, marks), are floor: no wall is that small;
+* **door swings**, a door's leaf and the quarter arc it sweeps drawn in hairlines, are floor
+  (:func:`door_swings`): a sensor sees through the doorway and no wall along the arc;
 * **colour fills**, rooms painted in a light colour (estate and presentation plans colour each room),
   are floor too (:func:`colour_fills`), read as the page's white: the grey threshold then lies where
   the same plan's in grey would.
@@ -50,6 +52,9 @@ FILL_LIGHTNESS = 60.0  # CIE L*: a colour at least this light is a room's fill, 
 # are dark or strong to stand out on white (pure red is L* 53, blue 32), fills pale (pastels 80-98) ...
 FILL_CHROMA = 8.0  # ... and at least this colourful (CIE a*b* chroma): greys are 0, JPEG's colour noise on them a
 # few units, pastel fills 15-30
+THINNEST_WALL = 0.1  # m: strokes thinner than this are hairlines (a door's swing), not walls (0.1 m is 1 mm at
+# 1:100); at 0.05 m/px a wall may be 1-2 px, a hairline's too: swings are found in plans drawn finer
+SWING_RADIUS = (0.5, 1.3)  # m: a door's leaf and so the radius of its swing's arc
 SEAM_DARKER = 5.0  # CIE L*: a seam between two fills is at most this much darker than the darker of them
 READINGS = ("ros", "drawing")
 
@@ -124,6 +129,12 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if filled is not None:
         notes.append(f"{filled.sum() * resolution ** 2:.1f} m^2 painted in light colours (L* >= {FILL_LIGHTNESS:g}, "
                      f"chroma >= {FILL_CHROMA:g}) taken as floor")
+    swings, count = door_swings(~free, resolution)
+    if count:  # what a door does, not a wall: a sensor sees through the doorway, and no wall along the arc (the blob
+        # where leaf meets arc, wider than a hairline, is left a speck standing free)
+        free |= swings
+        notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
+                     "with their leaves) taken as floor")
     comp, size = pieces_of(~free)
     speck = size < SPECK / resolution
     if speck.any():  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
@@ -156,6 +167,58 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         raise MeshmapError(path, "the drawing's free space has no walls around it")
     walls = ~inside & ~outside | surface
     return inside, walls, outside, surface, notes
+
+
+def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
+    """The door swings drawn in ``ink`` (the plan's non-free pixels): hairline pieces (thinner than
+    ``THINNEST_WALL``: what an opening of the ink leaves) that are a quarter circle's arc of a radius in
+    ``SWING_RADIUS`` about a hinge, with or without the leaf from the hinge to one end, in any orientation;
+    returns their pixels and how many.
+
+    The arc's two ends are the piece's farthest pair (with the leaf: the leaf's tip and the arc's end at the
+    wall), and the hinge the apex of the right isosceles triangle over them, on either side. Architectural
+    plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths of wall
+    where a sensor sees none (``benchmarks/door_swings.py``).
+    """
+    k = max(3, (int(THINNEST_WALL / resolution) - 1) | 1)  # the widest odd opening a wall's width keeps
+    wide = cv2.morphologyEx(ink.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    thin = ink & ~wide.view(bool)
+    comp = cv2.connectedComponents(thin.view(np.uint8), connectivity=8)[1]  # (with stats: 10 times as long on E5)
+    ys, xs = np.nonzero(thin)
+    order = np.argsort(comp[ys, xs], kind="stable")
+    ys, xs = ys[order], xs[order]
+    starts = np.flatnonzero(np.diff(comp[ys, xs], prepend=-1))  # each piece's run of pixels
+    ends = np.r_[starts[1:], len(xs)]
+    side = np.maximum(*(np.maximum.reduceat(v, starts) - np.minimum.reduceat(v, starts) + 1 for v in (xs, ys))) \
+        if len(xs) else np.zeros(0, int)
+    lo, hi = (r / resolution for r in SWING_RADIUS)
+    swings, count = np.zeros_like(ink), 0
+    for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 1.5 * hi + k)):
+        p = np.c_[xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]].astype(float)
+        a = p[np.argmax(((p - p.mean(0)) ** 2).sum(1))]
+        b = p[np.argmax(((p - a) ** 2).sum(1))]  # the farthest pair (nearly): the arc's ends
+        r = np.hypot(*(b - a)) / np.sqrt(2)
+        if not lo <= r <= hi:
+            continue
+        for hinge in ((a + b) / 2 + np.array([-1, 1]) * (b - a)[::-1] / 2, (a + b) / 2 - np.array([-1, 1]) * (b - a)[::-1] / 2):
+            d = np.hypot(*(p - hinge).T)
+            heading = np.arctan2(*(p - hinge).mean(0)[::-1])  # the arc's middle, seen from the hinge
+            turn = np.angle(np.exp(1j * (np.arctan2(p[:, 1] - hinge[1], p[:, 0] - hinge[0]) - heading)))
+            on_arc = np.abs(d - r) <= max(1.5, 0.05 * r)
+            if d.max() <= r + 2 and on_arc.mean() >= 0.5 and np.deg2rad(70) <= np.ptp(turn[on_arc]) <= np.deg2rad(110):
+                break
+        else:
+            continue
+        # the quarter disk the arc bounds, about the hinge: its hairlines are the leaf (and the arc)
+        reach = int(np.ceil(r)) + 2
+        hx, hy = np.rint(hinge).astype(int)
+        box = slice(max(hy - reach, 0), max(hy + reach + 1, 0)), slice(max(hx - reach, 0), max(hx + reach + 1, 0))
+        gy, gx = np.mgrid[box]
+        within = (np.hypot(gx - hinge[0], gy - hinge[1]) <= r + 2) & (np.abs(np.angle(np.exp(
+            1j * (np.arctan2(gy - hinge[1], gx - hinge[0]) - heading)))) <= np.ptp(turn) / 2 + np.deg2rad(5))
+        swings[box] |= thin[box] & within
+        count += 1
+    return swings, count
 
 
 def colour_fills(image: np.ndarray) -> np.ndarray | None:

@@ -1,0 +1,127 @@
+"""Plans that draw their doors' swings (leaf and quarter arc in hairlines, as architectural plans draw every door):
+do the scans align as to the same plan without them?
+
+    python benchmarks/door_swings.py [--cache /tmp/meshmap-heldout2] [--resolution 0.02] [--only NAME[,NAME]]
+
+heldout.py's generated floors (five flats, an office floor, offices in rows, a mirrored and a five-fold
+symmetric floor) and their four scans each (part and one room, clean and degraded; made from heldout.py's
+seeds and cached under ``--cache`` as it caches them). Each floor's plan image is drawn again at
+``--resolution`` (a plan scanned or exported for print: 0.02 m/px is 1:100 at 127 dpi), once as it is and
+once with a swing at every door: a leaf as wide as the doorway, open at 90 degrees into the room the door
+opens to, and the quarter arc its edge sweeps, 1 px anti-aliased lines in the walls' grey. Both are read by
+``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``, the shipped
+configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of an ambiguous
+answer, its listed placement nearest the truth, the similarity alone), and how many swings the reader took
+as floor; then the counts of right answers accepted, ambiguous and refused, and of
+answers more than 1 m off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+import heldout as H  # noqa: E402
+from meshmap.align import align  # noqa: E402
+from meshmap.align.similarity import Similarity  # noqa: E402
+from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
+
+SUCCESS = 1.0  # m RMS
+
+
+def floors():
+    from meshmap.synth import apartment_plan, office_plan
+    from meshmap.synth.plans import mirrored_plan, pentagon_plan, row_office_plan
+
+    flats = [(12.0, 9.0), (9.0, 7.0), (15.0, 11.0), (13.5, 10.0), (10.5, 8.0)]
+    out = [(f"flat_{k + 1}", "home", apartment_plan(k + 1, width=w, depth=d), 200 + k) for k, (w, d) in enumerate(flats)]
+    return out + [("office_gen", "office", office_plan(1, width=24.0, depth=14.0), 300),
+                  ("rows", "office", row_office_plan(), 301), ("mirror", "office", mirrored_plan(office_plan(2, width=22.0)), 302),
+                  ("pentagon", "office", pentagon_plan(), 303)]
+
+
+def finer(image: np.ndarray, k: float) -> np.ndarray:
+    """The plan drawn ``k`` times finer (each pixel a k x k block, as a finer rendering of the same drawing)."""
+    return cv2.resize(image, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST)
+
+
+def draw_swings(image: np.ndarray, doors: np.ndarray, free: np.ndarray, k: float, grey: int) -> int:
+    """Draw a swing at each door (``doors``, ``free``: the plan's masks at its own resolution; a door in any
+    direction) into ``image`` (``k`` times finer), in place; returns how many."""
+    n, comp = cv2.connectedComponents(doors.view(np.uint8), connectivity=8)
+    for i in range(1, n):
+        ys, xs = np.nonzero(comp == i)
+        p = np.c_[xs, ys].astype(float)
+        c = p.mean(0)
+        along = np.linalg.svd(p - c, full_matrices=False)[2][0]  # along the doorway
+        normal = along[::-1] * np.array([-1.0, 1.0])
+        width, thick = (np.ptp((p - c) @ v) + 1 for v in (along, normal))
+        probe = np.rint(c + normal * (thick / 2 + 3)).astype(int)  # which side is a room's floor
+        inside = 0 <= probe[1] < free.shape[0] and 0 <= probe[0] < free.shape[1] and free[probe[1], probe[0]]
+        side = normal if inside else -normal
+        hinge = ((c - along * width / 2 + side * thick / 2) + 0.5) * k - 0.5
+        tip = hinge + side * width * k
+        px = lambda v: tuple(int(t) for t in np.rint(v * 16))  # 4 fractional bits
+        cv2.line(image, px(hinge), px(tip), grey, 1, cv2.LINE_AA, shift=4)
+        a0, a1 = (np.degrees(np.arctan2(v[1], v[0])) for v in (along, side))
+        lo, hi = sorted((a0, a1))
+        lo, hi = (hi, lo + 360) if hi - lo > 180 else (lo, hi)
+        cv2.ellipse(image, px(hinge), (int(round(width * k * 16)),) * 2, 0, lo, hi, grey, 1, cv2.LINE_AA, shift=4)
+    return n - 1
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
+    parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
+    parser.add_argument("--only", default="", help="floors whose names contain any of these (comma-separated)")
+    args = parser.parse_args()
+    args.cache.mkdir(parents=True, exist_ok=True)
+    rows = []
+    print(f"{'scan':24s} {'doors':>5s} {'taken':>5s} | {'plain':>9s} {'m':>7s} | {'swings':>9s} {'m':>7s}")
+    for name, kind, plan, seed in floors():
+        if args.only and not any(part in name for part in args.only.split(",")):
+            continue
+        b = H.synthetic(name, kind, plan, args.cache, seed)
+        k = plan.resolution / args.resolution
+        image = finer(cv2.imread(str(args.cache / f"{name}_plan" / "layout.png"), cv2.IMREAD_GRAYSCALE), k)
+        grey = int(np.median(image[image < 128]))
+        swung = image.copy()
+        count = draw_swings(swung, plan.doors, plan.layout_map().free, k, grey)
+        layouts = []
+        for label, img in (("plain", image), ("swings", swung)):
+            path = args.cache / f"{name}_{label}_{args.resolution:g}.png"
+            cv2.imwrite(str(path), img)
+            layouts.append(read_layout(path, LayoutOptions(args.resolution)))
+        taken = next((int(n.split()[0]) for n in layouts[1].notes if "door swings" in n), 0)
+        for case in b.cases:
+            fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5)
+            out = []
+            for layout in layouts:
+                a = align(case.sensor, layout.map)
+                building = H.Building(name, kind, layout.map)
+                error = H.rms(fine, building, a.forward)
+                if a.status == "ambiguous":  # the listed placement nearest the truth, as a user would choose it
+                    error = min([error] + [H.rms(fine, building, Similarity(np.array(p["similarity"])))
+                                           for p in a.alternatives])
+                out += [a.status, error]
+            rows.append(out)
+            print(f"{case.name:24s} {count:5d} {taken:5d} | {out[0]:>9s} {out[1]:7.3f} | {out[2]:>9s} {out[3]:7.3f}",
+                  flush=True)
+    for j, label in ((0, "plain"), (2, "swings")):
+        right = {s: sum(1 for r in rows if r[j] == s and r[j + 1] < SUCCESS) for s in ("accepted", "ambiguous", "rejected")}
+        print(f"{label:7s} right place: {right['accepted']} accepted, {right['ambiguous']} ambiguous, "
+              f"{right['rejected']} refused; more than {SUCCESS:g} m off: {sum(1 for r in rows if r[j + 1] >= SUCCESS)} "
+              f"of {len(rows)}; median error {np.median([r[j + 1] for r in rows]):.3f} m")
+
+
+if __name__ == "__main__":
+    main()
