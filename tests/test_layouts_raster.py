@@ -316,15 +316,16 @@ def test_scan_aligns_to_a_drawing_with_its_rooms_painted(tmp_path):
 FINE = 0.02  # m per px: a plan drawn for print, its walls 0.1-0.2 m several pixels, its door swings hairlines
 
 
-def _swing(img, hinge, radius, start_deg, leaf=True, grey=0):
+def _swing(img, hinge, radius, start_deg, leaf="end", grey=0):
     """A door's swing drawn as plans draw it: the arc its leaf's edge sweeps from ``start_deg`` through 90
-    degrees about the hinge (px), and the leaf open at its end; 1 px anti-aliased hairlines."""
+    degrees about the hinge (px), and the leaf open at its ``"end"`` (or ``"start"``, or None: not drawn);
+    1 px anti-aliased hairlines."""
     px = lambda v: tuple(int(t) for t in np.rint(np.asarray(v) * 16))  # noqa: E731 (4 fractional bits)
     cv2.ellipse(img, px(hinge), (int(round(radius * 16)),) * 2, 0, start_deg, start_deg + 90, grey, 1, cv2.LINE_AA,
                 shift=4)
     if leaf:
-        end = np.deg2rad(start_deg + 90)
-        cv2.line(img, px(hinge), px(np.asarray(hinge) + radius * np.array([np.cos(end), np.sin(end)])), grey, 1,
+        at = np.deg2rad(start_deg + (90 if leaf == "end" else 0))
+        cv2.line(img, px(hinge), px(np.asarray(hinge) + radius * np.array([np.cos(at), np.sin(at)])), grey, 1,
                  cv2.LINE_AA, shift=4)
 
 
@@ -350,12 +351,29 @@ def test_door_swings_drawn_in_hairlines_are_floor_and_no_wall(tmp_path):
     img, hinge, width = _two_rooms_fine()
     plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
     _swing(img, hinge, width, 0)                                      # into the right room, down from the hinge
-    _swing(img, (int(3 / FINE), int(3 / FINE)), 0.8 / FINE, 30, leaf=False)  # leafless, in the left room
+    _swing(img, (int(3 / FINE), int(3 / FINE)), 0.8 / FINE, 30, leaf=None)  # leafless, in the left room
     _swing(img, (int(8 / FINE), int(2 / FINE)), 0.8 / FINE, 30)       # turned 30 degrees, in the right room
     plan = read_layout(_write(tmp_path, img), LayoutOptions(FINE))
     assert any(n.startswith("3 door swings") for n in plan.notes), plan.notes
     # the plain plan's inside and wall surface, but for the pixels where the hairlines touch the walls
     assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+
+
+def test_a_double_doors_two_swings_are_floor(tmp_path):
+    """Two leaves of 0.8 m hinged at a 1.6 m doorway's ends in the front wall, their arcs meeting in its middle:
+    one piece of hairlines, two swings."""
+    img, _, _ = _two_rooms_fine()
+    t, y = int(0.15 / FINE), int(5.15 / FINE)
+    x0, x1 = int(2 / FINE), int(3.6 / FINE)
+    img[y - t:y, x0:x1] = 190                                          # the doorway, to the outside's grey
+    plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
+    r = (x1 - x0) / 2
+    _swing(img, (x0 - 0.5, y - t - 0.5), r, 270, leaf="start")        # up from the left hinge, round to the middle
+    _swing(img, (x1 - 0.5, y - t - 0.5), r, 180, leaf="end")          # from the middle round to up from the right
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(FINE))
+    assert any(n.startswith("1 door swings") for n in plan.notes), plan.notes
+    # the plain plan's, but for a few pixels at each of the three places the hairlines touch the walls
+    assert (plan.inside != plain.inside).sum() <= 24 and (plan.map.occupied != plain.map.occupied).sum() <= 24
 
 
 @pytest.mark.parametrize("shape", ["large-arc", "corner", "table", "half-circle"])
@@ -365,7 +383,7 @@ def test_hairlines_that_are_no_swing_stay(tmp_path, shape):
     img, _, _ = _two_rooms_fine()
     c = (int(8 / FINE), int(3 / FINE))
     if shape == "large-arc":
-        _swing(img, (int(6 / FINE), int(1.3 / FINE)), 2.0 / FINE, 0, leaf=False)
+        _swing(img, (int(6 / FINE), int(1.3 / FINE)), 2.0 / FINE, 0, leaf=None)
     elif shape == "corner":
         cv2.polylines(img, [np.array([[c[0] - 45, c[1] - 45], [c[0] - 45, c[1] + 0], [c[0] + 0, c[1] + 0]])], False, 0, 1,
                       cv2.LINE_AA)

@@ -172,13 +172,12 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
 def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
     """The door swings drawn in ``ink`` (the plan's non-free pixels): hairline pieces (thinner than
     ``THINNEST_WALL``: what an opening of the ink leaves) that are a quarter circle's arc of a radius in
-    ``SWING_RADIUS`` about a hinge, with or without the leaf from the hinge to one end, in any orientation;
-    returns their pixels and how many.
+    ``SWING_RADIUS`` about a hinge, with or without the leaf from the hinge to one end, in any orientation, or
+    two such mirrored (a double door, its arcs meeting in the doorway's middle); returns their pixels and how
+    many doors.
 
-    The arc's two ends are the piece's farthest pair (with the leaf: the leaf's tip and the arc's end at the
-    wall), and the hinge the apex of the right isosceles triangle over them, on either side. Architectural
-    plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths of wall
-    where a sensor sees none (``benchmarks/door_swings.py``).
+    Architectural plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths
+    of wall where a sensor sees none (``benchmarks/door_swings.py``).
     """
     k = max(3, (int(THINNEST_WALL / resolution) - 1) | 1)  # the widest odd opening a wall's width keeps
     wide = cv2.morphologyEx(ink.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
@@ -193,32 +192,53 @@ def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
         if len(xs) else np.zeros(0, int)
     lo, hi = (r / resolution for r in SWING_RADIUS)
     swings, count = np.zeros_like(ink), 0
-    for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 1.5 * hi + k)):
+    for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 2.2 * hi + k)):
         p = np.c_[xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]].astype(float)
-        a = p[np.argmax(((p - p.mean(0)) ** 2).sum(1))]
-        b = p[np.argmax(((p - a) ** 2).sum(1))]  # the farthest pair (nearly): the arc's ends
-        r = np.hypot(*(b - a)) / np.sqrt(2)
-        if not lo <= r <= hi:
+        found = [_swing(p, lo, hi)]
+        if found[0] is None:  # a double door: each half, across the doorway's middle (along the piece's long axis)
+            c = p.mean(0)
+            along = (p - c) @ np.linalg.svd(p - c, full_matrices=False)[2][0]
+            found = [_swing(p[half], lo, hi) for half in (along < 0, along >= 0)]
+            if all(f is not None for f in found):  # hinged at the doorway's two ends (a half circle: at one point)
+                (h1, r1, *_), (h2, r2, *_) = found
+                found += [None] if np.hypot(*(h1 - h2)) < 1.5 * (r1 + r2) / 2 else []
+        if any(f is None for f in found):
             continue
-        for hinge in ((a + b) / 2 + np.array([-1, 1]) * (b - a)[::-1] / 2, (a + b) / 2 - np.array([-1, 1]) * (b - a)[::-1] / 2):
-            d = np.hypot(*(p - hinge).T)
-            heading = np.arctan2(*(p - hinge).mean(0)[::-1])  # the arc's middle, seen from the hinge
-            turn = np.angle(np.exp(1j * (np.arctan2(p[:, 1] - hinge[1], p[:, 0] - hinge[0]) - heading)))
-            on_arc = np.abs(d - r) <= max(1.5, 0.05 * r)
-            if d.max() <= r + 2 and on_arc.mean() >= 0.5 and np.deg2rad(70) <= np.ptp(turn[on_arc]) <= np.deg2rad(110):
-                break
-        else:
-            continue
-        # the quarter disk the arc bounds, about the hinge: its hairlines are the leaf (and the arc)
-        reach = int(np.ceil(r)) + 2
-        hx, hy = np.rint(hinge).astype(int)
-        box = slice(max(hy - reach, 0), max(hy + reach + 1, 0)), slice(max(hx - reach, 0), max(hx + reach + 1, 0))
-        gy, gx = np.mgrid[box]
-        within = (np.hypot(gx - hinge[0], gy - hinge[1]) <= r + 2) & (np.abs(np.angle(np.exp(
-            1j * (np.arctan2(gy - hinge[1], gx - hinge[0]) - heading)))) <= np.ptp(turn) / 2 + np.deg2rad(5))
-        swings[box] |= thin[box] & within
+        for hinge, r, heading, span in found:  # the quarter disk each arc bounds: its hairlines are the leaf and arc
+            reach = int(np.ceil(r)) + 2
+            hx, hy = np.rint(hinge).astype(int)
+            box = slice(max(hy - reach, 0), max(hy + reach + 1, 0)), slice(max(hx - reach, 0), max(hx + reach + 1, 0))
+            gy, gx = np.mgrid[box]
+            within = (np.hypot(gx - hinge[0], gy - hinge[1]) <= r + 2) & (np.abs(np.angle(np.exp(
+                1j * (np.arctan2(gy - hinge[1], gx - hinge[0]) - heading)))) <= span / 2 + np.deg2rad(5))
+            swings[box] |= thin[box] & within
         count += 1
     return swings, count
+
+
+def _swing(p: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, float, float, float] | None:
+    """A swing's hinge, radius (px, in [lo, hi]), the heading of its arc's middle from the hinge and the angle
+    the piece spans about it, when the pixels ``p`` (x, y) are one; else None.
+
+    The arc's two ends are the piece's farthest pair (with the leaf: the leaf's tip and the arc's end at the
+    wall), and the hinge the apex of the right isosceles triangle over them, on either side; the piece is a
+    swing when it lies within the radius of the hinge, at least half of it on the arc, which spans 70-110 deg.
+    """
+    if len(p) < 2:
+        return None
+    a = p[np.argmax(((p - p.mean(0)) ** 2).sum(1))]
+    b = p[np.argmax(((p - a) ** 2).sum(1))]  # the farthest pair (nearly)
+    r = np.hypot(*(b - a)) / np.sqrt(2)
+    if not lo <= r <= hi:
+        return None
+    for hinge in ((a + b) / 2 + np.array([-1, 1]) * (b - a)[::-1] / 2, (a + b) / 2 - np.array([-1, 1]) * (b - a)[::-1] / 2):
+        d = np.hypot(*(p - hinge).T)
+        heading = np.arctan2(*(p - hinge).mean(0)[::-1])
+        turn = np.angle(np.exp(1j * (np.arctan2(p[:, 1] - hinge[1], p[:, 0] - hinge[0]) - heading)))
+        on_arc = np.abs(d - r) <= max(1.5, 0.05 * r)
+        if d.max() <= r + 2 and on_arc.mean() >= 0.5 and np.deg2rad(70) <= np.ptp(turn[on_arc]) <= np.deg2rad(110):
+            return hinge, r, heading, float(np.ptp(turn))
+    return None
 
 
 def colour_fills(image: np.ndarray) -> np.ndarray | None:
