@@ -395,9 +395,11 @@ def test_hairlines_that_are_no_swing_stay(tmp_path, shape):
     assert not any("door swings" in n for n in plan.notes), plan.notes
 
 
-def test_a_scan_aligns_to_a_plan_drawing_its_door_swings_as_to_the_plan_without(tmp_path):
-    """A generated flat drawn at 0.02 m/px with a swing at each of its doors (benchmarks/door_swings.py, which
-    aligns heldout.py's 36 scans of nine floors so): its scan placed within 1 cm of where the plain plan puts it."""
+@pytest.mark.parametrize("draw", ["swings", "furniture"])
+def test_a_scan_aligns_to_a_plan_drawing_its_doors_or_furniture_as_to_the_plan_without(tmp_path, draw):
+    """A generated flat drawn at 0.02 m/px with a swing at each of its doors, or two hairline furniture outlines
+    in every room (benchmarks/plan_drawings.py, which aligns heldout.py's 36 scans of nine floors so): the reader
+    says it took them as floor, and the scan is placed within 1 cm of where the plain plan puts it."""
     import importlib.util
     from pathlib import Path
 
@@ -406,21 +408,48 @@ def test_a_scan_aligns_to_a_plan_drawing_its_door_swings_as_to_the_plan_without(
     from meshmap.synth import ScanConfig, apartment_plan, generate_scan
 
     spec = importlib.util.spec_from_file_location(
-        "door_swings", Path(__file__).resolve().parents[1] / "benchmarks" / "door_swings.py")
+        "plan_drawings", Path(__file__).resolve().parents[1] / "benchmarks" / "plan_drawings.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     plan = apartment_plan(1, width=12.0, depth=9.0)
     k = plan.resolution / FINE
     image = bench.finer(np.where(plan.layout_map().free, 255, np.where(plan.walls, 0, 205)).astype(np.uint8), k)
-    swung = image.copy()
-    doors = bench.draw_swings(swung, plan.doors, plan.layout_map().free, k, 0)
-    plain, swings = (read_layout(_write(tmp_path, im, f"{n}.png"), LayoutOptions(FINE)) for n, im in
-                     (("plain", image), ("swings", swung)))
-    assert any(n.startswith(f"{doors} door swings") for n in swings.notes), swings.notes
+    drawn = image.copy()
+    if draw == "swings":
+        said = f"{bench.draw_swings(drawn, plan.doors, plan.layout_map().free, k, 0)} door swings"
+    else:
+        bench.furnish(drawn, plan, k, 0, np.random.default_rng(200))
+        said = "outlines standing free"
+    plain, drawing = (read_layout(_write(tmp_path, im, f"{n}.png"), LayoutOptions(FINE)) for n, im in
+                      (("plain", image), (draw, drawn)))
+    assert any(said in n for n in drawing.notes), drawing.notes
     scan = generate_scan(plan, ScanConfig(seed=7, scanned_fraction=(0.5, 0.7)))
     sensor = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
-    a, b = align(sensor, plain.map), align(sensor, swings.map)
+    a, b = align(sensor, plain.map), align(sensor, drawing.map)
     assert a.accepted and b.accepted
     ys, xs = np.nonzero(sensor.occupied)
     pts = np.c_[xs, ys][::20].astype(float)
     assert np.median(np.linalg.norm(a.forward(pts) - b.forward(pts), axis=1)) * FINE < 0.01
+
+
+def test_furniture_outlines_drawn_in_hairlines_are_floor_but_thin_walls_standing_free_stay(tmp_path):
+    """A bed, a table over a chair (their lines crossing) and a bathtub drawn in hairlines standing free are
+    floor: read as ink they were 14 m of wall no sensor sees. A free-standing partition and an L of them, drawn
+    as 3 px lines (as Halmstad E5 draws its walls at 0.02 m/px), enclose nothing and stay walls."""
+    img, _, _ = _two_rooms_fine()
+    walls = img.copy()
+    cv2.line(walls, (int(7 / FINE), int(2 / FINE)), (int(10 / FINE), int(2 / FINE)), 0, 3)   # a partition
+    cv2.polylines(walls, [np.array([[int(2 / FINE), int(2 / FINE)], [int(2 / FINE), int(4 / FINE)],
+                                    [int(4 / FINE), int(4 / FINE)]])], False, 0, 3)           # an L of them
+    plain = read_layout(_write(tmp_path, walls, "plain.png"), LayoutOptions(FINE))
+    furnished = walls.copy()
+    for (x0, y0), (x1, y1) in (((7.5, 2.6), (9.5, 4.2)), ((2.6, 1.5), (3.8, 2.3)), ((3.5, 2.1), (4.0, 2.6)),
+                               ((8.0, 1.4), (9.7, 1.8))):
+        cv2.rectangle(furnished, (int(x0 / FINE), int(y0 / FINE)), (int(x1 / FINE), int(y1 / FINE)), 0, 1, cv2.LINE_AA)
+    plan = read_layout(_write(tmp_path, furnished), LayoutOptions(FINE))
+    assert any(n.startswith("3 outlines standing free") for n in plan.notes), plan.notes
+    assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+    assert plain.map.occupied[int(2 / FINE) - 2:int(2 / FINE) + 3, int(8 / FINE)].any()       # the partition stays
+    coarse = read_layout(_write(tmp_path, cv2.resize(furnished, None, fx=0.4, fy=0.4, interpolation=cv2.INTER_AREA),
+                                "coarse.png"), LayoutOptions(FINE / 0.4))
+    assert not any("outlines" in n for n in coarse.notes)             # at 0.05 m/px a wall may be a hairline too

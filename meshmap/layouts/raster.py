@@ -17,7 +17,9 @@ a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots s
 * **specks**, pieces standing free in the building smaller than ``SPECK`` both ways (the legs
   of furniture drawn in, dots, marks), are floor: no wall is that small;
 * **door swings**, a door's leaf and the quarter arc it sweeps drawn in hairlines, are floor
-  (:func:`door_swings`): a sensor sees through the doorway and no wall along the arc;
+  (:func:`door_swings`): a sensor sees through the doorway and no wall along the arc; so are the
+  pieces standing free drawn in hairlines (furniture, fixtures, text), in plans drawn fine enough to
+  tell a hairline from a wall;
 * **colour fills**, rooms painted in a light colour (estate and presentation plans colour each room),
   are floor too (:func:`colour_fills`), read as the page's white: the grey threshold then lies where
   the same plan's in grey would.
@@ -54,6 +56,8 @@ FILL_CHROMA = 8.0  # ... and at least this colourful (CIE a*b* chroma): greys ar
 # few units, pastel fills 15-30
 THINNEST_WALL = 0.1  # m: strokes thinner than this are hairlines (a door's swing), not walls (0.1 m is 1 mm at
 # 1:100); at 0.05 m/px a wall may be 1-2 px, a hairline's too: swings are found in plans drawn finer
+HAIRLINE_SHARE = 0.5  # a piece standing free this much hairline (the rest: where its lines cross or overlap) is
+# drawn, not built: a bed's or a table's outline; a pillar is solid or drawn as heavy as the walls
 SWING_RADIUS = (0.5, 1.3)  # m: a door's leaf and so the radius of its swing's arc
 SEAM_DARKER = 5.0  # CIE L*: a seam between two fills is at most this much darker than the darker of them
 READINGS = ("ros", "drawing")
@@ -137,11 +141,17 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
                      "with their leaves) taken as floor")
     comp, size = pieces_of(~free)
     speck = size < SPECK / resolution
+    drawn = np.zeros(len(size), bool)
+    if THINNEST_WALL / resolution >= 4:  # fine enough to tell a hairline from a wall (coarser, a wall may be 1-2 px)
+        drawn = outlines(comp, size, hairlines(~free, resolution)[0], SPECK / resolution) & ~speck
+        if drawn.any():  # furniture and fixtures, in the lightest lines, outlined: no convention draws a room so
+            free |= drawn[comp]
+            notes.append(f"{drawn.sum()} outlines standing free drawn in hairlines (furniture, fixtures) taken as floor")
     if speck.any():  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
         free |= speck[comp]
         notes.append(f"{speck.sum()} specks smaller than {SPECK:g} m standing free (furniture legs, marks) taken "
                      "as floor")
-    pieces = int(np.count_nonzero(~speck & (size < PIECE / resolution)))
+    pieces = int(np.count_nonzero(~speck & ~drawn & (size < PIECE / resolution)))
     if pieces:  # said, not guessed at: a pillar and a plant pot look alike
         notes.append(f"{pieces} pieces {SPECK:g}-{PIECE:g} m across standing free kept as walls (pillars, or furniture "
                      "drawn in)")
@@ -177,11 +187,9 @@ def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
     many doors.
 
     Architectural plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths
-    of wall where a sensor sees none (``benchmarks/door_swings.py``).
+    of wall where a sensor sees none (``benchmarks/plan_drawings.py``).
     """
-    k = max(3, (int(THINNEST_WALL / resolution) - 1) | 1)  # the widest odd opening a wall's width keeps
-    wide = cv2.morphologyEx(ink.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
-    thin = ink & ~wide.view(bool)
+    thin, _, k = hairlines(ink, resolution)
     comp = cv2.connectedComponents(thin.view(np.uint8), connectivity=8)[1]  # (with stats: 10 times as long on E5)
     ys, xs = np.nonzero(thin)
     order = np.argsort(comp[ys, xs], kind="stable")
@@ -214,6 +222,39 @@ def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
             swings[box] |= thin[box] & within
         count += 1
     return swings, count
+
+
+def hairlines(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """The ink's hairlines (strokes thinner than ``THINNEST_WALL``), the rest (its opening by the widest odd
+    kernel a wall keeps: walls, solid pieces, the outside) and that kernel's size (px)."""
+    k = max(3, (int(THINNEST_WALL / resolution) - 1) | 1)
+    wide = cv2.morphologyEx(ink.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    return ink & ~wide.view(bool), wide.view(bool), k
+
+
+def outlines(comp: np.ndarray, size: np.ndarray, thin: np.ndarray, least: float) -> np.ndarray:
+    """Which of the pieces standing free (``comp``, ``size``: :func:`~meshmap.geometry.pieces_of` of the ink) are
+    outlines drawn in hairlines (``thin``): at least ``HAIRLINE_SHARE`` of their ink, and enclosing more floor
+    than they ink, at least ``least`` px squared (a bed's, a table's, a bathtub's outline).
+
+    Read as ink, such an outline is wall the sensor never sees, standing in the floor it does (heldout.py's 36
+    scans of nine generated floors drawn with two a room at 0.02 m/px: 6 right answers accepted of 16,
+    ``benchmarks/plan_drawings.py``). A wall standing free, however thin it is drawn (Halmstad E5's are 3 px
+    lines at 0.02 m/px), encloses nothing; text encloses little; furniture drawn against a wall is part of it.
+    """
+    n = len(size)
+    ink = np.bincount(comp.ravel(), minlength=n)
+    out = (np.bincount(comp[thin], minlength=n) >= HAIRLINE_SHARE * ink) & np.isfinite(size) & (size >= least)
+    ys, xs = np.nonzero(out[comp])
+    label = comp[ys, xs]
+    for i in np.flatnonzero(out):
+        on = label == i
+        box = slice(ys[on].min(), ys[on].max() + 1), slice(xs[on].min(), xs[on].max() + 1)
+        piece = np.pad(comp[box] == i, 1)
+        around = _reaches_border(~piece)  # the floor round it; the rest of its box's floor it encloses
+        enclosed = np.count_nonzero(~piece & ~around)
+        out[i] = enclosed >= max(ink[i], least ** 2)
+    return out
 
 
 def _swing(p: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, float, float, float] | None:

@@ -1,18 +1,24 @@
-"""Plans that draw their doors' swings (leaf and quarter arc in hairlines, as architectural plans draw every door):
-do the scans align as to the same plan without them?
+"""Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
+without it?
 
-    python benchmarks/door_swings.py [--cache /tmp/meshmap-heldout2] [--resolution 0.02] [--only NAME[,NAME]]
+    python benchmarks/plan_drawings.py [--draw swings|furniture] [--cache /tmp/meshmap-heldout2] [--resolution 0.02]
+                                       [--only NAME[,NAME]]
 
 heldout.py's generated floors (five flats, an office floor, offices in rows, a mirrored and a five-fold
 symmetric floor) and their four scans each (part and one room, clean and degraded; made from heldout.py's
 seeds and cached under ``--cache`` as it caches them). Each floor's plan image is drawn again at
 ``--resolution`` (a plan scanned or exported for print: 0.02 m/px is 1:100 at 127 dpi), once as it is and
-once with a swing at every door: a leaf as wide as the doorway, open at 90 degrees into the room the door
-opens to, and the quarter arc its edge sweeps, 1 px anti-aliased lines in the walls' grey. Both are read by
-``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``, the shipped
-configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of an ambiguous
-answer, its listed placement nearest the truth, the similarity alone), and how many swings the reader took
-as floor; then the counts of right answers accepted, ambiguous and refused, and of
+once with, in 1 px anti-aliased lines in the walls' grey,
+
+* ``swings``: a swing at every door, a leaf as wide as the doorway open at 90 degrees into the room the door
+  opens to and the quarter arc its edge sweeps;
+* ``furniture``: the outlines of two pieces of furniture in every room (beds, tables, sofas: rectangles of
+  0.8-2 m a side at random places in the room, a fixed seed per floor, overlapping as drawn furniture does).
+
+Both are read by ``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``,
+the shipped configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of
+an ambiguous answer, its listed placement nearest the truth, the similarity alone), how many were drawn and
+how many the reader took as floor; then the counts of right answers accepted, ambiguous and refused, and of
 answers more than 1 m off.
 """
 
@@ -78,15 +84,38 @@ def draw_swings(image: np.ndarray, doors: np.ndarray, free: np.ndarray, k: float
     return n - 1
 
 
+def furnish(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator, per_room: int = 2) -> int:
+    """Draw ``per_room`` furniture outlines in every room of ``plan`` into ``image`` (``k`` times finer), in place:
+    rectangles of 0.8-2 m a side, each wholly on the room's floor (a pixel off its walls); returns how many."""
+    count = 0
+    for rid in plan.names:
+        room = cv2.erode((plan.rooms == rid).view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+        ys, xs = np.nonzero(room)
+        if len(xs) < 50:
+            continue
+        for _ in range(per_room):
+            w, h = rng.uniform(0.8, 2.0, 2) / plan.resolution
+            for _ in range(20):  # a place where it fits
+                i = rng.integers(len(xs))
+                x0, y0 = xs[i], ys[i]
+                x1, y1 = int(x0 + w), int(y0 + h)
+                if y1 < room.shape[0] and x1 < room.shape[1] and room[y0:y1 + 1, x0:x1 + 1].all():
+                    cv2.rectangle(image, (int(x0 * k), int(y0 * k)), (int(x1 * k), int(y1 * k)), grey, 1, cv2.LINE_AA)
+                    count += 1
+                    break
+    return count
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--draw", choices=["swings", "furniture"], default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
     parser.add_argument("--only", default="", help="floors whose names contain any of these (comma-separated)")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
     rows = []
-    print(f"{'scan':24s} {'doors':>5s} {'taken':>5s} | {'plain':>9s} {'m':>7s} | {'swings':>9s} {'m':>7s}")
+    print(f"{'scan':24s} {'drawn':>5s} {'taken':>5s} | {'plain':>9s} {'m':>7s} | {args.draw:>9s} {'m':>7s}")
     for name, kind, plan, seed in floors():
         if args.only and not any(part in name for part in args.only.split(",")):
             continue
@@ -94,14 +123,16 @@ def main() -> None:
         k = plan.resolution / args.resolution
         image = finer(cv2.imread(str(args.cache / f"{name}_plan" / "layout.png"), cv2.IMREAD_GRAYSCALE), k)
         grey = int(np.median(image[image < 128]))
-        swung = image.copy()
-        count = draw_swings(swung, plan.doors, plan.layout_map().free, k, grey)
+        drawn = image.copy()
+        count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
+            furnish(drawn, plan, k, grey, np.random.default_rng(seed))
         layouts = []
-        for label, img in (("plain", image), ("swings", swung)):
+        for label, img in (("plain", image), (args.draw, drawn)):
             path = args.cache / f"{name}_{label}_{args.resolution:g}.png"
             cv2.imwrite(str(path), img)
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
-        taken = next((int(n.split()[0]) for n in layouts[1].notes if "door swings" in n), 0)
+        said = "door swings" if args.draw == "swings" else "drawn in hairlines"
+        taken = next((int(n.split()[0]) for n in layouts[1].notes if said in n), 0)
         for case in b.cases:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5)
             out = []
@@ -116,7 +147,7 @@ def main() -> None:
             rows.append(out)
             print(f"{case.name:24s} {count:5d} {taken:5d} | {out[0]:>9s} {out[1]:7.3f} | {out[2]:>9s} {out[3]:7.3f}",
                   flush=True)
-    for j, label in ((0, "plain"), (2, "swings")):
+    for j, label in ((0, "plain"), (2, args.draw)):
         right = {s: sum(1 for r in rows if r[j] == s and r[j + 1] < SUCCESS) for s in ("accepted", "ambiguous", "rejected")}
         print(f"{label:7s} right place: {right['accepted']} accepted, {right['ambiguous']} ambiguous, "
               f"{right['rejected']} refused; more than {SUCCESS:g} m off: {sum(1 for r in rows if r[j + 1] >= SUCCESS)} "
