@@ -13,13 +13,14 @@ once with, in 1 px anti-aliased lines in the walls' grey,
 * ``swings``: a swing at every door, a leaf as wide as the doorway open at 90 degrees into the room the door
   opens to and the quarter arc its edge sweeps;
 * ``furniture``: the outlines of two pieces of furniture in every room (beds, tables, sofas: rectangles of
-  0.8-2 m a side at random places in the room, a fixed seed per floor, overlapping as drawn furniture does).
+  0.8-2 m a side at random places in the room, a fixed seed per floor plus ``--seed``, overlapping as drawn
+  furniture does), standing free; ``furniture-at-walls``: the same, each with a side on a wall.
 
 Both are read by ``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``,
 the shipped configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of
 an ambiguous answer, its listed placement nearest the truth, the similarity alone), how many were drawn and
-how many the reader took as floor; then the counts of right answers accepted, ambiguous and refused, and of
-answers more than 1 m off.
+how many pieces the reader took as floor (overlapping outlines make one piece, one against a wall several);
+then the counts of right answers accepted, ambiguous and refused, and of answers more than 1 m off.
 """
 
 from __future__ import annotations
@@ -84,14 +85,21 @@ def draw_swings(image: np.ndarray, doors: np.ndarray, free: np.ndarray, k: float
     return n - 1
 
 
-def furnish(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator, per_room: int = 2) -> int:
+def furnish(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator, per_room: int = 2,
+            at_walls: bool = False) -> int:
     """Draw ``per_room`` furniture outlines in every room of ``plan`` into ``image`` (``k`` times finer), in place:
-    rectangles of 0.8-2 m a side, each wholly on the room's floor (a pixel off its walls); returns how many."""
+    rectangles of 0.8-2 m a side, each wholly on the room's floor, a pixel off its walls or (``at_walls``) with
+    one side on a wall's face (a bed's head, a sofa's back, a counter); returns how many."""
     count = 0
     for rid in plan.names:
-        room = cv2.erode((plan.rooms == rid).view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+        floor = (plan.rooms == rid).view(np.uint8)
+        room = cv2.erode(floor, np.ones((3, 3), np.uint8)).view(bool)
+        if at_walls:  # the room's cells with a wall left of them or above them
+            left, above = np.zeros_like(room), np.zeros_like(room)
+            left[:, 1:], above[1:] = floor[:, :-1] == 0, floor[:-1] == 0
+            room = floor.view(bool) & (left | above)
         ys, xs = np.nonzero(room)
-        if len(xs) < 50:
+        if len(xs) < 20:
             continue
         for _ in range(per_room):
             w, h = rng.uniform(0.8, 2.0, 2) / plan.resolution
@@ -99,8 +107,11 @@ def furnish(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generat
                 i = rng.integers(len(xs))
                 x0, y0 = xs[i], ys[i]
                 x1, y1 = int(x0 + w), int(y0 + h)
-                if y1 < room.shape[0] and x1 < room.shape[1] and room[y0:y1 + 1, x0:x1 + 1].all():
-                    cv2.rectangle(image, (int(x0 * k), int(y0 * k)), (int(x1 * k), int(y1 * k)), grey, 1, cv2.LINE_AA)
+                if y1 < room.shape[0] and x1 < room.shape[1] and floor[y0:y1 + 1, x0:x1 + 1].all() and \
+                        (at_walls or room[y0:y1 + 1, x0:x1 + 1].all()):
+                    on_wall = at_walls and floor[y0, x0 - 1] == 0, at_walls and floor[y0 - 1, x0] == 0
+                    corner = (int(x0 * k) - on_wall[0], int(y0 * k) - on_wall[1])  # the wall side on its face
+                    cv2.rectangle(image, corner, (int(x1 * k), int(y1 * k)), grey, 1, cv2.LINE_AA)
                     count += 1
                     break
     return count
@@ -108,10 +119,11 @@ def furnish(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generat
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--draw", choices=["swings", "furniture"], default="swings")
+    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls"], default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
     parser.add_argument("--only", default="", help="floors whose names contain any of these (comma-separated)")
+    parser.add_argument("--seed", type=int, default=0, help="added to each floor's seed for the furniture's places")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -125,14 +137,15 @@ def main() -> None:
         grey = int(np.median(image[image < 128]))
         drawn = image.copy()
         count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
-            furnish(drawn, plan, k, grey, np.random.default_rng(seed))
+            furnish(drawn, plan, k, grey, np.random.default_rng(seed + args.seed), at_walls=args.draw != "furniture")
         layouts = []
         for label, img in (("plain", image), (args.draw, drawn)):
-            path = args.cache / f"{name}_{label}_{args.resolution:g}.png"
+            path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}.png"
             cv2.imwrite(str(path), img)
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
-        said = "door swings" if args.draw == "swings" else "drawn in hairlines"
-        taken = next((int(n.split()[0]) for n in layouts[1].notes if said in n), 0)
+        said = {"swings": ("door swings",), "furniture": ("standing free drawn in hairlines",),
+                "furniture-at-walls": ("standing free drawn in hairlines", "against the walls")}[args.draw]
+        taken = sum(int(n.split()[0]) for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5)
             out = []

@@ -453,3 +453,27 @@ def test_furniture_outlines_drawn_in_hairlines_are_floor_but_thin_walls_standing
     coarse = read_layout(_write(tmp_path, cv2.resize(furnished, None, fx=0.4, fy=0.4, interpolation=cv2.INTER_AREA),
                                 "coarse.png"), LayoutOptions(FINE / 0.4))
     assert not any("outlines" in n for n in coarse.notes)             # at 0.05 m/px a wall may be a hairline too
+
+
+def test_furniture_outlines_against_the_walls_are_floor_but_partitions_stay(tmp_path):
+    """A bed's outline with its head on a wall and a counter along another: what they close off is their
+    footprint (under 4 m^2) and they are floor. A hairline across a room closes off more than a footprint either
+    side, and a closet's partition drawn as a solid 3 px line (a wall drawn thin, as Halmstad E5 draws them) has a
+    solid core: both stay walls."""
+    img, _, _ = _two_rooms_fine()
+    t = int(0.15 / FINE)
+    x_in, y_in = int(1 / FINE) + t, int(1 / FINE) + t                  # the left room's inner corner
+    cv2.rectangle(img, (x_in - 1, int(2.0 / FINE)), (x_in + int(2.0 / FINE), int(3.6 / FINE)), 0, 1, cv2.LINE_AA)
+    xr = int(6.3 / FINE)                                               # the right room: a counter on its top wall
+    cv2.rectangle(img, (xr, y_in - 1), (xr + int(3.0 / FINE), y_in + int(0.6 / FINE)), 0, 1, cv2.LINE_AA)
+    cv2.line(img, (int(9.0 / FINE), y_in), (int(9.0 / FINE), int(5.15 / FINE) - t), 0, 1, cv2.LINE_AA)  # across
+    x_c = int(5.0 / FINE)                                              # a closet in the left room's corner
+    cv2.line(img, (x_c, int(5.15 / FINE) - t), (x_c, int(4.1 / FINE)), 0, 3)
+    cv2.line(img, (x_c, int(4.1 / FINE)), (int(6.15 / FINE) - t // 2, int(4.1 / FINE)), 0, 3)
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(FINE))
+    assert any("hairline pieces against the walls" in n for n in plan.notes), plan.notes
+    surface = plan.map.occupied
+    assert not surface[int(2.8 / FINE), x_in + int(2.0 / FINE) - 2:x_in + int(2.0 / FINE) + 3].any()  # the bed's foot
+    assert not surface[y_in + int(0.6 / FINE) - 2:y_in + int(0.6 / FINE) + 3, xr + int(1.5 / FINE)].any()  # counter
+    assert surface[int(3 / FINE), int(9.0 / FINE) - 2:int(9.0 / FINE) + 3].any()                    # the hairline across
+    assert surface[int(4.6 / FINE), x_c - 3:x_c + 4].any()                                          # the closet

@@ -54,10 +54,13 @@ FILL_LIGHTNESS = 60.0  # CIE L*: a colour at least this light is a room's fill, 
 # are dark or strong to stand out on white (pure red is L* 53, blue 32), fills pale (pastels 80-98) ...
 FILL_CHROMA = 8.0  # ... and at least this colourful (CIE a*b* chroma): greys are 0, JPEG's colour noise on them a
 # few units, pastel fills 15-30
-THINNEST_WALL = 0.1  # m: strokes thinner than this are hairlines (a door's swing), not walls (0.1 m is 1 mm at
-# 1:100); at 0.05 m/px a wall may be 1-2 px, a hairline's too: swings are found in plans drawn finer
+THINNEST_WALL = 0.1  # m: strokes thinner than this are hairlines (a door's swing, furniture), not walls (0.1 m is
+# 1 mm at 1:100); furniture is looked for only where that is 4 px or more: coarser, a table's outline and a
+# room's walls are drawn alike (a wall drawn thinner still, as E5's, has a solid core: ``solid_cores``)
 HAIRLINE_SHARE = 0.5  # a piece standing free this much hairline (the rest: where its lines cross or overlap) is
 # drawn, not built: a bed's or a table's outline; a pillar is solid or drawn as heavy as the walls
+FURNITURE = 4.0  # m: the longest side of a piece of furniture drawn against a wall (a kitchen's counter) ...
+FOOTPRINT = 4.0  # m^2: ... and the most floor its outline closes off (a bed is 3.2, a sofa 2, a wardrobe 1.2)
 SWING_RADIUS = (0.5, 1.3)  # m: a door's leaf and so the radius of its swing's arc
 SEAM_DARKER = 5.0  # CIE L*: a seam between two fills is at most this much darker than the darker of them
 READINGS = ("ros", "drawing")
@@ -133,25 +136,32 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if filled is not None:
         notes.append(f"{filled.sum() * resolution ** 2:.1f} m^2 painted in light colours (L* >= {FILL_LIGHTNESS:g}, "
                      f"chroma >= {FILL_CHROMA:g}) taken as floor")
-    swings, count = door_swings(~free, resolution)
+    thin, wide = hairlines(~free, resolution)
+    swings, count = door_swings(thin, resolution)
     if count:  # what a door does, not a wall: a sensor sees through the doorway, and no wall along the arc (the blob
         # where leaf meets arc, wider than a hairline, is left a speck standing free)
         free |= swings
         notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
                      "with their leaves) taken as floor")
     comp, size = pieces_of(~free)
-    speck = size < SPECK / resolution
-    drawn = np.zeros(len(size), bool)
-    if THINNEST_WALL / resolution >= 4:  # fine enough to tell a hairline from a wall (coarser, a wall may be 1-2 px)
-        drawn = outlines(comp, size, hairlines(~free, resolution)[0], SPECK / resolution) & ~speck
+    if THINNEST_WALL / resolution >= 4:  # fine enough for furniture: coarser, a table's outline is a room's walls
+        drawn = outlines(comp, size, thin & ~free, SPECK / resolution)
         if drawn.any():  # furniture and fixtures, in the lightest lines, outlined: no convention draws a room so
             free |= drawn[comp]
             notes.append(f"{drawn.sum()} outlines standing free drawn in hairlines (furniture, fixtures) taken as floor")
+        against, count = outlines_at_walls(free, thin & ~free, wide, solid_cores(grey, free), resolution)
+        if count:
+            free |= against
+            notes.append(f"{count} hairline pieces against the walls closing off under {FOOTPRINT:g} m^2 (furniture, "
+                         "fixtures, counters) taken as floor")
+        if drawn.any() or count:  # where their lines crossed, blobs wider than a hairline are left standing free
+            comp, size = pieces_of(~free)
+    speck = size < SPECK / resolution
     if speck.any():  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
         free |= speck[comp]
         notes.append(f"{speck.sum()} specks smaller than {SPECK:g} m standing free (furniture legs, marks) taken "
                      "as floor")
-    pieces = int(np.count_nonzero(~speck & ~drawn & (size < PIECE / resolution)))
+    pieces = int(np.count_nonzero(~speck & (size < PIECE / resolution)))
     if pieces:  # said, not guessed at: a pillar and a plant pot look alike
         notes.append(f"{pieces} pieces {SPECK:g}-{PIECE:g} m across standing free kept as walls (pillars, or furniture "
                      "drawn in)")
@@ -179,17 +189,15 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     return inside, walls, outside, surface, notes
 
 
-def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
-    """The door swings drawn in ``ink`` (the plan's non-free pixels): hairline pieces (thinner than
-    ``THINNEST_WALL``: what an opening of the ink leaves) that are a quarter circle's arc of a radius in
-    ``SWING_RADIUS`` about a hinge, with or without the leaf from the hinge to one end, in any orientation, or
-    two such mirrored (a double door, its arcs meeting in the doorway's middle); returns their pixels and how
-    many doors.
+def door_swings(thin: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
+    """The door swings among a plan's hairlines (``thin``, :func:`hairlines`): pieces that are a quarter circle's
+    arc of a radius in ``SWING_RADIUS`` about a hinge, with or without the leaf from the hinge to one end, in any
+    orientation, or two such mirrored (a double door, its arcs meeting in the doorway's middle); returns their
+    pixels and how many doors.
 
     Architectural plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths
     of wall where a sensor sees none (``benchmarks/plan_drawings.py``).
     """
-    thin, _, k = hairlines(ink, resolution)
     comp = cv2.connectedComponents(thin.view(np.uint8), connectivity=8)[1]  # (with stats: 10 times as long on E5)
     ys, xs = np.nonzero(thin)
     order = np.argsort(comp[ys, xs], kind="stable")
@@ -199,8 +207,8 @@ def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
     side = np.maximum(*(np.maximum.reduceat(v, starts) - np.minimum.reduceat(v, starts) + 1 for v in (xs, ys))) \
         if len(xs) else np.zeros(0, int)
     lo, hi = (r / resolution for r in SWING_RADIUS)
-    swings, count = np.zeros_like(ink), 0
-    for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 2.2 * hi + k)):
+    swings, count = np.zeros_like(thin), 0
+    for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 2.2 * hi + 3)):
         p = np.c_[xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]].astype(float)
         found = [_swing(p, lo, hi)]
         if found[0] is None:  # a double door: each half, across the doorway's middle (along the piece's long axis)
@@ -224,12 +232,26 @@ def door_swings(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
     return swings, count
 
 
-def hairlines(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray, int]:
-    """The ink's hairlines (strokes thinner than ``THINNEST_WALL``), the rest (its opening by the widest odd
-    kernel a wall keeps: walls, solid pieces, the outside) and that kernel's size (px)."""
+def hairlines(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """The ink's hairlines (strokes thinner than ``THINNEST_WALL``: what an opening of the ink by the widest
+    odd kernel a wall's width keeps leaves) and the rest of it (walls, solid pieces, the outside)."""
     k = max(3, (int(THINNEST_WALL / resolution) - 1) | 1)
     wide = cv2.morphologyEx(ink.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
-    return ink & ~wide.view(bool), wide.view(bool), k
+    return ink & ~wide.view(bool), wide.view(bool)
+
+
+def solid_cores(grey: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """The ink whose solid core (its pixels darker than half-way from the page's white to the walls' darkest
+    grey, the darkest tenth of the ink within 3 px of the floor) is 3 px wide or more: a wall's, however thin it
+    is drawn (Halmstad E5's 3 px lines at 0.02 m/px), never a hairline's (anti-aliased, a 1 px line spreads over
+    2-3 px of ink, one or two of them dark), which is what tells the two apart where they are as wide in ink."""
+    ink = ~free
+    near = ink & cv2.dilate(free.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    if not near.any() or not free.any():
+        return ink
+    solid = grey <= (np.percentile(grey[near], 10) + np.median(grey[free])) / 2
+    core = cv2.morphologyEx(solid.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
+    return ink & core.view(bool)
 
 
 def outlines(comp: np.ndarray, size: np.ndarray, thin: np.ndarray, least: float) -> np.ndarray:
@@ -255,6 +277,40 @@ def outlines(comp: np.ndarray, size: np.ndarray, thin: np.ndarray, least: float)
         enclosed = np.count_nonzero(~piece & ~around)
         out[i] = enclosed >= max(ink[i], least ** 2)
     return out
+
+
+def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, cores: np.ndarray,
+                      resolution: float) -> tuple[np.ndarray, int]:
+    """The hairline pieces (``thin``) drawn against the walls (``wide``) that close off nothing but a piece of
+    furniture's footprint: up to ``FURNITURE`` long, with no solid core (``cores``, :func:`solid_cores`: a wall
+    drawn as thin has one), touching at least two pieces of floor, all but the largest of them under
+    ``FOOTPRINT`` (a bed's, a sofa's, a counter's outline, a wall one of its sides); and how many.
+
+    A hairline between two rooms closes off more, and stays.
+    """
+    n, comp = cv2.connectedComponents(thin.view(np.uint8), connectivity=8)
+    touching, cored = np.zeros(n, bool), np.zeros(n, bool)
+    touching[comp[thin & cv2.dilate(wide.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)]] = True
+    cored[comp[thin & cores]] = True
+    _, size = pieces_of(thin)
+    candidate = touching & ~cored & (size <= FURNITURE / resolution) & (size >= SPECK / resolution)
+    candidate[0] = False
+    if not candidate.any():
+        return np.zeros_like(free), 0
+    _, floor, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
+    area = stats[:, cv2.CC_STAT_AREA] * resolution ** 2
+    area[0] = 0.0
+    ys, xs = np.nonzero(candidate[comp])
+    label = comp[ys, xs]
+    out = np.zeros(n, bool)
+    for i in np.flatnonzero(candidate):
+        on = label == i
+        box = slice(max(ys[on].min() - 1, 0), ys[on].max() + 2), slice(max(xs[on].min() - 1, 0), xs[on].max() + 2)
+        piece = cv2.dilate((comp[box] == i).view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+        sides = np.unique(floor[box][piece])
+        sides = np.sort(area[sides[sides > 0]])
+        out[i] = len(sides) >= 2 and sides[-2] <= FOOTPRINT
+    return out[comp], int(out.sum())
 
 
 def _swing(p: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, float, float, float] | None:
