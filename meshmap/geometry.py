@@ -66,18 +66,18 @@ def dilate(mask: np.ndarray, radius: int) -> np.ndarray:
     return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
 
 
-def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The 8-connected pieces of ``mask``: each pixel's piece (0 off the mask) and each piece's size, the
-    longer side of its bounding box in px (infinite for 0, which is no piece)."""
+def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 8-connected pieces of ``mask``: each pixel's piece (0 off the mask), each piece's size, the longer
+    side of its bounding box in px (infinite for 0, which is no piece), and its pixel count."""
     _, comp, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
     size = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]).astype(float)
     size[0] = np.inf
-    return comp, size
+    return comp, size, stats[:, cv2.CC_STAT_AREA]
 
 
 def specks(mask: np.ndarray, extent: float) -> np.ndarray:
     """The cells of the 8-connected pieces of ``mask`` (bool) spanning less than ``extent`` cells along both axes."""
-    comp, size = pieces_of(mask)
+    comp, size, _ = pieces_of(mask)
     return size[comp] < extent
 
 

@@ -143,19 +143,19 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         free |= swings
         notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
                      "with their leaves) taken as floor")
-    comp, size = pieces_of(~free)
+    comp, size, area = pieces_of(~free)
     if THINNEST_WALL / resolution >= 4:  # fine enough for furniture: coarser, a table's outline is a room's walls
-        drawn = outlines(comp, size, thin & ~free, SPECK / resolution)
+        drawn = outlines(comp, size, area, thin & ~free, SPECK / resolution)
         if drawn.any():  # furniture and fixtures, in the lightest lines, outlined: no convention draws a room so
             free |= drawn[comp]
             notes.append(f"{drawn.sum()} outlines standing free drawn in hairlines (furniture, fixtures) taken as floor")
-        against, count = outlines_at_walls(free, thin & ~free, wide, solid_cores(grey, free), resolution)
+        against, count = outlines_at_walls(free, thin & ~free, wide, grey, resolution)
         if count:
             free |= against
             notes.append(f"{count} hairline pieces against the walls closing off under {FOOTPRINT:g} m^2 (furniture, "
                          "fixtures, counters) taken as floor")
         if drawn.any() or count:  # where their lines crossed, blobs wider than a hairline are left standing free
-            comp, size = pieces_of(~free)
+            comp, size, _ = pieces_of(~free)
     speck = size < SPECK / resolution
     if speck.any():  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
         free |= speck[comp]
@@ -198,17 +198,17 @@ def door_swings(thin: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
     Architectural plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths
     of wall where a sensor sees none (``benchmarks/plan_drawings.py``).
     """
-    comp = cv2.connectedComponents(thin.view(np.uint8), connectivity=8)[1]  # (with stats: 10 times as long on E5)
-    ys, xs = np.nonzero(thin)
-    order = np.argsort(comp[ys, xs], kind="stable")
-    ys, xs = ys[order], xs[order]
-    starts = np.flatnonzero(np.diff(comp[ys, xs], prepend=-1))  # each piece's run of pixels
-    ends = np.r_[starts[1:], len(xs)]
-    side = np.maximum(*(np.maximum.reduceat(v, starts) - np.minimum.reduceat(v, starts) + 1 for v in (xs, ys))) \
-        if len(xs) else np.zeros(0, int)
+    _, xs, ys, _, starts, ends, side = _runs(thin)
     lo, hi = (r / resolution for r in SWING_RADIUS)
     swings, count = np.zeros_like(thin), 0
-    for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 2.2 * hi + 3)):
+    # an arc bulges 0.29 of its radius off its chord: a straight stroke (a wall drawn thin, between its junctions)
+    # spreads a pixel or so across itself, and is no swing
+    n = np.diff(np.r_[starts, len(xs)]).astype(float)
+    mx, my = (np.add.reduceat(v.astype(float), starts) / n if len(xs) else v[:0] for v in (xs, ys))
+    sxx, syy, sxy = (np.add.reduceat(a.astype(float) * b, starts) / n - ma * mb if len(xs) else a[:0]
+                     for a, b, ma, mb in ((xs, xs, mx, mx), (ys, ys, my, my), (xs, ys, mx, my)))
+    minor = (sxx + syy) / 2 - np.sqrt(((sxx - syy) / 2) ** 2 + sxy ** 2)  # the covariance's smaller eigenvalue
+    for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 2.2 * hi + 3) & (minor >= 4.0)):
         p = np.c_[xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]].astype(float)
         found = [_swing(p, lo, hi)]
         if found[0] is None:  # a double door: each half, across the doorway's middle (along the piece's long axis)
@@ -232,30 +232,59 @@ def door_swings(thin: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
     return swings, count
 
 
+def _runs(mask: np.ndarray):
+    """The 8-connected pieces of a sparse ``mask`` as runs of their pixels: the label image, the pixels' x and y
+    sorted by piece, each run's label, start and end, and each piece's size (the longer side of its box, px).
+    (connectedComponentsWithStats takes 10 times as long on a 1585 px plan.)"""
+    comp = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)[1]
+    ys, xs = _nonzero(mask)
+    order = np.argsort(comp[ys, xs], kind="stable")
+    ys, xs = ys[order], xs[order]
+    labels = comp[ys, xs]
+    starts = np.flatnonzero(np.diff(labels, prepend=-1))
+    ends = np.r_[starts[1:], len(xs)]
+    side = np.maximum(*(np.maximum.reduceat(v, starts) - np.minimum.reduceat(v, starts) + 1 for v in (xs, ys))) \
+        if len(xs) else np.zeros(0, int)
+    return comp, xs, ys, labels[starts], starts, ends, side
+
+
+def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.nonzero`` of a 2-D bool mask (rows, columns, in its order), 10 times as fast where it is sparse."""
+    p = cv2.findNonZero(mask.view(np.uint8))
+    p = np.zeros((0, 2), np.intp) if p is None else p.reshape(-1, 2).astype(np.intp)  # (x, y) rows
+    return p[:, 1], p[:, 0]
+
+
 def hairlines(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
     """The ink's hairlines (strokes thinner than ``THINNEST_WALL``: what an opening of the ink by the widest
-    odd kernel a wall's width keeps leaves) and the rest of it (walls, solid pieces, the outside)."""
+    odd kernel a wall's width keeps leaves, within 2 px of the floor) and the rest of it (walls, solid pieces,
+    the outside)."""
     k = max(3, (int(THINNEST_WALL / resolution) - 1) | 1)
     wide = cv2.morphologyEx(ink.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
-    return ink & ~wide.view(bool), wide.view(bool)
+    floor_side = cv2.dilate((~ink).view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)  # a hairline's every pixel
+    return ink & ~wide.view(bool) & floor_side, wide.view(bool)
 
 
-def solid_cores(grey: np.ndarray, free: np.ndarray) -> np.ndarray:
-    """The ink whose solid core (its pixels darker than half-way from the page's white to the walls' darkest
-    grey, the darkest tenth of the ink within 3 px of the floor) is 3 px wide or more: a wall's, however thin it
-    is drawn (Halmstad E5's 3 px lines at 0.02 m/px), never a hairline's (anti-aliased, a 1 px line spreads over
-    2-3 px of ink, one or two of them dark), which is what tells the two apart where they are as wide in ink."""
-    ink = ~free
-    near = ink & cv2.dilate(free.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
-    if not near.any() or not free.any():
+def solid_cores(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice]) -> np.ndarray:
+    """The ink in ``box`` whose solid core (its pixels darker than half-way from the page's white to the walls'
+    darkest grey, the darkest tenth of the ink within 3 px of the floor) is 3 px wide or more: a wall's, however
+    thin it is drawn (Halmstad E5's 3 px lines at 0.02 m/px), never a hairline's (anti-aliased, a 1 px line
+    spreads over 2-3 px of ink, one or two of them dark), which is what tells the two apart where they are as
+    wide in ink."""
+    g, f = grey[box], free[box]
+    ink = ~f
+    near = ink & cv2.dilate(f.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    if not near.any() or not f.any():
         return ink
-    solid = grey <= (np.percentile(grey[near], 10) + np.median(grey[free])) / 2
+    dark, white = (int(np.searchsorted(np.cumsum(np.bincount(v, minlength=256)), q * v.size))
+                   for v, q in ((g[near], 0.1), (g[f], 0.5)))
+    solid = g <= (dark + white) / 2
     core = cv2.morphologyEx(solid.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
     return ink & core.view(bool)
 
 
-def outlines(comp: np.ndarray, size: np.ndarray, thin: np.ndarray, least: float) -> np.ndarray:
-    """Which of the pieces standing free (``comp``, ``size``: :func:`~meshmap.geometry.pieces_of` of the ink) are
+def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndarray, least: float) -> np.ndarray:
+    """Which of the pieces standing free (``comp``, ``size``, ``area``: :func:`~meshmap.geometry.pieces_of` of the ink) are
     outlines drawn in hairlines (``thin``): at least ``HAIRLINE_SHARE`` of their ink, and enclosing more floor
     than they ink, at least ``least`` px squared (a bed's, a table's, a bathtub's outline).
 
@@ -265,9 +294,11 @@ def outlines(comp: np.ndarray, size: np.ndarray, thin: np.ndarray, least: float)
     lines at 0.02 m/px), encloses nothing; text encloses little; furniture drawn against a wall is part of it.
     """
     n = len(size)
-    ink = np.bincount(comp.ravel(), minlength=n)
+    ink = area
     out = (np.bincount(comp[thin], minlength=n) >= HAIRLINE_SHARE * ink) & np.isfinite(size) & (size >= least)
-    ys, xs = np.nonzero(out[comp])
+    if not out.any():
+        return out
+    ys, xs = _nonzero(out[comp])
     label = comp[ys, xs]
     for i in np.flatnonzero(out):
         on = label == i
@@ -279,36 +310,39 @@ def outlines(comp: np.ndarray, size: np.ndarray, thin: np.ndarray, least: float)
     return out
 
 
-def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, cores: np.ndarray,
+def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, grey: np.ndarray,
                       resolution: float) -> tuple[np.ndarray, int]:
     """The hairline pieces (``thin``) drawn against the walls (``wide``) that close off nothing but a piece of
-    furniture's footprint: up to ``FURNITURE`` long, with no solid core (``cores``, :func:`solid_cores`: a wall
-    drawn as thin has one), touching at least two pieces of floor, all but the largest of them under
+    furniture's footprint: up to ``FURNITURE`` long, with no solid core (:func:`solid_cores` of ``grey``: a wall
+    drawn as thin has one), touching at least two pieces of floor (``free``), all but the largest of them under
     ``FOOTPRINT`` (a bed's, a sofa's, a counter's outline, a wall one of its sides); and how many.
 
     A hairline between two rooms closes off more, and stays.
     """
-    n, comp = cv2.connectedComponents(thin.view(np.uint8), connectivity=8)
-    touching, cored = np.zeros(n, bool), np.zeros(n, bool)
-    touching[comp[thin & cv2.dilate(wide.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)]] = True
-    cored[comp[thin & cores]] = True
-    _, size = pieces_of(thin)
-    candidate = touching & ~cored & (size <= FURNITURE / resolution) & (size >= SPECK / resolution)
-    candidate[0] = False
-    if not candidate.any():
+    comp, xs, ys, labels, starts, ends, side = _runs(thin)
+    # touching the walls, but mostly off them: a wall's anti-aliased rim is a hairline along it all its length
+    along = np.bincount(comp[thin & cv2.dilate(wide.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)],
+                        minlength=comp.max() + 1)[labels]
+    run = np.flatnonzero((along > 0) & (along <= 0.5 * (ends - starts)) & (side <= FURNITURE / resolution)
+                         & (side >= SPECK / resolution))
+    if not len(run):
+        return np.zeros_like(free), 0
+    near = bounding_box(np.isin(comp, labels[run]), margin=4)
+    cored = np.zeros(comp.max() + 1, bool)
+    cored[comp[near][solid_cores(grey, free, near) & thin[near]]] = True
+    run = run[~cored[labels[run]]]
+    if not len(run):
         return np.zeros_like(free), 0
     _, floor, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
-    area = stats[:, cv2.CC_STAT_AREA] * resolution ** 2
-    area[0] = 0.0
-    ys, xs = np.nonzero(candidate[comp])
-    label = comp[ys, xs]
-    out = np.zeros(n, bool)
-    for i in np.flatnonzero(candidate):
-        on = label == i
-        box = slice(max(ys[on].min() - 1, 0), ys[on].max() + 2), slice(max(xs[on].min() - 1, 0), xs[on].max() + 2)
+    floor_area = stats[:, cv2.CC_STAT_AREA] * resolution ** 2
+    floor_area[0] = 0.0
+    out = np.zeros(comp.max() + 1, bool)
+    for j in run:
+        i, px, py = labels[j], xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]
+        box = slice(max(py.min() - 1, 0), py.max() + 2), slice(max(px.min() - 1, 0), px.max() + 2)
         piece = cv2.dilate((comp[box] == i).view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
         sides = np.unique(floor[box][piece])
-        sides = np.sort(area[sides[sides > 0]])
+        sides = np.sort(floor_area[sides[sides > 0]])
         out[i] = len(sides) >= 2 and sides[-2] <= FOOTPRINT
     return out[comp], int(out.sum())
 
