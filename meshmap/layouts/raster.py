@@ -381,10 +381,12 @@ def colour_fills(image: np.ndarray) -> np.ndarray | None:
     """
     if image.ndim != 3 or image.shape[2] < 3:
         return None
-    b, g, r = cv2.split(image)[:3]
+    # a grey image stored in colour (Halmstad's, the ipa plans) has no fill: looked for on every 4th pixel of every
+    # 4th row, where a room's fill cannot hide (a 1585 px plan: 1 ms, the whole image 10 ms)
+    b, g, r = cv2.split(np.ascontiguousarray(image[::4, ::4]))[:3]
     if not (cv2.countNonZero(cv2.absdiff(b, g).reshape(-1)) or cv2.countNonZero(cv2.absdiff(g, r).reshape(-1))):
-        return None  # a grey image stored in colour (Halmstad's, the ipa plans): 4 ms, no Lab
-    bgr = cv2.merge([b, g, r])
+        return None
+    bgr = np.ascontiguousarray(image[..., :3])
     if bgr.dtype != np.uint8:  # scaled as grey_image scales them: integers by their range, floats 0..1 or 0..255
         top = float(np.iinfo(bgr.dtype).max) if np.issubdtype(bgr.dtype, np.integer) else \
             1.0 if np.nanmax(bgr, initial=0.0) <= 1.0 else 255.0
