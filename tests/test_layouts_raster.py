@@ -456,16 +456,16 @@ def test_furniture_outlines_drawn_in_hairlines_are_floor_but_thin_walls_standing
 
 
 def test_furniture_outlines_against_the_walls_are_floor_but_partitions_stay(tmp_path):
-    """A bed's outline with its head on a wall and a counter along another: what they close off is their
-    footprint (under 4 m^2) and they are floor. A hairline across a room closes off more than a footprint either
-    side, and a closet's partition drawn as a solid 3 px line (a wall drawn thin, as Halmstad E5 draws them) has a
-    solid core: both stay walls."""
+    """A bed's outline with its head on a wall and a sofa's along another: what they close off is their
+    footprint (under 4 m^2, wider than a wall's cavity) and they are floor. A hairline across a room closes off
+    more than a footprint either side, and a closet's partition drawn as a solid 3 px line (a wall drawn thin, as
+    Halmstad E5 draws them) has a solid core: both stay walls."""
     img, _, _ = _two_rooms_fine()
     t = int(0.15 / FINE)
     x_in, y_in = int(1 / FINE) + t, int(1 / FINE) + t                  # the left room's inner corner
     cv2.rectangle(img, (x_in - 1, int(2.0 / FINE)), (x_in + int(2.0 / FINE), int(3.6 / FINE)), 0, 1, cv2.LINE_AA)
-    xr = int(6.3 / FINE)                                               # the right room: a counter on its top wall
-    cv2.rectangle(img, (xr, y_in - 1), (xr + int(3.0 / FINE), y_in + int(0.6 / FINE)), 0, 1, cv2.LINE_AA)
+    xr = int(6.3 / FINE)                                               # the right room: a sofa on its top wall
+    cv2.rectangle(img, (xr, y_in - 1), (xr + int(2.2 / FINE), y_in + int(0.9 / FINE)), 0, 1, cv2.LINE_AA)
     cv2.line(img, (int(9.0 / FINE), y_in), (int(9.0 / FINE), int(5.15 / FINE) - t), 0, 1, cv2.LINE_AA)  # across
     x_c = int(5.0 / FINE)                                              # a closet in the left room's corner
     cv2.line(img, (x_c, int(5.15 / FINE) - t), (x_c, int(4.1 / FINE)), 0, 3)
@@ -474,6 +474,27 @@ def test_furniture_outlines_against_the_walls_are_floor_but_partitions_stay(tmp_
     assert any("hairline pieces against the walls" in n for n in plan.notes), plan.notes
     surface = plan.map.occupied
     assert not surface[int(2.8 / FINE), x_in + int(2.0 / FINE) - 2:x_in + int(2.0 / FINE) + 3].any()  # the bed's foot
-    assert not surface[y_in + int(0.6 / FINE) - 2:y_in + int(0.6 / FINE) + 3, xr + int(1.5 / FINE)].any()  # counter
+    assert not surface[y_in + int(0.9 / FINE) - 2:y_in + int(0.9 / FINE) + 3, xr + int(1.1 / FINE)].any()  # sofa
     assert surface[int(3 / FINE), int(9.0 / FINE) - 2:int(9.0 / FINE) + 3].any()                    # the hairline across
     assert surface[int(4.6 / FINE), x_c - 3:x_c + 4].any()                                          # the closet
+
+
+@pytest.mark.parametrize("drawn", ["pairs", "single"])
+def test_walls_drawn_in_hairlines_are_no_furniture(tmp_path, drawn):
+    """A plan whose walls are drawn in hairlines, as pairs of them with white between (an unfilled CAD export)
+    or one each (a sketch), at 0.02 m/px: the whole building is one piece of hairlines enclosing its rooms, and
+    was taken for a furniture outline (the plan then had no inside); it reads as the walls' plan does."""
+    from meshmap.synth import apartment_plan
+
+    plan = apartment_plan(1, width=12.0, depth=9.0)
+    k = plan.resolution / FINE
+    walls = cv2.resize(plan.walls.view(np.uint8), None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST).view(bool)
+    lines = walls & ~(cv2.erode(walls.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool) if drawn == "pairs" else
+                      cv2.dilate((~walls).view(np.uint8), np.ones((5, 5), np.uint8)).view(bool))
+    if drawn == "single":
+        lines = walls & ~lines
+    img = cv2.GaussianBlur(np.where(lines, 0, 255).astype(np.uint8), (3, 3), 0.6)
+    layout = read_layout(_write(tmp_path, img), LayoutOptions(FINE))
+    floor = plan.layout_map().free.sum() * plan.resolution ** 2
+    assert abs(layout.inside.sum() * FINE ** 2 - floor) < 0.1 * floor
+    assert not any("hairline" in n or "swings" in n for n in layout.notes), layout.notes

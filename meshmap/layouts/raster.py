@@ -59,7 +59,7 @@ THINNEST_WALL = 0.1  # m: strokes thinner than this are hairlines (a door's swin
 # room's walls are drawn alike (a wall drawn thinner still, as E5's, has a solid core: ``solid_cores``)
 HAIRLINE_SHARE = 0.5  # a piece standing free this much hairline (the rest: where its lines cross or overlap) is
 # drawn, not built: a bed's or a table's outline; a pillar is solid or drawn as heavy as the walls
-FURNITURE = 4.0  # m: the longest side of a piece of furniture drawn against a wall (a kitchen's counter) ...
+FURNITURE = 4.0  # m: the longest side of a piece of furniture (a kitchen's counter, a meeting table) ...
 FOOTPRINT = 4.0  # m^2: ... and the most floor its outline closes off (a bed is 3.2, a sofa 2, a wardrobe 1.2)
 SWING_RADIUS = (0.5, 1.3)  # m: a door's leaf and so the radius of its swing's arc
 SEAM_DARKER = 5.0  # CIE L*: a seam between two fills is at most this much darker than the darker of them
@@ -145,7 +145,7 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
                      "with their leaves) taken as floor")
     comp, size, area = pieces_of(~free)
     if THINNEST_WALL / resolution >= 4:  # fine enough for furniture: coarser, a table's outline is a room's walls
-        drawn = outlines(comp, size, area, thin & ~free, SPECK / resolution)
+        drawn = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution)
         if drawn.any():  # furniture and fixtures, in the lightest lines, outlined: no convention draws a room so
             free |= drawn[comp]
             notes.append(f"{drawn.sum()} outlines standing free drawn in hairlines (furniture, fixtures) taken as floor")
@@ -283,10 +283,12 @@ def solid_cores(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice]) ->
     return ink & core.view(bool)
 
 
-def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndarray, least: float) -> np.ndarray:
+def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndarray, least: float,
+             most: float) -> np.ndarray:
     """Which of the pieces standing free (``comp``, ``size``, ``area``: :func:`~meshmap.geometry.pieces_of` of the ink) are
-    outlines drawn in hairlines (``thin``): at least ``HAIRLINE_SHARE`` of their ink, and enclosing more floor
-    than they ink, at least ``least`` px squared (a bed's, a table's, a bathtub's outline).
+    outlines drawn in hairlines (``thin``): at least ``HAIRLINE_SHARE`` of their ink, ``least`` to ``most`` px
+    long, and enclosing more floor than they ink, at least ``least`` px squared (a bed's, a table's, a bathtub's
+    outline; not a building whose walls are drawn as pairs of hairlines, which encloses its rooms).
 
     Read as ink, such an outline is wall the sensor never sees, standing in the floor it does (heldout.py's 36
     scans of nine generated floors drawn with two a room at 0.02 m/px: 6 right answers accepted of 16,
@@ -295,7 +297,7 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     """
     n = len(size)
     ink = area
-    out = (np.bincount(comp[thin], minlength=n) >= HAIRLINE_SHARE * ink) & np.isfinite(size) & (size >= least)
+    out = (np.bincount(comp[thin], minlength=n) >= HAIRLINE_SHARE * ink) & (size >= least) & (size <= most)
     if not out.any():
         return out
     ys, xs = _nonzero(out[comp])
@@ -315,7 +317,8 @@ def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, grey
     """The hairline pieces (``thin``) drawn against the walls (``wide``) that close off nothing but a piece of
     furniture's footprint: up to ``FURNITURE`` long, with no solid core (:func:`solid_cores` of ``grey``: a wall
     drawn as thin has one), touching at least two pieces of floor (``free``), all but the largest of them under
-    ``FOOTPRINT`` (a bed's, a sofa's, a counter's outline, a wall one of its sides); and how many.
+    ``FOOTPRINT`` and at least ``CAVITY`` wide (a bed's, a sofa's, a counter's outline, a wall one of its sides;
+    not the white between a wall's two lines); and how many.
 
     A hairline between two rooms closes off more, and stays.
     """
@@ -342,8 +345,12 @@ def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, grey
         box = slice(max(py.min() - 1, 0), py.max() + 2), slice(max(px.min() - 1, 0), px.max() + 2)
         piece = cv2.dilate((comp[box] == i).view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
         sides = np.unique(floor[box][piece])
-        sides = np.sort(floor_area[sides[sides > 0]])
-        out[i] = len(sides) >= 2 and sides[-2] <= FOOTPRINT
+        sides = sides[sides > 0][np.argsort(floor_area[sides[sides > 0]])]
+        # all but the largest small, and each as wide as a footprint: the white between a wall's two lines is
+        # narrower than CAVITY (a wall drawn as a pair of hairlines beside a solid one is no furniture)
+        out[i] = len(sides) >= 2 and floor_area[sides[-2]] <= FOOTPRINT and all(
+            cv2.distanceTransform((floor[box] == f).view(np.uint8), cv2.DIST_L2, 3).max() * 2 >= CAVITY / resolution
+            for f in sides[:-1])
     return out[comp], int(out.sum())
 
 
