@@ -136,26 +136,9 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if filled is not None:
         notes.append(f"{filled.sum() * resolution ** 2:.1f} m^2 painted in light colours (L* >= {FILL_LIGHTNESS:g}, "
                      f"chroma >= {FILL_CHROMA:g}) taken as floor")
-    thin, wide = hairlines(~free, resolution)
-    swings, count = door_swings(thin, resolution)
-    if count:  # what a door does, not a wall: a sensor sees through the doorway, and no wall along the arc (the blob
-        # where leaf meets arc, wider than a hairline, is left a speck standing free)
-        free |= swings
-        notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
-                     "with their leaves) taken as floor")
-    comp, size, area = pieces_of(~free)
-    if THINNEST_WALL / resolution >= 4:  # fine enough for furniture: coarser, a table's outline is a room's walls
-        drawn = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution)
-        if drawn.any():  # furniture and fixtures, in the lightest lines, outlined: no convention draws a room so
-            free |= drawn[comp]
-            notes.append(f"{drawn.sum()} outlines standing free drawn in hairlines (furniture, fixtures) taken as floor")
-        against, count = outlines_at_walls(free, thin & ~free, wide, grey, resolution)
-        if count:
-            free |= against
-            notes.append(f"{count} hairline pieces against the walls closing off under {FOOTPRINT:g} m^2 (furniture, "
-                         "fixtures, counters) taken as floor")
-        if drawn.any() or count:  # where their lines crossed, blobs wider than a hairline are left standing free
-            comp, size, _ = pieces_of(~free)
+    free, drawn, pieces = without_drawings(grey, free, resolution)
+    notes += drawn
+    comp, size, _ = pieces or pieces_of(~free)
     speck = size < SPECK / resolution
     if speck.any():  # a sensor sees the floor round a table's legs, and nothing at a mark on the paper
         free |= speck[comp]
@@ -189,16 +172,47 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     return inside, walls, outside, surface, notes
 
 
-def door_swings(thin: np.ndarray, resolution: float) -> tuple[np.ndarray, int]:
+def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
+    """``free`` with what a plan draws in hairlines besides its walls taken as floor, the notes saying so, and
+    :func:`~meshmap.geometry.pieces_of` the ink left where it was computed for it (else None): door swings
+    (:func:`door_swings`) and, in plans drawn fine enough to tell a hairline from a wall, furniture and fixtures
+    outlined standing free (:func:`outlines`) or against the walls (:func:`outlines_at_walls`). A sensor sees
+    none of them as a wall: through a doorway, over a bed."""
+    notes = []
+    thin, wide = hairlines(~free, resolution)
+    runs = _runs(thin)
+    swings, count = door_swings(thin, resolution, runs)
+    if count:  # (the blob where leaf meets arc, wider than a hairline, is left a speck standing free)
+        free = free | swings
+        notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
+                     "with their leaves) taken as floor")
+    if THINNEST_WALL / resolution < 4:  # coarser, a table's outline and a room's walls are drawn alike
+        return free, notes, None
+    pieces = comp, size, area = pieces_of(~free)
+    drawn = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution)
+    if drawn.any():
+        free = free | drawn[comp]
+        notes.append(f"{drawn.sum()} outlines standing free drawn in hairlines (furniture, fixtures) taken as floor")
+    against, count = outlines_at_walls(free, thin & ~free, wide, grey, resolution,
+                                       None if swings.any() or drawn.any() else runs)  # (the runs of what is left)
+    if count:
+        free = free | against
+        notes.append(f"{count} hairline pieces against the walls closing off under {FOOTPRINT:g} m^2 (furniture, "
+                     "fixtures, counters) taken as floor")
+    # where their lines crossed, blobs wider than a hairline are left standing free: the pieces are others
+    return free, notes, None if drawn.any() or count else pieces
+
+
+def door_swings(thin: np.ndarray, resolution: float, runs=None) -> tuple[np.ndarray, int]:
     """The door swings among a plan's hairlines (``thin``, :func:`hairlines`): pieces that are a quarter circle's
     arc of a radius in ``SWING_RADIUS`` about a hinge, with or without the leaf from the hinge to one end, in any
     orientation, or two such mirrored (a double door, its arcs meeting in the doorway's middle); returns their
-    pixels and how many doors.
+    pixels and how many doors. ``runs``: :func:`_runs` of ``thin``, when known.
 
     Architectural plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths
     of wall where a sensor sees none (``benchmarks/plan_drawings.py``).
     """
-    _, xs, ys, _, starts, ends, side = _runs(thin)
+    _, xs, ys, _, starts, ends, side = runs or _runs(thin)
     lo, hi = (r / resolution for r in SWING_RADIUS)
     swings, count = np.zeros_like(thin), 0
     # an arc bulges 0.29 of its radius off its chord: a straight stroke (a wall drawn thin, between its junctions)
@@ -313,43 +327,48 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
 
 
 def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, grey: np.ndarray,
-                      resolution: float) -> tuple[np.ndarray, int]:
+                      resolution: float, runs=None) -> tuple[np.ndarray, int]:
     """The hairline pieces (``thin``) drawn against the walls (``wide``) that close off nothing but a piece of
     furniture's footprint: up to ``FURNITURE`` long, with no solid core (:func:`solid_cores` of ``grey``: a wall
     drawn as thin has one), touching at least two pieces of floor (``free``), all but the largest of them under
     ``FOOTPRINT`` and at least ``CAVITY`` wide (a bed's, a sofa's, a counter's outline, a wall one of its sides;
-    not the white between a wall's two lines); and how many.
+    not the white between a wall's two lines); and how many. ``runs``: :func:`_runs` of ``thin``, when known.
 
     A hairline between two rooms closes off more, and stays.
     """
-    comp, xs, ys, labels, starts, ends, side = _runs(thin)
+    comp, xs, ys, labels, starts, ends, side = runs or _runs(thin)
     # touching the walls, but mostly off them: a wall's anti-aliased rim is a hairline along it all its length
-    along = np.bincount(comp[thin & cv2.dilate(wide.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)],
-                        minlength=comp.max() + 1)[labels]
+    at_wall = cv2.dilate(wide.view(np.uint8), np.ones((3, 3), np.uint8))[ys, xs]
+    along = np.add.reduceat(at_wall.astype(int), starts) if len(xs) else np.zeros(0, int)
     run = np.flatnonzero((along > 0) & (along <= 0.5 * (ends - starts)) & (side <= FURNITURE / resolution)
                          & (side >= SPECK / resolution))
     if not len(run):
         return np.zeros_like(free), 0
-    near = bounding_box(np.isin(comp, labels[run]), margin=4)
+    px, py = (np.concatenate([v[starts[j]:ends[j]] for j in run]) for v in (xs, ys))
+    near = slice(max(py.min() - 4, 0), py.max() + 5), slice(max(px.min() - 4, 0), px.max() + 5)
     cored = np.zeros(comp.max() + 1, bool)
     cored[comp[near][solid_cores(grey, free, near) & thin[near]]] = True
     run = run[~cored[labels[run]]]
     if not len(run):
         return np.zeros_like(free), 0
-    _, floor, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
-    floor_area = stats[:, cv2.CC_STAT_AREA] * resolution ** 2
-    floor_area[0] = 0.0
     out = np.zeros(comp.max() + 1, bool)
     for j in run:
         i, px, py = labels[j], xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]
-        box = slice(max(py.min() - 1, 0), py.max() + 2), slice(max(px.min() - 1, 0), px.max() + 2)
+        # the floor round the piece, in its box: what it closes off lies in there (it is at most FURNITURE long),
+        # what reaches the box's edge goes on beyond it (a room) and counts as large
+        box = slice(max(py.min() - 3, 0), py.max() + 4), slice(max(px.min() - 3, 0), px.max() + 4)
+        _, floor, stats, _ = cv2.connectedComponentsWithStats(np.ascontiguousarray(free[box]).view(np.uint8),
+                                                              connectivity=4)
+        floor_area = stats[:, cv2.CC_STAT_AREA] * resolution ** 2
+        floor_area[np.unique(_border(floor))] = np.inf
+        floor_area[0] = 0.0
         piece = cv2.dilate((comp[box] == i).view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
-        sides = np.unique(floor[box][piece])
+        sides = np.unique(floor[piece])
         sides = sides[sides > 0][np.argsort(floor_area[sides[sides > 0]])]
         # all but the largest small, and each as wide as a footprint: the white between a wall's two lines is
         # narrower than CAVITY (a wall drawn as a pair of hairlines beside a solid one is no furniture)
         out[i] = len(sides) >= 2 and floor_area[sides[-2]] <= FOOTPRINT and all(
-            cv2.distanceTransform((floor[box] == f).view(np.uint8), cv2.DIST_L2, 3).max() * 2 >= CAVITY / resolution
+            cv2.distanceTransform((floor == f).view(np.uint8), cv2.DIST_L2, 3).max() * 2 >= CAVITY / resolution
             for f in sides[:-1])
     return out[comp], int(out.sum())
 
