@@ -174,12 +174,18 @@ def grey_image(image: np.ndarray, path: Path | None = None) -> tuple[np.ndarray,
         alpha, grey = None, image
     else:
         raise MeshmapError(path, f"unsupported image shape {image.shape}")
-    if np.issubdtype(grey.dtype, np.floating):  # 0..1 as most tools write float images, else 0..255
-        scale = 255.0 if np.nanmax(grey, initial=0.0) <= 1.0 else 1.0
-        grey = np.clip(np.nan_to_num(grey, nan=0.5) * scale, 0, 255).astype(np.uint8)
-    elif grey.dtype != np.uint8:
-        grey = (grey.astype(float) * 255.0 / max(float(np.iinfo(grey.dtype).max), 1.0)).astype(np.uint8)
-    return grey, alpha
+    return as_uint8(grey), alpha
+
+
+def as_uint8(values: np.ndarray) -> np.ndarray:
+    """An image's values as 8 bit: integers scaled by their type's range, floats as 0..1 (as most tools write
+    float images) or, above 1, 0..255; NaN mid grey."""
+    if np.issubdtype(values.dtype, np.floating):
+        scale = 255.0 if np.nanmax(values, initial=0.0) <= 1.0 else 1.0
+        return np.clip(np.nan_to_num(values, nan=0.5) * scale, 0, 255).astype(np.uint8)
+    if values.dtype != np.uint8:
+        return (values.astype(float) * 255.0 / max(float(np.iinfo(values.dtype).max), 1.0)).astype(np.uint8)
+    return values
 
 
 def read_ros_yaml(path: Path, resolution: float | None = None) -> dict:

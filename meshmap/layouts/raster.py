@@ -38,7 +38,7 @@ from meshmap.errors import MeshmapError
 from meshmap.fileio import read_image
 from meshmap.geometry import bounding_box, pieces_of, smooth_1d
 from meshmap.layouts import Layout, LayoutOptions
-from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, grey_image, read_ros_yaml
+from meshmap.occupancy import FREE, UNKNOWN, OccupancyMap, as_uint8, grey_image, read_ros_yaml
 
 ROS_SUFFIXES = {".yaml", ".yml"}
 HISTOGRAM_SIGMA = 1.0  # grey levels: smoothing of the histogram before its modes are read
@@ -213,26 +213,22 @@ def door_swings(thin: np.ndarray, resolution: float, runs=None) -> tuple[np.ndar
     of wall where a sensor sees none (``benchmarks/plan_drawings.py``).
     """
     _, xs, ys, _, starts, ends, side = runs or _runs(thin)
-    lo, hi = (r / resolution for r in SWING_RADIUS)
     swings, count = np.zeros_like(thin), 0
+    if not len(xs):
+        return swings, count
+    lo, hi = (r / resolution for r in SWING_RADIUS)
     # an arc bulges 0.29 of its radius off its chord: a straight stroke (a wall drawn thin, between its junctions)
     # spreads a pixel or so across itself, and is no swing
     n = np.diff(np.r_[starts, len(xs)]).astype(float)
-    mx, my = (np.add.reduceat(v.astype(float), starts) / n if len(xs) else v[:0] for v in (xs, ys))
-    sxx, syy, sxy = (np.add.reduceat(a.astype(float) * b, starts) / n - ma * mb if len(xs) else a[:0]
+    mx, my = (np.add.reduceat(v.astype(float), starts) / n for v in (xs, ys))
+    sxx, syy, sxy = (np.add.reduceat(a.astype(float) * b, starts) / n - ma * mb
                      for a, b, ma, mb in ((xs, xs, mx, mx), (ys, ys, my, my), (xs, ys, mx, my)))
     minor = (sxx + syy) / 2 - np.sqrt(((sxx - syy) / 2) ** 2 + sxy ** 2)  # the covariance's smaller eigenvalue
     for j in np.flatnonzero((side >= 0.7 * lo) & (side <= 2.2 * hi + 3) & (minor >= 4.0)):
         p = np.c_[xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]].astype(float)
-        found = [_swing(p, lo, hi)]
-        if found[0] is None:  # a double door: each half, across the doorway's middle (along the piece's long axis)
-            c = p.mean(0)
-            along = (p - c) @ np.linalg.svd(p - c, full_matrices=False)[2][0]
-            found = [_swing(p[half], lo, hi) for half in (along < 0, along >= 0)]
-            if all(f is not None for f in found):  # hinged at the doorway's two ends (a half circle: at one point)
-                (h1, r1, *_), (h2, r2, *_) = found
-                found += [None] if np.hypot(*(h1 - h2)) < 1.5 * (r1 + r2) / 2 else []
-        if any(f is None for f in found):
+        single = _swing(p, lo, hi)
+        found = [single] if single is not None else _double_swing(p, lo, hi)
+        if not found:
             continue
         for hinge, r, heading, span in found:  # the quarter disk each arc bounds: its hairlines are the leaf and arc
             reach = int(np.ceil(r)) + 2
@@ -309,9 +305,7 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     ``benchmarks/plan_drawings.py``). A wall standing free, however thin it is drawn (Halmstad E5's are 3 px
     lines at 0.02 m/px), encloses nothing; text encloses little; furniture drawn against a wall is part of it.
     """
-    n = len(size)
-    ink = area
-    out = (np.bincount(comp[thin], minlength=n) >= HAIRLINE_SHARE * ink) & (size >= least) & (size <= most)
+    out = (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area) & (size >= least) & (size <= most)
     if not out.any():
         return out
     ys, xs = _nonzero(out[comp])
@@ -322,7 +316,7 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
         piece = np.pad(comp[box] == i, 1)
         around = _reaches_border(~piece)  # the floor round it; the rest of its box's floor it encloses
         enclosed = np.count_nonzero(~piece & ~around)
-        out[i] = enclosed >= max(ink[i], least ** 2)
+        out[i] = enclosed >= max(area[i], least ** 2)
     return out
 
 
@@ -351,26 +345,35 @@ def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, grey
     run = run[~cored[labels[run]]]
     if not len(run):
         return np.zeros_like(free), 0
+    floor = cv2.connectedComponents(free.view(np.uint8), connectivity=4)[1]  # (with stats: 3 times as long)
+    floor_area = np.bincount(floor.ravel()) * resolution ** 2
+    floor_area[0] = 0.0
     out = np.zeros(comp.max() + 1, bool)
     for j in run:
         i, px, py = labels[j], xs[starts[j]:ends[j]], ys[starts[j]:ends[j]]
-        # the floor round the piece, in its box: what it closes off lies in there (it is at most FURNITURE long),
-        # what reaches the box's edge goes on beyond it (a room) and counts as large
-        box = slice(max(py.min() - 3, 0), py.max() + 4), slice(max(px.min() - 3, 0), px.max() + 4)
-        _, floor, stats, _ = cv2.connectedComponentsWithStats(np.ascontiguousarray(free[box]).view(np.uint8),
-                                                              connectivity=4)
-        floor_area = stats[:, cv2.CC_STAT_AREA] * resolution ** 2
-        floor_area[np.unique(_border(floor))] = np.inf
-        floor_area[0] = 0.0
+        box = slice(max(py.min() - 1, 0), py.max() + 2), slice(max(px.min() - 1, 0), px.max() + 2)
         piece = cv2.dilate((comp[box] == i).view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
-        sides = np.unique(floor[piece])
+        sides = np.unique(floor[box][piece])
         sides = sides[sides > 0][np.argsort(floor_area[sides[sides > 0]])]
         # all but the largest small, and each as wide as a footprint: the white between a wall's two lines is
         # narrower than CAVITY (a wall drawn as a pair of hairlines beside a solid one is no furniture)
         out[i] = len(sides) >= 2 and floor_area[sides[-2]] <= FOOTPRINT and all(
-            cv2.distanceTransform((floor == f).view(np.uint8), cv2.DIST_L2, 3).max() * 2 >= CAVITY / resolution
+            cv2.distanceTransform((floor[box] == f).view(np.uint8), cv2.DIST_L2, 3).max() * 2 >= CAVITY / resolution
             for f in sides[:-1])
     return out[comp], int(out.sum())
+
+
+def _double_swing(p: np.ndarray, lo: float, hi: float) -> list[tuple[np.ndarray, float, float, float]]:
+    """A double door's two swings (:func:`_swing` of each half of the pixels ``p``, across the doorway's middle,
+    along the piece's long axis), hinged at the doorway's two ends; [] when ``p`` is none (a half circle's
+    two quarter arcs are hinged at one point)."""
+    c = p.mean(0)
+    along = (p - c) @ np.linalg.svd(p - c, full_matrices=False)[2][0]
+    halves = [_swing(p[half], lo, hi) for half in (along < 0, along >= 0)]
+    if any(h is None for h in halves):
+        return []
+    (h1, r1, *_), (h2, r2, *_) = halves
+    return halves if np.hypot(*(h1 - h2)) >= 1.5 * (r1 + r2) / 2 else []
 
 
 def _swing(p: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, float, float, float] | None:
@@ -412,12 +415,7 @@ def colour_fills(image: np.ndarray) -> np.ndarray | None:
     b, g, r = cv2.split(np.ascontiguousarray(image[::4, ::4]))[:3]
     if not (cv2.countNonZero(cv2.absdiff(b, g).reshape(-1)) or cv2.countNonZero(cv2.absdiff(g, r).reshape(-1))):
         return None
-    bgr = np.ascontiguousarray(image[..., :3])
-    if bgr.dtype != np.uint8:  # scaled as grey_image scales them: integers by their range, floats 0..1 or 0..255
-        top = float(np.iinfo(bgr.dtype).max) if np.issubdtype(bgr.dtype, np.integer) else \
-            1.0 if np.nanmax(bgr, initial=0.0) <= 1.0 else 255.0
-        bgr = np.clip(np.nan_to_num(bgr.astype(np.float32)) * (255.0 / top), 0, 255).astype(np.uint8)
-    fills, L = fill_colours(bgr)
+    fills, L = fill_colours(np.ascontiguousarray(as_uint8(image[..., :3])))
     # where two fills meet (a doorway between rooms of two colours), anti-aliasing and JPEG's chroma blur mix them
     # into a line of light grey (blue and yellow: chroma 2) that would be read as a wall across the doorway: a
     # pixel between fills (their closing) as light as the darkest of them near it is a seam; a thin wall's pixels
