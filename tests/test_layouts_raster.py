@@ -313,6 +313,65 @@ def test_scan_aligns_to_a_drawing_with_its_rooms_painted(tmp_path):
     assert _median_error(a, s) < 3.0   # px, 0.15 m, as the grey drawing's
 
 
+@pytest.mark.parametrize("wall, outside, left, right, suffix",
+                         [(0, 255, 235, 235, ".png"), (120, 190, 255, 225, ".jpg"), (0, 255, 217, 242, ".jpg")],
+                         ids=["all-shaded-on-white-page", "one-shaded-grey-walls-jpeg", "two-tints-jpeg"])
+def test_rooms_shaded_light_grey_are_floor(tmp_path, wall, outside, left, right, suffix):
+    """The half-way rule read a shading as the next grey below the white, so as wall: every room shaded on a white
+    page was a plan without inside (one-line error), a shaded corridor was lost."""
+    (a, inside, true_outside), (b, _, _) = _plan(wall, outside, free=left), _plan(wall, outside, free=right)
+    img = np.where(np.arange(a.shape[1]) < a.shape[1] // 2, a, b)
+    path = tmp_path / f"plan{suffix}"
+    cv2.imwrite(str(path), img, [cv2.IMWRITE_JPEG_QUALITY, 75])
+    plan = read_layout(path, LayoutOptions(RES))
+    _check_reading(plan, _plan(wall, outside)[1], true_outside)
+    assert any("shaded light grey" in n for n in plan.notes)
+
+
+def test_light_grey_that_is_no_room_stays(tmp_path):
+    """A light-grey page stays the outside, wall masses (0.5 m) and a pillar (0.6 m) filled light grey inside their
+    outlines stay walls, and a robot map's unknown grey (205) inside the building stays unknown: only a shading
+    room-wide and away from the image border is floor."""
+    img, inside, outside = _plan(0, 240, thick=10)
+    walls = ~inside & ~outside
+    img[cv2.erode(walls.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)] = 225   # poche in black outlines
+    c = int(5 / RES), int(7 / RES)
+    pillar = np.zeros(img.shape, bool)
+    pillar[c[1] - 6:c[1] + 6, c[0] - 6:c[0] + 6] = True
+    img[pillar] = 0
+    img[c[1] - 5:c[1] + 5, c[0] - 5:c[0] + 5] = 225
+    unknown = np.zeros(img.shape, bool)
+    unknown[int(4 / RES):int(6 / RES), int(12 / RES):int(16 / RES)] = True   # 2 x 4 m never explored
+    img[unknown] = 205
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    assert _same(plan.inside, inside & ~pillar & ~unknown)
+    assert _same(plan.outside, outside)
+    assert not any("shaded" in n for n in plan.notes)
+
+
+def test_scan_aligns_to_a_drawing_with_its_corridor_shaded(tmp_path):
+    """The office floor with its rooms in patches of light grey, as a plan shades its zones, grey walls, grey
+    outside, as JPEG: the scan aligns as to the plain drawing."""
+    from meshmap.align import align
+    from test_align_synthetic import scan
+
+    truth, img, walls = _office_drawing(190)
+    ys, xs = np.mgrid[:img.shape[0], :img.shape[1]]
+    shaded = np.where((img == 255) & ((xs // 90 + ys // 70) % 2 == 1), 228, img).astype(np.uint8)
+    path = tmp_path / "plan.jpg"
+    cv2.imwrite(str(path), shaded, [cv2.IMWRITE_JPEG_QUALITY, 75])
+    plan = read_layout(path, LayoutOptions(RES))
+    grey = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    rim = cv2.dilate(grey.inside.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    core = cv2.erode(grey.inside.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    assert not (plan.inside & ~rim).any()
+    assert (core & ~plan.inside).sum() <= 0.001 * core.sum()
+    s = scan(truth, 25.0, scale=1.1, keep_x=(0.0, 0.7), clutter=5)
+    a = align(s.sensor, plan.map)
+    assert a.accepted
+    assert _median_error(a, s) < 3.0   # px, 0.15 m
+
+
 FINE = 0.02  # m per px: a plan drawn for print, its walls 0.1-0.2 m several pixels, its door swings hairlines
 
 

@@ -22,7 +22,8 @@ a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots s
   tell a hairline from a wall;
 * **colour fills**, rooms painted in a light colour (estate and presentation plans colour each room),
   are floor too (:func:`colour_fills`), read as the page's white: the grey threshold then lies where
-  the same plan's in grey would.
+  the same plan's in grey would. So are rooms shaded light grey (:func:`grey_fills`: a corridor, a
+  zone), where the shading is room-wide and does not reach the image border (the page's own tone).
 
 ``LayoutOptions.layout_reading`` (``--layout-reading ros|drawing``) forces either reading.
 """
@@ -63,6 +64,10 @@ FURNITURE = 4.0  # m: the longest side of a piece of furniture (a kitchen's coun
 FOOTPRINT = 4.0  # m^2: ... and the most floor its outline closes off (a bed is 3.2, a sofa 2, a wardrobe 1.2)
 SWING_RADIUS = (0.5, 1.3)  # m: a door's leaf and so the radius of its swing's arc
 SEAM_DARKER = 5.0  # CIE L*: a seam between two fills is at most this much darker than the darker of them
+FILL_GREY = 215  # 8-bit grey: the darkest a room's grey shading is (10-15 % tints are 230-217); darker is no floor:
+# a robot map's unknown is 205 (ROS map_saver's), the ipa laser plans leave unexplored areas inside at 204-211 ...
+FILL_WIDTH = 0.8  # m: ... in a piece at least this wide: a hallway is 0.9 m or more, a wall mass or pillar that a
+# plan fills light grey is thinner
 READINGS = ("ros", "drawing")
 
 
@@ -130,12 +135,25 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         grey = np.where(filled, np.uint8(255), grey)
     hist = np.bincount(grey[paper], minlength=256).astype(float)
     threshold, bright = free_threshold(hist)
+    shaded, tint, white = None, None, grey
+    while (found := grey_fills(white, paper, threshold, resolution))[0] is not None:
+        # painted white too, and the threshold read again: the next grey is another tint's (now below the white;
+        # a plan shading rooms in 5 tints takes 3 rounds) or the walls'
+        shaded, tint = (found if shaded is None else (shaded | found[0], np.where(found[0], found[1], tint)))
+        white = np.where(found[0], np.uint8(255), white)
+        threshold, bright = free_threshold(np.bincount(white[paper], minlength=256).astype(float))
+    if shaded is not None:
+        tints = np.percentile(grey[shaded], [1, 99]).astype(int)  # (said below)
+        grey, threshold, bright = _unshaded(grey, paper, shaded, tint)
     free = paper & (grey >= threshold)
     notes = [f"read as a drawing: free = grey >= {threshold:g} (half-way from its white {bright} "
              "to the next grey)"]
     if filled is not None:
         notes.append(f"{filled.sum() * resolution ** 2:.1f} m^2 painted in light colours (L* >= {FILL_LIGHTNESS:g}, "
                      f"chroma >= {FILL_CHROMA:g}) taken as floor")
+    if shaded is not None:
+        notes.append(f"{shaded.sum() * resolution ** 2:.1f} m^2 shaded light grey (greys {tints[0]}-{tints[1]}, pieces "
+                     f"at least {FILL_WIDTH:g} m wide away from the image border) taken as floor")
     free, drawn, pieces = without_drawings(grey, free, resolution)
     notes += drawn
     comp, size, _ = pieces or pieces_of(~free)
@@ -424,6 +442,72 @@ def colour_fills(image: np.ndarray) -> np.ndarray | None:
     between = cv2.morphologyEx(fills.view(np.uint8), cv2.MORPH_CLOSE, disk).view(bool) & ~fills
     darkest = cv2.erode(np.where(fills, L, np.uint8(255)), disk)
     return fills | (between & (L.astype(np.int16) >= darkest.astype(np.int16) - SEAM_DARKER * 255 / 100))
+
+
+def grey_fills(grey: np.ndarray, paper: np.ndarray, threshold: float,
+               resolution: float) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The rooms of a plan shaded light grey: the pieces of grey from ``FILL_GREY`` up to the free ``threshold``
+    (:func:`free_threshold`) that are at least ``FILL_WIDTH`` wide somewhere and do not reach the image border,
+    and their tint (each pixel's 3 x 3 mean grey; 0 elsewhere); (None, None) when there are none.
+
+    A plan shading its corridor or a zone in grey has that grey as the next one below its white, and the
+    half-way rule reads the shading as wall: a shaded corridor is lost, rooms all shaded leave no inside.
+    Width tells a room from what else a plan draws in light grey, the anti-aliased edges of its lines and
+    light-grey walls and pillars; a piece reaching the image border is the page's own tone (the outside).
+    A piece is taken within ``FILL_WIDTH`` of where it is that wide: its corners, not what it touches beyond
+    them (a light-grey wall drawn against the shading without a line between). The greys are those of the
+    plan's 3 x 3 means: a tint's pixels scatter by a few levels (JPEG, scanning), its pieces' do not.
+    """
+    if threshold <= FILL_GREY:
+        return None, None
+    grey = grey if paper.all() else np.where(paper, grey, np.uint8(0))
+    radius = FILL_WIDTH / resolution / 2
+    # looked for first in means over blocks of a third of the radius, of which a piece that wide holds 2 x 2 whole
+    # (the square inside its disc is 4.2 blocks a side): most plans have none (office_g: 2 ms, not 30)
+    k = max(1, int(radius / 3))
+    blocks = cv2.resize(grey, (max(1, grey.shape[1] // k), max(1, grey.shape[0] // k)), interpolation=cv2.INTER_AREA)
+    light = (blocks >= FILL_GREY) & (blocks < threshold)
+    if not (light[:-1, :-1] & light[1:, :-1] & light[:-1, 1:] & light[1:, 1:]).any():
+        return None, None
+    mean = cv2.blur(grey, (3, 3))
+    band = (mean >= FILL_GREY) & (mean < threshold)
+    core = cv2.distanceTransform(band.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5) >= radius
+    if not core.any():
+        return None, None
+    comp = cv2.connectedComponents(band.view(np.uint8), connectivity=8)[1]
+    wide = np.zeros(comp.max() + 1, bool)
+    wide[comp[core]] = True
+    wide[np.r_[comp[0], comp[-1], comp[:, 0], comp[:, -1]]] = False  # (label 0, not band, with them)
+    near = cv2.distanceTransform((~core).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5) <= 2 * radius
+    fills = wide[comp] & near
+    if not fills.any():
+        return None, None
+    return fills, np.where(fills, mean, np.uint8(0))
+
+
+def _unshaded(grey: np.ndarray, paper: np.ndarray, fills: np.ndarray, tint: np.ndarray):
+    """The drawing with its shading (:func:`grey_fills`) read as the page's white, its free threshold and white.
+
+    The fills' own pixels are white. At their rim, within 2 px, a pixel mixes the tint (the nearest fill's)
+    with what borders it (its wall's grey): it is read as the same mix of white, as the plan unshaded draws it,
+    so that a wall is as thick as there; the rim is left out of the histogram the threshold, and so the walls'
+    grey, are read from.
+    """
+    grow = np.ones((5, 5), np.uint8)
+    rim = cv2.dilate(fills.view(np.uint8), grow).view(bool) & ~fills & paper
+    out = np.where(fills, np.uint8(255), grey)
+    threshold, bright = free_threshold(np.bincount(out[paper & ~rim], minlength=256).astype(float))
+    wall = max(2 * threshold - bright, 0.0)  # the next grey below the white: the threshold is half-way to it
+    # (labels number the fills' pixels in raster order, as nonzero does)
+    nearest = cv2.distanceTransformWithLabels((~fills).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5,
+                                              labelType=cv2.DIST_LABEL_PIXEL)[1]
+    t, g = np.r_[0.0, tint[fills]][nearest[rim]], grey[rim].astype(float)
+    # where the next grey is no wall's, as light as the tint or nearly (a light-grey zone beside the shading), there
+    # is no mix to undo: the tint's own greys are white
+    mix = t - wall >= (bright - wall) / 4
+    read = np.where(mix, wall + (g - wall) * (bright - wall) / np.maximum(t - wall, 1.0), np.where(g >= FILL_GREY, 255, g))
+    out[rim] = np.clip(np.rint(read), 0, 255).astype(np.uint8)
+    return out, threshold, bright
 
 
 def fill_colours(bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
