@@ -1,7 +1,8 @@
 """Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
 without it?
 
-    python benchmarks/plan_drawings.py [--draw swings|furniture] [--cache /tmp/meshmap-heldout2] [--resolution 0.02]
+    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text] [--cache /tmp/meshmap-heldout2]
+                                       [--resolution 0.02] [--seed 0]
                                        [--only NAME[,NAME]]
 
 heldout.py's generated floors (five flats, an office floor, offices in rows, a mirrored and a five-fold
@@ -14,7 +15,9 @@ once with, in 1 px anti-aliased lines in the walls' grey,
   opens to and the quarter arc its edge sweeps;
 * ``furniture``: the outlines of two pieces of furniture in every room (beds, tables, sofas: rectangles of
   0.8-2 m a side at random places in the room, a fixed seed per floor plus ``--seed``, overlapping as drawn
-  furniture does), standing free; ``furniture-at-walls``: the same, each with a side on a wall.
+  furniture does), standing free; ``furniture-at-walls``: the same, each with a side on a wall;
+* ``text``: every room's name and size printed about its middle (:func:`print_names`: a font and a letter height per
+  floor, drawn from ``--seed``).
 
 Both are read by ``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``,
 the shipped configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of
@@ -117,9 +120,38 @@ def furnish(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generat
     return count
 
 
+FONTS = (cv2.FONT_HERSHEY_SIMPLEX, cv2.FONT_HERSHEY_DUPLEX, cv2.FONT_HERSHEY_PLAIN, cv2.FONT_HERSHEY_COMPLEX,
+         cv2.FONT_HERSHEY_SIMPLEX | cv2.FONT_ITALIC)
+
+
+def print_names(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator) -> int:
+    """Print every room's name (in capitals) and its size below it (``3.20 x 4.10``, the room's box in metres) into
+    ``image`` (``k`` times finer), in place, as estate plans label rooms: 1 px anti-aliased strokes of one font for the
+    plan (of ``FONTS``), letters 0.2-0.35 m high, narrowed to fit 85 % of the room's width, about its middle; returns
+    how many texts (two a room)."""
+    font, height = FONTS[rng.integers(len(FONTS))], rng.uniform(0.2, 0.35) / plan.resolution * k  # px of the image
+    count = 0
+    for rid, name in plan.names.items():
+        ys, xs = np.nonzero(plan.rooms == rid)
+        if len(xs) < 20:
+            continue
+        w, h = (np.ptp(v) + 1 for v in (xs, ys))
+        lines = [name.upper(), f"{w * plan.resolution:.2f} x {h * plan.resolution:.2f}"]
+        cx, cy = (np.median(v) * k for v in (xs, ys))
+        row = cy - height * 0.8
+        for text in lines:
+            size = cv2.getTextSize(text, font, 1.0, 1)[0]
+            scale = min(height / size[1], 0.85 * w * k / size[0])
+            tw, th = (v * scale for v in size)
+            cv2.putText(image, text, (int(cx - tw / 2), int(row + th / 2)), font, scale, grey, 1, cv2.LINE_AA)
+            row += 1.6 * height
+            count += 1
+    return count
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls"], default="swings")
+    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text"], default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
     parser.add_argument("--only", default="", help="floors whose names contain any of these (comma-separated)")
@@ -136,15 +168,18 @@ def main() -> None:
         image = finer(cv2.imread(str(args.cache / f"{name}_plan" / "layout.png"), cv2.IMREAD_GRAYSCALE), k)
         grey = int(np.median(image[image < 128]))
         drawn = image.copy()
+        rng = np.random.default_rng(seed + args.seed)
         count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
-            furnish(drawn, plan, k, grey, np.random.default_rng(seed + args.seed), at_walls=args.draw != "furniture")
+            print_names(drawn, plan, k, grey, rng) if args.draw == "text" else \
+            furnish(drawn, plan, k, grey, rng, at_walls=args.draw != "furniture")
         layouts = []
         for label, img in (("plain", image), (args.draw, drawn)):
             path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}.png"
             cv2.imwrite(str(path), img)
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
         said = {"swings": ("door swings",), "furniture": ("standing free drawn in hairlines",),
-                "furniture-at-walls": ("standing free drawn in hairlines", "against the walls")}[args.draw]
+                "furniture-at-walls": ("standing free drawn in hairlines", "against the walls"),
+                "text": ("text",)}[args.draw]
         taken = sum(int(n.split()[0]) for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5)

@@ -454,11 +454,12 @@ def test_hairlines_that_are_no_swing_stay(tmp_path, shape):
     assert not any("door swings" in n for n in plan.notes), plan.notes
 
 
-@pytest.mark.parametrize("draw", ["swings", "furniture"])
+@pytest.mark.parametrize("draw", ["swings", "furniture", "text"])
 def test_a_scan_aligns_to_a_plan_drawing_its_doors_or_furniture_as_to_the_plan_without(tmp_path, draw):
-    """A generated flat drawn at 0.02 m/px with a swing at each of its doors, or two hairline furniture outlines
-    in every room (benchmarks/plan_drawings.py, which aligns heldout.py's 36 scans of nine floors so): the reader
-    says it took them as floor, and the scan is placed within 1 cm of where the plain plan puts it."""
+    """A generated flat drawn at 0.02 m/px with a swing at each of its doors, two hairline furniture outlines
+    in every room, or every room's name and size printed in it (benchmarks/plan_drawings.py, which aligns
+    heldout.py's 36 scans of nine floors so): the reader says it took them as floor, and the scan is placed
+    within 1 cm of where the plain plan puts it."""
     import importlib.util
     from pathlib import Path
 
@@ -476,6 +477,9 @@ def test_a_scan_aligns_to_a_plan_drawing_its_doors_or_furniture_as_to_the_plan_w
     drawn = image.copy()
     if draw == "swings":
         said = f"{bench.draw_swings(drawn, plan.doors, plan.layout_map().free, k, 0)} door swings"
+    elif draw == "text":
+        bench.print_names(drawn, plan, k, 0, np.random.default_rng(200))
+        said = "pieces of text and symbols"
     else:
         bench.furnish(drawn, plan, k, 0, np.random.default_rng(200))
         said = "outlines standing free"
@@ -512,6 +516,32 @@ def test_furniture_outlines_drawn_in_hairlines_are_floor_but_thin_walls_standing
     coarse = read_layout(_write(tmp_path, cv2.resize(furnished, None, fx=0.4, fy=0.4, interpolation=cv2.INTER_AREA),
                                 "coarse.png"), LayoutOptions(FINE / 0.4))
     assert not any("outlines" in n for n in coarse.notes)             # at 0.05 m/px a wall may be a hairline too
+
+
+def test_text_printed_in_the_rooms_is_floor_but_walls_and_lines_standing_free_stay(tmp_path):
+    """Room names and sizes printed in hairlines (anti-aliased, 0.26 m high) are floor: read as ink, their letters
+    were walls, and the white between them and their lines narrower than a room, wall too. A partition and an L
+    drawn as 3 px lines (Halmstad E5's walls) have a solid core along them, and a straight hairline standing free
+    (a glass partition) is no text: they stay walls."""
+    img, _, _ = _two_rooms_fine()
+    cv2.line(img, (int(7 / FINE), int(2 / FINE)), (int(10 / FINE), int(2 / FINE)), 0, 3)    # a partition
+    cv2.polylines(img, [np.array([[int(2 / FINE), int(3.8 / FINE)], [int(2 / FINE), int(4.6 / FINE)],
+                                  [int(4 / FINE), int(4.6 / FINE)]])], False, 0, 3)          # an L of them
+    cv2.line(img, (int(7 / FINE), int(4.4 / FINE)), (int(9 / FINE), int(4.4 / FINE)), 0, 1, cv2.LINE_AA)  # glass
+    plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
+    text = img.copy()
+    for words, (x, y), font in ((("LIVING ROOM", "5.00 x 4.00"), (1.6, 2.4), cv2.FONT_HERSHEY_SIMPLEX),
+                                (("Bedroom 2", "12.5 m2"), (7.0, 3.0), cv2.FONT_HERSHEY_PLAIN)):
+        for row, line in enumerate(words):
+            scale = 0.26 / FINE / cv2.getTextSize(line, font, 1.0, 1)[0][1]
+            cv2.putText(text, line, (int(x / FINE), int((y + 0.45 * row) / FINE)), font, scale, 0, 1, cv2.LINE_AA)
+    plan = read_layout(_write(tmp_path, text), LayoutOptions(FINE))
+    assert any("pieces of text and symbols" in n for n in plan.notes), plan.notes
+    assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+    surface = plain.map.occupied
+    assert surface[int(2 / FINE) - 3:int(2 / FINE) + 4, int(8.5 / FINE)].any()          # the partition
+    assert surface[int(4.2 / FINE), int(2 / FINE) - 3:int(2 / FINE) + 4].any()          # the L
+    assert surface[int(4.4 / FINE) - 2:int(4.4 / FINE) + 3, int(8 / FINE)].any()        # the glass
 
 
 def test_furniture_outlines_against_the_walls_are_floor_but_partitions_stay(tmp_path):

@@ -50,7 +50,10 @@ CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is
 DOOR_WIDTH = 1.2  # m, the widest gap in an outer wall that still closes the building off from a blank page
 SPECK = 0.25  # m: a drawn piece standing free and smaller than this (both ways) is no wall: a structural pillar
 # is larger; chair and table legs, dots and marks are not
-PIECE = 1.0  # m: pieces standing free up to this size are said (pillars and furniture alike)
+PIECE = 1.0  # m: pieces standing free up to this size are said (pillars and furniture alike); a piece of text (letters
+# touching) is no longer
+LETTER = 0.5  # m: the tallest text a plan prints in its rooms (names, sizes: 0.2-0.35 m at 1:100); a wall drawn as
+# thin as a letter's strokes and standing free is longer than that and dark along it
 FILL_LIGHTNESS = 60.0  # CIE L*: a colour at least this light is a room's fill, not a wall: walls drawn in colour
 # are dark or strong to stand out on white (pure red is L* 53, blue 32), fills pale (pastels 80-98) ...
 FILL_CHROMA = 8.0  # ... and at least this colourful (CIE a*b* chroma): greys are 0, JPEG's colour noise on them a
@@ -207,10 +210,15 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
     if THINNEST_WALL / resolution < 4:  # coarser, a table's outline and a room's walls are drawn alike
         return free, notes, None
     pieces = comp, size, area = pieces_of(~free)
-    drawn = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution)
+    drawn, text = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution, grey, free,
+                           PIECE / resolution, LETTER / resolution)
     if drawn.any():
         free = free | drawn[comp]
-        notes.append(f"{drawn.sum()} outlines standing free drawn in hairlines (furniture, fixtures) taken as floor")
+        if (drawn & ~text).any():
+            notes.append(f"{(drawn & ~text).sum()} outlines standing free drawn in hairlines (furniture, fixtures) "
+                         "taken as floor")
+        if text.any():
+            notes.append(f"{text.sum()} pieces of text and symbols standing free drawn in hairlines taken as floor")
     against, count = outlines_at_walls(free, thin & ~free, wide, grey, resolution,
                                        None if swings.any() or drawn.any() else runs)  # (the runs of what is left)
     if count:
@@ -312,20 +320,30 @@ def solid_cores(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice]) ->
 
 
 def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndarray, least: float,
-             most: float) -> np.ndarray:
+             most: float, grey: np.ndarray, free: np.ndarray, text_size: float,
+             letter: float) -> tuple[np.ndarray, np.ndarray]:
     """Which of the pieces standing free (``comp``, ``size``, ``area``: :func:`~meshmap.geometry.pieces_of` of the ink) are
-    outlines drawn in hairlines (``thin``): at least ``HAIRLINE_SHARE`` of their ink, ``least`` to ``most`` px
-    long, and enclosing more floor than they ink, at least ``least`` px squared (a bed's, a table's, a bathtub's
-    outline; not a building whose walls are drawn as pairs of hairlines, which encloses its rooms).
+    drawn in hairlines (``thin``), at least ``HAIRLINE_SHARE`` of their ink, ``least`` to ``most`` px long, and
+    are no wall: outlines enclosing more floor than they ink, at least ``least`` px squared (a bed's, a table's, a
+    bathtub's outline; not a building whose walls are drawn as pairs of hairlines, which encloses its rooms), or
+    text and symbols, up to ``text_size`` px long (letters touch in few fonts; a wall drawn as a pair of
+    hairlines, unfilled, is one piece longer than that), strokes spreading across their piece's long axis (a
+    tenth of their spread along it or more: no straight line) with no solid core ``letter`` long
+    (:func:`solid_cores` of ``grey``, ``free``: a wall drawn thin runs its core along it, a letter's anti-aliased
+    strokes are 3 px dark where they curve or meet, or along a stroke, never longer than the letter is tall);
+    and which of them are text.
 
     Read as ink, such an outline is wall the sensor never sees, standing in the floor it does (heldout.py's 36
     scans of nine generated floors drawn with two a room at 0.02 m/px: 6 right answers accepted of 16,
-    ``benchmarks/plan_drawings.py``). A wall standing free, however thin it is drawn (Halmstad E5's are 3 px
-    lines at 0.02 m/px), encloses nothing; text encloses little; furniture drawn against a wall is part of it.
+    ``benchmarks/plan_drawings.py``); so is a room's printed name, and the white between its letters and lines
+    is narrower than a room (``CAVITY``). A wall standing free, however thin it is drawn, encloses nothing and
+    has a solid core (Halmstad E5's are 3 px lines at 0.02 m/px); bold text has one too, and stays; furniture
+    drawn against a wall is part of it.
     """
     out = (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area) & (size >= least) & (size <= most)
+    text = np.zeros_like(out)
     if not out.any():
-        return out
+        return out, text
     ys, xs = _nonzero(out[comp])
     label = comp[ys, xs]
     for i in np.flatnonzero(out):
@@ -333,9 +351,16 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
         box = slice(ys[on].min(), ys[on].max() + 1), slice(xs[on].min(), xs[on].max() + 1)
         piece = np.pad(comp[box] == i, 1)
         around = _reaches_border(~piece)  # the floor round it; the rest of its box's floor it encloses
-        enclosed = np.count_nonzero(~piece & ~around)
-        out[i] = enclosed >= max(area[i], least ** 2)
-    return out
+        if np.count_nonzero(~piece & ~around) >= max(area[i], least ** 2):
+            continue
+        minor, major = np.linalg.eigvalsh(np.cov(np.c_[xs[on], ys[on]].T.astype(float)))
+        if size[i] <= text_size and minor >= 0.01 * major:  # (a tenth of the spread: variances)
+            core = (solid_cores(grey, free, box) & piece[1:-1, 1:-1]).view(np.uint8)
+            stats = cv2.connectedComponentsWithStats(core, connectivity=8)[2][1:]
+            out[i] = text[i] = not (np.maximum(stats[:, 2], stats[:, 3]) >= letter).any()
+        else:
+            out[i] = False
+    return out, text
 
 
 def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, grey: np.ndarray,
