@@ -1,7 +1,7 @@
 """Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
 without it?
 
-    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text] [--cache /tmp/meshmap-heldout2]
+    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet] [--cache /tmp/meshmap-heldout2]
                                        [--resolution 0.02] [--seed 0]
                                        [--only NAME[,NAME]]
 
@@ -17,7 +17,9 @@ once with, in 1 px anti-aliased lines in the walls' grey,
   0.8-2 m a side at random places in the room, a fixed seed per floor plus ``--seed``, overlapping as drawn
   furniture does), standing free; ``furniture-at-walls``: the same, each with a side on a wall;
 * ``text``: every room's name and size printed about its middle (:func:`print_names`: a font and a letter height per
-  floor, drawn from ``--seed``).
+  floor, drawn from ``--seed``);
+* ``sheet``: both plans on a white page 2 m wider each way (:func:`on_a_sheet`), the drawn one with a frame round the
+  sheet and a title block joined to it (:func:`frame`).
 
 Both are read by ``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``,
 the shipped configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of
@@ -149,9 +151,38 @@ def print_names(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Gen
     return count
 
 
+def on_a_sheet(image: np.ndarray, resolution: float, margin: float = 2.0) -> tuple[np.ndarray, int]:
+    """The plan as a sheet prints it: its outside white, on a page ``margin`` m wider each way; and that in px."""
+    pad = int(round(margin / resolution))
+    page = np.where(image == 205, 255, image).astype(np.uint8)  # (the generated plans' outside grey)
+    return cv2.copyMakeBorder(page, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255), pad
+
+
+def frame(image: np.ndarray, resolution: float, grey: int, rng: np.random.Generator) -> int:
+    """Draw a frame round the sheet ``image`` in place, as CAD sheets do: a line 0.04-0.08 m thick (a 0.4-0.8 mm
+    pen at 1:100) 0-1 m in from the image's edge, a title block of three rows joined to its lower right corner
+    (4 x 1.2 m, in the margin below the plan) with the plan's name, scale and date printed in it; returns 1."""
+    h, w = image.shape
+    inset = int(rng.uniform(0.0, 1.0) / resolution)
+    thick = max(1, int(round(rng.uniform(0.04, 0.08) / resolution)))
+    x0, y0, x1, y1 = inset, inset, w - 1 - inset, h - 1 - inset
+    cv2.rectangle(image, (x0, y0), (x1, y1), grey, thick, cv2.LINE_AA)
+    bw, bh = int(4.0 / resolution), int(1.2 / resolution)
+    cv2.rectangle(image, (x1 - bw, y1 - bh), (x1, y1), grey, thick, cv2.LINE_AA)
+    for row, text in enumerate(("FLOOR PLAN", "SCALE 1:100", "2026-12-24")):
+        y = y1 - bh + int((row + 1) * bh / 3)
+        if row < 2:
+            cv2.line(image, (x1 - bw, y), (x1, y), grey, 1, cv2.LINE_AA)
+        scale = 0.25 / resolution / cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 1.0, 1)[0][1]
+        cv2.putText(image, text, (x1 - bw + int(0.2 / resolution), y - int(0.1 / resolution)), cv2.FONT_HERSHEY_SIMPLEX,
+                    scale, grey, 1, cv2.LINE_AA)
+    return 1
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text"], default="swings")
+    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text", "sheet"],
+                        default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
     parser.add_argument("--only", default="", help="floors whose names contain any of these (comma-separated)")
@@ -166,23 +197,27 @@ def main() -> None:
         b = H.synthetic(name, kind, plan, args.cache, seed)
         k = plan.resolution / args.resolution
         image = finer(cv2.imread(str(args.cache / f"{name}_plan" / "layout.png"), cv2.IMREAD_GRAYSCALE), k)
+        pad = 0
+        if args.draw == "sheet":  # both on a white page; the plain one without the frame
+            image, pad = on_a_sheet(image, args.resolution)
         grey = int(np.median(image[image < 128]))
         drawn = image.copy()
         rng = np.random.default_rng(seed + args.seed)
         count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
             print_names(drawn, plan, k, grey, rng) if args.draw == "text" else \
+            frame(drawn, args.resolution, grey, rng) if args.draw == "sheet" else \
             furnish(drawn, plan, k, grey, rng, at_walls=args.draw != "furniture")
         layouts = []
-        for label, img in (("plain", image), (args.draw, drawn)):
+        for label, img in (("plain" if not pad else "page", image), (args.draw, drawn)):
             path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}.png"
             cv2.imwrite(str(path), img)
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
         said = {"swings": ("door swings",), "furniture": ("standing free drawn in hairlines",),
                 "furniture-at-walls": ("standing free drawn in hairlines", "against the walls"),
-                "text": ("text",)}[args.draw]
-        taken = sum(int(n.split()[0]) for n in layouts[1].notes if any(w in n for w in said))
+                "text": ("text",), "sheet": ("frame",)}[args.draw]
+        taken = sum(int(n.split()[0]) if n.split()[0].isdigit() else 1 for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
-            fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5)
+            fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5 + pad)
             out = []
             for layout in layouts:
                 a = align(case.sensor, layout.map)

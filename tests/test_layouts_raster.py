@@ -372,6 +372,54 @@ def test_scan_aligns_to_a_drawing_with_its_corridor_shaded(tmp_path):
     assert _median_error(a, s) < 3.0   # px, 0.15 m
 
 
+def _framed(img, inset: int, thick: int = 2):
+    """The drawing with a frame round its sheet ``inset`` px in from the image's edge, ``thick`` px, and a title
+    block (a box of two rows, texts in them) joined to the frame's lower right corner."""
+    out = img.copy()
+    h, w = out.shape
+    x0, y0, x1, y1 = inset, inset, w - 1 - inset, h - 1 - inset
+    cv2.rectangle(out, (x0, y0), (x1, y1), 0, thick)
+    cv2.rectangle(out, (x1 - 90, y1 - 26), (x1, y1), 0, thick)      # (in the page's margin, below the building)
+    cv2.line(out, (x1 - 90, y1 - 13), (x1, y1 - 13), 0, 1)
+    for row, text in enumerate(("FLAT 1", "1:100")):
+        cv2.putText(out, text, (x1 - 84, y1 - 16 + 12 * row), cv2.FONT_HERSHEY_SIMPLEX, 0.3, 0, 1, cv2.LINE_AA)
+    return out
+
+
+@pytest.mark.parametrize("inset, suffix", [(8, ".png"), (0, ".png"), (5, ".jpg")],
+                         ids=["inset", "at-the-image-edge", "jpeg"])
+def test_a_frame_round_the_sheet_is_no_wall(tmp_path, inset, suffix):
+    """CAD sheets frame their page and join a title block to the frame: read as a wall, the frame closed the page
+    off from the image border and the whole page inside it was inside (twice the building's floor). Now the
+    sheet reads as the drawing without its frame (the title block's words are ink on the page, no surface)."""
+    img, inside, outside = _plan(0, 255)
+    path = tmp_path / f"plan{suffix}"
+    cv2.imwrite(str(path), _framed(img, inset), [cv2.IMWRITE_JPEG_QUALITY, 75])
+    plan = read_layout(path, LayoutOptions(RES))
+    assert any("frame round the sheet" in n for n in plan.notes), plan.notes
+    assert _same(plan.inside, inside)
+    unframed = read_layout(_write(tmp_path, img, f"unframed{suffix}"), LayoutOptions(RES))
+    assert (plan.inside != unframed.inside).sum() <= 10 and (plan.map.occupied != unframed.map.occupied).sum() <= 10
+
+
+def test_a_building_walled_round_like_a_frame_is_no_frame(tmp_path):
+    """An office floor filling most of its image, its outer walls unbroken (its doors are in the core) round a
+    core standing free: its walls are thicker than a frame's line, so the floor is read as inside, not as a
+    sheet's page."""
+    h, w = int(16 / RES), int(20 / RES)
+    img = np.full((h, w), 255, np.uint8)
+    m, t, c = (int(v / RES) for v in (1.5, 0.3, 0.2))
+    img[m:h - m, m:w - m] = 0
+    img[m + t:h - m - t, m + t:w - m - t] = 255
+    core = slice(int(6 / RES), int(10 / RES)), slice(int(7 / RES), int(13 / RES))     # 6 x 4 m
+    img[core] = 0
+    img[core[0].start + c:core[0].stop - c, core[1].start + c:core[1].stop - c] = 255
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    assert not any("frame" in n for n in plan.notes), plan.notes
+    floor = (17 - 0.6) * (13 - 0.6) - 6 * 4 + (6 - 0.4) * (4 - 0.4)
+    assert abs(plan.inside.sum() * RES ** 2 - floor) < 0.02 * floor
+
+
 FINE = 0.02  # m per px: a plan drawn for print, its walls 0.1-0.2 m several pixels, its door swings hairlines
 
 

@@ -46,6 +46,7 @@ HISTOGRAM_SIGMA = 1.0  # grey levels: smoothing of the histogram before its mode
 MODE_MASS = 0.002  # share of the pixels a histogram mode needs (thin lines hold ~0.3 %)
 MODE_WIDTHS = 4  # a darker mode counts only beyond this many half-widths of the bright mode
 PAGE_BORDER = 0.5  # share of free border pixels above which the free space at the border is a blank page
+FRAME = 0.8  # share of the image's width and height a frame drawn round the sheet spans (a margin in from its edge)
 CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is wall, not room
 DOOR_WIDTH = 1.2  # m, the widest gap in an outer wall that still closes the building off from a blank page
 SPECK = 0.25  # m: a drawn piece standing free and smaller than this (both ways) is no wall: a structural pillar
@@ -169,12 +170,16 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if pieces:  # said, not guessed at: a pillar and a plant pot look alike
         notes.append(f"{pieces} pieces {SPECK:g}-{PIECE:g} m across standing free kept as walls (pillars, or furniture "
                      "drawn in)")
-    border = _border(free)
+    frame = sheet_frame(free, paper, resolution)
+    page = free if frame is None else free | frame
+    if frame is not None:  # the page inside it is the page
+        notes.append("a frame round the sheet (and what it joins: a title block) is no wall")
+    border = _border(page)
     outside = np.zeros(grey.shape, bool)
     if border.mean() > PAGE_BORDER:                            # a white page around the building
-        outside |= blank_page(free, DOOR_WIDTH / resolution)
+        outside |= blank_page(page, DOOR_WIDTH / resolution)
         notes.append("the white page at the image border is outside")
-    edge = _border(~free & paper)
+    edge = _border(~page & paper)
     if edge.any():                                             # the border's own grey, reaching in from it
         level = int(np.bincount(_border(grey)[edge]).argmax())
         lo, hi = _basin(_smooth(hist), level)
@@ -582,6 +587,47 @@ def surface_of(inside: np.ndarray, openings: np.ndarray | None = None, walls: np
     if openings is not None:
         surface &= ~openings
     return surface if walls is None else surface & walls
+
+
+def sheet_frame(free: np.ndarray, paper: np.ndarray, resolution: float) -> np.ndarray | None:
+    """The frame a drawing sheet draws round its page, with what joins it (a title block's boxes); None if none.
+
+    A piece of ink whose box spans ``FRAME`` of the image either way and draws each of its four sides as one
+    line, unbroken and at most 1.5 ``THINNEST_WALL`` thick, with no other line along it within ``DOOR_WIDTH``
+    inside (ink on half the side's length or more in a row), round other ink longer than ``FURNITURE`` (the
+    building). A building's outer wall is thicker, or drawn as two lines, or broken by its doorways. Read as a
+    wall, the frame closed the page off from the image border, and the page inside it was all inside.
+    """
+    line = max(3, int(round(1.5 * THINNEST_WALL / resolution)))  # a 1 mm pen at 1:100, anti-aliased; a facade is 0.2 m
+    # (looked for where the page is white at the image border or two lines in, of which a frame covers one at most:
+    # a 1585 px plan in 0.1 ms)
+    if min(free.shape) <= 6 * line or max(_border(free).mean(), _border(free[2 * line:-2 * line, 2 * line:-2 * line]).mean()) \
+            <= PAGE_BORDER:
+        return None
+    h, w = free.shape
+    ink = ~free & paper
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(ink.view(np.uint8), connectivity=8)
+    x, y, bw, bh = (stats[:, k] for k in range(4))
+    inner = max(1, int(round(DOOR_WIDTH / resolution)))
+    building = np.maximum(bw, bh) >= FURNITURE / resolution
+    for i in np.flatnonzero((bw >= FRAME * w) & (bh >= FRAME * h)):
+        if i == 0 or min(bw[i], bh[i]) <= 2 * (line + inner):  # (0: the free space)
+            continue
+        box = slice(y[i], y[i] + bh[i]), slice(x[i], x[i] + bw[i])
+        piece, drawn = comp[box] == i, ink[box]
+        for side, everything in ((piece, drawn), (piece[::-1], drawn[::-1]), (piece.T, drawn.T), (piece.T[::-1], drawn.T[::-1])):
+            # rows from the side inwards: the frame's line, after at most 2 of its anti-aliased fringe (and of what
+            # pokes out of the box's edge, a letter in the title block)
+            full = np.r_[side[:line + 3].mean(1) >= 0.98, False]
+            start = int(np.argmax(full))
+            end = start + int(np.argmin(full[start:]))
+            if not full.any() or start > 2 or end - start > line or everything[end:end + inner].mean(1).max() >= 0.5:
+                break
+        else:
+            within = (x > x[i]) & (y > y[i]) & (x + bw < x[i] + bw[i]) & (y + bh < y[i] + bh[i]) & building
+            if within.any():
+                return comp == i
+    return None
 
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:
