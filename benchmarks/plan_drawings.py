@@ -1,7 +1,7 @@
 """Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
 without it?
 
-    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet] [--cache /tmp/meshmap-heldout2]
+    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet|dimensions] [--cache /tmp/meshmap-heldout2]
                                        [--resolution 0.02] [--seed 0]
                                        [--only NAME[,NAME]]
 
@@ -19,7 +19,8 @@ once with, in 1 px anti-aliased lines in the walls' grey,
 * ``text``: every room's name and size printed about its middle (:func:`print_names`: a font and a letter height per
   floor, drawn from ``--seed``);
 * ``sheet``: both plans on a white page 2 m wider each way (:func:`on_a_sheet`), the drawn one with a frame round the
-  sheet and a title block joined to it (:func:`frame`).
+  sheet and a title block joined to it (:func:`frame`); ``dimensions``: the same page, the drawn one with a chain
+  of dimensions along each side of the building (:func:`dimension`).
 
 Both are read by ``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``,
 the shipped configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of
@@ -179,9 +180,42 @@ def frame(image: np.ndarray, resolution: float, grey: int, rng: np.random.Genera
     return 1
 
 
+def dimension(image: np.ndarray, resolution: float, grey: int, rng: np.random.Generator) -> int:
+    """Draw dimension chains round the building on the sheet ``image`` in place, as construction plans do: on each
+    side a line 0.8-1.5 m off the facade, extension lines every 2.5-4 m from 0.1-0.3 m off it (the drafting gap) to
+    0.2 m past the line, a tick at each and the length printed over each span, 1 px anti-aliased; returns how
+    many chains (4)."""
+    ys, xs = np.nonzero(image < 128)
+    box = (xs.min(), ys.min(), xs.max(), ys.max())
+    px = lambda m: int(round(m / resolution))  # noqa: E731
+    off, gap, step = px(rng.uniform(0.8, 1.5)), px(rng.uniform(0.1, 0.3)), px(rng.uniform(2.5, 4.0))
+    for side in range(4):
+        horizontal = side < 2
+        a0, a1 = (box[0], box[2]) if horizontal else (box[1], box[3])
+        face = (box[1], box[3], box[0], box[2])[side]
+        out = -1 if side in (0, 2) else 1
+        at = face + out * off
+        ticks = np.r_[np.arange(a0, a1, step), a1]
+
+        def xy(a, b):  # a along the side, b across it
+            return (int(a), int(b)) if horizontal else (int(b), int(a))
+        cv2.line(image, xy(a0, at), xy(a1, at), grey, 1, cv2.LINE_AA)
+        for t in ticks:
+            cv2.line(image, xy(t, face + out * gap), xy(t, at + out * px(0.2)), grey, 1, cv2.LINE_AA)
+            cv2.line(image, xy(t - 4, at + 4), xy(t + 4, at - 4), grey, 1, cv2.LINE_AA)
+        for t0, t1 in zip(ticks[:-1], ticks[1:]):
+            text = f"{(t1 - t0) * resolution:.2f}"
+            scale = 0.15 / resolution / cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 1.0, 1)[0][1]
+            width = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)[0][0]
+            if horizontal:
+                cv2.putText(image, text, (int((t0 + t1 - width) / 2), at - px(0.08)), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                            grey, 1, cv2.LINE_AA)
+    return 4
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text", "sheet"],
+    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text", "sheet", "dimensions"],
                         default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
@@ -198,7 +232,7 @@ def main() -> None:
         k = plan.resolution / args.resolution
         image = finer(cv2.imread(str(args.cache / f"{name}_plan" / "layout.png"), cv2.IMREAD_GRAYSCALE), k)
         pad = 0
-        if args.draw == "sheet":  # both on a white page; the plain one without the frame
+        if args.draw in ("sheet", "dimensions"):  # both on a white page; the plain one without the frame, dimensions
             image, pad = on_a_sheet(image, args.resolution)
         grey = int(np.median(image[image < 128]))
         drawn = image.copy()
@@ -206,6 +240,7 @@ def main() -> None:
         count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
             print_names(drawn, plan, k, grey, rng) if args.draw == "text" else \
             frame(drawn, args.resolution, grey, rng) if args.draw == "sheet" else \
+            dimension(drawn, args.resolution, grey, rng) if args.draw == "dimensions" else \
             furnish(drawn, plan, k, grey, rng, at_walls=args.draw != "furniture")
         layouts = []
         for label, img in (("plain" if not pad else "page", image), (args.draw, drawn)):
@@ -214,7 +249,7 @@ def main() -> None:
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
         said = {"swings": ("door swings",), "furniture": ("standing free drawn in hairlines",),
                 "furniture-at-walls": ("standing free drawn in hairlines", "against the walls"),
-                "text": ("text",), "sheet": ("frame",)}[args.draw]
+                "text": ("text",), "sheet": ("frame",), "dimensions": ("on the page",)}[args.draw]
         taken = sum(int(n.split()[0]) if n.split()[0].isdigit() else 1 for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5 + pad)

@@ -592,6 +592,33 @@ def test_text_printed_in_the_rooms_is_floor_but_walls_and_lines_standing_free_st
     assert surface[int(4.4 / FINE) - 2:int(4.4 / FINE) + 3, int(8 / FINE)].any()        # the glass
 
 
+def test_dimension_chains_round_the_building_are_no_walls(tmp_path):
+    """Construction plans dimension each facade with a hairline 1 m off it, extension lines from just off the
+    facade and the lengths printed: read as walls, the chains closed off 1 m strips, narrower than the disk the
+    page is rolled in with, and each strip was inside (here 75 % more floor). Now the plan reads as without
+    them; a building drawn in hairlines encloses its rooms and stays (test_walls_drawn_in_hairlines_...)."""
+    room, _, _ = _two_rooms_fine()
+    pad = int(2 / FINE)
+    img = cv2.copyMakeBorder(np.where(room == 190, 255, room).astype(np.uint8), pad, pad, pad, pad,
+                             cv2.BORDER_CONSTANT, value=255)                  # on a white page
+    dims = img.copy()
+    x0, y0, x1, y1 = (int(v / FINE) + pad for v in (1, 1, 11.3, 5.15))
+    off, gap, tick = int(1.0 / FINE), int(0.2 / FINE), int(0.2 / FINE)
+    for y, face, out in ((y0 - off, y0, -1), (y1 + off, y1, 1)):
+        cv2.line(dims, (x0, y), (x1, y), 0, 1, cv2.LINE_AA)
+        for x in (x0, (x0 + x1) // 2, x1):
+            cv2.line(dims, (x, face + out * gap), (x, y + out * tick), 0, 1, cv2.LINE_AA)
+        cv2.putText(dims, "5.15", ((3 * x0 + x1) // 4, y - 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, 0, 1, cv2.LINE_AA)
+    for x, face, out in ((x0 - off, x0, -1), (x1 + off, x1, 1)):
+        cv2.line(dims, (x, y0), (x, y1), 0, 1, cv2.LINE_AA)
+        for y in (y0, y1):
+            cv2.line(dims, (face + out * gap, y), (x + out * tick, y), 0, 1, cv2.LINE_AA)
+    plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
+    plan = read_layout(_write(tmp_path, dims), LayoutOptions(FINE))
+    assert any("hairlines on the page" in n for n in plan.notes), plan.notes
+    assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+
+
 def test_furniture_outlines_against_the_walls_are_floor_but_partitions_stay(tmp_path):
     """A bed's outline with its head on a wall and a sofa's along another: what they close off is their
     footprint (under 4 m^2, wider than a wall's cavity) and they are floor. A hairline across a room closes off

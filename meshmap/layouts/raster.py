@@ -179,6 +179,12 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if border.mean() > PAGE_BORDER:                            # a white page around the building
         outside |= blank_page(page, DOOR_WIDTH / resolution)
         notes.append("the white page at the image border is outside")
+        marks = page_drawings(page & paper, outside, grey, resolution)
+        if marks is not None:  # the page reaches in behind them, up to the building
+            page = page | marks
+            outside |= blank_page(page, DOOR_WIDTH / resolution)
+            notes.append("lines drawn in hairlines on the page, standing free and enclosing nothing (dimensions, "
+                         "boundaries), are no wall")
     edge = _border(~page & paper)
     if edge.any():                                             # the border's own grey, reaching in from it
         level = int(np.bincount(_border(grey)[edge]).argmax())
@@ -349,23 +355,31 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     text = np.zeros_like(out)
     if not out.any():
         return out, text
-    ys, xs = _nonzero(out[comp])
+    for i, box, piece, xy in _each_piece(comp, out):
+        if np.count_nonzero(piece & ~_reaches_border(piece)) >= max(area[i], least ** 2):  # (the floor it encloses)
+            continue
+        minor, major = np.linalg.eigvalsh(np.cov(xy.T.astype(float)))
+        out[i] = text[i] = size[i] <= text_size and minor >= 0.01 * major and \
+            not _long_core(grey, free, box, comp[box] == i, letter)  # (a tenth of the spread: variances)
+    return out, text
+
+
+def _each_piece(comp: np.ndarray, chosen: np.ndarray):
+    """For each piece of ``comp`` ``chosen`` (a bool per label): its label, box, the box's floor padded by a pixel of
+    floor (True: not the piece) and its pixels' (x, y)."""
+    ys, xs = _nonzero(chosen[comp])
     label = comp[ys, xs]
-    for i in np.flatnonzero(out):
+    for i in np.flatnonzero(chosen):
         on = label == i
         box = slice(ys[on].min(), ys[on].max() + 1), slice(xs[on].min(), xs[on].max() + 1)
-        piece = np.pad(comp[box] == i, 1)
-        around = _reaches_border(~piece)  # the floor round it; the rest of its box's floor it encloses
-        if np.count_nonzero(~piece & ~around) >= max(area[i], least ** 2):
-            continue
-        minor, major = np.linalg.eigvalsh(np.cov(np.c_[xs[on], ys[on]].T.astype(float)))
-        if size[i] <= text_size and minor >= 0.01 * major:  # (a tenth of the spread: variances)
-            core = (solid_cores(grey, free, box) & piece[1:-1, 1:-1]).view(np.uint8)
-            stats = cv2.connectedComponentsWithStats(core, connectivity=8)[2][1:]
-            out[i] = text[i] = not (np.maximum(stats[:, 2], stats[:, 3]) >= letter).any()
-        else:
-            out[i] = False
-    return out, text
+        yield i, box, np.pad(comp[box] != i, 1, constant_values=True), np.c_[xs[on], ys[on]]
+
+
+def _long_core(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice], piece: np.ndarray, length: float) -> bool:
+    """Whether the ``piece`` (a mask of ``box``) has a solid core (:func:`solid_cores`) ``length`` px long or more."""
+    core = (solid_cores(grey, free, box) & piece).view(np.uint8)
+    stats = cv2.connectedComponentsWithStats(core, connectivity=8)[2][1:]
+    return bool((np.maximum(stats[:, 2], stats[:, 3]) >= length).any())
 
 
 def outlines_at_walls(free: np.ndarray, thin: np.ndarray, wide: np.ndarray, grey: np.ndarray,
@@ -628,6 +642,36 @@ def sheet_frame(free: np.ndarray, paper: np.ndarray, resolution: float) -> np.nd
             if within.any():
                 return comp == i
     return None
+
+
+def page_drawings(free: np.ndarray, page: np.ndarray, grey: np.ndarray, resolution: float) -> np.ndarray | None:
+    """What a sheet draws on its page round the building in hairlines (:func:`hairlines`), standing free: the
+    pieces of ink touching the white page (``page``), at least ``HAIRLINE_SHARE`` hairline, enclosing no floor
+    a ``CAVITY`` wide, with no solid core ``LETTER`` long (:func:`solid_cores` of ``grey``: a wall drawn thin has
+    one along it), in plans drawn fine enough to tell a hairline from a wall (as :func:`without_drawings`):
+    dimension chains, their extension lines stopping short of the facade as drafting standards draw them,
+    boundary and fence lines; None if none.
+
+    Read as walls, a dimension chain 1 m off a facade closed off the strip between them, narrower than the disk
+    the page is rolled in with (``DOOR_WIDTH``), and the strip was inside: a flat dimensioned on all four sides
+    read 40 % more floor. A building drawn in hairlines encloses its rooms; what stands in them does not touch
+    the page.
+    """
+    if THINNEST_WALL / resolution < 4:
+        return None
+    thin, _ = hairlines(~free, resolution)
+    comp, size, area = pieces_of(~free)
+    grown = cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    touching = np.zeros(len(size), bool)
+    touching[comp[grown & ~free]] = True
+    touching[0] = False
+    marks = touching & (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area)
+    if not marks.any():
+        return None
+    for i, box, floor, _ in _each_piece(comp, marks):
+        marks[i] = not opening(floor & ~_reaches_border(floor), CAVITY / resolution).any() and \
+            not _long_core(grey, free, box, comp[box] == i, LETTER / resolution)
+    return marks[comp] if marks.any() else None
 
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:
