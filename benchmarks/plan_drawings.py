@@ -1,7 +1,7 @@
 """Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
 without it?
 
-    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet|dimensions] [--cache /tmp/meshmap-heldout2]
+    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet|dimensions|dashes] [--cache /tmp/meshmap-heldout2]
                                        [--resolution 0.02] [--seed 0]
                                        [--only NAME[,NAME]]
 
@@ -20,7 +20,9 @@ once with, in 1 px anti-aliased lines in the walls' grey,
   floor, drawn from ``--seed``);
 * ``sheet``: both plans on a white page 2 m wider each way (:func:`on_a_sheet`), the drawn one with a frame round the
   sheet and a title block joined to it (:func:`frame`); ``dimensions``: the same page, the drawn one with a chain
-  of dimensions along each side of the building (:func:`dimension`).
+  of dimensions along each side of the building (:func:`dimension`);
+* ``dashes``: a dashed rectangle standing free in every room, as plans draw what lies above the cut
+  (:func:`dashed`).
 
 Both are read by ``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``,
 the shipped configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of
@@ -213,9 +215,44 @@ def dimension(image: np.ndarray, resolution: float, grey: int, rng: np.random.Ge
     return 4
 
 
+def dashed(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator) -> int:
+    """Draw in every room of ``plan`` a dashed outline standing free into ``image`` (``k`` times finer), in place, as
+    plans draw what lies above the cut (upper cabinets, a beam, a skylight): a rectangle of 0.6-1 x 1.2-2.5 m wholly
+    on the room's floor, its perimeter in dashes of one length (0.3-0.6 m) and gap (0.1-0.25 m) per floor, 1 px
+    anti-aliased; returns how many rectangles."""
+    dash, gap = rng.uniform(0.3, 0.6) / plan.resolution * k, rng.uniform(0.1, 0.25) / plan.resolution * k
+    count = 0
+    for rid in plan.names:
+        room = cv2.erode((plan.rooms == rid).view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)
+        ys, xs = np.nonzero(room)
+        if len(xs) < 20:
+            continue
+        w, h = rng.uniform(1.2, 2.5) / plan.resolution, rng.uniform(0.6, 1.0) / plan.resolution
+        w, h = (w, h) if rng.random() < 0.5 else (h, w)
+        for _ in range(20):
+            i = rng.integers(len(xs))
+            x0, y0, x1, y1 = xs[i], ys[i], int(xs[i] + w), int(ys[i] + h)
+            if y1 < room.shape[0] and x1 < room.shape[1] and room[y0:y1 + 1, x0:x1 + 1].all():
+                corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]], float) * k
+                at = 0.0  # where along the perimeter the pattern is, carried round the corners
+                for a, b in zip(corners[:-1], corners[1:]):
+                    length = np.linalg.norm(b - a)
+                    u = (b - a) / length
+                    for t in np.arange(-at, length, dash + gap):
+                        t0, t1 = max(t, 0.0), min(t + dash, length)
+                        if t1 > t0:
+                            p0, p1 = (np.rint((a + u * v) * 16).astype(int) for v in (t0, t1))
+                            cv2.line(image, tuple(p0), tuple(p1), grey, 1, cv2.LINE_AA, shift=4)
+                    at = (at + length) % (dash + gap)
+                count += 1
+                break
+    return count
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text", "sheet", "dimensions"],
+    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text", "sheet", "dimensions",
+                                           "dashes"],
                         default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
@@ -239,6 +276,7 @@ def main() -> None:
         rng = np.random.default_rng(seed + args.seed)
         count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
             print_names(drawn, plan, k, grey, rng) if args.draw == "text" else \
+            dashed(drawn, plan, k, grey, rng) if args.draw == "dashes" else \
             frame(drawn, args.resolution, grey, rng) if args.draw == "sheet" else \
             dimension(drawn, args.resolution, grey, rng) if args.draw == "dimensions" else \
             furnish(drawn, plan, k, grey, rng, at_walls=args.draw != "furniture")
@@ -249,7 +287,8 @@ def main() -> None:
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
         said = {"swings": ("door swings",), "furniture": ("standing free drawn in hairlines",),
                 "furniture-at-walls": ("standing free drawn in hairlines", "against the walls"),
-                "text": ("text",), "sheet": ("frame",), "dimensions": ("on the page",)}[args.draw]
+                "text": ("text",), "sheet": ("frame",), "dimensions": ("on the page",),
+                "dashes": ("dashes", "text", "outlines standing free")}[args.draw]
         taken = sum(int(n.split()[0]) if n.split()[0].isdigit() else 1 for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5 + pad)

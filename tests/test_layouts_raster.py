@@ -619,6 +619,35 @@ def test_dimension_chains_round_the_building_are_no_walls(tmp_path):
     assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
 
 
+def test_dashed_lines_standing_free_are_floor_but_a_hairline_wall_with_a_doorway_stays(tmp_path):
+    """Plans draw what lies above the cut dashed (upper cabinets, a beam): read as ink, each dash was a wall.
+    A partition drawn as one hairline, standing free, broken by a 0.8 m doorway, is two strokes in line too far
+    apart for a dashed line's gap: it stays."""
+    img, _, _ = _two_rooms_fine()
+    partition = img.copy()
+    y = int(4.2 / FINE)
+    for x0, x1 in ((6.4, 7.4), (8.2, 9.6)):                          # a doorway of 0.8 m between them
+        cv2.line(partition, (int(x0 / FINE), y), (int(x1 / FINE), y), 0, 1, cv2.LINE_AA)
+    plain = read_layout(_write(tmp_path, partition, "plain.png"), LayoutOptions(FINE))
+    dashed = partition.copy()
+
+    def dashes(p0, p1, dash=0.45, gap=0.15):
+        p0, p1 = np.asarray(p0, float) / FINE, np.asarray(p1, float) / FINE
+        length = np.linalg.norm(p1 - p0)
+        u = (p1 - p0) / length
+        for t in np.arange(0.0, length, (dash + gap) / FINE):
+            a, b = p0 + u * t, p0 + u * min(t + dash / FINE, length)
+            cv2.line(dashed, tuple(np.rint(a * 16).astype(int)), tuple(np.rint(b * 16).astype(int)), 0, 1, cv2.LINE_AA,
+                     shift=4)
+    for a, b in (((2.0, 2.0), (4.5, 2.0)), ((4.5, 2.0), (4.5, 2.7)), ((4.5, 2.7), (2.0, 2.7)), ((2.0, 2.7), (2.0, 2.0))):
+        dashes(a, b)                                                  # upper cabinets, 2.5 x 0.7 m
+    dashes((6.5, 1.8), (10.5, 2.6))                                  # a beam overhead, at a slant
+    plan = read_layout(_write(tmp_path, dashed), LayoutOptions(FINE))
+    assert any("dashes of dashed lines" in n for n in plan.notes), plan.notes
+    assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+    assert plain.map.occupied[y - 2:y + 3, int(7 / FINE)].any() and plain.map.occupied[y - 2:y + 3, int(9 / FINE)].any()
+
+
 def test_furniture_outlines_against_the_walls_are_floor_but_partitions_stay(tmp_path):
     """A bed's outline with its head on a wall and a sofa's along another: what they close off is their
     footprint (under 4 m^2, wider than a wall's cavity) and they are floor. A hairline across a room closes off

@@ -53,6 +53,8 @@ SPECK = 0.25  # m: a drawn piece standing free and smaller than this (both ways)
 # is larger; chair and table legs, dots and marks are not
 PIECE = 1.0  # m: pieces standing free up to this size are said (pillars and furniture alike); a piece of text (letters
 # touching) is no longer
+DASH_GAP = 0.5  # m: the widest gap between two dashes of a dashed line (0.1-0.3 m at 1:50-1:100); a doorway
+# between two walls in line is wider
 LETTER = 0.5  # m: the tallest text a plan prints in its rooms (names, sizes: 0.2-0.35 m at 1:100); a wall drawn as
 # thin as a letter's strokes and standing free is longer than that and dark along it
 FILL_LIGHTNESS = 60.0  # CIE L*: a colour at least this light is a room's fill, not a wall: walls drawn in colour
@@ -221,15 +223,19 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
     if THINNEST_WALL / resolution < 4:  # coarser, a table's outline and a room's walls are drawn alike
         return free, notes, None
     pieces = comp, size, area = pieces_of(~free)
-    drawn, text = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution, grey, free,
-                           PIECE / resolution, LETTER / resolution)
+    drawn, text, dashes = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution, grey,
+                                   free, PIECE / resolution, LETTER / resolution, DASH_GAP / resolution,
+                                   THINNEST_WALL / 2 / resolution)
     if drawn.any():
         free = free | drawn[comp]
-        if (drawn & ~text).any():
-            notes.append(f"{(drawn & ~text).sum()} outlines standing free drawn in hairlines (furniture, fixtures) "
-                         "taken as floor")
+        if (drawn & ~text & ~dashes).any():
+            notes.append(f"{(drawn & ~text & ~dashes).sum()} outlines standing free drawn in hairlines (furniture, "
+                         "fixtures) taken as floor")
         if text.any():
             notes.append(f"{text.sum()} pieces of text and symbols standing free drawn in hairlines taken as floor")
+        if dashes.any():
+            notes.append(f"{dashes.sum()} dashes of dashed lines standing free (what lies above or below the cut) "
+                         "taken as floor")
     against, count = outlines_at_walls(free, thin & ~free, wide, grey, resolution,
                                        None if swings.any() or drawn.any() else runs)  # (the runs of what is left)
     if count:
@@ -312,27 +318,34 @@ def hairlines(ink: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarra
     return ink & ~wide.view(bool) & floor_side, wide.view(bool)
 
 
-def solid_cores(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice]) -> np.ndarray:
+def solid_cores(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice], dark: int | None = None) -> np.ndarray:
     """The ink in ``box`` whose solid core (its pixels darker than half-way from the page's white to the walls'
-    darkest grey, the darkest tenth of the ink within 3 px of the floor) is 3 px wide or more: a wall's, however
-    thin it is drawn (Halmstad E5's 3 px lines at 0.02 m/px), never a hairline's (anti-aliased, a 1 px line
-    spreads over 2-3 px of ink, one or two of them dark), which is what tells the two apart where they are as
-    wide in ink."""
+    darkest grey, ``dark`` or the darkest tenth of the box's ink within 3 px of the floor: :func:`darkest`) is
+    3 px wide or more: a wall's, however thin it is drawn (Halmstad E5's 3 px lines at 0.02 m/px), never a
+    hairline's (anti-aliased, a 1 px line spreads over 2-3 px of ink, one or two of them dark), which is what
+    tells the two apart where they are as wide in ink. A box holding a hairline alone needs the plan's
+    ``dark``: its own darkest is the line's, which a line between two pixel rows draws half grey."""
     g, f = grey[box], free[box]
     ink = ~f
-    near = ink & cv2.dilate(f.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
-    if not near.any() or not f.any():
+    if not f.any() or dark is None and (dark := darkest(g, f)) is None:
         return ink
-    dark, white = (int(np.searchsorted(np.cumsum(np.bincount(v, minlength=256)), q * v.size))
-                   for v, q in ((g[near], 0.1), (g[f], 0.5)))
+    white = int(np.searchsorted(np.cumsum(np.bincount(g[f], minlength=256)), 0.5 * np.count_nonzero(f)))
     solid = g <= (dark + white) / 2
     core = cv2.morphologyEx(solid.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
     return ink & core.view(bool)
 
 
+def darkest(grey: np.ndarray, free: np.ndarray) -> int | None:
+    """The walls' darkest grey: the darkest tenth of the ink within 3 px of the floor (None: no such ink)."""
+    near = ~free & cv2.dilate(free.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    if not near.any():
+        return None
+    return int(np.searchsorted(np.cumsum(np.bincount(grey[near], minlength=256)), 0.1 * np.count_nonzero(near)))
+
+
 def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndarray, least: float,
-             most: float, grey: np.ndarray, free: np.ndarray, text_size: float,
-             letter: float) -> tuple[np.ndarray, np.ndarray]:
+             most: float, grey: np.ndarray, free: np.ndarray, text_size: float, letter: float,
+             dash_gap: float, aligned: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Which of the pieces standing free (``comp``, ``size``, ``area``: :func:`~meshmap.geometry.pieces_of` of the ink) are
     drawn in hairlines (``thin``), at least ``HAIRLINE_SHARE`` of their ink, ``least`` to ``most`` px long, and
     are no wall: outlines enclosing more floor than they ink, at least ``least`` px squared (a bed's, a table's, a
@@ -341,27 +354,54 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     hairlines, unfilled, is one piece longer than that), strokes spreading across their piece's long axis (a
     tenth of their spread along it or more: no straight line) with no solid core ``letter`` long
     (:func:`solid_cores` of ``grey``, ``free``: a wall drawn thin runs its core along it, a letter's anti-aliased
-    strokes are 3 px dark where they curve or meet, or along a stroke, never longer than the letter is tall);
-    and which of them are text.
+    strokes are 3 px dark where they curve or meet, or along a stroke, never longer than the letter is tall),
+    or the dashes of dashed lines: straight strokes without that core with another piece of such ink (or a
+    speck: a dash-dot line's dot) in line with them, within ``aligned`` px of their line and ``dash_gap`` px
+    beyond an end (a dashed line's gaps are 0.1-0.3 m, a doorway between two walls 0.6 m or more); and which of
+    them are text, which dashes. The cores are judged against the plan's walls' grey (:func:`darkest`).
 
     Read as ink, such an outline is wall the sensor never sees, standing in the floor it does (heldout.py's 36
     scans of nine generated floors drawn with two a room at 0.02 m/px: 6 right answers accepted of 16,
     ``benchmarks/plan_drawings.py``); so is a room's printed name, and the white between its letters and lines
-    is narrower than a room (``CAVITY``). A wall standing free, however thin it is drawn, encloses nothing and
-    has a solid core (Halmstad E5's are 3 px lines at 0.02 m/px); bold text has one too, and stays; furniture
-    drawn against a wall is part of it.
+    is narrower than a room (``CAVITY``); a dashed line draws what lies above or below the cut (upper cabinets,
+    beams, a roof's edge), no wall. A wall standing free, however thin it is drawn, encloses nothing and has a
+    solid core (Halmstad E5's are 3 px lines at 0.02 m/px); bold text has one too, and stays; furniture drawn
+    against a wall is part of it.
     """
     out = (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area) & (size >= least) & (size <= most)
-    text = np.zeros_like(out)
+    text, dashes = np.zeros_like(out), np.zeros_like(out)
     if not out.any():
-        return out, text
+        return out, text, dashes
+    drawn = out | (size < least)  # what a dash may have in line with it
+    dark = darkest(grey[::2, ::2], free[::2, ::2])  # (a plan's walls' grey, from a quarter of its pixels)
     for i, box, piece, xy in _each_piece(comp, out):
         if np.count_nonzero(piece & ~_reaches_border(piece)) >= max(area[i], least ** 2):  # (the floor it encloses)
             continue
-        minor, major = np.linalg.eigvalsh(np.cov(xy.T.astype(float)))
-        out[i] = text[i] = size[i] <= text_size and minor >= 0.01 * major and \
-            not _long_core(grey, free, box, comp[box] == i, letter)  # (a tenth of the spread: variances)
-    return out, text
+        out[i] = False
+        if _long_core(grey, comp, i, box, free, letter, dark):
+            continue
+        (minor, major), vectors = np.linalg.eigh(np.cov(xy.T.astype(float)))
+        if minor >= 0.01 * major:  # (a tenth of the spread: variances)
+            out[i] = text[i] = size[i] <= text_size
+        else:
+            dashes[i] = _in_line(comp, i, xy, vectors[:, 1], drawn, aligned, dash_gap)
+    return out | dashes, text, dashes
+
+
+def _in_line(comp: np.ndarray, i: int, xy: np.ndarray, direction: np.ndarray, drawn: np.ndarray, aligned: float,
+             gap: float) -> bool:
+    """Whether a piece ``drawn`` other than ``i`` (straight, its pixels ``xy`` along ``direction``) lies in line with
+    it beyond one of its ends: within ``aligned`` px across the line, ``gap`` px along it."""
+    middle = xy.mean(0)
+    half = np.abs((xy - middle) @ direction).max()
+    steps = np.arange(1.0, gap + 1.0)
+    normal = direction[::-1] * np.array([-1.0, 1.0])
+    probes = [middle + s * direction * (half + t) + a * normal for s in (-1, 1) for t in steps
+              for a in np.linspace(-aligned, aligned, 3)]
+    x, y = np.rint(np.array(probes)).astype(int).T
+    on = (x >= 0) & (y >= 0) & (x < comp.shape[1]) & (y < comp.shape[0])
+    labels = comp[y[on], x[on]]
+    return bool(drawn[labels[(labels != i) & (labels != 0)]].any())
 
 
 def _each_piece(comp: np.ndarray, chosen: np.ndarray):
@@ -375,9 +415,12 @@ def _each_piece(comp: np.ndarray, chosen: np.ndarray):
         yield i, box, np.pad(comp[box] != i, 1, constant_values=True), np.c_[xs[on], ys[on]]
 
 
-def _long_core(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice], piece: np.ndarray, length: float) -> bool:
-    """Whether the ``piece`` (a mask of ``box``) has a solid core (:func:`solid_cores`) ``length`` px long or more."""
-    core = (solid_cores(grey, free, box) & piece).view(np.uint8)
+def _long_core(grey: np.ndarray, comp: np.ndarray, i: int, box: tuple[slice, slice], free: np.ndarray, length: float,
+               dark: int | None = None) -> bool:
+    """Whether piece ``i`` of ``comp`` (in ``box``) has a solid core (:func:`solid_cores`) ``length`` px long or more,
+    judged in its box grown by 2 px (the floor beside a straight line's)."""
+    box = tuple(slice(max(b.start - 2, 0), b.stop + 2) for b in box)
+    core = (solid_cores(grey, free, box, dark) & (comp[box] == i)).view(np.uint8)
     stats = cv2.connectedComponentsWithStats(core, connectivity=8)[2][1:]
     return bool((np.maximum(stats[:, 2], stats[:, 3]) >= length).any())
 
@@ -670,7 +713,7 @@ def page_drawings(free: np.ndarray, page: np.ndarray, grey: np.ndarray, resoluti
         return None
     for i, box, floor, _ in _each_piece(comp, marks):
         marks[i] = not opening(floor & ~_reaches_border(floor), CAVITY / resolution).any() and \
-            not _long_core(grey, free, box, comp[box] == i, LETTER / resolution)
+            not _long_core(grey, comp, i, box, free, LETTER / resolution)
     return marks[comp] if marks.any() else None
 
 
