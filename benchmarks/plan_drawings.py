@@ -1,7 +1,7 @@
 """Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
 without it?
 
-    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet|dimensions|dashes] [--cache /tmp/meshmap-heldout2]
+    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet|dimensions|dashes|hatches] [--cache /tmp/meshmap-heldout2]
                                        [--resolution 0.02] [--seed 0]
                                        [--only NAME[,NAME]]
 
@@ -22,7 +22,8 @@ once with, in 1 px anti-aliased lines in the walls' grey,
   sheet and a title block joined to it (:func:`frame`); ``dimensions``: the same page, the drawn one with a chain
   of dimensions along each side of the building (:func:`dimension`);
 * ``dashes``: a dashed rectangle standing free in every room, as plans draw what lies above the cut
-  (:func:`dashed`).
+  (:func:`dashed`);
+* ``hatches``: tiles in every bathroom, kitchen and corridor, boards in every living room (:func:`hatch`).
 
 Both are read by ``meshmap.layouts.read_layout`` with no option and every scan aligned to both (``align()``,
 the shipped configuration). Printed per scan: status and RMS error (m) of the scan's truth against each (of
@@ -249,10 +250,45 @@ def dashed(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generato
     return count
 
 
+def hatch(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator) -> int:
+    """Hatch floors into ``image`` (``k`` times finer), in place, as plans draw them: a grid of tiles (0.3-0.6 m, one
+    size per floor) from wall to wall in every bathroom, kitchen and corridor, and boards (lines 0.15-0.25 m apart
+    along the room's longer side) in every living room, 1 px anti-aliased, stopping a cell short of the doorways
+    (as a hatch stops at the door's line); returns how many rooms."""
+    tile, board = rng.uniform(0.3, 0.6) / plan.resolution * k, rng.uniform(0.15, 0.25) / plan.resolution * k
+    doors = finer(cv2.dilate(plan.doors.view(np.uint8), np.ones((3, 3), np.uint8)), k).view(bool)
+    count = 0
+    for rid, name in plan.names.items():
+        kind = "tiles" if any(w in name for w in ("bath", "kitchen", "corridor")) else \
+            "boards" if "living" in name else None
+        if kind is None:
+            continue
+        room = finer((plan.rooms == rid).view(np.uint8), k).view(bool)
+        ys, xs = np.nonzero(room)
+        x0, x1, y0, y1 = (int(v) for v in (xs.min(), xs.max(), ys.min(), ys.max()))
+        lines = np.zeros_like(image)
+        # (the grid's first line, on the wall's face, is the wall's own line)
+        if kind == "tiles":
+            for x in np.arange(x0 + tile, x1, tile):
+                cv2.line(lines, (int(x), y0), (int(x), y1), 255, 1, cv2.LINE_AA)
+            for y in np.arange(y0 + tile, y1, tile):
+                cv2.line(lines, (x0, int(y)), (x1, int(y)), 255, 1, cv2.LINE_AA)
+        elif x1 - x0 >= y1 - y0:
+            for y in np.arange(y0 + board, y1, board):
+                cv2.line(lines, (x0, int(y)), (x1, int(y)), 255, 1, cv2.LINE_AA)
+        else:
+            for x in np.arange(x0 + board, x1, board):
+                cv2.line(lines, (int(x), y0), (int(x), y1), 255, 1, cv2.LINE_AA)
+        ink = room & ~doors & (lines > 0)  # on the room's own floor only, up to its walls and door lines
+        image[ink] = np.minimum(image[ink], (255 - (255 - grey) * lines[ink].astype(float) / 255).astype(np.uint8))
+        count += 1
+    return count
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text", "sheet", "dimensions",
-                                           "dashes"],
+                                           "dashes", "hatches"],
                         default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
@@ -277,6 +313,7 @@ def main() -> None:
         count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
             print_names(drawn, plan, k, grey, rng) if args.draw == "text" else \
             dashed(drawn, plan, k, grey, rng) if args.draw == "dashes" else \
+            hatch(drawn, plan, k, grey, rng) if args.draw == "hatches" else \
             frame(drawn, args.resolution, grey, rng) if args.draw == "sheet" else \
             dimension(drawn, args.resolution, grey, rng) if args.draw == "dimensions" else \
             furnish(drawn, plan, k, grey, rng, at_walls=args.draw != "furniture")
@@ -288,7 +325,7 @@ def main() -> None:
         said = {"swings": ("door swings",), "furniture": ("standing free drawn in hairlines",),
                 "furniture-at-walls": ("standing free drawn in hairlines", "against the walls"),
                 "text": ("text",), "sheet": ("frame",), "dimensions": ("on the page",),
-                "dashes": ("dashes", "text", "outlines standing free")}[args.draw]
+                "dashes": ("dashes", "text", "outlines standing free"), "hatches": ("hatched",)}[args.draw]
         taken = sum(int(n.split()[0]) if n.split()[0].isdigit() else 1 for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5 + pad)
