@@ -121,6 +121,22 @@ def test_white_page_around_the_building_is_outside_even_through_an_open_front_do
     assert any("white page" in n for n in plan.notes)
 
 
+@pytest.mark.parametrize("margin", [0.1, 0.3, 0.5, 0.8])
+def test_a_plan_cropped_close_on_a_white_page_has_no_inside_in_its_margin(tmp_path, margin):
+    """Exported plans are cropped close: read with the disk rolled in from the image's own pixels only, a white
+    margin of 0.3-0.6 m (narrower than the disk, wider than a wall's cavity) was inside, a ring of floor round
+    the building (+20 % of a flat's). Beyond the border is page too."""
+    img, inside, outside = _plan(0, 255)
+    cut = int((2 - margin) / RES)
+    img, inside, outside = (m[cut:m.shape[0] - cut, cut:m.shape[1] - cut] for m in (img, inside, outside))
+    y = inside.shape[0] // 2
+    img[y - 10:y + 10, int(margin / RES):int(margin / RES) + 4] = 255   # and a 1 m front door
+    plan = read_layout(_write(tmp_path, img), LayoutOptions(RES))
+    door = np.zeros_like(inside)
+    door[y - 10:y + 10, int(margin / RES):int(margin / RES) + 4] = True
+    assert _same(plan.inside & ~door, inside) and _same(plan.outside & ~door, outside)
+
+
 def test_segment_counts_the_rooms_of_a_grey_wall_drawing(tmp_path):
     img, inside, _ = _plan(150, 0)
     out = tmp_path / "rooms.png"

@@ -719,8 +719,11 @@ def page_drawings(free: np.ndarray, page: np.ndarray, grey: np.ndarray, resoluti
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:
     """The free space reaching the image border through gaps wider than ``door`` px: a disk of that
-    diameter rolled in from beyond the border stays out of the doorways in the outer walls."""
-    return rolled(free, door, _reaches_border)
+    diameter rolled in from beyond the border stays out of the doorways in the outer walls. (Beyond the border
+    is page: a margin narrower than the disk, a plan cropped close, is covered from there; rolled from the
+    image's own pixels, a 0.3-0.6 m margin was inside.)"""
+    pad = int(np.ceil(door / 2)) + 1
+    return rolled(np.pad(free, pad, constant_values=True), door, _reaches_border)[pad:-pad, pad:-pad]
 
 
 def without_cavities(inside: np.ndarray, width: float, keep: np.ndarray | None = None):
