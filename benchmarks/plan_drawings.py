@@ -285,11 +285,27 @@ def hatch(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator
     return count
 
 
+# what --draw draws into a plan's image (image, plan, k, grey, rng, m/px: how many drawn), and what the reader's
+# notes say when it took them as floor
+DRAWINGS = {
+    "swings": (lambda im, plan, k, grey, rng, res: draw_swings(im, plan.doors, plan.layout_map().free, k, grey),
+               ("door swings",)),
+    "furniture": (lambda im, plan, k, grey, rng, res: furnish(im, plan, k, grey, rng),
+                  ("standing free drawn in hairlines",)),
+    "furniture-at-walls": (lambda im, plan, k, grey, rng, res: furnish(im, plan, k, grey, rng, at_walls=True),
+                           ("standing free drawn in hairlines", "against the walls")),
+    "text": (lambda im, plan, k, grey, rng, res: print_names(im, plan, k, grey, rng), ("text",)),
+    "sheet": (lambda im, plan, k, grey, rng, res: frame(im, res, grey, rng), ("frame",)),
+    "dimensions": (lambda im, plan, k, grey, rng, res: dimension(im, res, grey, rng), ("on the page",)),
+    "dashes": (lambda im, plan, k, grey, rng, res: dashed(im, plan, k, grey, rng),
+               ("dashes", "text", "outlines standing free")),
+    "hatches": (lambda im, plan, k, grey, rng, res: hatch(im, plan, k, grey, rng), ("hatched",)),
+}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--draw", choices=["swings", "furniture", "furniture-at-walls", "text", "sheet", "dimensions",
-                                           "dashes", "hatches"],
-                        default="swings")
+    parser.add_argument("--draw", choices=list(DRAWINGS), default="swings")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/meshmap-heldout2"))
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
     parser.add_argument("--only", default="", help="floors whose names contain any of these (comma-separated)")
@@ -310,22 +326,13 @@ def main() -> None:
         grey = int(np.median(image[image < 128]))
         drawn = image.copy()
         rng = np.random.default_rng(seed + args.seed)
-        count = draw_swings(drawn, plan.doors, plan.layout_map().free, k, grey) if args.draw == "swings" else \
-            print_names(drawn, plan, k, grey, rng) if args.draw == "text" else \
-            dashed(drawn, plan, k, grey, rng) if args.draw == "dashes" else \
-            hatch(drawn, plan, k, grey, rng) if args.draw == "hatches" else \
-            frame(drawn, args.resolution, grey, rng) if args.draw == "sheet" else \
-            dimension(drawn, args.resolution, grey, rng) if args.draw == "dimensions" else \
-            furnish(drawn, plan, k, grey, rng, at_walls=args.draw != "furniture")
+        draw, said = DRAWINGS[args.draw]
+        count = draw(drawn, plan, k, grey, rng, args.resolution)
         layouts = []
         for label, img in (("plain" if not pad else "page", image), (args.draw, drawn)):
             path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}.png"
             cv2.imwrite(str(path), img)
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
-        said = {"swings": ("door swings",), "furniture": ("standing free drawn in hairlines",),
-                "furniture-at-walls": ("standing free drawn in hairlines", "against the walls"),
-                "text": ("text",), "sheet": ("frame",), "dimensions": ("on the page",),
-                "dashes": ("dashes", "text", "outlines standing free"), "hatches": ("hatched",)}[args.draw]
         taken = sum(int(n.split()[0]) if n.split()[0].isdigit() else 1 for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5 + pad)

@@ -141,16 +141,11 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         grey = np.where(filled, np.uint8(255), grey)
     hist = np.bincount(grey[paper], minlength=256).astype(float)
     threshold, bright = free_threshold(hist)
-    shaded, tint, white = None, None, grey
-    while (found := grey_fills(white, paper, threshold, resolution))[0] is not None:
-        # painted white too, and the threshold read again: the next grey is another tint's (now below the white;
-        # a plan shading rooms in 5 tints takes 3 rounds) or the walls'
-        shaded, tint = (found if shaded is None else (shaded | found[0], np.where(found[0], found[1], tint)))
-        white = np.where(found[0], np.uint8(255), white)
-        threshold, bright = free_threshold(np.bincount(white[paper], minlength=256).astype(float))
-    if shaded is not None:
+    shaded = None
+    if (unshaded := without_shading(grey, paper, threshold, resolution)) is not None:
+        white, threshold, bright, shaded = unshaded
         tints = np.percentile(grey[shaded], [1, 99]).astype(int)  # (said below)
-        grey, threshold, bright = _unshaded(grey, paper, shaded, tint)
+        grey = white
     free = paper & (grey >= threshold)
     notes = [f"read as a drawing: free = grey >= {threshold:g} (half-way from its white {bright} "
              "to the next grey)"]
@@ -223,9 +218,7 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
     if THINNEST_WALL / resolution < 4:  # coarser, a table's outline and a room's walls are drawn alike
         return free, notes, None
     pieces = comp, size, area = pieces_of(~free)
-    drawn, text, dashes = outlines(comp, size, area, thin & ~free, SPECK / resolution, FURNITURE / resolution, grey,
-                                   free, PIECE / resolution, LETTER / resolution, DASH_GAP / resolution,
-                                   THINNEST_WALL / 2 / resolution)
+    drawn, text, dashes = outlines(comp, size, area, thin & ~free, grey, free, resolution)
     if drawn.any():
         free = free | drawn[comp]
         if (drawn & ~text & ~dashes).any():
@@ -329,8 +322,7 @@ def solid_cores(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice], da
     ink = ~f
     if not f.any() or dark is None and (dark := darkest(g, f)) is None:
         return ink
-    white = int(np.searchsorted(np.cumsum(np.bincount(g[f], minlength=256)), 0.5 * np.count_nonzero(f)))
-    solid = g <= (dark + white) / 2
+    solid = g <= (dark + _grey_quantile(g[f], 0.5)) / 2  # (half-way from the page's white)
     core = cv2.morphologyEx(solid.view(np.uint8), cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
     return ink & core.view(bool)
 
@@ -338,25 +330,27 @@ def solid_cores(grey: np.ndarray, free: np.ndarray, box: tuple[slice, slice], da
 def darkest(grey: np.ndarray, free: np.ndarray) -> int | None:
     """The walls' darkest grey: the darkest tenth of the ink within 3 px of the floor (None: no such ink)."""
     near = ~free & cv2.dilate(free.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
-    if not near.any():
-        return None
-    return int(np.searchsorted(np.cumsum(np.bincount(grey[near], minlength=256)), 0.1 * np.count_nonzero(near)))
+    return _grey_quantile(grey[near], 0.1) if near.any() else None
 
 
-def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndarray, least: float,
-             most: float, grey: np.ndarray, free: np.ndarray, text_size: float, letter: float,
-             dash_gap: float, aligned: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _grey_quantile(values: np.ndarray, q: float) -> int:
+    """The ``q`` quantile of uint8 ``values`` (from their histogram: a tenth of np.percentile's time)."""
+    return int(np.searchsorted(np.cumsum(np.bincount(values, minlength=256)), q * values.size))
+
+
+def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndarray, grey: np.ndarray,
+             free: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Which of the pieces standing free (``comp``, ``size``, ``area``: :func:`~meshmap.geometry.pieces_of` of the ink) are
-    drawn in hairlines (``thin``), at least ``HAIRLINE_SHARE`` of their ink, ``least`` to ``most`` px long, and
-    are no wall: outlines enclosing more floor than they ink, at least ``least`` px squared (a bed's, a table's, a
+    drawn in hairlines (``thin``), at least ``HAIRLINE_SHARE`` of their ink, ``SPECK`` to ``FURNITURE`` long, and
+    are no wall: outlines enclosing more floor than they ink, at least ``SPECK`` squared (a bed's, a table's, a
     bathtub's outline; not a building whose walls are drawn as pairs of hairlines, which encloses its rooms), or
-    text and symbols, up to ``text_size`` px long (letters touch in few fonts; a wall drawn as a pair of
+    text and symbols, up to ``PIECE`` long (letters touch in few fonts; a wall drawn as a pair of
     hairlines, unfilled, is one piece longer than that), strokes spreading across their piece's long axis (a
-    tenth of their spread along it or more: no straight line) with no solid core ``letter`` long
+    tenth of their spread along it or more: no straight line) with no solid core ``LETTER`` long
     (:func:`solid_cores` of ``grey``, ``free``: a wall drawn thin runs its core along it, a letter's anti-aliased
     strokes are 3 px dark where they curve or meet, or along a stroke, never longer than the letter is tall),
     or the dashes of dashed lines: straight strokes without that core with another piece of such ink (or a
-    speck: a dash-dot line's dot) in line with them, within ``aligned`` px of their line and ``dash_gap`` px
+    speck: a dash-dot line's dot) in line with them, within half ``THINNEST_WALL`` of their line and ``DASH_GAP``
     beyond an end (a dashed line's gaps are 0.1-0.3 m, a doorway between two walls 0.6 m or more); and which of
     them are text, which dashes. The cores are judged against the plan's walls' grey (:func:`darkest`).
 
@@ -368,23 +362,26 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     solid core (Halmstad E5's are 3 px lines at 0.02 m/px); bold text has one too, and stays; furniture drawn
     against a wall is part of it.
     """
-    out = (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area) & (size >= least) & (size <= most)
+    least = SPECK / resolution
+    out = (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area) & (size >= least) & \
+        (size <= FURNITURE / resolution)
     text, dashes = np.zeros_like(out), np.zeros_like(out)
     if not out.any():
         return out, text, dashes
-    drawn = out | (size < least)  # what a dash may have in line with it
+    in_line = out | (size < least)  # what a dash may have in line with it
     dark = darkest(grey[::2, ::2], free[::2, ::2])  # (a plan's walls' grey, from a quarter of its pixels)
     for i, box, piece, xy in _each_piece(comp, out):
         if np.count_nonzero(piece & ~_reaches_border(piece)) >= max(area[i], least ** 2):  # (the floor it encloses)
             continue
         out[i] = False
-        if _long_core(grey, comp, i, box, free, letter, dark):
+        if _long_core(grey, comp, i, box, free, LETTER / resolution, dark):
             continue
         (minor, major), vectors = np.linalg.eigh(np.cov(xy.T.astype(float)))
         if minor >= 0.01 * major:  # (a tenth of the spread: variances)
-            out[i] = text[i] = size[i] <= text_size
+            out[i] = text[i] = size[i] <= PIECE / resolution
         else:
-            dashes[i] = _in_line(comp, i, xy, vectors[:, 1], drawn, aligned, dash_gap)
+            dashes[i] = _in_line(comp, i, xy, vectors[:, 1], in_line, THINNEST_WALL / 2 / resolution,
+                                 DASH_GAP / resolution)
     return out | dashes, text, dashes
 
 
@@ -570,6 +567,24 @@ def grey_fills(grey: np.ndarray, paper: np.ndarray, threshold: float,
     if not fills.any():
         return None, None
     return fills, np.where(fills, mean, np.uint8(0))
+
+
+def without_shading(grey: np.ndarray, paper: np.ndarray, threshold: float, resolution: float):
+    """The drawing with its rooms shaded light grey (:func:`grey_fills`) read as the page's white: the grey, its
+    free threshold and white, and the shaded pixels; None when nothing is shaded.
+
+    Each round paints the shading found white and reads the threshold again: the next grey is then another
+    tint's, now below the white (a plan shading rooms in 5 tints takes 3 rounds), or the walls'.
+    """
+    shaded, tint, white = None, None, grey
+    while True:
+        fills, tone = grey_fills(white, paper, threshold, resolution)
+        if fills is None:
+            break
+        shaded, tint = (fills, tone) if shaded is None else (shaded | fills, np.where(fills, tone, tint))
+        white = np.where(fills, np.uint8(255), white)
+        threshold, _ = free_threshold(np.bincount(white[paper], minlength=256).astype(float))
+    return None if shaded is None else (*_unshaded(grey, paper, shaded, tint), shaded)
 
 
 def _unshaded(grey: np.ndarray, paper: np.ndarray, fills: np.ndarray, tint: np.ndarray):
