@@ -120,12 +120,15 @@ def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped():
     not, and the held-out points, checked where their fold put them, spoke for a warp that put them elsewhere
     (25 cm worse than its similarity; refused, as it should be). Counted as having lost their walls there, they
     keep the similarity where the warp went unchecked, and the result is no worse than the similarity. (With
-    specks taken as walls, the scan of office 5003 showed this; without, its ascents agree.)"""
+    specks taken as walls, the scan of office 5003 showed this; without, its ascents agree.) The search is the one
+    without hypotheses of the likeliest scales' own (``SearchConfig.likely``), which left this scan 2.7 m off:
+    with them it is placed right (0.08 m), and its warp does not drift."""
     sensor, layout, _, _, rms = generated_office_scan(5001, 1.0, noise_seed=1)
-    unchecked = align(sensor, layout, AlignConfig(optimize=dataclasses.replace(AlignConfig().optimize,
-                                                                               agreement=np.inf)))
+    cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, likely=0))
+    unchecked = align(sensor, layout, dataclasses.replace(cfg, optimize=dataclasses.replace(cfg.optimize,
+                                                                                           agreement=np.inf)))
     assert rms(unchecked.forward) > rms(Similarity(unchecked.similarity)) + 0.02  # the check was fooled
-    a = align(sensor, layout)
+    a = align(sensor, layout, cfg)
     assert rms(a.forward) <= rms(Similarity(a.similarity)) + 0.005
     assert a.nonrigid["held_out_unchecked"] > 0 and "from where they were checked" in a.nonrigid["summary"]
 

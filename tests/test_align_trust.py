@@ -3,6 +3,7 @@ other buildings, other drawing conventions (generated ground truth)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import cv2
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align.config import SearchConfig
 from meshmap.align.global_search import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.cli import main
@@ -306,3 +308,18 @@ def test_an_answer_listing_as_many_placements_as_it_may_says_more_may_fit():
     few = align(s.sensor, layout)
     assert few.status == "ambiguous" and len(few.alternatives) == 8 and not few.list_is_full()
     assert "more places" not in few.refusal()
+
+
+def test_a_search_list_full_of_other_places_still_refines_the_likeliest_scale():
+    """A part scan of the offices in rows (a third of the floor), searched with room for one coarse hypothesis:
+    the best coarse placement is another, and refined alone it was accepted 19 m off. The best coarse
+    placements at the likeliest scales (``SearchConfig.likely``: a metric scan on a plan of the right
+    resolution) are refined besides, and the right one is the answer (ambiguous: the floor turned round fits
+    nearly as well). Held out, shrunk placements filled the list of 32 in 11 of 114 cases."""
+    layout = row_office_plan().layout_map()
+    s = scan(layout, 200.0, 1.0, keep_x=(0.0, 0.3), seed=1)
+    full = dataclasses.replace(SearchConfig(), hypotheses=1, max_hypotheses=1)
+    alone = align(s.sensor, layout, AlignConfig(search=dataclasses.replace(full, likely=0), nonrigid=False))
+    assert alone.status == "accepted" and rms_error(alone.forward, s) > 10  # what one hypothesis gave
+    a = align(s.sensor, layout, AlignConfig(search=full, nonrigid=False))
+    assert a.status in ("accepted", "ambiguous") and rms_error(a.forward, s) < 0.1

@@ -28,6 +28,8 @@ class SearchConfig:
     hypotheses: int = 8  # best coarse hypotheses refined at full resolution (Halmstad: the right one ranks 0 or 1)
     max_hypotheses: int = 32  # ... and up to this many in all when they score within `alike` of the best (a
     # room alone fits every room of its size: each is refined, judged and listed)
+    likely: int = 3  # ... and the best coarse hypotheses within `known_scale_range` of the resolutions' ratio, where
+    # a metric scan's scale lies when the plan's resolution is right, kept besides (when they differ from those)
     alike: float = 0.05  # share of the best coarse score: look-alike rooms score within 1-3 %, a floor's next
     # best place 5-15 % below (Halmstad)
     refine_sigmas: tuple[float, ...] = (0.5, 0.25, 0.1)  # m, coarse-to-fine similarity refinement, the last

@@ -101,6 +101,12 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
                             near)
     # a floor of look-alike rooms: every room a small scan fits is a hypothesis (the coarse score is flat among them)
     hyps = same.drop(coarse, cfg.hypotheses, cfg.max_hypotheses, cfg.alike)
+    # ... and the likeliest scales get hypotheses of their own: at 0.32 m cells a scan shrunk to half fits among a
+    # floor's many walls as well as at its own size, and those placements can fill the list (held out: in 11 of 114
+    # right-building cases the right one was found and not kept)
+    lo, hi = cfg.known_scale_range
+    hyps = same.merge(hyps, same.drop([h for h in coarse if lo <= h.similarity.scale / nominal_scale <= hi],
+                                      cfg.likely))
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     F = layout_free.astype(np.float32)
     seen = sensor_wall_xy is not None and len(sensor_wall_xy)
@@ -366,12 +372,11 @@ class _Duplicates:
     def drop(self, hyps: list[Hypothesis], limit: int, most: int = 0, close: float = 0.0) -> list[Hypothesis]:
         """Best first, each hypothesis kept only if it differs from every better one: the ``limit`` best
         and, up to ``most`` in all, any more scoring within ``close`` (a share of the best's magnitude) of the best."""
-        hyps = sorted(hyps, key=lambda h: -h.score)
-        if not hyps:
+        hyps, most = sorted(hyps, key=lambda h: -h.score), max(limit, most)
+        if not hyps or not most:
             return []
-        most, bar = max(limit, most), hyps[0].score - close * abs(hyps[0].score)
-        M = np.stack([h.similarity.matrix for h in hyps])
-        placed = np.einsum("nij,pj->npi", M[:, :2, :2], self.probe) + M[:, None, :2, 2]  # (N, probes, 2)
+        bar = hyps[0].score - close * abs(hyps[0].score)
+        placed = self._placed(hyps)
         kept = [0]
         for i in range(1, len(hyps)):
             if len(kept) == most or (len(kept) >= limit and hyps[i].score < bar):
@@ -379,6 +384,19 @@ class _Duplicates:
             if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
                 kept.append(i)
         return [hyps[i] for i in kept]
+
+    def merge(self, hyps: list[Hypothesis], more: list[Hypothesis]) -> list[Hypothesis]:
+        """``hyps`` and those of ``more`` that differ from every one of them, in that order."""
+        if not hyps or not more:
+            return hyps + more
+        a, b = self._placed(hyps), self._placed(more)
+        new = (np.abs(a[None] - b[:, None]).max((2, 3)) > self.tolerance).all(1)
+        return hyps + [h for h, n in zip(more, new) if n]
+
+    def _placed(self, hyps: list[Hypothesis]) -> np.ndarray:
+        """Where each hypothesis puts the probes: (N, probes, 2) px."""
+        M = np.stack([h.similarity.matrix for h in hyps])
+        return np.einsum("nij,pj->npi", M[:, :2, :2], self.probe) + M[:, None, :2, 2]
 
 
 @contextmanager
