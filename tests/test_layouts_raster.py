@@ -664,6 +664,29 @@ def test_dashed_lines_standing_free_are_floor_but_a_hairline_wall_with_a_doorway
     assert plain.map.occupied[y - 2:y + 3, int(7 / FINE)].any() and plain.map.occupied[y - 2:y + 3, int(9 / FINE)].any()
 
 
+def test_floors_hatched_in_hairlines_are_floor(tmp_path):
+    """A bathroom's tiles (0.4 m) and a room's boards (0.2 m) drawn wall to wall: read as ink, each room was wall
+    mass and slivers of cavity, all of it lost. Now they are floor, but for a pixel or two where a line runs
+    along a wall. (Walls drawn as two hairlines close into bands as narrow as they are, and stay:
+    test_walls_drawn_in_hairlines_are_no_furniture.)"""
+    img, _, _ = _two_rooms_fine()
+    plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
+    hatched = img.copy()
+    t = int(0.15 / FINE)
+    x0, y0, x1, y1 = (int(v / FINE) for v in (1, 1, 11.3, 5.15))
+    xm = (x0 + x1) // 2
+    for x in range(x0 + t + 10, xm - t // 2, int(0.4 / FINE)):                                      # tiles, left
+        cv2.line(hatched, (x, y0 + t), (x, y1 - t - 1), 0, 1, cv2.LINE_AA)
+    for y in range(y0 + t + 10, y1 - t, int(0.4 / FINE)):
+        cv2.line(hatched, (x0 + t, y), (xm - t // 2 - 1, y), 0, 1, cv2.LINE_AA)
+    for y in range(y0 + t + 5, y1 - t, int(0.2 / FINE)):                                           # boards, right
+        cv2.line(hatched, (xm + t - t // 2, y), (x1 - t - 1, y), 0, 1, cv2.LINE_AA)
+    plan = read_layout(_write(tmp_path, hatched), LayoutOptions(FINE))
+    assert any("hatched in hairlines" in n for n in plan.notes), plan.notes
+    assert (plain.inside & ~plan.inside).sum() <= 0.03 * plain.inside.sum()
+    assert not (plan.inside & ~plain.inside).any()
+
+
 def test_furniture_outlines_against_the_walls_are_floor_but_partitions_stay(tmp_path):
     """A bed's outline with its head on a wall and a sofa's along another: what they close off is their
     footprint (under 4 m^2, wider than a wall's cavity) and they are floor. A hairline across a room closes off

@@ -23,7 +23,10 @@ a *drawing* (:func:`read_drawing`), as people draw plans rather than as robots s
 * **colour fills**, rooms painted in a light colour (estate and presentation plans colour each room),
   are floor too (:func:`colour_fills`), read as the page's white: the grey threshold then lies where
   the same plan's in grey would. So are rooms shaded light grey (:func:`grey_fills`: a corridor, a
-  zone), where the shading is room-wide and does not reach the image border (the page's own tone).
+  zone), where the shading is room-wide and does not reach the image border (the page's own tone);
+* **hatched floors**, a bathroom's tiles or a room's boards drawn in hairlines wall to wall
+  (:func:`hatched_floors`), are floor: hairlines closer together than ``CAVITY`` over a region at least
+  ``HATCHED`` wide (a flight of stairs is narrower, and stays).
 
 ``LayoutOptions.layout_reading`` (``--layout-reading ros|drawing``) forces either reading.
 """
@@ -51,6 +54,8 @@ CAVITY = 0.6  # m: free space narrower than this (between a wall's two lines) is
 DOOR_WIDTH = 1.2  # m, the widest gap in an outer wall that still closes the building off from a blank page
 SPECK = 0.25  # m: a drawn piece standing free and smaller than this (both ways) is no wall: a structural pillar
 # is larger; chair and table legs, dots and marks are not
+HATCHED = 1.5  # m: the narrowest floor a plan hatches (tiles in a bathroom, boards in a room) that is read as floor;
+# stairs' treads hatch a flight 0.9-1.2 m wide, and stay
 PIECE = 1.0  # m: pieces standing free up to this size are said (pillars and furniture alike); a piece of text (letters
 # touching) is no longer
 DASH_GAP = 0.5  # m: the widest gap between two dashes of a dashed line (0.1-0.3 m at 1:50-1:100); a doorway
@@ -235,8 +240,46 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
         free = free | against
         notes.append(f"{count} hairline pieces against the walls closing off under {FOOTPRINT:g} m^2 (furniture, "
                      "fixtures, counters) taken as floor")
+    hatch = hatched_floors(thin & ~free, wide, resolution)
+    if hatch is not None:
+        free = free | hatch
+        notes.append(f"{hatch.sum() * resolution ** 2:.1f} m^2 of floor hatched in hairlines (tiles, boards) taken "
+                     "as floor")
     # where their lines crossed, blobs wider than a hairline are left standing free: the pieces are others
-    return free, notes, None if drawn.any() or count else pieces
+    return free, notes, None if drawn.any() or count or hatch is not None else pieces
+
+
+def hatched_floors(thin: np.ndarray, wide: np.ndarray, resolution: float) -> np.ndarray | None:
+    """The hairlines (``thin``) with which a plan hatches a floor, a bathroom's tiles, a room's boards: where they lie
+    closer together than ``CAVITY`` (closed over that width) over a region at least ``HATCHED`` wide, but for the
+    pixels touching the walls (``wide``: a wall's anti-aliased rim is hairline too); None if none.
+
+    Read as ink, a tiled bathroom was wall mass with slivers of cavity, all of it lost (9.1 of 9.2 m^2). A wall's two
+    hairlines close into a band as narrow as the wall; stairs' treads hatch a flight 0.9-1.2 m wide, and stay.
+    The regions are found in cells of 4 px (any hairline in a cell marks it), where the closing is cheap.
+    """
+    if not thin.any():
+        return None
+    f = 4
+    h, w = thin.shape
+    cells = cv2.resize(np.pad(thin, ((0, -h % f), (0, -w % f))).view(np.uint8) * np.uint8(255), None, fx=1 / f,
+                       fy=1 / f, interpolation=cv2.INTER_AREA) > 0  # (x 255: a mean of one pixel in 16 is 16, not 0)
+    k = int(CAVITY / resolution / f) | 1
+    dense = cv2.morphologyEx(cells.view(np.uint8), cv2.MORPH_CLOSE,
+                             cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))).view(bool)
+    broad = cv2.distanceTransform(dense.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5) >= HATCHED / 2 / resolution / f
+    if not broad.any():
+        return None
+    count, pieces = cv2.connectedComponents(dense.view(np.uint8), connectivity=8)
+    keep = np.zeros(count, bool)
+    keep[pieces[broad]] = True
+    keep[0] = False
+    region = cv2.resize(keep[pieces].view(np.uint8), (w + -w % f, h + -h % f), interpolation=cv2.INTER_NEAREST)
+    lines = region[:h, :w].view(bool) & thin
+    at_wall = cv2.dilate(wide.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    hatch = lines & ~at_wall
+    # and where each line ends on a wall: a stub there would stand out of its face as the plan does not draw it
+    return hatch | lines & at_wall & cv2.dilate(hatch.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
 
 
 def door_swings(thin: np.ndarray, resolution: float, runs=None) -> tuple[np.ndarray, int]:
