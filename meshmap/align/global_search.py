@@ -104,8 +104,8 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     # ... and the likeliest scales get hypotheses of their own: at 0.32 m cells a scan shrunk to half fits among a
     # floor's many walls as well as at its own size, and those placements can fill the list (held out: in 11 of 114
     # right-building cases the right one was found and not kept)
-    lo, hi = cfg.known_scale_range
-    hyps = same.merge(hyps, same.drop([h for h in coarse if lo <= h.similarity.scale / nominal_scale <= hi],
+    lo, hi = np.log(cfg.known_scale_range) + [-1e-9, 1e-9]  # (the search's scales are these ends' exp(log))
+    hyps = same.merge(hyps, same.drop([h for h in coarse if lo <= np.log(h.similarity.scale / nominal_scale) <= hi],
                                       cfg.likely))
     bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
     F = layout_free.astype(np.float32)
