@@ -1,7 +1,7 @@
 """Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
 without it?
 
-    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|sheet|dimensions|dashes|hatches] [--cache /tmp/meshmap-heldout2]
+    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|bold-text|sheet|dimensions|dashes|hatches] [--cache /tmp/meshmap-heldout2]
                                        [--resolution 0.02] [--seed 0]
                                        [--only NAME[,NAME]]
 
@@ -17,7 +17,7 @@ once with, in 1 px anti-aliased lines in the walls' grey,
   0.8-2 m a side at random places in the room, a fixed seed per floor plus ``--seed``, overlapping as drawn
   furniture does), standing free; ``furniture-at-walls``: the same, each with a side on a wall;
 * ``text``: every room's name and size printed about its middle (:func:`print_names`: a font and a letter height per
-  floor, drawn from ``--seed``);
+  floor, drawn from ``--seed``); ``bold-text``: the same in bold (strokes 3 px);
 * ``sheet``: both plans on a white page 2 m wider each way (:func:`on_a_sheet`), the drawn one with a frame round the
   sheet and a title block joined to it (:func:`frame`); ``dimensions``: the same page, the drawn one with a chain
   of dimensions along each side of the building (:func:`dimension`);
@@ -130,11 +130,11 @@ FONTS = (cv2.FONT_HERSHEY_SIMPLEX, cv2.FONT_HERSHEY_DUPLEX, cv2.FONT_HERSHEY_PLA
          cv2.FONT_HERSHEY_SIMPLEX | cv2.FONT_ITALIC)
 
 
-def print_names(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator) -> int:
+def print_names(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator, stroke: int = 1) -> int:
     """Print every room's name (in capitals) and its size below it (``3.20 x 4.10``, the room's box in metres) into
     ``image`` (``k`` times finer), in place, as estate plans label rooms: 1 px anti-aliased strokes of one font for the
-    plan (of ``FONTS``), letters 0.2-0.35 m high, narrowed to fit 85 % of the room's width, about its middle; returns
-    how many texts (two a room)."""
+    plan (of ``FONTS``), letters 0.2-0.35 m high, narrowed to fit 85 % of the room's width, about its middle (strokes
+    ``stroke`` px wide: 3 is bold, 0.06 m at 0.02 m/px); returns how many texts (two a room)."""
     font, height = FONTS[rng.integers(len(FONTS))], rng.uniform(0.2, 0.35) / plan.resolution * k  # px of the image
     count = 0
     for rid, name in plan.names.items():
@@ -149,7 +149,7 @@ def print_names(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Gen
             size = cv2.getTextSize(text, font, 1.0, 1)[0]
             scale = min(height / size[1], 0.85 * w * k / size[0])
             tw, th = (v * scale for v in size)
-            cv2.putText(image, text, (int(cx - tw / 2), int(row + th / 2)), font, scale, grey, 1, cv2.LINE_AA)
+            cv2.putText(image, text, (int(cx - tw / 2), int(row + th / 2)), font, scale, grey, stroke, cv2.LINE_AA)
             row += 1.6 * height
             count += 1
     return count
@@ -295,6 +295,7 @@ DRAWINGS = {
     "furniture-at-walls": (lambda im, plan, k, grey, rng, res: furnish(im, plan, k, grey, rng, at_walls=True),
                            ("standing free drawn in hairlines", "against the walls")),
     "text": (lambda im, plan, k, grey, rng, res: print_names(im, plan, k, grey, rng), ("text",)),
+    "bold-text": (lambda im, plan, k, grey, rng, res: print_names(im, plan, k, grey, rng, stroke=3), ("text",)),
     "sheet": (lambda im, plan, k, grey, rng, res: frame(im, res, grey, rng), ("frame",)),
     "dimensions": (lambda im, plan, k, grey, rng, res: dimension(im, res, grey, rng), ("on the page",)),
     "dashes": (lambda im, plan, k, grey, rng, res: dashed(im, plan, k, grey, rng),

@@ -582,6 +582,17 @@ def test_furniture_outlines_drawn_in_hairlines_are_floor_but_thin_walls_standing
     assert not any("outlines" in n for n in coarse.notes)             # at 0.05 m/px a wall may be a hairline too
 
 
+def _printed(img: np.ndarray, texts, height: float, stroke: int) -> np.ndarray:
+    """A copy of ``img`` with each text's lines (words, (x, y) m, font) printed ``height`` m high, one below the
+    other 1.7 heights apart, in anti-aliased strokes ``stroke`` px wide."""
+    out = img.copy()
+    for words, (x, y), font in texts:
+        for row, line in enumerate(words):
+            scale = height / FINE / cv2.getTextSize(line, font, 1.0, 1)[0][1]
+            cv2.putText(out, line, (int(x / FINE), int((y + 1.7 * height * row) / FINE)), font, scale, 0, stroke,
+                        cv2.LINE_AA)
+    return out
+
 def test_text_printed_in_the_rooms_is_floor_but_walls_and_lines_standing_free_stay(tmp_path):
     """Room names and sizes printed in hairlines (anti-aliased, 0.26 m high) are floor: read as ink, their letters
     were walls, and the white between them and their lines narrower than a room, wall too. A partition and an L
@@ -593,12 +604,8 @@ def test_text_printed_in_the_rooms_is_floor_but_walls_and_lines_standing_free_st
                                   [int(4 / FINE), int(4.6 / FINE)]])], False, 0, 3)          # an L of them
     cv2.line(img, (int(7 / FINE), int(4.4 / FINE)), (int(9 / FINE), int(4.4 / FINE)), 0, 1, cv2.LINE_AA)  # glass
     plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
-    text = img.copy()
-    for words, (x, y), font in ((("LIVING ROOM", "5.00 x 4.00"), (1.6, 2.4), cv2.FONT_HERSHEY_SIMPLEX),
-                                (("Bedroom 2", "12.5 m2"), (7.0, 3.0), cv2.FONT_HERSHEY_PLAIN)):
-        for row, line in enumerate(words):
-            scale = 0.26 / FINE / cv2.getTextSize(line, font, 1.0, 1)[0][1]
-            cv2.putText(text, line, (int(x / FINE), int((y + 0.45 * row) / FINE)), font, scale, 0, 1, cv2.LINE_AA)
+    text = _printed(img, ((("LIVING ROOM", "5.00 x 4.00"), (1.6, 2.4), cv2.FONT_HERSHEY_SIMPLEX),
+                          (("Bedroom 2", "12.5 m2"), (7.0, 3.0), cv2.FONT_HERSHEY_PLAIN)), height=0.26, stroke=1)
     plan = read_layout(_write(tmp_path, text), LayoutOptions(FINE))
     assert any("pieces of text and symbols" in n for n in plan.notes), plan.notes
     assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
@@ -663,6 +670,28 @@ def test_dashed_lines_standing_free_are_floor_but_a_hairline_wall_with_a_doorway
     assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
     assert plain.map.occupied[y - 2:y + 3, int(7 / FINE)].any() and plain.map.occupied[y - 2:y + 3, int(9 / FINE)].any()
 
+
+def test_bold_text_is_floor_but_solid_pillars_and_stubs_standing_free_stay(tmp_path):
+    """Room names and sizes printed bold (3 px strokes, 0.3 m high, letters touching) are floor: each word is a
+    solid piece holding its letters' counters, and the letters beside it too small to hold two (R, 1, 9) go with
+    it. Read as ink they were walls, and a one-room scan of a symmetric floor was accepted 17.7 m off
+    (plan_drawings.py --draw bold-text). A square pillar, a wall stub and an L drawn solid, standing free, hold no
+    holes and stay walls."""
+    img, _, _ = _two_rooms_fine()
+    cv2.rectangle(img, (int(7 / FINE), int(2 / FINE)), (int(7.3 / FINE), int(2.3 / FINE)), 0, -1)          # a pillar
+    cv2.line(img, (int(8.5 / FINE), int(2 / FINE)), (int(9.3 / FINE), int(2 / FINE)), 0, 6)               # a stub
+    cv2.polylines(img, [np.array([[int(2 / FINE), int(3.8 / FINE)], [int(2 / FINE), int(4.6 / FINE)],
+                                  [int(2.6 / FINE), int(4.6 / FINE)]])], False, 0, 5)                     # an L
+    plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
+    text = _printed(img, ((("ROOM 8", "7.45 x 6.40"), (1.6, 2.4), cv2.FONT_HERSHEY_DUPLEX),
+                          (("BEDROOM", "11.00 x 9.00"), (6.6, 3.4), cv2.FONT_HERSHEY_SIMPLEX)), height=0.3, stroke=3)
+    plan = read_layout(_write(tmp_path, text), LayoutOptions(FINE))
+    assert any("pieces of text and symbols" in n for n in plan.notes), plan.notes
+    assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+    surface = plain.map.occupied
+    assert surface[int(2.15 / FINE), int(7 / FINE) - 2:int(7 / FINE) + 3].any()          # the pillar
+    assert surface[int(2 / FINE) - 5:int(2 / FINE) + 6, int(9 / FINE)].any()             # the stub
+    assert surface[int(4.2 / FINE), int(2 / FINE) - 4:int(2 / FINE) + 5].any()           # the L
 
 def test_floors_hatched_in_hairlines_are_floor(tmp_path):
     """A bathroom's tiles (0.4 m) and a room's boards (0.2 m) drawn wall to wall: read as ink, each room was wall

@@ -230,7 +230,7 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
             notes.append(f"{(drawn & ~text & ~dashes).sum()} outlines standing free drawn in hairlines (furniture, "
                          "fixtures) taken as floor")
         if text.any():
-            notes.append(f"{text.sum()} pieces of text and symbols standing free drawn in hairlines taken as floor")
+            notes.append(f"{text.sum()} pieces of text and symbols standing free (in hairlines, or bold) taken as floor")
         if dashes.any():
             notes.append(f"{dashes.sum()} dashes of dashed lines standing free (what lies above or below the cut) "
                          "taken as floor")
@@ -402,17 +402,24 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     ``benchmarks/plan_drawings.py``); so is a room's printed name, and the white between its letters and lines
     is narrower than a room (``CAVITY``); a dashed line draws what lies above or below the cut (upper cabinets,
     beams, a roof's edge), no wall. A wall standing free, however thin it is drawn, encloses nothing and has a
-    solid core (Halmstad E5's are 3 px lines at 0.02 m/px); bold text has one too, and stays; furniture drawn
-    against a wall is part of it.
+    solid core (Halmstad E5's are 3 px lines at 0.02 m/px); furniture drawn against a wall is part of it.
+    Text printed bold is no hairline: a word of it is text when it holds its letters' counters
+    (:func:`_bold_text`), and the pieces under a ``LETTER`` beside text (within a quarter of one) are the rest of
+    its word or number.
     """
     least = SPECK / resolution
-    out = (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area) & (size >= least) & \
-        (size <= FURNITURE / resolution)
+    hairline = np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area
+    out = hairline & (size >= least) & (size <= FURNITURE / resolution)
+    bold = ~hairline & (size >= least) & (size <= PIECE / resolution)
+    bold[0] = False
     text, dashes = np.zeros_like(out), np.zeros_like(out)
-    if not out.any():
+    if not (out.any() or bold.any()):
         return out, text, dashes
     in_line = out | (size < least)  # what a dash may have in line with it
     dark = darkest(grey[::2, ::2], free[::2, ::2])  # (a plan's walls' grey, from a quarter of its pixels)
+    for i, box, piece, xy in _each_piece(comp, bold):
+        text[i] = _bold_text(piece, xy, LETTER / resolution) and not _long_core(grey, comp, i, box, free,
+                                                                               LETTER / resolution, dark)
     for i, box, piece, xy in _each_piece(comp, out):
         if np.count_nonzero(piece & ~_reaches_border(piece)) >= max(area[i], least ** 2):  # (the floor it encloses)
             continue
@@ -425,7 +432,31 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
         else:
             dashes[i] = _in_line(comp, i, xy, vectors[:, 1], in_line, THINNEST_WALL / 2 / resolution,
                                  DASH_GAP / resolution)
-    return out | dashes, text, dashes
+    # ... and the rest of a word or a number beside them, a letter or two too small to hold two counters (R, 11, 9):
+    # pieces under a ``LETTER`` within a quarter of one of text, as far along the line as they go (through the
+    # specks between: a dot, an x)
+    rest = ~out & ~text & (size <= LETTER / resolution)
+    rest[0] = False
+    gap = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * int(LETTER / 4 / resolution) + 1,) * 2)
+    while text.any() and rest.any():
+        beside = np.unique(comp[cv2.dilate(text[comp].view(np.uint8), gap).view(bool) & rest[comp]])
+        if not len(beside):
+            break
+        text[beside], rest[beside] = True, False
+    return out | dashes | text, text, dashes
+
+
+def _bold_text(floor: np.ndarray, xy: np.ndarray, letter: float) -> bool:
+    """Whether a piece standing free, drawn solid (its ``floor``: :func:`_each_piece`; its pixels ``xy``), is a word
+    printed bold: letters touching (a word is one piece), their counters at least two holes in it (O, A, R, 0, 6,
+    8, 9), each under half a ``letter`` (px) either way, and the piece no straight line. No wall standing free
+    encloses two small holes; a pillar or a stub drawn solid encloses none."""
+    holes = (floor & ~_reaches_border(floor)).view(np.uint8)
+    stats = cv2.connectedComponentsWithStats(holes, connectivity=4)[2][1:]
+    if len(stats) < 2 or (np.maximum(stats[:, 2], stats[:, 3]) > letter / 2).any():
+        return False
+    minor, major = np.linalg.eigvalsh(np.cov(xy.T.astype(float)))
+    return bool(minor >= 0.01 * major)
 
 
 def _in_line(comp: np.ndarray, i: int, xy: np.ndarray, direction: np.ndarray, drawn: np.ndarray, aligned: float,
