@@ -676,9 +676,14 @@ def test_bold_text_is_floor_but_solid_pillars_and_stubs_standing_free_stay(tmp_p
     solid piece holding its letters' counters, and the letters beside it too small to hold two (R, 1, 9) go with
     it. Read as ink they were walls, and a one-room scan of a symmetric floor was accepted 17.7 m off
     (plan_drawings.py --draw bold-text). A square pillar, a wall stub and an L drawn solid, standing free, hold no
-    holes and stay walls."""
+    holes and stay walls; so does a column drawn as a box with its diagonals, whose four holes are as small as
+    counters, because it is square."""
     img, _, _ = _two_rooms_fine()
     cv2.rectangle(img, (int(7 / FINE), int(2 / FINE)), (int(7.3 / FINE), int(2.3 / FINE)), 0, -1)          # a pillar
+    x0, y0, x1, y1 = (int(v / FINE) for v in (4.4, 2.0, 4.7, 2.3))                                      # a column
+    cv2.rectangle(img, (x0, y0), (x1, y1), 0, 3)
+    cv2.line(img, (x0, y0), (x1, y1), 0, 3, cv2.LINE_AA)
+    cv2.line(img, (x0, y1), (x1, y0), 0, 3, cv2.LINE_AA)
     cv2.line(img, (int(8.5 / FINE), int(2 / FINE)), (int(9.3 / FINE), int(2 / FINE)), 0, 6)               # a stub
     cv2.polylines(img, [np.array([[int(2 / FINE), int(3.8 / FINE)], [int(2 / FINE), int(4.6 / FINE)],
                                   [int(2.6 / FINE), int(4.6 / FINE)]])], False, 0, 5)                     # an L
@@ -692,6 +697,7 @@ def test_bold_text_is_floor_but_solid_pillars_and_stubs_standing_free_stay(tmp_p
     assert surface[int(2.15 / FINE), int(7 / FINE) - 2:int(7 / FINE) + 3].any()          # the pillar
     assert surface[int(2 / FINE) - 5:int(2 / FINE) + 6, int(9 / FINE)].any()             # the stub
     assert surface[int(4.2 / FINE), int(2 / FINE) - 4:int(2 / FINE) + 5].any()           # the L
+    assert surface[int(2.15 / FINE), int(4.4 / FINE) - 2:int(4.4 / FINE) + 3].any()      # the column
 
 def test_floors_hatched_in_hairlines_are_floor(tmp_path):
     """A bathroom's tiles (0.4 m) and a room's boards (0.2 m) drawn wall to wall: read as ink, each room was wall

@@ -449,14 +449,16 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
 def _bold_text(floor: np.ndarray, xy: np.ndarray, letter: float) -> bool:
     """Whether a piece standing free, drawn solid (its ``floor``: :func:`_each_piece`; its pixels ``xy``), is a word
     printed bold: letters touching (a word is one piece), their counters at least two holes in it (O, A, R, 0, 6,
-    8, 9), each under half a ``letter`` (px) either way, and the piece no straight line. No wall standing free
-    encloses two small holes; a pillar or a stub drawn solid encloses none."""
+    8, 9), each under half a ``letter`` (px) either way, and the piece a line of letters, neither straight nor as
+    broad as it is long (its spread across under two thirds of its spread along: a word of two letters is half
+    again as long as it is high). No wall standing free encloses two small holes; a pillar or a stub drawn solid
+    encloses none, and a column or a shaft drawn as a box with its diagonals is square."""
     holes = (floor & ~_reaches_border(floor)).view(np.uint8)
     stats = cv2.connectedComponentsWithStats(holes, connectivity=4)[2][1:]
     if len(stats) < 2 or (np.maximum(stats[:, 2], stats[:, 3]) > letter / 2).any():
         return False
     minor, major = np.linalg.eigvalsh(np.cov(xy.T.astype(float)))
-    return bool(minor >= 0.01 * major)
+    return bool(0.01 * major <= minor <= (2 / 3) ** 2 * major)  # (variances)
 
 
 def _in_line(comp: np.ndarray, i: int, xy: np.ndarray, direction: np.ndarray, drawn: np.ndarray, aligned: float,
