@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
-from meshmap.align.config import SearchConfig
 from meshmap.align.global_search import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.cli import main
@@ -310,16 +309,45 @@ def test_an_answer_listing_as_many_placements_as_it_may_says_more_may_fit():
     assert "more places" not in few.refusal()
 
 
-def test_a_search_list_full_of_other_places_still_refines_the_likeliest_scale():
-    """A part scan of the offices in rows (a third of the floor), searched with room for one coarse hypothesis:
-    the best coarse placement is another, and refined alone it was accepted 19 m off. The best coarse
-    placements at the likeliest scales (``SearchConfig.likely``: a metric scan on a plan of the right
-    resolution) are refined besides, and the right one is the answer (ambiguous: the floor turned round fits
-    nearly as well). Held out, shrunk placements filled the list of 32 in 11 of 114 cases."""
-    layout = row_office_plan().layout_map()
-    s = scan(layout, 200.0, 1.0, keep_x=(0.0, 0.3), seed=1)
-    full = dataclasses.replace(SearchConfig(), hypotheses=1, max_hypotheses=1)
-    alone = align(s.sensor, layout, AlignConfig(search=dataclasses.replace(full, likely=0), nonrigid=False))
-    assert alone.status == "accepted" and rms_error(alone.forward, s) > 10  # what one hypothesis gave
-    a = align(s.sensor, layout, AlignConfig(search=full, nonrigid=False))
-    assert a.status in ("accepted", "ambiguous") and rms_error(a.forward, s) < 0.1
+
+def test_a_search_list_full_of_shrunk_places_still_refines_the_likeliest_scale(tmp_path):
+    """The offices in rows drawn at 0.02 m/px with their floors hatched (plan_drawings.py --draw hatches) and a
+    degraded scan of a third of the floor (heldout.py's rows_part_noisy): the hatched plan reads within a few
+    hundred pixels of the plain one, but enough to fill the coarse search's list with placements shrunk to half,
+    and the right one (184th) was never judged: the floor turned round was accepted 14.4 m off. The best coarse
+    placements at the likeliest scales (``SearchConfig.likely``) are refined besides, and the right one is
+    accepted."""
+    import importlib.util
+    from pathlib import Path
+
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.synth import WALL
+    from meshmap.synth.degrade import SensorNoise, degrade
+
+    spec = importlib.util.spec_from_file_location(
+        "plan_drawings", Path(__file__).resolve().parents[1] / "benchmarks" / "plan_drawings.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    plan = row_office_plan()
+    drawn, fine = plan.layout_map(), 0.02
+    k = plan.resolution / fine
+    image = bench.finer(np.where(drawn.occupied, 0, np.where(drawn.free, 254, 205)).astype(np.uint8), k)
+    bench.hatch(image, plan, k, 0, np.random.default_rng(301))
+    cv2.imwrite(str(tmp_path / "rows.png"), image)
+    layout = read_layout(tmp_path / "rows.png", LayoutOptions(fine)).map
+    scan = generate_scan(plan, ScanConfig(seed=301, scanned_fraction=(0.25, 0.45)))
+    clean = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
+    sensor = degrade(clean, SensorNoise.random(np.random.default_rng(308)), seed=308)
+    wall = np.flatnonzero(scan.kind == WALL)[::10]
+    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+
+    def error(a: Alignment) -> float:
+        return float(np.sqrt(np.mean(np.sum((a.forward(src) - dst) ** 2, 1)))) * fine
+
+    search = AlignConfig().search
+    alone = align(sensor, layout, AlignConfig(search=dataclasses.replace(search, likely=0)))
+    assert alone.status == "accepted" and error(alone) > 10  # what the search without them gave
+    a = align(sensor, layout)
+    assert a.status == "accepted" and error(a) < 0.1
