@@ -675,9 +675,10 @@ def test_bold_text_is_floor_but_solid_pillars_and_stubs_standing_free_stay(tmp_p
     """Room names and sizes printed bold (3 px strokes, 0.3 m high, letters touching) are floor: each word is a
     solid piece holding its letters' counters, and the letters beside it too small to hold two (R, 1, 9) go with
     it. Read as ink they were walls, and a one-room scan of a symmetric floor was accepted 17.7 m off
-    (plan_drawings.py --draw bold-text). A square pillar, a wall stub and an L drawn solid, standing free, hold no
-    holes and stay walls; so does a column drawn as a box with its diagonals, whose four holes are as small as
-    counters, because it is square."""
+    (plan_drawings.py --draw bold-text). So is a number on a line of its own whose pieces hold a counter each
+    (3.30 x 4.50, the 4 filled): the line holds two. A square pillar, a wall stub and an L drawn solid, standing
+    free, hold no holes and stay walls; so does a column drawn as a box with its diagonals, whose four holes are
+    as small as counters, because it is square."""
     img, _, _ = _two_rooms_fine()
     cv2.rectangle(img, (int(7 / FINE), int(2 / FINE)), (int(7.3 / FINE), int(2.3 / FINE)), 0, -1)          # a pillar
     x0, y0, x1, y1 = (int(v / FINE) for v in (4.4, 2.0, 4.7, 2.3))                                      # a column
@@ -689,7 +690,8 @@ def test_bold_text_is_floor_but_solid_pillars_and_stubs_standing_free_stay(tmp_p
                                   [int(2.6 / FINE), int(4.6 / FINE)]])], False, 0, 5)                     # an L
     plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
     text = _printed(img, ((("ROOM 8", "7.45 x 6.40"), (1.6, 2.4), cv2.FONT_HERSHEY_DUPLEX),
-                          (("BEDROOM", "11.00 x 9.00"), (6.6, 3.4), cv2.FONT_HERSHEY_SIMPLEX)), height=0.3, stroke=3)
+                          (("BEDROOM", "11.00 x 9.00"), (6.6, 3.4), cv2.FONT_HERSHEY_SIMPLEX),
+                          (("3.30 x 4.50",), (3.3, 4.3), cv2.FONT_HERSHEY_DUPLEX)), height=0.3, stroke=3)
     plan = read_layout(_write(tmp_path, text), LayoutOptions(FINE))
     assert any("pieces of text and symbols" in n for n in plan.notes), plan.notes
     assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10

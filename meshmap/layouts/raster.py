@@ -230,7 +230,8 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
             notes.append(f"{(drawn & ~text & ~dashes).sum()} outlines standing free drawn in hairlines (furniture, "
                          "fixtures) taken as floor")
         if text.any():
-            notes.append(f"{text.sum()} pieces of text and symbols standing free (in hairlines, or bold) taken as floor")
+            notes.append(f"{text.sum()} pieces of text and symbols standing free (in hairlines, or bold) taken as "
+                         "floor")
         if dashes.any():
             notes.append(f"{dashes.sum()} dashes of dashed lines standing free (what lies above or below the cut) "
                          "taken as floor")
@@ -432,12 +433,23 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
         else:
             dashes[i] = _in_line(comp, i, xy, vectors[:, 1], in_line, THINNEST_WALL / 2 / resolution,
                                  DASH_GAP / resolution)
-    # ... and the rest of a word or a number beside them, a letter or two too small to hold two counters (R, 11, 9):
-    # pieces under a ``LETTER`` within a quarter of one of text, as far along the line as they go (through the
-    # specks between: a dot, an x)
+    # ... a line of pieces under a ``LETTER``, each within a quarter of one of the next, holding two counters between
+    # them as a word does (a number whose digits hold one each: 3.30 x 4.50) ...
     rest = ~out & ~text & (size <= LETTER / resolution)
     rest[0] = False
     gap = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * int(LETTER / 4 / resolution) + 1,) * 2)
+    _, line, stats, _ = cv2.connectedComponentsWithStats(cv2.dilate(rest[comp].view(np.uint8), gap), connectivity=8)
+    for g in np.unique(line[(rest & (size >= least))[comp]]):  # (a line of specks alone is floor already)
+        x, y, w, h = stats[g, :4]
+        box = slice(y, y + h), slice(x, x + w)
+        members = np.unique(comp[box][(line[box] == g) & rest[comp[box]]])
+        ink = np.isin(comp[box], members)
+        if len(members) > 1 and _bold_text(np.pad(~ink, 1, constant_values=True), np.argwhere(ink)[:, ::-1],
+                                           LETTER / resolution):
+            text[members], rest[members] = True, False
+    # ... and the rest of a word or a number beside text, a letter or two too small to hold two counters (R, 11, 9):
+    # pieces under a ``LETTER`` within a quarter of one of text, as far along the line as they go (through the
+    # specks between: a dot, an x)
     while text.any() and rest.any():
         beside = np.unique(comp[cv2.dilate(text[comp].view(np.uint8), gap).view(bool) & rest[comp]])
         if not len(beside):
