@@ -438,15 +438,17 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     rest = ~out & ~text & (size <= LETTER / resolution)
     rest[0] = False
     gap = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * int(LETTER / 4 / resolution) + 1,) * 2)
-    _, line, stats, _ = cv2.connectedComponentsWithStats(cv2.dilate(rest[comp].view(np.uint8), gap), connectivity=8)
-    for g in np.unique(line[(rest & (size >= least))[comp]]):  # (a line of specks alone is floor already)
-        x, y, w, h = stats[g, :4]
-        box = slice(y, y + h), slice(x, x + w)
-        members = np.unique(comp[box][(line[box] == g) & rest[comp[box]]])
-        ink = np.isin(comp[box], members)
-        if len(members) > 1 and _bold_text(np.pad(~ink, 1, constant_values=True), np.argwhere(ink)[:, ::-1],
-                                           LETTER / resolution):
-            text[members], rest[members] = True, False
+    big = rest & (size >= least)
+    if big.any():  # (a line of specks alone is floor already)
+        _, line, stats, _ = cv2.connectedComponentsWithStats(cv2.dilate(rest[comp].view(np.uint8), gap), connectivity=8)
+        for g in np.unique(line[big[comp]]):
+            x, y, w, h = stats[g, :4]
+            box = slice(y, y + h), slice(x, x + w)
+            members = np.unique(comp[box][(line[box] == g) & rest[comp[box]]])
+            ink = np.isin(comp[box], members)
+            if len(members) > 1 and _bold_text(np.pad(~ink, 1, constant_values=True), np.argwhere(ink)[:, ::-1],
+                                               LETTER / resolution):
+                text[members], rest[members] = True, False
     # ... and the rest of a word or a number beside text, a letter or two too small to hold two counters (R, 11, 9):
     # pieces under a ``LETTER`` within a quarter of one of text, as far along the line as they go (through the
     # specks between: a dot, an x)
