@@ -405,8 +405,8 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
     beams, a roof's edge), no wall. A wall standing free, however thin it is drawn, encloses nothing and has a
     solid core (Halmstad E5's are 3 px lines at 0.02 m/px); furniture drawn against a wall is part of it.
     Text printed bold is no hairline: a word of it is text when it holds its letters' counters
-    (:func:`_bold_text`), and the pieces under a ``LETTER`` beside text (within a quarter of one) are the rest of
-    its word or number.
+    (:func:`_bold_text`), and so are a line of small pieces holding two between them and the pieces beside text
+    (:func:`_rest_of_text`).
     """
     least = SPECK / resolution
     hairline = np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area
@@ -433,11 +433,21 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
         else:
             dashes[i] = _in_line(comp, i, xy, vectors[:, 1], in_line, THINNEST_WALL / 2 / resolution,
                                  DASH_GAP / resolution)
-    # ... a line of pieces under a ``LETTER``, each within a quarter of one of the next, holding two counters between
-    # them as a word does (a number whose digits hold one each: 3.30 x 4.50) ...
-    rest = ~out & ~text & (size <= LETTER / resolution)
+    text = _rest_of_text(comp, size, ~out & ~text, text, least, LETTER / resolution)
+    return out | dashes | text, text, dashes
+
+
+def _rest_of_text(comp: np.ndarray, size: np.ndarray, free_standing: np.ndarray, text: np.ndarray, least: float,
+                  letter: float) -> np.ndarray:
+    """``text`` (a bool per piece of ``comp``) with the pieces under a ``letter`` (px) among ``free_standing`` that
+    are text too: a line of them, each within a quarter of a letter of the next, holding two counters between
+    them as a word does (:func:`_bold_text`: a number whose digits hold one each, 3.30 x 4.50 with the 4 filled),
+    and those beside text, a letter or two too small to hold two (R, 11, 9), as far along the line as they go
+    (through the specks between, pieces under ``least``: a dot, an x)."""
+    text = text.copy()
+    rest = free_standing & (size <= letter)
     rest[0] = False
-    gap = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * int(LETTER / 4 / resolution) + 1,) * 2)
+    gap = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * int(letter / 4) + 1,) * 2)
     big = rest & (size >= least)
     if big.any():  # (a line of specks alone is floor already)
         _, line, stats, _ = cv2.connectedComponentsWithStats(cv2.dilate(rest[comp].view(np.uint8), gap), connectivity=8)
@@ -447,18 +457,14 @@ def outlines(comp: np.ndarray, size: np.ndarray, area: np.ndarray, thin: np.ndar
             members = np.unique(comp[box][(line[box] == g) & rest[comp[box]]])
             ink = np.isin(comp[box], members)
             if len(members) > 1 and _bold_text(np.pad(~ink, 1, constant_values=True), np.argwhere(ink)[:, ::-1],
-                                               LETTER / resolution):
+                                               letter):
                 text[members], rest[members] = True, False
-    # ... and the rest of a word or a number beside text, a letter or two too small to hold two counters (R, 11, 9):
-    # pieces under a ``LETTER`` within a quarter of one of text, as far along the line as they go (through the
-    # specks between: a dot, an x)
     while text.any() and rest.any():
         beside = np.unique(comp[cv2.dilate(text[comp].view(np.uint8), gap).view(bool) & rest[comp]])
         if not len(beside):
             break
         text[beside], rest[beside] = True, False
-    return out | dashes | text, text, dashes
-
+    return text
 
 def _bold_text(floor: np.ndarray, xy: np.ndarray, letter: float) -> bool:
     """Whether a piece standing free, drawn solid (its ``floor``: :func:`_each_piece`; its pixels ``xy``), is a word
