@@ -2,7 +2,7 @@
 without it?
 
     python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|bold-text|sheet|dimensions|dashes|hatches] [--cache /tmp/meshmap-heldout2]
-                                       [--resolution 0.02] [--seed 0]
+                                       [--resolution 0.02] [--seed 0] [--jpeg QUALITY]
                                        [--only NAME[,NAME]]
 
 heldout.py's generated floors (five flats, an office floor, offices in rows, a mirrored and a five-fold
@@ -311,6 +311,8 @@ def main() -> None:
     parser.add_argument("--resolution", type=float, default=0.02, help="m/px the plans are drawn at")
     parser.add_argument("--only", default="", help="floors whose names contain any of these (comma-separated)")
     parser.add_argument("--seed", type=int, default=0, help="added to each floor's seed for the furniture's places")
+    parser.add_argument("--jpeg", type=int, metavar="QUALITY", help="both plans saved as JPEG of this quality (as "
+                        "scanned and exported plans are), not PNG")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -331,8 +333,12 @@ def main() -> None:
         count = draw(drawn, plan, k, grey, rng, args.resolution)
         layouts = []
         for label, img in (("plain" if not pad else "page", image), (args.draw, drawn)):
-            path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}.png"
-            cv2.imwrite(str(path), img)
+            if args.jpeg is None:
+                path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}.png"
+                cv2.imwrite(str(path), img)
+            else:
+                path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}_q{args.jpeg}.jpg"
+                cv2.imwrite(str(path), img, [cv2.IMWRITE_JPEG_QUALITY, args.jpeg])
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
         taken = sum(int(n.split()[0]) if n.split()[0].isdigit() else 1 for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:
