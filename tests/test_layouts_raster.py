@@ -701,6 +701,22 @@ def test_bold_text_is_floor_but_solid_pillars_and_stubs_standing_free_stay(tmp_p
     assert surface[int(4.2 / FINE), int(2 / FINE) - 4:int(2 / FINE) + 5].any()           # the L
     assert surface[int(2.15 / FINE), int(4.4 / FINE) - 2:int(4.4 / FINE) + 3].any()      # the column
 
+def test_bold_text_is_floor_in_plans_too_coarse_to_tell_a_hairline(tmp_path):
+    """At 0.03 m/px a table's outline and a wall are drawn alike, and no hairline rule applies; bold text still holds
+    its letters' counters, and most of it is floor (read as ink it was 2300 px of inside lost, a one-room scan of
+    a symmetric floor accepted 17.7 m off); a pillar drawn solid stays."""
+    img, _, _ = _two_rooms_fine()
+    cv2.rectangle(img, (int(7 / FINE), int(2 / FINE)), (int(7.3 / FINE), int(2.3 / FINE)), 0, -1)          # a pillar
+    text = _printed(img, ((("ROOM 8", "7.45 x 6.40"), (1.6, 2.4), cv2.FONT_HERSHEY_DUPLEX),
+                          (("BEDROOM", "11.00 x 9.00"), (6.6, 3.4), cv2.FONT_HERSHEY_SIMPLEX)), height=0.3, stroke=3)
+    coarse, k = 0.03, FINE / 0.03
+    plain, plan = (read_layout(_write(tmp_path, cv2.resize(im, None, fx=k, fy=k, interpolation=cv2.INTER_AREA), name),
+                               LayoutOptions(coarse)) for im, name in ((img, "plain.png"), (text, "text.png")))
+    assert any("pieces of text and symbols standing free (bold)" in n for n in plan.notes), plan.notes
+    lost = (plain.inside & ~plan.inside).sum()
+    assert lost < 0.25 * 2300, lost
+    assert plan.map.occupied[int(2.15 / coarse), int(7 / coarse) - 2:int(7 / coarse) + 3].any()  # the pillar
+
 def test_floors_hatched_in_hairlines_are_floor(tmp_path):
     """A bathroom's tiles (0.4 m) and a room's boards (0.2 m) drawn wall to wall: read as ink, each room was wall
     mass and slivers of cavity, all of it lost. Now they are floor, but for a pixel or two where a line runs

@@ -220,7 +220,13 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
         free = free | swings
         notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
                      "with their leaves) taken as floor")
-    if THINNEST_WALL / resolution < 4:  # coarser, a table's outline and a room's walls are drawn alike
+    if THINNEST_WALL / resolution < 4:  # coarser, a table's outline and a room's walls are drawn alike: only the
+        # text printed bold, which holds its letters' counters whatever its strokes' width, is told from walls
+        comp, size, area = pieces_of(~free)
+        text = outlines(comp, size, area, np.zeros_like(thin), grey, free, resolution)[1]
+        if text.any():
+            free = free | text[comp]
+            notes.append(f"{text.sum()} pieces of text and symbols standing free (bold) taken as floor")
         return free, notes, None
     pieces = comp, size, area = pieces_of(~free)
     drawn, text, dashes = outlines(comp, size, area, thin & ~free, grey, free, resolution)
