@@ -36,11 +36,12 @@ SUCCESS = 1.0  # m RMS
 
 
 @contextmanager
-def watched(stages: list[list]):
+def watched(stages: list[list], corners: list[np.ndarray]):
     """The global search's hypotheses, appended to ``stages`` as it makes them: every coarse peak (best first),
-    then what each drop keeps (the coarse hypotheses refined, the likeliest scales' own, the merge, each
-    refinement's)."""
-    coarse, drop = G._coarse_search, G._Duplicates.drop
+    then what each drop keeps (the coarse hypotheses refined, the likeliest scales' own, each refinement's); and
+    where align() cuts the sensor map and the layout, appended to ``corners`` (px: the search works in the cut
+    maps)."""
+    coarse, drop, content = G._coarse_search, G._Duplicates.drop, pipeline._content
 
     def coarse_watched(*args, **kwargs):
         found = coarse(*args, **kwargs)
@@ -52,22 +53,16 @@ def watched(stages: list[list]):
         stages.append(kept)
         return kept
 
-    G._coarse_search, G._Duplicates.drop = coarse_watched, drop_watched
+    def content_watched(*args, **kwargs):
+        corner, part = content(*args, **kwargs)
+        corners.append(corner)
+        return corner, part
+
+    G._coarse_search, G._Duplicates.drop, pipeline._content = coarse_watched, drop_watched, content_watched
     try:
         yield
     finally:
-        G._coarse_search, G._Duplicates.drop = coarse, drop
-
-
-def cut_corners(case: H.Case, b: H.Building) -> tuple[np.ndarray, np.ndarray]:
-    """Where align() cuts the sensor map and the layout (their corners, px): the search works in the cut maps."""
-    cfg = H.config(b)
-    sensor = pipeline._without_specks(case.sensor, cfg.speck)
-    s0, _ = pipeline._content(sensor, sensor.metres_to_pixels(pipeline.SENSOR_MARGIN),
-                              step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
-    l0, _ = pipeline._content(b.layout, b.layout.metres_to_pixels(3 * max(cfg.search.sigma, *cfg.optimize.sigma_f)),
-                              step=max(1, round(b.layout.metres_to_pixels(cfg.search.coarse_cell))))
-    return s0, l0
+        G._coarse_search, G._Duplicates.drop, pipeline._content = coarse, drop, content
 
 
 def first_right(hyps, case: H.Case, b: H.Building, s0: np.ndarray, l0: np.ndarray) -> int | None:
@@ -96,11 +91,12 @@ def main() -> None:
             continue
         for case in b.cases:
             stages: list[list] = []
+            corners: list[np.ndarray] = []
             t = time.perf_counter()
-            with watched(stages):
+            with watched(stages, corners):
                 a = align(case.sensor, b.layout, H.config(b))
             seconds = time.perf_counter() - t
-            s0, l0 = cut_corners(case, b)
+            s0, l0 = corners  # (the sensor map's cut first, then the layout's)
             ranks = [first_right(s, case, b, s0, l0) for s in stages]
             error = H.rms(case, b, a.forward)
             if a.status == "ambiguous":  # the listed placement nearest the truth, as the user chooses it

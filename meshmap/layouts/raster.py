@@ -210,8 +210,8 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
     """``free`` with what a plan draws in hairlines besides its walls taken as floor, the notes saying so, and
     :func:`~meshmap.geometry.pieces_of` the ink left where it was computed for it (else None): door swings
     (:func:`door_swings`) and, in plans drawn fine enough to tell a hairline from a wall, furniture and fixtures
-    outlined standing free (:func:`outlines`) or against the walls (:func:`outlines_at_walls`). A sensor sees
-    none of them as a wall: through a doorway, over a bed."""
+    outlined standing free (:func:`outlines`) or against the walls (:func:`outlines_at_walls`), and text; coarser,
+    text printed bold alone. A sensor sees none of them as a wall: through a doorway, over a bed."""
     notes = []
     thin, wide = hairlines(~free, resolution)
     runs = _runs(thin)
@@ -220,15 +220,15 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
         free = free | swings
         notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
                      "with their leaves) taken as floor")
+    pieces = comp, size, area = pieces_of(~free)
     if THINNEST_WALL / resolution < 4:  # coarser, a table's outline and a room's walls are drawn alike: only the
         # text printed bold, which holds its letters' counters whatever its strokes' width, is told from walls
-        comp, size, area = pieces_of(~free)
+        # (no pixel taken as hairline, every piece is judged as bold text alone)
         text = outlines(comp, size, area, np.zeros_like(thin), grey, free, resolution)[1]
-        if text.any():
-            free = free | text[comp]
-            notes.append(f"{text.sum()} pieces of text and symbols standing free (bold) taken as floor")
-        return free, notes, None
-    pieces = comp, size, area = pieces_of(~free)
+        if not text.any():
+            return free, notes, pieces
+        notes.append(f"{text.sum()} pieces of text and symbols standing free (bold) taken as floor")
+        return free | text[comp], notes, None
     drawn, text, dashes = outlines(comp, size, area, thin & ~free, grey, free, resolution)
     if drawn.any():
         free = free | drawn[comp]
