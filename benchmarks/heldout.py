@@ -87,9 +87,9 @@ SUCCESS = 1.0  # m RMS
 ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
 TERMS = list(Terms.__dataclass_fields__)
-# what each term means for a right placement: more fitness, walls explained and area seen speak for it, more
-# contradiction and distortion against it
-SIGNS = np.array([1, 1, -1, 1, -1, 1, 1])
+# what each term means for a right placement: more fitness, walls explained, area seen and floor bounded speak for
+# it, more contradiction and distortion against it
+SIGNS = np.array([1, 1, -1, 1, -1, 1, 1, 1])
 
 
 @dataclass

@@ -243,13 +243,18 @@ def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
     threshold, nor its score the threshold, fits nowhere (rejected); one that fits but has too little evidence
     to pass the threshold is ambiguous, listed with every other distinct placement that fits (a room alone
     fits every room of its size); with the user's --near a fit is accepted; above the threshold and
-    unrivalled, accepted; a rival scoring as well makes it ambiguous."""
+    unrivalled, accepted; a rival scoring as well makes it ambiguous. The fit forgives the layout's walls the
+    sensor did not see (the bounds term in place of the reverse fitness), not those across the floor it saw."""
     from meshmap.align import VerdictConfig
-    from meshmap.align.verdict import judge
+    from meshmap.align.verdict import Terms, judge
 
-    cfg = VerdictConfig(weights=(1.0, 0.5), threshold=0.8, fit_threshold=0.6)  # (how well, how much) of a scan
-    place = lambda fit, evidence, x=0.0: {"terms": {"fit": fit, "evidence": evidence},  # noqa: E731
-                                          "x": x, "y": 0.0, "rotation_deg": 0.0}
+    # how well (the reverse fitness, or for the fit the bounds, and the walls explained) and how much of a scan
+    cfg = VerdictConfig(weights=(0.0, 0.5, 0.0, 0.5, 0.0, 0.0, 0.5, 0.0), threshold=0.8, fit_threshold=0.6)
+
+    def place(fit, evidence, x=0.0, reverse=None):
+        terms = Terms(0.0, fit if reverse is None else reverse, 0.0, fit, 0.0, 0.0, evidence, fit)
+        return {"terms": dataclasses.asdict(terms), "x": x, "y": 0.0, "rotation_deg": 0.0}
+
     assert judge([place(0.5, 0.2)], cfg)[1] == "rejected" and judge([place(0.5, 0.2)], cfg, hinted=True)[1] == "rejected"
     assert judge([place(0.3, 1.2)], cfg)[1] == "accepted"  # a poor fit of much: the score decides
     room = [place(0.7, 0.1), place(0.65, 0.1, x=5.0), place(0.55, 0.1, x=9.0), place(0.69, 0.1, x=0.5)]
@@ -259,6 +264,11 @@ def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
     assert judge([place(0.7, 0.1), place(0.69, 0.1, x=5.0)], cfg, hinted=True)[1] == "ambiguous"  # both fit as well
     assert judge([place(0.7, 0.4), place(0.3, 0.1, x=5.0)], cfg)[1] == "accepted"
     assert judge([place(0.7, 0.4), place(0.68, 0.4, x=5.0)], cfg) == (0, "ambiguous", [1])  # a rival as good
+    missed = place(0.9, 0.1, reverse=0.2)  # its layout walls where the sensor saw no wall, none across its floor
+    assert cfg.score(list(missed["terms"].values())) < 0.8 and judge([missed], cfg)[1] == "ambiguous"
+    crossed = place(0.9, 0.1, reverse=0.2)
+    crossed["terms"]["bounds"] = 0.2  # ... and where they cross the floor it saw
+    assert judge([crossed], cfg)[1] == "rejected"
 
 
 def test_specks_are_not_walls_the_layout_must_explain():
@@ -351,3 +361,41 @@ def test_a_search_list_full_of_shrunk_places_still_refines_the_likeliest_scale(t
     assert alone.status == "accepted" and error(alone) > 10  # what the search without them gave
     a = align(sensor, layout)
     assert a.status == "accepted" and error(a) < 0.1
+
+
+def test_the_verdict_weighs_its_terms_in_the_order_of_the_weights():
+    from meshmap.align.config import TERMS
+    from meshmap.align.verdict import Terms
+
+    assert tuple(Terms.__dataclass_fields__) == TERMS and len(AlignConfig().verdict.weights) == len(TERMS)
+
+
+def test_a_noisy_room_whose_walls_dropped_out_fits_its_own_room(tmp_path):
+    """A bedroom of a small flat scanned alone and degraded as a phone maps it (heldout.py's flat_2_room_noisy):
+    most of its walls dropped out, so the flat's walls land where the scan saw floor up to them and no wall
+    (reverse fitness 0.36), and it was refused, the user getting nothing. None of the flat's walls crosses the
+    floor it saw (bounds near 1): it fits, and the answer is ambiguous, its own room listed."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.synth import WALL
+    from meshmap.synth.degrade import SensorNoise, degrade
+
+    plan = apartment_plan(2, width=9.0, depth=7.0)
+    saved = plan.save(tmp_path / "flat")
+    layout = read_layout(saved["yaml"], LayoutOptions(layout_reading="drawing")).map
+    room = next(r for r, name in plan.names.items() if name == "hall")
+    scan = generate_scan(plan, ScanConfig(seed=202, scanned_rooms=[room], bend_deg=1.0))
+    clean = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
+    sensor = degrade(clean, SensorNoise.random(np.random.default_rng(218)), seed=218)
+    a = align(sensor, layout)
+    wall = np.flatnonzero(scan.kind == WALL)[::10]
+    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    errors = [np.sqrt(np.mean(np.sum((Similarity(np.array(p["similarity"]))(src) - dst) ** 2, 1))) * layout.resolution
+              for p in a.alternatives]
+    assert a.status == "ambiguous" and min(errors) < 0.1
+    assert a.terms["reverse"] < 0.5 and a.terms["bounds"] > 0.7
+    cfg = AlignConfig().verdict
+    assert cfg.fit(list(a.terms.values())) > cfg.fit_threshold > cfg.fit(list({**a.terms, "bounds": a.terms["reverse"]}.values()))
+    other = apartment_plan(1, width=12.0, depth=9.0).layout_map()  # another flat's: not accepted
+    assert align(sensor, other).status != "accepted"

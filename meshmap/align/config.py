@@ -4,6 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
+# the verdict's terms (:class:`meshmap.align.verdict.Terms`), in the order of ``VerdictConfig.weights``
+TERMS = ("forward", "reverse", "contradiction", "explained", "distortion", "area", "evidence", "bounds")
+REVERSE, EVIDENCE, BOUNDS = (TERMS.index(t) for t in ("reverse", "evidence", "bounds"))
+
 
 @dataclass(frozen=True)
 class SearchConfig:
@@ -114,22 +120,25 @@ class VerdictConfig:
     distortion_floor: float = 0.05  # m added to the warp's motion before its log10: smaller motions are noise
     tolerance: float = 0.3  # m of the sensor map: free cells farther from layout free space contradict it,
     # walls closer to a layout wall are explained
-    # forward, reverse, contradiction, explained, distortion, area, evidence (Terms); fitted on all buildings
-    weights: tuple[float, ...] = (0.0, 0.2619, 0.0, 0.4467, -0.0571, 0.0, 0.2343)  # forward, contradiction and
+    # forward, reverse, contradiction, explained, distortion, area, evidence, bounds (TERMS); fitted on all buildings
+    weights: tuple[float, ...] = (0.0, 0.2619, 0.0, 0.4467, -0.0571, 0.0, 0.2343, 0.0)  # forward, contradiction and
     # area came out against their meaning (they add nothing the others do not) and were left out. Kept since
     # specks are left out (the bars refitted): refitted, they weigh the warp's distortion twice and the forward
-    # fitness in, refuse 5 of E5's 28 maps held out and still accept a wrong one (``heldout.py``, README)
+    # fitness in, refuse 5 of E5's 28 maps held out and still accept a wrong one (``heldout.py``, README). The
+    # bounds weigh in the fit alone (:meth:`fit`): regressed into the score beside the others they take the reverse
+    # fitness's weight, and held out a wrong flat was accepted (flat_1's part scan in flat_5)
     threshold: float = 1.0251  # accept when the score exceeds this (and no distinct placement comes close): the
     # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needs (none now) ...
-    fit_threshold: float = 0.6825  # ... ambiguous when only the fit (the score without its evidence) exceeds
-    # this: it fits, but so might others; rejected when neither does (with --near a fit is accepted)
+    fit_threshold: float = 0.7028  # ... ambiguous when only the fit (:meth:`fit`: the score without its evidence,
+    # walls missed forgiven) exceeds this: it fits, but so might others; rejected when neither does (with --near a
+    # fit is accepted)
     # both bars where the plan's units give its size (``Layout.scale_known``: an SVG, a DXF), the weights kept,
     # fitted by ``benchmarks/heldout.py --known-scale`` on the generated and ipa buildings aligned so: there a
     # placement of another building can no longer take a room of half or twice its size, but a flat scanned at
     # its own scale fits another flat's rooms of that size (with last round's weights the bars above accepted
     # 2 wrong flats of those 168 cases)
     known_threshold: float = 1.0262
-    known_fit_threshold: float = 0.7005
+    known_fit_threshold: float = 0.684
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
@@ -148,10 +157,14 @@ class VerdictConfig:
         return float(sum(w * t for w, t in zip(self.weights, v)))
 
     def fit(self, terms) -> float:
-        """The score without its evidence term (the last): how well the placement fits, however little of a
-        scan that is (a room alone fits as well as a floor)."""
-        v = terms.vector() if hasattr(terms, "vector") else terms
-        return self.score(v) - self.weights[-1] * float(v[-1])
+        """How well the placement fits, however little of a scan that is (a room alone fits as well as a floor):
+        the score without its evidence, and with the reverse fitness's weight on the bounds instead (a layout
+        wall the sensor did not see is no misfit, one across the floor it saw is)."""
+        v = np.asarray(terms.vector() if hasattr(terms, "vector") else terms, float)
+        w = np.array(self.weights, float)
+        w[BOUNDS] += w[REVERSE]
+        w[[REVERSE, EVIDENCE]] = 0.0
+        return float(w @ v)
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,9 @@ MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
 SENSOR_MARGIN = 0.5  # m kept around the sensor's known cells (more than the verdict's and the corners' reach)
 FREE_CELLS = 20_000  # sensor free cells sampled to check the warp against the layout's free space
+# what every contender's verdict shares: distances (px) to the sensor's occupied cells, to its cells not free and
+# to the layout's free space, the cells mapped, the sensor's free cells the warp is checked with
+Shared = tuple[np.ndarray, np.ndarray, np.ndarray, Cells, np.ndarray]
 
 
 def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig(),
@@ -108,18 +111,17 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
 
 
 def _nonrigid_inputs(sensor: OccupancyMap, layout: OccupancyMap, M_d: np.ndarray, to_free: np.ndarray, cfg: AlignConfig
-                     ) -> tuple[list[np.ndarray], tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, Cells, np.ndarray]]:
+                     ) -> tuple[list[np.ndarray], tuple[np.ndarray, np.ndarray], Shared]:
     """M_g of exp(-d^2 / 2 sigma_f^2) (one per ascent); the control points X (Good Features to Track), as found
     and moved to the middle of their walls (``OptimizeConfig.wall_middle``; ``to_free``: the sensor's distance
-    map of its free space); and what every contender's verdict shares: the reverse fitness's and the free-space
-    contradiction's distances, the cells mapped, the free cells the warp is checked with."""
+    map of its free space); and what every contender's verdict shares (:data:`Shared`)."""
     M_g = [gradient_map(fitness_map(layout.occupied, sigma=layout.metres_to_pixels(s), M_d=M_d))
            for s in cfg.optimize.sigma_f]
     px = sensor.metres_to_pixels
     X = control_points(sensor.occupied, sensor.free, px(cfg.points.min_distance), px(cfg.points.band), cfg.points)
     middle = X if cfg.optimize.wall_middle is None else wall_middle(X, sensor.occupied, to_free,
                                                                     px(cfg.optimize.wall_middle))
-    shared = (distance_map(sensor.occupied), distance_map(layout.free),
+    shared = (distance_map(sensor.occupied), distance_map(~sensor.free), distance_map(layout.free),
               Cells.sample(sensor.occupied, sensor.free, ~sensor.unknown, layout.occupied, px(cfg.verdict.sigma),
                            cfg.verdict), _sample_cells(sensor.free, FREE_CELLS))
     return M_g, (X, middle), shared
@@ -161,13 +163,13 @@ def _placements(a: Alignment) -> list[dict]:
 
 
 def _nonrigid_and_verdict(h: Hypothesis, corners: np.ndarray, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray],
-                          sensor: OccupancyMap, shared: tuple[np.ndarray, np.ndarray, Cells, np.ndarray],
+                          sensor: OccupancyMap, shared: Shared,
                           layout: OccupancyMap, cfg: AlignConfig) -> Alignment:
     """From one global hypothesis: the nonrigid stage (unless disabled) of the control points X, moved to their
     walls' middles, then the verdict's terms and score; the evidence counts the ``corners`` (every control point
     as found) that the similarity puts on a wall."""
     S = h.similarity
-    sensor_distance, layout_free_distance, cells, free_cells = shared
+    sensor_distance, sensor_bound_distance, layout_free_distance, cells, free_cells = shared
     X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid, free_cells)
     a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
                   ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents], nonrigid=kept)
@@ -177,7 +179,7 @@ def _nonrigid_and_verdict(h: Hypothesis, corners: np.ndarray, X: np.ndarray, M_d
     px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
     k = len(X)
     motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
-    t = verdict_terms(cells, sensor_distance, M_d, layout_free_distance, placement.forward, _inverse_near(placement),
+    t = verdict_terms(cells, sensor_distance, sensor_bound_distance, M_d, layout_free_distance, placement.forward, _inverse_near(placement),
                       sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma),
                       tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
                       distortion=float(np.log10(cfg.verdict.distortion_floor + motion / S.scale * sensor.resolution)),

@@ -1,7 +1,7 @@
 """How far to trust an alignment (paper, sec. IV-A, extended): forward and reverse fitness with a strict sigma,
 the sensor's free space the layout contradicts, the share of its walls the layout explains, the warp's
-distortion, how much the sensor has seen and how much of its structure fits; a linear score of these terms
-and the acceptance rule."""
+distortion, how much the sensor has seen and how much of its structure fits, and whether the layout's walls
+bound the floor the sensor saw; a linear score of these terms and the acceptance rule."""
 
 from __future__ import annotations
 
@@ -28,6 +28,9 @@ class Terms:
     area: float  # log10 of the sensor's explored area (m^2): the more it has seen, the less a good fit is chance
     evidence: float  # log10 (1 + control points within the tolerance of a layout wall under the similarity): how
     # much structure fits; a single rectangular room has a few dozen and fits every room of its size
+    bounds: float  # as reverse, of the layout's cells' distance to where the sensor's free space ends (a wall it
+    # saw, or the edge of what it saw): a layout wall on the floor the sensor saw contradicts the placement, one
+    # where it saw no wall does not (glass, a wall dropped out of a noisy scan)
 
     def vector(self) -> np.ndarray:
         return np.array(list(asdict(self).values()))
@@ -51,8 +54,8 @@ class Cells:
                    cv2.dilate(sensor_known.astype(np.uint8), np.ones((2 * grow + 1, 2 * grow + 1), np.uint8)) > 0)
 
 
-def verdict_terms(cells: Cells, sensor_distance: np.ndarray, layout_distance: np.ndarray,
-                  layout_free_distance: np.ndarray, forward: Callable[[np.ndarray], np.ndarray],
+def verdict_terms(cells: Cells, sensor_distance: np.ndarray, sensor_bound_distance: np.ndarray,
+                  layout_distance: np.ndarray, layout_free_distance: np.ndarray, forward: Callable[[np.ndarray], np.ndarray],
                   inverse: Callable[[np.ndarray], np.ndarray], sigma_layout: float, sigma_sensor: float,
                   tolerance_layout: float, distortion: float, area: float, control_points: np.ndarray,
                   similarity: Callable[[np.ndarray], np.ndarray], cfg: VerdictConfig) -> Terms:
@@ -61,7 +64,9 @@ def verdict_terms(cells: Cells, sensor_distance: np.ndarray, layout_distance: np
     Fitness maps are Gaussians (sigma, in each map's own pixels) of the maps' distance
     transforms. The reverse fitness counts only layout walls that land where the sensor
     has seen something (free or occupied, grown by twice the sigma), since a partial map
-    cannot be blamed for what it never saw. ``layout_free_distance`` is every layout
+    cannot be blamed for what it never saw; ``sensor_distance`` is the distance (px) to the
+    sensor's occupied cells, ``sensor_bound_distance`` to its cells not free (the bounds
+    term: :class:`Terms`). ``layout_free_distance`` is every layout
     cell's distance (px) to the layout's free space: a sensor free cell farther than
     ``tolerance_layout`` px from it is inside a wall mass or outside the building.
     ``control_points`` (sensor px) count as evidence where ``similarity`` (not the warp,
@@ -78,9 +83,10 @@ def verdict_terms(cells: Cells, sensor_distance: np.ndarray, layout_distance: np
     ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
     ok[ok] = cells.seen[ij[ok, 1], ij[ok, 0]]
     reverse_fit = mean_fitness_from_distance(sensor_distance, back[ok], sigma_sensor)
+    bounds = mean_fitness_from_distance(sensor_bound_distance, back[ok], sigma_sensor)
     fits = sample(layout_distance, similarity(control_points), outside=FAR) <= tolerance_layout
     evidence = float(np.log10(1 + np.count_nonzero(fits)))
-    return Terms(forward_fit, reverse_fit, contradiction, explained, distortion, area, evidence)
+    return Terms(forward_fit, reverse_fit, contradiction, explained, distortion, area, evidence, bounds)
 
 
 def _cells(mask: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
