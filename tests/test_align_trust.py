@@ -244,12 +244,15 @@ def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
     to pass the threshold is ambiguous, listed with every other distinct placement that fits (a room alone
     fits every room of its size); with the user's --near a fit is accepted; above the threshold and
     unrivalled, accepted; a rival scoring as well makes it ambiguous. The fit forgives the layout's walls the
-    sensor did not see (the bounds term in place of the reverse fitness), not those across the floor it saw."""
+    sensor did not see (the bounds term in place of the reverse fitness), not those across the floor it saw; a
+    hint accepts a placement whose walls seen fit, not one that fits because the walls that would refute it were
+    not seen."""
     from meshmap.align import VerdictConfig
     from meshmap.align.verdict import Terms, judge
 
     # how well (the reverse fitness, or for the fit the bounds, and the walls explained) and how much of a scan
-    cfg = VerdictConfig(weights=(0.0, 0.5, 0.0, 0.5, 0.0, 0.0, 0.5, 0.0), threshold=0.8, fit_threshold=0.6)
+    cfg = VerdictConfig(weights=(0.0, 0.5, 0.0, 0.5, 0.0, 0.0, 0.5, 0.0), threshold=0.8, fit_threshold=0.6,
+                        hint_threshold=0.6)
 
     def place(fit, evidence, x=0.0, reverse=None):
         terms = Terms(0.0, fit if reverse is None else reverse, 0.0, fit, 0.0, 0.0, evidence, fit)
@@ -266,6 +269,7 @@ def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
     assert judge([place(0.7, 0.4), place(0.68, 0.4, x=5.0)], cfg) == (0, "ambiguous", [1])  # a rival as good
     missed = place(0.9, 0.1, reverse=0.2)  # its layout walls where the sensor saw no wall, none across its floor
     assert cfg.score(list(missed["terms"].values())) < 0.8 and judge([missed], cfg)[1] == "ambiguous"
+    assert judge([missed], cfg, hinted=True)[1] == "ambiguous"  # a hint accepts walls seen to fit, not walls missed
     crossed = place(0.9, 0.1, reverse=0.2)
     crossed["terms"]["bounds"] = 0.2  # ... and where they cross the floor it saw
     assert judge([crossed], cfg)[1] == "rejected"
@@ -399,3 +403,34 @@ def test_a_noisy_room_whose_walls_dropped_out_fits_its_own_room(tmp_path):
     assert cfg.fit(list(a.terms.values())) > cfg.fit_threshold > cfg.fit(list({**a.terms, "bounds": a.terms["reverse"]}.values()))
     other = apartment_plan(1, width=12.0, depth=9.0).layout_map()  # another flat's: not accepted
     assert align(sensor, other).status != "accepted"
+
+
+def test_a_hint_accepts_walls_seen_to_fit_not_a_room_turned_where_they_were_not_seen(tmp_path):
+    """An office of a row of 24 (benchmarks/rooms.py's rows_12, office 22) scanned alone, told --near its middle:
+    none of the placements judged is right (turned a quarter round and stretched into the office, 1.6 m off),
+    but nothing the scan saw contradicts the first, and the forgiving fit passed it: chosen from the list with
+    --rotation, it was accepted 6.6 m off. Its walls seen fit too little for a hint to accept it: ambiguous."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.synth import WALL
+
+    plan = row_office_plan(offices=12, office_width=3.2, office_depth=3.8)
+    layout = read_layout(plan.save(tmp_path / "rows")["yaml"], LayoutOptions(layout_reading="drawing")).map
+    k, room = next((k, r) for k, (r, name) in enumerate(sorted(plan.names.items())) if name == "office 22")
+    scan = generate_scan(plan, ScanConfig(seed=950 + k, scanned_rooms=[room], bend_deg=1.0))
+    sensor = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
+    wall = np.flatnonzero(scan.kind == WALL)[::10]
+    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    middle = layout.pixel_to_world(Similarity.fit(src, dst)(np.argwhere(~sensor.unknown).mean(0)[::-1][None]))[0]
+
+    def error(p) -> float:
+        return float(np.sqrt(np.mean(np.sum((Similarity(np.array(p["similarity"]))(src) - dst) ** 2, 1)))) * layout.resolution
+
+    near = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle)))
+    assert near.status == "ambiguous" and min(error(p) for p in near.alternatives) > 1.0
+    pick = min(near.alternatives, key=error)
+    hints = Hints.from_user(layout, tuple(middle), rotation=(pick["rotation_deg"],))
+    assert align(sensor, layout, hints=hints).status == "ambiguous"
+    forgiving = AlignConfig(verdict=dataclasses.replace(AlignConfig().verdict, hint_threshold=-np.inf))
+    assert align(sensor, layout, forgiving, hints=hints).status == "accepted"  # what the forgiving fit alone gave

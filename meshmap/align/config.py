@@ -130,8 +130,12 @@ class VerdictConfig:
     threshold: float = 1.0251  # accept when the score exceeds this (and no distinct placement comes close): the
     # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needs (none now) ...
     fit_threshold: float = 0.7028  # ... ambiguous when only the fit (:meth:`fit`: the score without its evidence,
-    # walls missed forgiven) exceeds this: it fits, but so might others; rejected when neither does (with --near a
-    # fit is accepted)
+    # walls missed forgiven) exceeds this: it fits, but so might others; rejected when neither does
+    hint_threshold: float = 0.6825  # with --near a placement that fits is accepted when the fit of the walls the
+    # sensor saw (``fit(seen=True)``) exceeds this: the fit bar before missed walls were forgiven (fitted then by
+    # heldout.py, kept). A hint says where, not that a placement turned or stretched in that room is right because
+    # the walls that would refute it were not seen (rooms.py: two offices of a row, none of whose placements judged
+    # was right, were accepted 6.6 m off with the forgiving fit)
     # both bars where the plan's units give its size (``Layout.scale_known``: an SVG, a DXF), the weights kept,
     # fitted by ``benchmarks/heldout.py --known-scale`` on the generated and ipa buildings aligned so: there a
     # placement of another building can no longer take a room of half or twice its size, but a flat scanned at
@@ -139,6 +143,7 @@ class VerdictConfig:
     # 2 wrong flats of those 168 cases)
     known_threshold: float = 1.0262
     known_fit_threshold: float = 0.684
+    known_hint_threshold: float = 0.7005
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
     # the way from the threshold to the best score ...
     ambiguity_margin: float = 0.08  # ... or within this of the best, makes the answer ambiguous
@@ -148,22 +153,25 @@ class VerdictConfig:
 
     def for_layout(self, scale_known: bool) -> "VerdictConfig":
         """The verdict of a layout whose scale is known (the ``known_`` bars) or not."""
-        return replace(self, threshold=self.known_threshold, fit_threshold=self.known_fit_threshold) \
-            if scale_known else self
+        return replace(self, threshold=self.known_threshold, fit_threshold=self.known_fit_threshold,
+                       hint_threshold=self.known_hint_threshold) if scale_known else self
 
     def score(self, terms) -> float:
         """w . terms (a :class:`~meshmap.align.verdict.Terms` or its vector): how well and how much of the scan fits."""
         v = terms.vector() if hasattr(terms, "vector") else terms
         return float(sum(w * t for w, t in zip(self.weights, v)))
 
-    def fit(self, terms) -> float:
+    def fit(self, terms, seen: bool = False) -> float:
         """How well the placement fits, however little of a scan that is (a room alone fits as well as a floor):
         the score without its evidence, and with the reverse fitness's weight on the bounds instead (a layout
-        wall the sensor did not see is no misfit, one across the floor it saw is)."""
+        wall the sensor did not see is no misfit, one across the floor it saw is). ``seen``: the fit of the walls
+        the sensor saw, the reverse fitness kept."""
         v = np.asarray(terms.vector() if hasattr(terms, "vector") else terms, float)
         w = np.array(self.weights, float)
-        w[BOUNDS] += w[REVERSE]
-        w[[REVERSE, EVIDENCE]] = 0.0
+        if not seen:
+            w[BOUNDS] += w[REVERSE]
+            w[REVERSE] = 0.0
+        w[EVIDENCE] = 0.0
         return float(w @ v)
 
 

@@ -111,24 +111,27 @@ def judge(placements: list[dict], cfg: VerdictConfig, hinted: bool = False) -> t
     tell this place from any other of its shape, one room alone is that; every distinct
     placement that fits is listed. Else it is ``rejected``: nothing fits. ``hinted``: the
     search was narrowed to a place by the user, whose knowledge is the evidence the maps
-    lack, so a placement that fits is accepted unless a rival comes close (``--near``; a
-    rotation alone places nothing).
+    lack, so a placement that fits, and whose walls the sensor saw fit past
+    ``cfg.hint_threshold``, is accepted unless a rival comes close (``--near``; a rotation
+    alone places nothing).
     """
-    scores = [cfg.score(list(p["terms"].values())) for p in placements]
-    fits = [cfg.fit(list(p["terms"].values())) for p in placements]
+    terms = [list(p["terms"].values()) for p in placements]
+    scores = [cfg.score(t) for t in terms]
+    fits = [cfg.fit(t) for t in terms]
     order = np.argsort(scores, kind="stable")[::-1]
     best = int(order[0])
     passes = scores[best] > cfg.threshold
     if not (passes or fits[best] > cfg.fit_threshold):
         return best, "rejected", []
-    if passes or hinted:  # rivals near the best score
+    placed = passes or hinted and cfg.fit(terms[best], seen=True) > cfg.hint_threshold
+    if placed:  # rivals near the best score
         bar = cfg.threshold if passes else scores[best]
         close = scores[best] - max(cfg.ambiguity * (scores[best] - bar), cfg.ambiguity_margin)
         listed = [i for i in order[1:] if scores[i] > close]
     else:  # it fits, and so may others: every place that fits
         listed = [i for i in order[1:] if fits[i] > cfg.fit_threshold]
     kept = distinct_answers(placements, [best, *listed], cfg)
-    return best, ("accepted" if len(kept) == 1 and (passes or hinted) else "ambiguous"), kept[1:]
+    return best, ("accepted" if len(kept) == 1 and placed else "ambiguous"), kept[1:]
 
 
 def distinct_answers(placements: list[dict], order, cfg: VerdictConfig, most: int | None = None) -> list[int]:
