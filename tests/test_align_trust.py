@@ -403,6 +403,11 @@ def test_a_noisy_room_whose_walls_dropped_out_fits_its_own_room(tmp_path):
     assert cfg.fit(list(a.terms.values())) > cfg.fit_threshold > cfg.fit(list({**a.terms, "bounds": a.terms["reverse"]}.values()))
     other = apartment_plan(1, width=12.0, depth=9.0).layout_map()  # another flat's: not accepted
     assert align(sensor, other).status != "accepted"
+    # told where it is, its seen walls still fit too little to accept it there: said so, not "choose with --near"
+    middle = layout.pixel_to_world(Similarity.fit(src, dst)(np.argwhere(~sensor.unknown).mean(0)[::-1][None]))[0]
+    near = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle)))
+    assert near.status == "ambiguous" and near.hinted and "--force takes the best placement there" in near.refusal()
+    assert "choose with --near" not in near.refusal() and Alignment.load(_saved(near, tmp_path)).hinted
 
 
 def test_a_hint_accepts_walls_seen_to_fit_not_a_room_turned_where_they_were_not_seen(tmp_path):

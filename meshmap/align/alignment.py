@@ -47,6 +47,7 @@ class Alignment:
     terms: dict = field(default_factory=dict)  # the verdict's terms (meshmap.align.verdict.Terms)
     alternatives: list = field(default_factory=list)  # when ambiguous: the placements that fit, best first (one
     # when it fits but too little of the scan does to single it out)
+    hinted: bool = False  # the search was narrowed to a point the user gave (--near)
 
     def __post_init__(self):
         self.status = self.status or ("accepted" if self.accepted else "rejected")
@@ -109,6 +110,10 @@ class Alignment:
         """Why labelling through this alignment would be a guess (one line), or None when it is accepted."""
         if self.status == "ambiguous":
             where = "; ".join(f"({a['x']:.1f}, {a['y']:.1f}) m at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
+            if self.too_little() and self.hinted:
+                return (f"the scan fits the layout near the point given ({where}), but the walls it saw fit too "
+                        "little to accept it there (a noisy scan: walls missing, grown or cluttered): --force takes "
+                        "the best placement there")
             if self.too_little():
                 places = "at " + where if len(self.alternatives) == 1 else f"in {len(self.alternatives)} places ({where})"
                 return (f"the scan fits the layout {places}{self.full_list_note()}, but too little of it to tell its "
@@ -157,6 +162,7 @@ class Alignment:
             "accepted": self.accepted,
             "verdict": {"score": self.score, "terms": self.terms},
             "alternatives": self.alternatives,
+            "hinted": self.hinted,
             "hypotheses": self.hypotheses,
             "ascents": self.ascents,
             "nonrigid": self.nonrigid,
@@ -223,6 +229,7 @@ class Alignment:
                 score=float(data.get("verdict", {}).get("score", float("nan"))),
                 terms=dict(data.get("verdict", {}).get("terms", {})),
                 alternatives=list(data.get("alternatives", [])),
+                hinted=bool(data.get("hinted", False)),
             )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())

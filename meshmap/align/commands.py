@@ -126,7 +126,9 @@ def _align(args: argparse.Namespace) -> None:
     if plan.scale_known and args.scale_range is None:
         print("meshmap align: scale searched {:g} to {:g}: the plan's units give its size (--scale-range to "
               "widen)".format(*cfg.search.scale_range), file=sys.stderr)
-    if alignment.too_little():
+    if alignment.too_little() and alignment.hinted:
+        print(f"meshmap align: ambiguous: {alignment.refusal()}:", file=sys.stderr)
+    elif alignment.too_little():
         n = len(alignment.alternatives)
         print(f"meshmap align: ambiguous: the scan fits {'1 place' if n == 1 else f'{n} places'}"
               f"{alignment.full_list_note()}, but too little of it to tell its place from any other of its shape "

@@ -99,7 +99,7 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     placements = [_placement(r, centre, layout) for r in results]
     i, status, rivals = judge(placements, cfg.verdict, hinted=hints.near is not None)  # a rotation alone places nothing
     best = results[i]
-    best.status, best.accepted = status, status == "accepted"
+    best.status, best.accepted, best.hinted = status, status == "accepted", hints.near is not None
     best.alternatives = [placements[j] for j in [i] + rivals] if status == "ambiguous" else []
     clock("nonrigid_and_verdict")
     best.timings = clock.laps
