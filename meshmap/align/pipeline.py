@@ -179,7 +179,8 @@ def _nonrigid_and_verdict(h: Hypothesis, corners: np.ndarray, X: np.ndarray, M_d
     px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
     k = len(X)
     motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
-    t = verdict_terms(cells, sensor_distance, sensor_bound_distance, M_d, layout_free_distance, placement.forward, _inverse_near(placement),
+    t = verdict_terms(cells, sensor_distance, sensor_bound_distance, M_d, layout_free_distance, placement.forward,
+                      _inverse_near(placement),
                       sigma_layout=px(cfg.verdict.sigma) * S.scale, sigma_sensor=px(cfg.verdict.sigma),
                       tolerance_layout=px(cfg.verdict.tolerance) * S.scale,
                       distortion=float(np.log10(cfg.verdict.distortion_floor + motion / S.scale * sensor.resolution)),

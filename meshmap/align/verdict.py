@@ -55,10 +55,11 @@ class Cells:
 
 
 def verdict_terms(cells: Cells, sensor_distance: np.ndarray, sensor_bound_distance: np.ndarray,
-                  layout_distance: np.ndarray, layout_free_distance: np.ndarray, forward: Callable[[np.ndarray], np.ndarray],
-                  inverse: Callable[[np.ndarray], np.ndarray], sigma_layout: float, sigma_sensor: float,
-                  tolerance_layout: float, distortion: float, area: float, control_points: np.ndarray,
-                  similarity: Callable[[np.ndarray], np.ndarray], cfg: VerdictConfig) -> Terms:
+                  layout_distance: np.ndarray, layout_free_distance: np.ndarray,
+                  forward: Callable[[np.ndarray], np.ndarray], inverse: Callable[[np.ndarray], np.ndarray],
+                  sigma_layout: float, sigma_sensor: float, tolerance_layout: float, distortion: float, area: float,
+                  control_points: np.ndarray, similarity: Callable[[np.ndarray], np.ndarray], cfg: VerdictConfig
+                  ) -> Terms:
     """Forward: sensor cells into the layout's maps; reverse: layout cells into the sensor's (``cells``).
 
     Fitness maps are Gaussians (sigma, in each map's own pixels) of the maps' distance
