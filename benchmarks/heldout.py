@@ -556,6 +556,16 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
                 chosen += [got[1] for j, got in (r.chosen or {}).items() if int(j) in [i] + rivals and got[0] == "accepted"]
     print(f"ambiguous right: {ambiguous}, of them {len(chosen)} list a right placement that, chosen (--near X Y "
           f"--rotation DEG as listed), is accepted" + (f" (median error {np.median(chosen):.3f} m)" if chosen else ""))
+    listing = []  # wrong-building answers ambiguous: does one of their listed placements pass a hint's bar?
+    for r in results:
+        if r.building in names and not r.right:
+            cfg = fitted[r.building]
+            i, status, rivals = judge(r.placements, cfg)
+            if status == "ambiguous":
+                listing.append(any(cfg.fit(list(r.placements[j]["terms"].values()), seen=True) > cfg.hint_threshold
+                                   for j in [i] + rivals))
+    print(f"ambiguous wrong-building: {len(listing)}, of them {sum(listing)} listing a placement whose seen walls pass "
+          "a hint's bar (a user with the wrong plan who picks it with --near may have it accepted)")
     above = []
     for name in names:  # the median error of the scans of several rooms against the best similarity's
         mine = [r for r in results if r.building == name and r.right and ONE_ROOM not in r.case]
