@@ -439,3 +439,33 @@ def test_a_hint_accepts_walls_seen_to_fit_not_a_room_turned_where_they_were_not_
     assert align(sensor, layout, hints=hints).status == "ambiguous"
     forgiving = AlignConfig(verdict=dataclasses.replace(AlignConfig().verdict, hint_threshold=-np.inf))
     assert align(sensor, layout, forgiving, hints=hints).status == "accepted"  # what the forgiving fit alone gave
+
+
+def test_bounds_forgive_a_wall_the_sensor_missed_not_one_across_its_floor():
+    """The verdict's terms of a room 4 x 3 m whose east wall the sensor missed (its floor seen up to it, nothing
+    beyond), the layout mapped onto it exactly: its reverse fitness counts the east wall as unseen, its bounds do
+    not (the floor ends there). A layout with a partition across the room's floor lowers both."""
+    from meshmap.align.config import VerdictConfig
+    from meshmap.align.fitness import distance_map, face_distance
+    from meshmap.align.verdict import Cells, verdict_terms
+
+    res, cfg = 0.05, VerdictConfig()
+    walls = np.zeros((80, 100), bool)
+    walls[10:72, 10] = walls[10:72, 91] = walls[10, 10:92] = walls[71, 10:92] = True  # 4 x 3 m inside
+    floor = np.zeros_like(walls)
+    floor[11:71, 11:91] = True
+    seen = walls & ~(np.arange(100) == 91)[None]  # the east wall missed: unknown
+
+    def terms(layout_walls: np.ndarray):
+        cells = Cells.sample(seen, floor, seen | floor, layout_walls, 0.1 / res, cfg)
+        same = lambda xy: np.asarray(xy, float)  # noqa: E731  (the placement: the identity)
+        return verdict_terms(cells, distance_map(seen), distance_map(~floor), face_distance(layout_walls, floor),
+                             distance_map(floor & ~layout_walls), same, same, 0.1 / res, 0.1 / res, 0.3 / res,
+                             -1.3, 1.1, np.zeros((0, 2)), same, cfg)
+
+    missed = terms(walls)
+    assert missed.reverse < 0.85 and missed.bounds > 0.99  # a quarter of its walls unseen, none across its floor
+    partition = walls.copy()
+    partition[10:72, 50] = True
+    crossed = terms(partition)
+    assert crossed.bounds < missed.bounds - 0.1 and crossed.reverse < missed.reverse
