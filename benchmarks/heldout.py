@@ -66,7 +66,8 @@ from halmstad import ENVS, associations, keypoints, robust_similarity  # noqa: E
 from meshmap.align import AlignConfig, VerdictConfig, align  # noqa: E402
 from meshmap.align.global_search import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
-from meshmap.align.verdict import Terms, distinct, judge  # noqa: E402
+from meshmap.align.config import TERMS  # noqa: E402
+from meshmap.align.verdict import distinct, judge  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
@@ -86,7 +87,6 @@ HOME_AREA = 300.0  # m^2 of inside: a --plans plan smaller is paired with homes,
 SUCCESS = 1.0  # m RMS
 ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
-TERMS = list(Terms.__dataclass_fields__)
 # what each term means for a right placement: more fitness, walls explained, area seen and floor bounded speak for
 # it, more contradiction and distortion against it
 SIGNS = np.array([1, 1, -1, 1, -1, 1, 1, 1])

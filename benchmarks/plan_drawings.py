@@ -333,12 +333,10 @@ def main() -> None:
         count = draw(drawn, plan, k, grey, rng, args.resolution)
         layouts = []
         for label, img in (("plain" if not pad else "page", image), (args.draw, drawn)):
-            if args.jpeg is None:
-                path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}.png"
-                cv2.imwrite(str(path), img)
-            else:
-                path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}_q{args.jpeg}.jpg"
-                cv2.imwrite(str(path), img, [cv2.IMWRITE_JPEG_QUALITY, args.jpeg])
+            suffix, params = (".png", []) if args.jpeg is None else \
+                (f"_q{args.jpeg}.jpg", [cv2.IMWRITE_JPEG_QUALITY, args.jpeg])
+            path = args.cache / f"{name}_{label}_{args.resolution:g}_{args.seed}{suffix}"
+            cv2.imwrite(str(path), img, params)
             layouts.append(read_layout(path, LayoutOptions(args.resolution)))
         taken = sum(int(n.split()[0]) if n.split()[0].isdigit() else 1 for n in layouts[1].notes if any(w in n for w in said))
         for case in b.cases:

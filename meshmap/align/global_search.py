@@ -381,7 +381,7 @@ class _Duplicates:
         for i in range(1, len(hyps)):
             if len(kept) == most or (len(kept) >= limit and hyps[i].score < bar):
                 break
-            if (np.abs(placed[kept] - placed[i]).max((1, 2)) > self.tolerance).all():
+            if self._differ(placed[i:i + 1], placed[kept]).all():
                 kept.append(i)
         return [hyps[i] for i in kept]
 
@@ -389,9 +389,12 @@ class _Duplicates:
         """``hyps`` and those of ``more`` that differ from every one of them, in that order."""
         if not hyps or not more:
             return hyps + more
-        a, b = self._placed(hyps), self._placed(more)
-        new = (np.abs(a[None] - b[:, None]).max((2, 3)) > self.tolerance).all(1)
+        new = self._differ(self._placed(more), self._placed(hyps)).all(1)
         return hyps + [h for h, n in zip(more, new) if n]
+
+    def _differ(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(len(a), len(b)) bool: whether each of the placements ``a`` differs from each of ``b`` (probes, px)."""
+        return np.abs(a[:, None] - b[None]).max((2, 3)) > self.tolerance
 
     def _placed(self, hyps: list[Hypothesis]) -> np.ndarray:
         """Where each hypothesis puts the probes: (N, probes, 2) px."""
