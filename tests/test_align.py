@@ -195,6 +195,32 @@ def test_coarse_search_uses_the_coarse_maps_true_cell_size(monkeypatch):
     assert np.allclose(best.similarity(sensor_xy), m * 7 + 3, atol=0.05)
 
 
+def test_the_free_space_scored_is_what_lies_within_the_scans_own_walls():
+    """A 4 x 3 m room at 0.05 m/px, a 1 m window in its east wall through which the sensor saw 2 m of floor
+    outside, the rest of the map unexplored: the room's floor is scored up to its walls, the floor seen
+    through the window beyond 0.64 m of it is not. A room without a window keeps all of its floor, and a scan
+    with no inside (an open strip) all of its own."""
+    from meshmap.align.global_search import walled_in
+
+    occupied, free = np.zeros((120, 200), bool), np.zeros((120, 200), bool)
+    occupied[20:82, 20:22] = occupied[20:82, 100:102] = True  # west and east walls, 3 m apart ...
+    occupied[20:22, 20:102] = occupied[80:82, 20:102] = True  # ... and north and south, 4 m
+    free[22:80, 22:100] = True
+    closed = walled_in(occupied, free, core=6.4)
+    assert np.array_equal(closed, free)
+    occupied[40:60, 100:102] = False  # the window, and the floor seen through it fanning out 2 m
+    free[40:60, 100:102] = True
+    rows, cols = np.mgrid[:120, :200]
+    fan = (cols >= 102) & (cols < 142) & (np.abs(rows - 50) <= 10 + (cols - 102) // 2)
+    free |= fan
+    kept = walled_in(occupied, free, core=6.4)
+    assert kept[22:80, 22:100].all()  # the room up to its walls
+    assert not kept[fan & (cols >= 102 + 13)].any() and kept[fan].sum() < 0.25 * fan.sum()
+    strip = np.zeros((120, 200), bool)
+    strip[50:60, :] = True
+    assert np.array_equal(walled_in(np.zeros_like(strip), strip, core=6.4), strip)
+
+
 def test_coarse_search_on_two_threads_finds_what_one_does(office, monkeypatch):
     """The angles' correlations run side by side with OpenCV's own threads off: the same hypotheses, in the
     same order, as one thread with OpenCV's threads on; and OpenCV's thread count is restored after."""

@@ -124,7 +124,7 @@ def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped():
     without hypotheses of the likeliest scales' own (``SearchConfig.likely``), which left this scan 2.7 m off:
     with them it is placed right (0.08 m), and its warp does not drift."""
     sensor, layout, _, _, rms = generated_office_scan(5001, 1.0, noise_seed=1)
-    cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, likely=0))
+    cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, likely=0, free_core=None))
     unchecked = align(sensor, layout, dataclasses.replace(cfg, optimize=dataclasses.replace(cfg.optimize,
                                                                                            agreement=np.inf)))
     assert rms(unchecked.forward) > rms(Similarity(unchecked.similarity)) + 0.02  # the check was fooled

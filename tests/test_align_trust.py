@@ -330,7 +330,8 @@ def test_a_search_list_full_of_shrunk_places_still_refines_the_likeliest_scale(t
     hundred pixels of the plain one, but enough to fill the coarse search's list with placements shrunk to half,
     and the right one (184th) was never judged: the floor turned round was accepted 14.4 m off. The best coarse
     placements at the likeliest scales (``SearchConfig.likely``) are refined besides, and the right one is
-    accepted."""
+    accepted. Scoring only the free space within the scan's own walls (``SearchConfig.free_core``: the leaks
+    through windows land outside the building at the truth) ranks the right one first without them."""
     import importlib.util
     from pathlib import Path
 
@@ -361,10 +362,11 @@ def test_a_search_list_full_of_shrunk_places_still_refines_the_likeliest_scale(t
         return float(np.sqrt(np.mean(np.sum((a.forward(src) - dst) ** 2, 1)))) * fine
 
     search = AlignConfig().search
-    alone = align(sensor, layout, AlignConfig(search=dataclasses.replace(search, likely=0)))
-    assert alone.status == "accepted" and error(alone) > 10  # what the search without them gave
-    a = align(sensor, layout)
-    assert a.status == "accepted" and error(a) < 0.1
+    before = align(sensor, layout, AlignConfig(search=dataclasses.replace(search, likely=0, free_core=None)))
+    assert before.status == "accepted" and error(before) > 10  # what the search without either gave
+    for remedy in (dict(free_core=None), dict(likely=0), {}):
+        a = align(sensor, layout, AlignConfig(search=dataclasses.replace(search, **remedy)))
+        assert a.status == "accepted" and error(a) < 0.1
 
 
 def test_the_verdict_weighs_its_terms_in_the_order_of_the_weights():
@@ -408,6 +410,39 @@ def test_a_noisy_room_whose_walls_dropped_out_fits_its_own_room(tmp_path):
     near = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle)))
     assert near.status == "ambiguous" and near.hinted and "--force takes the best placement there" in near.refusal()
     assert "choose with --near" not in near.refusal() and Alignment.load(_saved(near, tmp_path)).hinted
+
+
+def test_a_noisy_rooms_floor_seen_through_its_windows_no_longer_pulls_it_into_another_room(tmp_path):
+    """A bedroom of a flat scanned alone and degraded as a phone maps it (heldout.py's flat_5_room_noisy): the
+    floor it saw through its windows fans out beyond its walls and, placed right, lands outside the flat. Scoring
+    all of its free space, the search put it 5 m off in the living room, and told its middle (--near) 3.9 m off:
+    what --force would label with. Scoring the free space within its own walls, both are right (within 0.3 m). It
+    is still refused: its walls fit too little for the verdict (furniture and clutter unexplained)."""
+    from meshmap.convert import convert
+    from meshmap.label import mesh_to_pixels
+    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.synth import WALL
+    from meshmap.synth.degrade import SensorNoise, degrade
+
+    plan = apartment_plan(5, width=10.5, depth=8.0)
+    layout = read_layout(plan.save(tmp_path / "flat")["yaml"], LayoutOptions(layout_reading="drawing")).map
+    room = next(r for r, name in plan.names.items() if name == "bedroom 1")
+    scan = generate_scan(plan, ScanConfig(seed=205, scanned_rooms=[room], bend_deg=1.0))
+    clean = convert(np.asarray(scan.mesh.vertices), np.asarray(scan.mesh.faces)).map
+    sensor = degrade(clean, SensorNoise.random(np.random.default_rng(221)), seed=221)
+    wall = np.flatnonzero(scan.kind == WALL)[::10]
+    src, dst = mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+    middle = layout.pixel_to_world(Similarity.fit(src, dst)(np.argwhere(~sensor.unknown).mean(0)[::-1][None]))[0]
+    hints = Hints.from_user(layout, tuple(middle))
+
+    def error(a: Alignment) -> float:
+        return float(np.sqrt(np.mean(np.sum((a.forward(src) - dst) ** 2, 1)))) * layout.resolution
+
+    every = AlignConfig(search=dataclasses.replace(AlignConfig().search, free_core=None))
+    assert error(align(sensor, layout, every)) > 3 and error(align(sensor, layout, every, hints=hints)) > 3
+    a, near = align(sensor, layout), align(sensor, layout, hints=hints)
+    assert error(a) < 0.3 and error(near) < 0.3
+    assert a.status == near.status == "rejected"
 
 
 def test_a_hint_accepts_walls_seen_to_fit_not_a_room_turned_where_they_were_not_seen(tmp_path):

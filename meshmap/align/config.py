@@ -53,6 +53,10 @@ class SearchConfig:
     # out at known scale it accepted a wrong flat (a part scan placed as exactly in another flat), and rooms.py
     # lists or accepts 78 rooms' own against 85, the verdict having been fitted on rooms placed large (README,
     # *Every room alone*)
+    free_core: float | None = 0.32  # m of the sensor map (a coarse cell): the free space scored is the inside of
+    # the sensor's own walls closed by this, opened by twice this and grown back by twice this over its rim
+    # (``global_search.walled_in``): not what leaked beyond them through windows and glass; None scores it all
+    pinhole: float = 0.1  # m of the sensor map: gaps in a ragged wall this narrow still stop a ray
     distinct: float = 1.0  # m, hypotheses placing the sensor within this of a better one are dropped
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity

@@ -9,7 +9,10 @@ nearly as good: a room scanned alone fits every room of its size, and each is ke
 to be refined, judged and listed). A hypothesis scores the mean
 fitness of the sensor's walls minus ``free_weight`` times the share of the sensor's
 free space that lands on layout walls or outside: walls alone reward a partial scan
-squeezed into any room whose walls it can reach, free space does not fit there. The
+squeezed into any room whose walls it can reach, free space does not fit there. The free
+space scored is what lies within the sensor's own walls (:func:`walled_in`): what a depth camera saw through
+windows and glass fans out beyond them, lands outside the building when the scan is placed right, and made a
+copy shrunk into a bigger room score better than the right placement. The
 best hypotheses are refined at full resolution by a similarity-constrained gradient
 ascent on finer fitness maps (of the distance to the layout's wall faces, the last
 only for the sensor's walls next to its free space) and ranked by the same score.
@@ -26,7 +29,7 @@ import cv2
 import numpy as np
 
 from meshmap.align.config import SearchConfig
-from meshmap.align.fitness import fitness_map, gradient_map, mean_fitness, sample, sample_sided, side_of
+from meshmap.align.fitness import distance_map, fitness_map, gradient_map, mean_fitness, sample, sample_sided, side_of
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
 from meshmap.geometry import smooth_1d
@@ -81,7 +84,7 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     """Best similarity hypotheses, best first, taking sensor pixels to layout pixels.
 
     ``sensor_xy`` (N, 2) are the sensor's occupied cells, ``sensor_free_xy`` (M, 2) its free
-    cells, ``sensor_wall_xy`` the occupied cells next to its free space (the walls it saw,
+    cells (those within its own walls: :func:`walled_in`), ``sensor_wall_xy`` the occupied cells next to its free space (the walls it saw,
     fitted by the last refinement; default and when empty: all occupied cells);
     ``layout_distance`` is the layout's distance M_d (px) to its wall faces. With ``layout_sided``, giving
     the distance to the faces looking along each of :data:`~meshmap.align.fitness.SIDES`
@@ -127,6 +130,54 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
             hyps = [h for h in hyps if near(h.similarity)] or hyps
         hyps = same.drop(hyps, cfg.keep, cfg.max_keep, 1 - cfg.ambiguity)
     return hyps
+
+
+def walled_in(occupied: np.ndarray, free: np.ndarray, core: float, gap: float = 2.0,
+              open_sides: int = 1) -> np.ndarray:
+    """The sensor's free cells within its own walls: without the free space that leaked beyond them.
+
+    A depth camera sees the floor behind windows, glass walls and open doors from poses near them: free
+    space fans out beyond the walls as far as its range reaches. Placed where it truly is, the fan lands
+    outside the building or across a wall, where the search's free-space term counts it against the right
+    placement; a copy of the scan shrunk into a bigger room tucks it inside (heldout.py's degraded one-room
+    scans: 16 % of a room's free cells outside the building at its truth). A free cell is inside when at
+    most ``open_sides`` of the four rays along the axes from it leave the explored area (meet an unknown
+    cell open to the map's border, or the border) before they meet a wall (an occupied cell, grown by
+    ``gap`` px to close a ragged wall's pinholes): a room's cells meet walls all round but for a gap, a
+    leak's meet one only back towards the room. Unknown cells enclosed by known ones (floor unseen under
+    furniture, clutter's shadows) open no ray. The inside is closed by ``core`` px (what stands in a room is
+    within it) and opened by twice that (the neck of a fan, the strip along a wall a ray slipped past, are
+    not), and the free cells within twice ``core`` of it are kept: a room's own up to its walls. All the
+    free cells when nothing is inside (a scan too small or too open to have one).
+    """
+    unknown = ~(occupied | free)
+    count, labels = cv2.connectedComponents(unknown.view(np.uint8), connectivity=4)
+    open_label = np.zeros(count, bool)
+    open_label[np.r_[labels[0], labels[-1], labels[:, 0], labels[:, -1]]] = True
+    open_label[0] = False  # the known cells
+    wall = distance_map(occupied) <= gap
+    stop = wall | open_label[labels]  # a wall, or unexplored open to the border
+    inside = free & ~wall & (_rays_open(stop, wall) <= open_sides)  # a free cell in a grown wall would stop its
+    inside |= free & wall & (distance_map(inside) <= gap)  # own rays, but on a room's side of it, it is in the room
+    depth = distance_map(distance_map(inside) > core)  # into the inside grown by core: > core is its closing
+    inside &= depth > 2 * core
+    return free & (distance_map(inside) <= 2 * core) if inside.any() else free
+
+
+def _rays_open(stop: np.ndarray, wall: np.ndarray) -> np.ndarray:
+    """How many of the four rays along the axes from each cell meet the border, or a ``stop`` cell that is no
+    ``wall``, before a wall: per axis the index of the next stop ahead and the last behind, each ray's end."""
+    opened = np.zeros(stop.shape, np.uint8)
+    for axis in (0, 1):
+        n = stop.shape[axis]
+        index = np.arange(n, dtype=np.int32).reshape((-1, 1) if axis == 0 else (1, -1))
+        edge = np.ones((1, stop.shape[1]) if axis == 0 else (stop.shape[0], 1), bool)  # the border opens
+        back = (slice(None, None, -1), slice(None)) if axis == 0 else (slice(None), slice(None, None, -1))
+        ahead = np.minimum.accumulate(np.where(stop, index, np.int32(n))[back], axis=axis)[back]
+        behind = np.maximum.accumulate(np.where(stop, index, np.int32(-1)), axis=axis) + 1
+        opened += np.take_along_axis(np.concatenate([~wall, edge], axis), ahead, axis)
+        opened += np.take_along_axis(np.concatenate([edge, ~wall], axis), behind, axis)
+    return opened
 
 
 def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:

@@ -19,7 +19,7 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map, sided_face_distance
-from meshmap.align.global_search import Hints, Hypothesis, global_search, subsample
+from meshmap.align.global_search import Hints, Hypothesis, global_search, subsample, walled_in
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_side, free_space_gain, held_out_gain, wall_middle, warp_share,
                                     with_counterpart)
@@ -78,8 +78,11 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
         faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
         sided = pool.submit(sided_face_distance, layout.occupied, layout.free) if cfg.search.sided else None
         to_free = distance_map(sensor.free)
-        seen = sensor.occupied & (to_free <= sensor.metres_to_pixels(cfg.search.wall_band))
-        cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, sensor.free, seen))
+        px = sensor.metres_to_pixels
+        seen = sensor.occupied & (to_free <= px(cfg.search.wall_band))
+        inside = sensor.free if cfg.search.free_core is None else \
+            walled_in(sensor.occupied, sensor.free, px(cfg.search.free_core), px(cfg.search.pinhole))
+        cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, inside, seen))
         walls = subsample(walls, cfg.search.max_points)
         sides = None if sided is None else free_side(walls, to_free)  # the way each faces (before moving to its
         # wall's middle)
