@@ -131,8 +131,9 @@ class VerdictConfig:
     # fitness in, refuse 5 of E5's 28 maps held out and still accept a wrong one (``heldout.py``, README). The
     # bounds weigh in the fit alone (:meth:`fit`): regressed into the score beside the others they take the reverse
     # fitness's weight, and held out a wrong flat was accepted (flat_1's part scan in flat_5)
-    threshold: float = 1.0251  # accept when the score exceeds this (and no distinct placement comes close): the
-    # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needs (none now) ...
+    threshold: float = 1.0255  # accept when the score exceeds this (and no distinct placement comes close): the
+    # lowest bar accepting no wrong placement, plus the margin a building left out of the fit needs (refitted on
+    # all buildings when the search began scoring the free space within the scan's walls: 1.0251 before) ...
     fit_threshold: float = 0.7028  # ... ambiguous when only the fit (:meth:`fit`: the score without its evidence,
     # walls missed forgiven) exceeds this: it fits, but so might others; rejected when neither does
     hint_threshold: float = 0.6825  # with --near a placement that fits is accepted when the fit of the walls the
@@ -144,8 +145,10 @@ class VerdictConfig:
     # fitted by ``benchmarks/heldout.py --known-scale`` on the generated and ipa buildings aligned so: there a
     # placement of another building can no longer take a room of half or twice its size, but a flat scanned at
     # its own scale fits another flat's rooms of that size (with last round's weights the bars above accepted
-    # 2 wrong flats of those 168 cases)
-    known_threshold: float = 1.0262
+    # 2 wrong flats of those 168 cases). The accepting bar refitted on all of them when the search began scoring
+    # the free space within the scan's walls: it finds flat_1's degraded part scan a place in flat_4 scoring 1.0262,
+    # which the bar before (1.0262) accepted by its fifth decimal
+    known_threshold: float = 1.0333
     known_fit_threshold: float = 0.684
     known_hint_threshold: float = 0.7005
     ambiguity: float = 0.5  # another placement more than `distinct` from the best, scoring within this share of
