@@ -198,7 +198,7 @@ def test_coarse_search_uses_the_coarse_maps_true_cell_size(monkeypatch):
 def test_the_free_space_scored_is_what_lies_within_the_scans_own_walls():
     """A 4 x 3 m room at 0.05 m/px, a 1 m window in its east wall through which the sensor saw 2 m of floor
     outside, the rest of the map unexplored: the room's floor is scored up to its walls, the floor seen
-    through the window beyond 0.64 m of it is not. A room without a window keeps all of its floor, and a scan
+    through the window beyond 0.65 m of it is not, found cell by cell or on blocks of 2 x 2. A room without a window keeps all of its floor, and a scan
     with no inside (an open strip) all of its own."""
     from meshmap.align.global_search import walled_in
 
@@ -213,9 +213,10 @@ def test_the_free_space_scored_is_what_lies_within_the_scans_own_walls():
     rows, cols = np.mgrid[:120, :200]
     fan = (cols >= 102) & (cols < 142) & (np.abs(rows - 50) <= 10 + (cols - 102) // 2)
     free |= fan
-    kept = walled_in(occupied, free, core=6.4)
-    assert kept[22:80, 22:100].all()  # the room up to its walls
-    assert not kept[fan & (cols >= 102 + 13)].any() and kept[fan].sum() < 0.25 * fan.sum()
+    for step in (1, 2):  # (on blocks of 2 x 2 cells, as a map finer than 0.04 m/px is searched)
+        kept = walled_in(occupied, free, core=6.4, step=step)
+        assert kept[22:80, 22:100].all()  # the room up to its walls
+        assert not kept[fan & (cols >= 102 + 13)].any() and kept[fan].sum() < 0.25 * fan.sum()
     strip = np.zeros((120, 200), bool)
     strip[50:60, :] = True
     assert np.array_equal(walled_in(np.zeros_like(strip), strip, core=6.4), strip)

@@ -133,7 +133,7 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
 
 
 def walled_in(occupied: np.ndarray, free: np.ndarray, core: float, gap: float = 2.0,
-              open_sides: int = 1) -> np.ndarray:
+              open_sides: int = 1, step: int = 1) -> np.ndarray:
     """The sensor's free cells within its own walls: without the free space that leaked beyond them.
 
     A depth camera sees the floor behind windows, glass walls and open doors from poses near them: free
@@ -148,8 +148,18 @@ def walled_in(occupied: np.ndarray, free: np.ndarray, core: float, gap: float = 
     furniture, clutter's shadows) open no ray. The inside is closed by ``core`` px (what stands in a room is
     within it) and opened by twice that (the neck of a fan, the strip along a wall a ray slipped past, are
     not), and the free cells within twice ``core`` of it are kept: a room's own up to its walls. All the
-    free cells when nothing is inside (a scan too small or too open to have one).
+    free cells when nothing is inside (a scan too small or too open to have one). With ``step`` > 1 all this
+    is done on blocks of ``step`` x ``step`` cells (a block is a wall where any of its cells is, else free
+    where any is; lengths in cells as given), a quarter of the time at 2: the rays need no finer cells.
     """
+    if step > 1:
+        h, w = free.shape
+        H, W = -(-h // step), -(-w // step)
+        occ, fr = (cv2.resize(np.pad(m, ((0, H * step - h), (0, W * step - w))).view(np.uint8) * np.uint8(255),
+                              (W, H), interpolation=cv2.INTER_AREA) > 0 for m in (occupied, free))  # any of a block
+        inside = walled_in(occ, fr & ~occ, core / step, gap / step, open_sides)
+        return free & cv2.resize(inside.view(np.uint8), (W * step, H * step),
+                                 interpolation=cv2.INTER_NEAREST)[:h, :w].view(bool)
     unknown = ~(occupied | free)
     count, labels = cv2.connectedComponents(unknown.view(np.uint8), connectivity=4)
     open_label = np.zeros(count, bool)

@@ -36,6 +36,9 @@ __all__ = ["align"]
 MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
 SENSOR_MARGIN = 0.5  # m kept around the sensor's known cells (more than the verdict's and the corners' reach)
+RAY_CELL = 0.04  # m: the search's free space within the sensor's walls (``walled_in``) is found on cells no finer
+# (its pinholes are 0.1 m, its core 0.32 m): cell by cell, on E5's 0.02 m maps, it cost 0.08 s, a tenth of the
+# command; on blocks of 2 x 2 0.02 s
 FREE_CELLS = 20_000  # sensor free cells sampled to check the warp against the layout's free space
 # what every contender's verdict shares: distances (px) to the sensor's occupied cells, to its cells not free and
 # to the layout's free space, the cells mapped, the sensor's free cells the warp is checked with
@@ -81,7 +84,8 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
         px = sensor.metres_to_pixels
         seen = sensor.occupied & (to_free <= px(cfg.search.wall_band))
         inside = sensor.free if cfg.search.free_core is None else \
-            walled_in(sensor.occupied, sensor.free, px(cfg.search.free_core), px(cfg.search.pinhole))
+            walled_in(sensor.occupied, sensor.free, px(cfg.search.free_core), px(cfg.search.pinhole),
+                      step=max(1, int(px(RAY_CELL))))
         cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, inside, seen))
         walls = subsample(walls, cfg.search.max_points)
         sides = None if sided is None else free_side(walls, to_free)  # the way each faces (before moving to its
