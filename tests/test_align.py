@@ -198,8 +198,8 @@ def test_coarse_search_uses_the_coarse_maps_true_cell_size(monkeypatch):
 def test_the_free_space_scored_is_what_lies_within_the_scans_own_walls():
     """A 4 x 3 m room at 0.05 m/px, a 1 m window in its east wall through which the sensor saw 2 m of floor
     outside, the rest of the map unexplored: the room's floor is scored up to its walls, the floor seen
-    through the window beyond 0.65 m of it is not, found cell by cell or on blocks of 2 x 2. A room without a window keeps all of its floor, and a scan
-    with no inside (an open strip) all of its own."""
+    through the window beyond 0.65 m of it is not, found cell by cell or on blocks of 2 x 2. A room without a
+    window keeps all of its floor, and a scan with no inside (an open strip) all of its own."""
     from meshmap.align.global_search import walled_in
 
     occupied, free = np.zeros((120, 200), bool), np.zeros((120, 200), bool)

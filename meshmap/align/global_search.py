@@ -84,8 +84,9 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     """Best similarity hypotheses, best first, taking sensor pixels to layout pixels.
 
     ``sensor_xy`` (N, 2) are the sensor's occupied cells, ``sensor_free_xy`` (M, 2) its free
-    cells (those within its own walls: :func:`walled_in`), ``sensor_wall_xy`` the occupied cells next to its free space (the walls it saw,
-    fitted by the last refinement; default and when empty: all occupied cells);
+    cells (those within its own walls: :func:`walled_in`), ``sensor_wall_xy`` the occupied cells next
+    to its free space (the walls it saw, fitted by the last refinement; default and when empty: all
+    occupied cells);
     ``layout_distance`` is the layout's distance M_d (px) to its wall faces. With ``layout_sided``, giving
     the distance to the faces looking along each of :data:`~meshmap.align.fitness.SIDES`
     (:func:`~meshmap.align.fitness.sided_face_distance`; called when the last refinement needs it, so that it
@@ -217,7 +218,8 @@ def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray
 class _Near:
     """``--near``: whether a similarity puts the scan's explored middle within the radius of the point and the
     scan covers the point (the cell landing on it within ``reach`` sensor px of an explored one, ``COVER``).
-    Explored cells are those of the coarse search's grid (sensor px), the middle is theirs."""
+    Explored cells are those of the coarse search's grid (sensor px), the middle is theirs (of the free space
+    the search scores: floor seen through a window is no place the user was)."""
 
     def __init__(self, hints: Hints, sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, nominal_scale: float,
                  res: float, cfg: SearchConfig):
