@@ -178,16 +178,17 @@ def walled_in(occupied: np.ndarray, free: np.ndarray, core: float, gap: float = 
 def _rays_open(stop: np.ndarray, wall: np.ndarray) -> np.ndarray:
     """How many of the four rays along the axes from each cell meet the border, or a ``stop`` cell that is no
     ``wall``, before a wall: per axis the index of the next stop ahead and the last behind, each ray's end."""
-    opened = np.zeros(stop.shape, np.uint8)
+    opened, open_stop = np.zeros(stop.shape, np.uint8), ~wall
     for axis in (0, 1):
         n = stop.shape[axis]
         index = np.arange(n, dtype=np.int32).reshape((-1, 1) if axis == 0 else (1, -1))
-        edge = np.ones((1, stop.shape[1]) if axis == 0 else (stop.shape[0], 1), bool)  # the border opens
+        ends = np.pad(open_stop, [(1, 1), (0, 0)] if axis == 0 else [(0, 0), (1, 1)], constant_values=True)  # the
+        # border opens either way; index k of the map is k + 1 here
         back = (slice(None, None, -1), slice(None)) if axis == 0 else (slice(None), slice(None, None, -1))
-        ahead = np.minimum.accumulate(np.where(stop, index, np.int32(n))[back], axis=axis)[back]
+        ahead = np.minimum.accumulate(np.where(stop, index, np.int32(n))[back], axis=axis)[back] + 1
         behind = np.maximum.accumulate(np.where(stop, index, np.int32(-1)), axis=axis) + 1
-        opened += np.take_along_axis(np.concatenate([~wall, edge], axis), ahead, axis)
-        opened += np.take_along_axis(np.concatenate([edge, ~wall], axis), behind, axis)
+        opened += np.take_along_axis(ends, ahead, axis)
+        opened += np.take_along_axis(ends, behind, axis)
     return opened
 
 
