@@ -61,6 +61,24 @@ def test_symmetric_floor_is_ambiguous_until_a_hint_chooses(pentagon):
         assert chosen.status == "accepted" and rms_error(chosen.forward, s) < 0.15
 
 
+def test_lines_along_the_axes_on_the_plan_of_a_symmetric_floor_hide_none_of_its_rotations(pentagon):
+    """A plan's lines along its page's axes (two rows of dimension chains round the building's box, read as walls
+    where they close strips off) outweigh a five-fold floor's slanted walls in the layout's orientation spectrum.
+    Each rotation searched is a peak of the spectra's correlation, and peaks under half the highest were not
+    searched: the part scan was placed 2 of 5 ways round, and a plan drawn so gave one room alone (a wrong one,
+    accepted). Every rotation is searched and listed."""
+    layout, s = pentagon
+    ys, xs = np.nonzero(layout.occupied)
+    grid = layout.grid.copy()
+    for off in (int(1 / RES), int(2 / RES)):
+        cv2.rectangle(grid, (xs.min() - off, ys.min() - off), (xs.max() + off, ys.max() + off), 0, 1)
+    a = align(s.sensor, dataclasses.replace(layout, grid=grid))
+    assert a.status == "ambiguous" and len(a.alternatives) == 5
+    assert len({round(p["rotation_deg"] / 72) % 5 for p in a.alternatives}) == 5
+    centres = np.array([[p["x"], p["y"]] for p in a.alternatives])
+    assert np.linalg.norm(centres - true_centre(s, layout), axis=1).min() < 0.3
+
+
 def one_office(offices: int):
     """A floor of 2 x ``offices`` identical offices in rows, its "office 3" (the row's second) and a scan of it."""
     plan = row_office_plan(offices=offices)

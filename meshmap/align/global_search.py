@@ -205,9 +205,19 @@ def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
     return hist / max(hist.sum(), 1e-12)
 
 
-def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray, count: int) -> np.ndarray:
-    """Angles (radians) that bring the sensor's wall orientations onto the layout's, both ways round."""
+def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray, count: int,
+                        clip: float = 0.25) -> np.ndarray:
+    """Angles (radians) that bring the sensor's wall orientations onto the layout's, both ways round: the
+    ``count`` highest peaks of the two spectra's circular correlation, each at least half the highest.
+
+    The layout's spectrum is clipped at ``clip`` of its peak, so that it says which orientations its walls take
+    more than how much of each: an orientation with a quarter of the most common one's walls weighs as much as
+    it. Unclipped, the lines a plan draws along its page's axes (dimension chains closing strips off, a box
+    round the building) outweighed a five-fold floor's slanted walls, whose rotations fell under half the
+    highest peak and were never searched.
+    """
     hs, hl = orientation_spectrum(sensor_occupied), orientation_spectrum(layout_occupied)
+    hl = np.minimum(hl, clip * hl.max())
     bins = len(hs)
     corr = np.real(np.fft.ifft(np.conj(np.fft.fft(hs)) * np.fft.fft(hl)))  # corr[k] = sum hs[i] hl[i + k]
     peaks = np.flatnonzero((corr >= np.roll(corr, 1)) & (corr > np.roll(corr, -1)) & (corr >= 0.5 * corr.max()))
@@ -248,7 +258,8 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     ratio = np.array([w / size[0], h / size[1]])  # the coarse map's true layout px per cell, per axis
     M_f = fitness_map(small, cfg.sigma / cfg.coarse_cell)
     if hints.rotation is None:
-        base = rotation_hypotheses(_rasterise(sensor_xy), layout_occupied, cfg.max_orientations)
+        base = rotation_hypotheses(_rasterise(sensor_xy), layout_occupied, cfg.max_orientations,
+                                   cfg.orientation_clip)
         offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
     else:
         base = np.array([hints.rotation])
