@@ -1,7 +1,7 @@
 """Plans that draw what architectural and estate plans draw besides walls: do the scans align as to the same plan
 without it?
 
-    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|bold-text|sheet|dimensions|dashes|hatches] [--cache /tmp/meshmap-heldout2]
+    python benchmarks/plan_drawings.py [--draw swings|furniture|furniture-at-walls|text|bold-text|sheet|dimensions|dimensions-touching|dashes|hatches] [--cache /tmp/meshmap-heldout2]
                                        [--resolution 0.02] [--seed 0] [--jpeg QUALITY]
                                        [--only NAME[,NAME]]
 
@@ -20,7 +20,8 @@ once with, in 1 px anti-aliased lines in the walls' grey,
   floor, drawn from ``--seed``); ``bold-text``: the same in bold (strokes 3 px);
 * ``sheet``: both plans on a white page 2 m wider each way (:func:`on_a_sheet`), the drawn one with a frame round the
   sheet and a title block joined to it (:func:`frame`); ``dimensions``: the same page, the drawn one with a chain
-  of dimensions along each side of the building (:func:`dimension`);
+  of dimensions along each side of the building (:func:`dimension`); ``dimensions-touching``: the same with the
+  extension lines drawn from the facade, the outer walls drawn their 0.25 m thick on both;
 * ``dashes``: a dashed rectangle standing free in every room, as plans draw what lies above the cut
   (:func:`dashed`);
 * ``hatches``: tiles in every bathroom, kitchen and corridor, boards in every living room (:func:`hatch`).
@@ -155,10 +156,14 @@ def print_names(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Gen
     return count
 
 
-def on_a_sheet(image: np.ndarray, resolution: float, margin: float = 2.0) -> tuple[np.ndarray, int]:
-    """The plan as a sheet prints it: its outside white, on a page ``margin`` m wider each way; and that in px."""
+def on_a_sheet(image: np.ndarray, resolution: float, margin: float = 2.0, facade: float = 0.0) -> tuple[np.ndarray, int]:
+    """The plan as a sheet prints it: its outside white, on a page ``margin`` m wider each way; and that in px. With
+    ``facade`` (m), the outer walls drawn solid that much thicker, outwards: the generated plans draw a wall's
+    face alone, one cell, the rest of its mass in the outside's grey."""
     pad = int(round(margin / resolution))
-    page = np.where(image == 205, 255, image).astype(np.uint8)  # (the generated plans' outside grey)
+    outside = image == 205  # (the generated plans' outside grey)
+    thick = outside & (cv2.distanceTransform((image >= 128).view(np.uint8), cv2.DIST_L2, 5) <= facade / resolution)
+    page = np.where(thick, 0, np.where(outside, 255, image)).astype(np.uint8)
     return cv2.copyMakeBorder(page, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255), pad
 
 
@@ -183,15 +188,16 @@ def frame(image: np.ndarray, resolution: float, grey: int, rng: np.random.Genera
     return 1
 
 
-def dimension(image: np.ndarray, resolution: float, grey: int, rng: np.random.Generator) -> int:
+def dimension(image: np.ndarray, resolution: float, grey: int, rng: np.random.Generator, touching: bool = False) -> int:
     """Draw dimension chains round the building on the sheet ``image`` in place, as construction plans do: on each
-    side a line 0.8-1.5 m off the facade, extension lines every 2.5-4 m from 0.1-0.3 m off it (the drafting gap) to
-    0.2 m past the line, a tick at each and the length printed over each span, 1 px anti-aliased; returns how
-    many chains (4)."""
+    side a line 0.8-1.5 m off the facade, extension lines every 2.5-4 m from 0.1-0.3 m off it (the drafting gap;
+    ``touching``: from the facade itself, as many plans draw them) to 0.2 m past the line, a tick at each and the
+    length printed over each span, 1 px anti-aliased; returns how many chains (4)."""
     ys, xs = np.nonzero(image < 128)
     box = (xs.min(), ys.min(), xs.max(), ys.max())
     px = lambda m: int(round(m / resolution))  # noqa: E731
     off, gap, step = px(rng.uniform(0.8, 1.5)), px(rng.uniform(0.1, 0.3)), px(rng.uniform(2.5, 4.0))
+    gap = 0 if touching else gap
     for side in range(4):
         horizontal = side < 2
         a0, a1 = (box[0], box[2]) if horizontal else (box[1], box[3])
@@ -298,6 +304,8 @@ DRAWINGS = {
     "bold-text": (lambda im, plan, k, grey, rng, res: print_names(im, plan, k, grey, rng, stroke=3), ("text",)),
     "sheet": (lambda im, plan, k, grey, rng, res: frame(im, res, grey, rng), ("frame",)),
     "dimensions": (lambda im, plan, k, grey, rng, res: dimension(im, res, grey, rng), ("on the page",)),
+    "dimensions-touching": (lambda im, plan, k, grey, rng, res: dimension(im, res, grey, rng, touching=True),
+                            ("closed off between the facade",)),
     "dashes": (lambda im, plan, k, grey, rng, res: dashed(im, plan, k, grey, rng),
                ("dashes", "text", "outlines standing free")),
     "hatches": (lambda im, plan, k, grey, rng, res: hatch(im, plan, k, grey, rng), ("hatched",)),
@@ -324,8 +332,9 @@ def main() -> None:
         k = plan.resolution / args.resolution
         image = finer(cv2.imread(str(args.cache / f"{name}_plan" / "layout.png"), cv2.IMREAD_GRAYSCALE), k)
         pad = 0
-        if args.draw in ("sheet", "dimensions"):  # both on a white page; the plain one without the frame, dimensions
-            image, pad = on_a_sheet(image, args.resolution)
+        if args.draw in ("sheet", "dimensions", "dimensions-touching"):  # both on a white page; the plain one without
+            # the frame, dimensions; their outer walls drawn solid (0.25 m, as generated) where chains touch them
+            image, pad = on_a_sheet(image, args.resolution, facade=0.2 if args.draw == "dimensions-touching" else 0.0)
         grey = int(np.median(image[image < 128]))
         drawn = image.copy()
         rng = np.random.default_rng(seed + args.seed)

@@ -615,18 +615,29 @@ def test_text_printed_in_the_rooms_is_floor_but_walls_and_lines_standing_free_st
     assert surface[int(4.4 / FINE) - 2:int(4.4 / FINE) + 3, int(8 / FINE)].any()        # the glass
 
 
-def test_dimension_chains_round_the_building_are_no_walls(tmp_path):
+@pytest.mark.parametrize("gap", [0.2, 0.0], ids=["drafting-gap", "touching-the-facade"])
+def test_dimension_chains_round_the_building_are_no_walls(tmp_path, gap):
     """Construction plans dimension each facade with a hairline 1 m off it, extension lines from just off the
-    facade and the lengths printed: read as walls, the chains closed off 1 m strips, narrower than the disk the
-    page is rolled in with, and each strip was inside (here 75 % more floor). Now the plan reads as without
-    them; a building drawn in hairlines encloses its rooms and stays (test_walls_drawn_in_hairlines_...)."""
+    facade (or from the facade itself) and the lengths printed: read as walls, the chains closed off 1 m strips,
+    and each strip was inside (here 75 % more floor). Now the plan reads as without them: a closet on the facade
+    walled solid, and the windows drawn in hairlines across the facade (one under a strip), stay as they were;
+    a building drawn in hairlines encloses its rooms and stays (test_walls_drawn_in_hairlines_...)."""
     room, _, _ = _two_rooms_fine()
+    x0, y0, x1, y1 = (int(v / FINE) for v in (1, 1, 11.3, 5.15))
+    t = int(0.15 / FINE)
+    room[y0:int(2.5 / FINE), int(2.2 / FINE):int(2.2 / FINE) + t // 2] = 0             # a closet 1.2 x 1.5 m, solid
+    room[int(2.5 / FINE):int(2.5 / FINE) + t // 2, x0:int(2.2 / FINE)] = 0
+    room[int(2.5 / FINE) - int(0.7 / FINE):int(2.5 / FINE), int(2.2 / FINE):int(2.2 / FINE) + t // 2] = 255
+    for a, b in ((1.3, 1.9), (3.0, 4.5), (7.0, 9.5)):                                    # windows: three hairlines
+        room[y0:y0 + t, int(a / FINE):int(b / FINE)] = 255
+        for k in (0, t // 2, t - 1):
+            cv2.line(room, (int(a / FINE), y0 + k), (int(b / FINE), y0 + k), 0, 1, cv2.LINE_AA)
     pad = int(2 / FINE)
     img = cv2.copyMakeBorder(np.where(room == 190, 255, room).astype(np.uint8), pad, pad, pad, pad,
                              cv2.BORDER_CONSTANT, value=255)                  # on a white page
     dims = img.copy()
-    x0, y0, x1, y1 = (int(v / FINE) + pad for v in (1, 1, 11.3, 5.15))
-    off, gap, tick = int(1.0 / FINE), int(0.2 / FINE), int(0.2 / FINE)
+    x0, y0, x1, y1 = (v + pad for v in (x0, y0, x1, y1))
+    off, gap, tick = int(1.0 / FINE), int(gap / FINE), int(0.2 / FINE)
     for y, face, out in ((y0 - off, y0, -1), (y1 + off, y1, 1)):
         cv2.line(dims, (x0, y), (x1, y), 0, 1, cv2.LINE_AA)
         for x in (x0, (x0 + x1) // 2, x1):
@@ -638,8 +649,14 @@ def test_dimension_chains_round_the_building_are_no_walls(tmp_path):
             cv2.line(dims, (face + out * gap, y), (x + out * tick, y), 0, 1, cv2.LINE_AA)
     plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
     plan = read_layout(_write(tmp_path, dims), LayoutOptions(FINE))
-    assert any("hairlines on the page" in n for n in plan.notes), plan.notes
-    assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+    said = "hairlines on the page" if gap else "closed off between the facade"
+    assert any(said in n for n in plan.notes), plan.notes
+    closet = int(1.8 / FINE) + pad, int(1.6 / FINE) + pad
+    assert plain.inside[closet] and abs(plain.inside.sum() * FINE ** 2 - 9.85 * 3.85) < 0.5   # the rooms, as drawn
+    lines = np.zeros_like(plan.inside)  # (the windows' hairlines: the chains' own make the threshold lighter)
+    lines[y0:y0 + t + 1, x0:x1] = True
+    assert ((plan.inside != plain.inside) & ~lines).sum() <= 10
+    assert ((plan.map.occupied != plain.map.occupied) & ~lines).sum() <= 10
 
 
 def test_dashed_lines_standing_free_are_floor_but_a_hairline_wall_with_a_doorway_stays(tmp_path):
