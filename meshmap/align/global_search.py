@@ -192,9 +192,10 @@ def _rays_open(stop: np.ndarray, wall: np.ndarray) -> np.ndarray:
     return opened
 
 
-def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
-    """Histogram of wall orientations (mod 180 deg) weighted by gradient magnitude, unit sum."""
-    img = cv2.GaussianBlur(occupied.astype(np.float32), (0, 0), 1.5)
+def orientation_spectrum(occupied: np.ndarray, blur: float = 1.5, bins: int = 180) -> np.ndarray:
+    """Histogram of wall orientations (mod 180 deg) weighted by gradient magnitude, unit sum; the gradient of the
+    map blurred by a Gaussian of ``blur`` px."""
+    img = cv2.GaussianBlur(occupied.astype(np.float32), (0, 0), blur)
     gx = cv2.Sobel(img, cv2.CV_32F, 1, 0)
     gy = cv2.Sobel(img, cv2.CV_32F, 0, 1)
     mag = cv2.magnitude(gx, gy)  # np.hypot: 15 ms more on a 1600 px plan
@@ -206,17 +207,19 @@ def orientation_spectrum(occupied: np.ndarray, bins: int = 180) -> np.ndarray:
 
 
 def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray, count: int,
-                        clip: float = 0.25) -> np.ndarray:
+                        blur: tuple[float, float] = (1.5, 1.5), clip: float = 0.35) -> np.ndarray:
     """Angles (radians) that bring the sensor's wall orientations onto the layout's, both ways round: the
     ``count`` highest peaks of the two spectra's circular correlation, each at least half the highest.
 
-    The layout's spectrum is clipped at ``clip`` of its peak, so that it says which orientations its walls take
-    more than how much of each: an orientation with a quarter of the most common one's walls weighs as much as
-    it. Unclipped, the lines a plan draws along its page's axes (dimension chains closing strips off, a box
-    round the building) outweighed a five-fold floor's slanted walls, whose rotations fell under half the
-    highest peak and were never searched.
+    ``blur`` (px of each map, the sensor's first) is the same length on both, so that a wall's staircase of
+    pixels counts as the wall it draws: at 1.5 px a slanted wall of a plan drawn at 0.02 m/px (a 0.05 m
+    drawing scaled up) was a staircase of steps along the axes, its own orientation a tenth of theirs. The
+    layout's spectrum is clipped at ``clip`` of its peak, so that it says which orientations its walls take
+    more than how much of each: lines a plan draws along its page's axes (dimension chains closing strips off,
+    a box round the building) outweighed a five-fold floor's slanted walls, whose rotations fell under half
+    the highest peak and were never searched.
     """
-    hs, hl = orientation_spectrum(sensor_occupied), orientation_spectrum(layout_occupied)
+    hs, hl = orientation_spectrum(sensor_occupied, blur[0]), orientation_spectrum(layout_occupied, blur[1])
     hl = np.minimum(hl, clip * hl.max())
     bins = len(hs)
     corr = np.real(np.fft.ifft(np.conj(np.fft.fft(hs)) * np.fft.fft(hl)))  # corr[k] = sum hs[i] hl[i + k]
@@ -258,8 +261,9 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     ratio = np.array([w / size[0], h / size[1]])  # the coarse map's true layout px per cell, per axis
     M_f = fitness_map(small, cfg.sigma / cfg.coarse_cell)
     if hints.rotation is None:
+        blur = cfg.orientation_blur / res  # layout px, and sensor px below
         base = rotation_hypotheses(_rasterise(sensor_xy), layout_occupied, cfg.max_orientations,
-                                   cfg.orientation_clip)
+                                   (blur / nominal_scale, blur), cfg.orientation_clip)
         offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
     else:
         base = np.array([hints.rotation])
