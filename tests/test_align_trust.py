@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
-from meshmap.align.global_search import Hints, rotation_hypotheses
+from meshmap.align.global_search import Hints, orientation_map, rotation_hypotheses
 from meshmap.align.similarity import Similarity
 from meshmap.cli import main
 from meshmap.geometry import specks
@@ -82,8 +82,8 @@ def test_lines_along_the_axes_on_the_plan_of_a_symmetric_floor_hide_none_of_its_
 def test_a_five_fold_floors_rotations_are_searched_on_a_plan_drawn_finer(pentagon):
     """A plan drawn at 0.02 m/px from a 0.05 m drawing (each pixel a block of 2.5) draws a slanted wall as a
     staircase of steps along the axes: blurred 1.5 px for its orientations, 3 of the floor's 5 rotations were
-    among those searched. Blurred by the same 0.075 m on both maps, each of the 5 is (within 5 degrees, the
-    search's 4 either way)."""
+    among those searched. Read at 0.05 m cells and blurred by the same 0.075 m on both maps, each of the 5 is
+    (within 5 degrees, the search's 4 either way)."""
     layout, s = pentagon
     cells = np.argwhere(s.sensor.occupied)[:, ::-1].astype(float)
     m = Similarity.fit(cells, s.truth(cells)).matrix
@@ -91,9 +91,8 @@ def test_a_five_fold_floors_rotations_are_searched_on_a_plan_drawn_finer(pentago
     fine = cv2.resize(layout.occupied.astype(np.uint8), None, fx=RES / 0.02, fy=RES / 0.02,
                       interpolation=cv2.INTER_NEAREST) > 0
     cfg = AlignConfig().search
-    blur = cfg.orientation_blur / np.array([RES, 0.02])
-    found = np.rad2deg(rotation_hypotheses(s.sensor.occupied, fine, cfg.max_orientations, tuple(blur),
-                                           cfg.orientation_clip))
+    (sensor, a), (plan, b) = orientation_map(s.sensor.occupied, RES, cfg), orientation_map(fine, 0.02, cfg)
+    found = np.rad2deg(rotation_hypotheses(sensor, plan, cfg.max_orientations, (a, b), cfg.orientation_clip))
     off = np.abs((rotations[:, None] - found[None, :] + 90) % 180 - 90).min(1)
     assert (off <= 5).all(), (rotations, found)
 

@@ -213,7 +213,8 @@ def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray
 
     ``blur`` (px of each map, the sensor's first) is the same length on both, so that a wall's staircase of
     pixels counts as the wall it draws: at 1.5 px a slanted wall of a plan drawn at 0.02 m/px (a 0.05 m
-    drawing scaled up) was a staircase of steps along the axes, its own orientation a tenth of theirs. The
+    drawing scaled up) was a staircase of steps along the axes, its own orientation a tenth of theirs (the
+    search reads both at 0.05 m cells, blurred by 1.5: :func:`orientation_map`). The
     layout's spectrum is clipped at ``clip`` of its peak, so that it says which orientations its walls take
     more than how much of each: lines a plan draws along its page's axes (dimension chains closing strips off,
     a box round the building) outweighed a five-fold floor's slanted walls, whose rotations fell under half
@@ -261,9 +262,10 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     ratio = np.array([w / size[0], h / size[1]])  # the coarse map's true layout px per cell, per axis
     M_f = fitness_map(small, cfg.sigma / cfg.coarse_cell)
     if hints.rotation is None:
-        blur = cfg.orientation_blur / res  # layout px, and sensor px below
-        base = rotation_hypotheses(_rasterise(sensor_xy), layout_occupied, cfg.max_orientations,
-                                   (blur / nominal_scale, blur), cfg.orientation_clip)
+        (sensor, sensor_blur), (layout, layout_blur) = (orientation_map(m, r, cfg) for m, r in (
+            (_rasterise(sensor_xy), nominal_scale * res), (layout_occupied, res)))
+        base = rotation_hypotheses(sensor, layout, cfg.max_orientations, (sensor_blur, layout_blur),
+                                   cfg.orientation_clip)
         offsets = np.deg2rad(np.arange(-cfg.angle_span, cfg.angle_span + 1e-9, cfg.angle_step))
     else:
         base = np.array([hints.rotation])
@@ -516,6 +518,17 @@ def _unique_cells(xy: np.ndarray, cell: float) -> np.ndarray:
     grid = np.zeros(tuple(ij.max(0) - lo + 1), bool)  # a raster, not np.unique: free space has 1e5-1e6 cells
     grid[ij[:, 0] - lo[0], ij[:, 1] - lo[1]] = True
     return (np.argwhere(grid) + lo + 0.5) / cell
+
+
+def orientation_map(occupied: np.ndarray, res: float, cfg: SearchConfig) -> tuple[np.ndarray, float]:
+    """The map whose wall orientations are read (one finer than ``orientation_cell`` at that cell: a cell is
+    occupied if any of its pixels is) and the blur (px of it) that is ``orientation_blur``."""
+    k = cfg.orientation_cell / res
+    if k > 1:  # (an E5 layout's spectrum at 0.02 m/px took 50 ms of the command, at 0.05 m 8 ms)
+        size = (max(1, round(occupied.shape[1] / k)), max(1, round(occupied.shape[0] / k)))
+        occupied, res = cv2.resize(occupied.astype(np.float32), size, interpolation=cv2.INTER_AREA) > 0, \
+            res * occupied.shape[1] / size[0]
+    return occupied, cfg.orientation_blur / res
 
 
 def _rasterise(xy: np.ndarray) -> np.ndarray:
