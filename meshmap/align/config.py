@@ -30,8 +30,8 @@ class SearchConfig:
     max_orientations: int = 8  # rotation hypotheses from the orientation spectra (mod 180 deg): a rectangular
     # floor has 2 peaks, a five-fold symmetric one 5 (each of its 5 rotations is a placement)
     orientation_cell: float = 0.05  # m: maps finer than this are read at it for their wall orientations ...
-    orientation_blur: float = 0.075  # m: ... both blurred by this (a slanted wall's staircase of pixels at 0.02
-    # m/px, blurred 1.5 px, drew orientations along the axes)
+    orientation_blur: float = 0.075  # m: ... both blurred by this (a slanted wall's staircase of pixels on a
+    # plan drawn at 0.02 m/px, blurred 1.5 px, drew orientations along the axes)
     orientation_clip: float = 0.35  # the layout's orientation spectrum clipped at this share of its peak: which
     # orientations its walls take, not how much of each (lines along the page's axes hid a five-fold floor's)
     peaks: int = 4  # translations kept per angle and scale: the best and local maxima within `alike` of it,

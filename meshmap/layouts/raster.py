@@ -81,7 +81,8 @@ FILL_WIDTH = 0.8  # m: ... in a piece at least this wide: a hallway is 0.9 m or 
 # plan fills light grey is thinner
 POCKET = 2.0  # m: the widest strip of page a dimension chain touching the facade closes off (chains stand 0.8-1.5 m
 # off it) ...
-POCKET_SHARE = 0.5  # ... whose boundary is more than this share hairline joined to the page ...
+POCKET_SHARE = 0.5  # ... whose boundary is more than this share lines joined to the page (ink thinner than a
+# wall) ...
 FACADE_SHARE = 0.1  # ... and at least this share wall: the facade (a strip's is 35-45 %, 15 % where a window takes
 # half its side)
 READINGS = ("ros", "drawing")
@@ -195,8 +196,8 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
         pockets, count = page_pockets(page & paper, outside, resolution)
         if count:
             outside |= pockets
-            notes.append(f"{count} strips of page closed off between the facade and hairlines drawn on the page touching "
-                         f"it (dimension chains; {pockets.sum() * resolution ** 2:.1f} m^2) are outside")
+            notes.append(f"{count} strips of page closed off between the facade and hairlines drawn on the page "
+                         f"touching it (dimension chains; {pockets.sum() * resolution ** 2:.1f} m^2) are outside")
     edge = _border(~page & paper)
     if edge.any():                                             # the border's own grey, reaching in from it
         level = int(np.bincount(_border(grey)[edge]).argmax())
@@ -847,16 +848,17 @@ def page_drawings(free: np.ndarray, page: np.ndarray, grey: np.ndarray, resoluti
 def page_pockets(free: np.ndarray, page: np.ndarray, resolution: float) -> tuple[np.ndarray | None, int]:
     """The page closed off between a building's facade and hairlines drawn on the page touching it: the strips a
     dimension chain whose extension lines start at the facade (as many plans draw them, without the drafting gap
-    :func:`page_drawings` reads) closes off, each with what is printed in it; None if none.
+    :func:`page_drawings` reads) closes off, each with what is printed in it, and how many (None and 0 if none).
 
     A pocket is a piece of free space (its holes filled) at most ``POCKET`` wide, whose boundary is at least
     ``FACADE_SHARE`` wall (ink as wide as ``THINNEST_WALL``, :func:`hairlines`, in pieces longer than ``LETTER``:
     the facade) and more than ``POCKET_SHARE`` the other ink joined to the white ``page`` (the lines drawn on it).
-    A strip against a straight facade is always more than half lines: its three other sides are the chain's. A room is bounded by walls; a room
-    on the facade by walls and the facade, with its windows' hairlines; in a building drawn in hairlines
-    alone, whose rooms are all hairline joined to the page, nothing is as wide as a wall and nothing is taken.
-    Read as inside, a flat dimensioned on four sides held 40-60 % more floor, in rooms 1 m deep along its
-    facades.
+    A strip against a straight facade is always more than half lines: its three other sides are the chain's. A
+    room is bounded by walls; a room on the facade by walls and the facade, with its windows' hairlines; in a
+    building drawn in hairlines alone, whose rooms are all hairline joined to the page, nothing is as wide as a
+    wall and nothing is taken. Read as inside, a flat dimensioned on four sides held 40-60 % more floor, in
+    rooms 1 m deep along its facades. Wider pieces stay: with no limit, a flat whose outer walls are drawn as thin
+    as its chains lost all its floor.
     """
     if THINNEST_WALL / resolution < 4:
         return None, 0
@@ -867,7 +869,7 @@ def page_pockets(free: np.ndarray, page: np.ndarray, resolution: float) -> tuple
     drawn[comp[cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool) & (comp > 0)]] = True
     drawn[0] = False
     drawn = drawn[comp]
-    count, comp, stats, _ = cv2.connectedComponentsWithStats((free & ~page).view(np.uint8), connectivity=4)
+    _, comp, stats, _ = cv2.connectedComponentsWithStats((free & ~page).view(np.uint8), connectivity=4)
     widest = POCKET / resolution
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
     pockets, count = np.zeros_like(free), 0
@@ -879,7 +881,7 @@ def page_pockets(free: np.ndarray, page: np.ndarray, resolution: float) -> tuple
         piece = comp[box] == i
         filled = ~_reaches_border(~piece)  # with what is printed in it (its holes)
         ring = cv2.dilate(filled.view(np.uint8), cross).view(bool) & ~filled
-        if ring.sum() == 0 or 2 * _distance(filled).max() > widest:
+        if not ring.any() or 2 * _distance(filled).max() > widest:
             continue
         if (ring & drawn[box]).mean(where=ring) > POCKET_SHARE and (ring & walls[box]).mean(where=ring) >= FACADE_SHARE:
             pockets[box] |= filled
