@@ -207,7 +207,7 @@ def orientation_spectrum(occupied: np.ndarray, blur: float = 1.5, bins: int = 18
 
 
 def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray, count: int,
-                        blur: tuple[float, float] = (1.5, 1.5), clip: float = 0.35) -> np.ndarray:
+                        blur: tuple[float, float], clip: float) -> np.ndarray:
     """Angles (radians) that bring the sensor's wall orientations onto the layout's, both ways round: the
     ``count`` highest peaks of the two spectra's circular correlation, each at least half the highest.
 
@@ -526,8 +526,8 @@ def orientation_map(occupied: np.ndarray, res: float, cfg: SearchConfig) -> tupl
     k = cfg.orientation_cell / res
     if k > 1:  # (an E5 layout's spectrum at 0.02 m/px took 50 ms of the command, at 0.05 m 8 ms)
         size = (max(1, round(occupied.shape[1] / k)), max(1, round(occupied.shape[0] / k)))
-        occupied, res = cv2.resize(occupied.astype(np.float32), size, interpolation=cv2.INTER_AREA) > 0, \
-            res * occupied.shape[1] / size[0]
+        res *= occupied.shape[1] / size[0]  # (the cell as resized, near orientation_cell)
+        occupied = cv2.resize(occupied.astype(np.float32), size, interpolation=cv2.INTER_AREA) > 0
     return occupied, cfg.orientation_blur / res
 
 

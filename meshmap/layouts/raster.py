@@ -832,11 +832,7 @@ def page_drawings(free: np.ndarray, page: np.ndarray, grey: np.ndarray, resoluti
         return None
     thin, _ = hairlines(~free, resolution)
     comp, size, area = pieces_of(~free)
-    grown = cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
-    touching = np.zeros(len(size), bool)
-    touching[comp[grown & ~free]] = True
-    touching[0] = False
-    marks = touching & (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area)
+    marks = _touching(comp, len(size), page) & (np.bincount(comp[thin], minlength=len(size)) >= HAIRLINE_SHARE * area)
     if not marks.any():
         return None
     for i, box, floor, _ in _each_piece(comp, marks):
@@ -865,10 +861,7 @@ def page_pockets(free: np.ndarray, page: np.ndarray, resolution: float) -> tuple
     comp, size, _ = pieces_of(hairlines(~free, resolution)[1])
     walls = (size >= LETTER / resolution)[comp] & (comp > 0)  # (not the blobs where a chain's lines cross)
     comp, size, _ = pieces_of(~free & ~walls)
-    drawn = np.zeros(len(size), bool)
-    drawn[comp[cv2.dilate(page.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool) & (comp > 0)]] = True
-    drawn[0] = False
-    drawn = drawn[comp]
+    drawn = _touching(comp, len(size), page)[comp]
     _, comp, stats, _ = cv2.connectedComponentsWithStats((free & ~page).view(np.uint8), connectivity=4)
     widest = POCKET / resolution
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
@@ -887,6 +880,13 @@ def page_pockets(free: np.ndarray, page: np.ndarray, resolution: float) -> tuple
             pockets[box] |= filled
             count += 1
     return (pockets, count) if count else (None, 0)
+
+
+def _touching(comp: np.ndarray, count: int, mask: np.ndarray) -> np.ndarray:
+    """A bool per piece of ``comp`` (``count`` labels; 0 is none): whether it touches ``mask`` (8-adjacent)."""
+    touching = np.zeros(count, bool)
+    touching[comp[cv2.dilate(mask.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool) & (comp > 0)]] = True
+    return touching
 
 
 def blank_page(free: np.ndarray, door: float) -> np.ndarray:
