@@ -115,6 +115,78 @@ def test_segment_reads_a_dxf_house_without_units(tmp_path):
     assert main(["segment", str(tmp_path / "house.dxf"), "-o", str(out), "--dxf-unit", "-1"]) == 2
 
 
+# the house's walls (200 mm) by their centre lines, the doorways left open: the outer walls from the front door
+# round, the partition either side of its door
+RUNS = [[(2900, 100), (11900, 100), (11900, 7900), (100, 7900), (100, 100), (2000, 100)],
+        [(7100, 100), (7100, 3000)], [(7100, 3900), (7100, 7900)]]
+
+
+def _band(a, b, half=100):
+    """The corners of a straight wall's band, ``half`` either side of its centre line from a to b."""
+    (x0, y0), (x1, y1) = a, b
+    lo, hi = (min(x0, x1) - half, min(y0, y1) - half), (max(x0, x1) + half, max(y0, y1) + half)
+    return [lo, (hi[0], lo[1]), hi, (lo[0], hi[1])]
+
+
+def _drawn_house(path, walls: str):
+    """The house of :func:`_house` (mm, no $INSUNITS, rooms on "Räume", door swings on "Türen") with its walls
+    on "Wände" drawn as CAD programs draw them: each straight wall's band filled (``hatch``, ``solid``), the
+    runs as polylines as wide as the walls (``wide``) or as multilines (``mline``)."""
+    doc = ezdxf.new()
+    del doc.header["$INSUNITS"]
+    msp = doc.modelspace()
+    wall = {"layer": "Wände"}
+    for run in RUNS:
+        bands = [_band(a, b) for a, b in zip(run[:-1], run[1:])]
+        if walls == "wide":
+            msp.add_lwpolyline(run, dxfattribs={**wall, "const_width": 200})
+        elif walls == "mline":
+            msp.add_mline(run, dxfattribs={**wall, "scale_factor": 200, "justification": 1})  # 1: centred
+        for band in bands if walls in ("hatch", "solid") else []:
+            if walls == "hatch":
+                msp.add_hatch(dxfattribs=wall).paths.add_polyline_path(band, is_closed=True)
+            else:
+                msp.add_solid([band[0], band[1], band[3], band[2]], dxfattribs=wall)  # a SOLID's corners zigzag
+    msp.add_arc((7100, 3000), 900, 0, 90, dxfattribs={"layer": "Türen"})
+    msp.add_arc((2000, 100), 900, 270, 360, dxfattribs={"layer": "Türen"})
+    _rect(msp, 200, 200, 7000, 7800, "Räume")
+    _rect(msp, 7200, 200, 11800, 7800, "Räume")
+    msp.add_text("Kitchen", dxfattribs={"layer": "Texte", "insert": (3500, 4000), "height": 250})
+    msp.add_text("Office", dxfattribs={"layer": "Texte", "insert": (9000, 4000), "height": 250})
+    doc.saveas(path)
+    return path
+
+
+@pytest.mark.parametrize("walls", ["hatch", "solid", "wide", "mline"])
+def test_walls_drawn_filled_wide_or_as_multilines_are_their_outlines(tmp_path, walls):
+    plan = read_layout(_drawn_house(tmp_path / f"{walls}.dxf", walls), LayoutOptions(RES))
+    assert any("7 wall" in n or "3 wall" in n or "14 wall" in n for n in plan.notes)
+    assert plan.map.occupied[_px(plan, 5000, 200)] and plan.map.occupied[_px(plan, 7000, 5000)]  # the inner faces
+    assert plan.walls[_px(plan, 5000, 100)] and not plan.map.occupied[_px(plan, 5000, 100)]  # the mass
+    count, _ = cv2.connectedComponents(plan.inside.astype(np.uint8), connectivity=4)
+    assert count - 1 == 1
+    # as the house drawn in lines: its rooms' floor, not half the walls' (a line along their middle) nor the rooms
+    # alone without walls (what was read of fills and multilines before)
+    assert plan.inside.sum() * RES * RES == pytest.approx(6.8 * 7.6 + 4.6 * 7.6, rel=0.02)
+    assert plan.map.occupied.sum() * RES == pytest.approx(2 * (6.8 + 7.6 + 4.6 + 7.6), rel=0.1)
+    assert sorted(r.name for r in plan.rooms) == ["Kitchen", "Office"]
+
+
+def test_a_hatch_with_a_hole_is_two_outlines(tmp_path):
+    """The outer walls of a closed 12 x 8 m room (m) as one hatch, its outer and inner boundaries starting at
+    opposite corners: each is drawn alone, no line joins them across the room."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    hatch = doc.modelspace().add_hatch(dxfattribs={"layer": "A-WALL"})
+    hatch.paths.add_polyline_path([(0, 0), (12, 0), (12, 8), (0, 8)], is_closed=True)
+    hatch.paths.add_polyline_path([(11.8, 7.8), (0.2, 7.8), (0.2, 0.2), (11.8, 0.2)], is_closed=True)
+    doc.saveas(tmp_path / "ring.dxf")
+    plan = read_layout(tmp_path / "ring.dxf", LayoutOptions(RES))
+    count, _ = cv2.connectedComponents(plan.inside.astype(np.uint8), connectivity=4)
+    assert count - 1 == 1
+    assert plan.inside.sum() * RES * RES == pytest.approx(11.6 * 7.6, rel=0.02)
+
+
 def _weighted(path, layer_names=("L1", "L2")):
     """A 10 x 6 m room (m) drawn on two anonymous layers: heavy outer walls, a light hatch-like grid."""
     doc = ezdxf.new()

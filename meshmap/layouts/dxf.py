@@ -7,8 +7,10 @@ case-insensitive, in several languages; block references expanded, an entity on 
 * **units**: the header's $INSUNITS; without it (or 0, unitless) the unit among m, cm, mm,
   in and ft that makes the building's extent, its door widths and its text heights
   plausible (:func:`guess_unit`), said in ``Layout.notes``; ``--dxf-unit`` overrides both;
-* **walls**: LINE, LWPOLYLINE, POLYLINE, ARC, CIRCLE, ELLIPSE and SPLINE on wall and column
-  layers (``WALL_WORDS``: wall, mur, wand, muro, parete, pared, seinä, vägg, стена, A-WALL,
+* **walls**: LINE, LWPOLYLINE, POLYLINE, ARC, CIRCLE, ELLIPSE and SPLINE, the outlines of walls
+  drawn filled or banded (HATCH and MPOLYGON boundaries, SOLID, TRACE and 3DFACE, polylines drawn
+  wide: :func:`_outlines`) and the lines of multilines (MLINE), on wall and column layers
+  (``WALL_WORDS``: wall, mur, wand, muro, parete, pared, seinä, vägg, стена, A-WALL,
   column, poteau, ...) or on the layers ``--dxf-layers`` matches; when no layer name says
   wall, the heaviest line weight among the layers that are not rooms, openings, texts or
   furniture; with all weights equal the colour that draws the most line length (walls are
@@ -83,7 +85,9 @@ UNITS = {1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0
          10: 0.9144, 11: 1e-10, 12: 1e-9, 13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 17: 1e9, 18: 1.495978707e11,
          19: 9.4607e15, 20: 3.0857e16, 21: 0.3048006096, 22: 0.0254000508, 23: 0.9144018288, 24: 1609.347219}
 GUESSED_UNITS = {**MESH_UNITS, "ft": 0.3048}  # m per unit: a scan's units and feet
-ENTITIES = {"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE"}
+ENTITIES = {"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE",
+            "HATCH", "MPOLYGON", "SOLID", "TRACE", "3DFACE"}  # the last drawn by their outlines (:func:`_outlines`)
+EXPANDED = {"INSERT", "MLINE"}  # drawn by the entities they stand for (a block's, a multiline's lines)
 TEXTS = {"TEXT", "MTEXT", "ATTRIB"}
 
 
@@ -274,13 +278,8 @@ def _is_opening(e, layer: str, blocks: tuple[str, ...], scale: float) -> bool:
 
 
 def _is_room(e, layer: str) -> bool:
-    if e.dxftype() == "LWPOLYLINE":
-        closed = e.closed
-    elif e.dxftype() == "POLYLINE":
-        closed = e.is_closed
-    else:
-        return False
-    return closed and len(e) >= 3 and _matches(layer, ROOM_WORDS) and not _matches(layer, WALL_WORDS)
+    return (e.dxftype() in ("LWPOLYLINE", "POLYLINE") and _closed(e) and len(e) >= 3 and _matches(layer, ROOM_WORDS)
+            and not _matches(layer, WALL_WORDS))
 
 
 def _lineweight(e, doc) -> int:
@@ -310,8 +309,7 @@ def _colour_name(colour: int | str) -> str:
 
 def _length(e, tol: float) -> float:
     """An entity's drawn length in drawing units, curves flattened to ``tol``."""
-    p = _path_points(e, tol)
-    return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) >= 2 else 0.0
+    return float(sum(np.hypot(*np.diff(p, axis=0).T).sum() for p in _outlines(e, tol)))
 
 
 def _wall_entities(items, layers: str | None, scale: float, doc) -> list[tuple[list, str, str]]:
@@ -408,7 +406,8 @@ def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings:
 
 
 def _flatten(space, layer: str | None = None, blocks: tuple[str, ...] = ()):
-    """(entity, effective layer, enclosing block names) of a layout, block references expanded.
+    """(entity, effective layer, enclosing block names) of a layout, block references and multilines
+    expanded (a multiline's lines on its layer).
 
     An entity on layer "0" inside a block is drawn on the reference's layer (AutoCAD's rule).
     """
@@ -417,14 +416,15 @@ def _flatten(space, layer: str | None = None, blocks: tuple[str, ...] = ()):
     for e in space:
         own = e.dxf.layer if layer is None or e.dxf.layer != "0" else layer
         kind = e.dxftype()
-        if kind == "INSERT":
-            for attrib in e.attribs:
-                yield attrib, own, blocks + (e.dxf.name,)
+        if kind in EXPANDED:
+            inside = blocks + (e.dxf.name,) if kind == "INSERT" else blocks
+            for attrib in e.attribs if kind == "INSERT" else ():
+                yield attrib, own, inside
             try:
                 inner = list(e.virtual_entities())
             except (DXFError, ValueError, TypeError, ZeroDivisionError):  # a degenerate reference: nothing drawn
                 continue
-            yield from _flatten(inner, own, blocks + (e.dxf.name,))
+            yield from _flatten(inner, own, inside)
         elif kind in ENTITIES or kind in TEXTS:
             yield e, own, blocks
 
@@ -438,9 +438,46 @@ def _path_points(e, tol: float) -> np.ndarray:
         return np.zeros((0, 2))
 
 
+def _outlines(e, tol: float) -> list[np.ndarray]:
+    """What an entity draws, as polylines in drawing units (curves flattened to within ``tol``): a fill's
+    outline (each boundary path of a HATCH or MPOLYGON, a SOLID's, TRACE's or 3DFACE's edges) and a
+    polyline drawn wide as its band's outline, since a wall drawn so is as thick as its outline, not a
+    line along its middle (CAD plans fill walls, older ones draw them as wide polylines); else its path."""
+    from ezdxf import path as dxfpath
+    from ezdxf.render.trace import TraceBuilder
+
+    kind = e.dxftype()
+    try:
+        if kind in ("HATCH", "MPOLYGON"):
+            return [p for p in (np.array([(v.x, v.y) for v in sub.flattening(tol)], float).reshape(-1, 2)
+                                for sub in dxfpath.from_hatch(e)) if len(p) >= 2]
+        if kind in ("LWPOLYLINE", "POLYLINE") and _wide(e):
+            trace = TraceBuilder.from_polyline(e)
+            if _closed(e):
+                trace.close()
+            bands = [np.array([(v.x, v.y) for v in ring], float) for ring in trace.polygons_wcs(e.ocs(), 0.0)]
+            return [np.vstack([b, b[:1]]) for b in bands if len(b) >= 2]
+    except (TypeError, ValueError, ZeroDivisionError):  # a degenerate fill or band: nothing drawn
+        return []
+    return [p for p in [_path_points(e, tol)] if len(p) >= 2]
+
+
+def _wide(e) -> bool:
+    """Whether a 2D polyline is drawn with a width (constant or at any vertex)."""
+    if e.dxftype() == "LWPOLYLINE":
+        return e.dxf.get("const_width", 0) > 0 or any(s > 0 or t > 0 for _, _, s, t, _ in e.get_points("xyseb"))
+    return not e.is_3d_polyline and (e.dxf.get("default_start_width", 0) > 0 or e.dxf.get("default_end_width", 0) > 0
+                                     or any(v.dxf.get("start_width", 0) > 0 or v.dxf.get("end_width", 0) > 0
+                                            for v in e.vertices))
+
+
+def _closed(e) -> bool:
+    return e.closed if e.dxftype() == "LWPOLYLINE" else e.is_closed
+
+
 def _polylines(entities, tol: float) -> list[np.ndarray]:
-    """Entities flattened to polylines in drawing units, to within ``tol`` drawing units."""
-    return [p for p in (_path_points(e, tol) for e in entities) if len(p) >= 2]
+    """Entities flattened to polylines in drawing units, to within ``tol`` drawing units (:func:`_outlines`)."""
+    return [p for e in entities for p in _outlines(e, tol)]
 
 
 def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np.ndarray:
