@@ -415,3 +415,40 @@ def test_named_walls_of_two_buildings_on_one_sheet_stay_the_walls_despite_a_circ
     plan = read_layout(tmp_path / "site.dxf", LayoutOptions(RES))
     assert any("Walls (by name)" in n for n in plan.notes)
     assert plan.inside.sum() * RES * RES == pytest.approx(2 * 4 * 3, rel=0.1)
+
+
+def test_a_floor_drawn_as_a_block_names_its_rooms_its_leaves_are_no_walls_a_symbols_lettering_names_nothing(
+        tmp_path):
+    """A 10 x 6 m floor (m) drawn in a block on layer 0, walls, a partition with a door and its rooms' names,
+    inserted once turned 30 degrees on a wall layer: the block is a drawing of its own, its texts label its rooms,
+    the door's leaf is an opening; a symbol's own lettering (a 0.6 m "WC" block in the kitchen, twice) names
+    nothing."""
+    from meshmap.transfer.layout_rooms import layout_rooms
+
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    floor = doc.blocks.new("FLOOR")
+    _rect(floor, 0, 0, 10, 6, "0")
+    floor.add_line((6, 0), (6, 2.5))
+    floor.add_line((6, 3.5), (6, 6))
+    floor.add_arc((6, 2.5), 1.0, 0, 90)  # the partition's door, hinged at (6, 2.5), open into the office ...
+    floor.add_line((6, 2.5), (7, 2.5))  # ... its leaf, on the wall layer with everything else
+    floor.add_text("Kitchen", dxfattribs={"insert": (2, 3), "height": 0.25})
+    floor.add_text("Office", dxfattribs={"insert": (7.5, 3), "height": 0.25})
+    symbol = doc.blocks.new("WC")
+    _rect(symbol, 0, 0, 0.6, 0.6, "0")
+    symbol.add_text("WC", dxfattribs={"insert": (0.1, 0.2), "height": 0.2})
+    msp = doc.modelspace()
+    msp.add_blockref("FLOOR", (0, 0), dxfattribs={"layer": "A-WALL", "rotation": 30})
+    turn = np.radians(30)
+    for x, y in ((1, 1), (4, 4)):
+        msp.add_blockref("WC", (x * np.cos(turn) - y * np.sin(turn), x * np.sin(turn) + y * np.cos(turn)),
+                         dxfattribs={"layer": "Sanitary", "rotation": 30})
+    doc.saveas(tmp_path / "block.dxf")
+    plan = read_layout(tmp_path / "block.dxf", LayoutOptions(RES))
+    rooms = layout_rooms(plan)
+    assert sorted(rooms.names.values()) == ["Kitchen", "Office"]
+    assert "WC" not in plan.texts
+    leaf = 6.5 * np.cos(turn) - 2.5 * np.sin(turn), 6.5 * np.sin(turn) + 2.5 * np.cos(turn)
+    assert not plan.walls[_px(plan, *leaf)] and plan.inside[_px(plan, *leaf)]  # the leaf is no wall
+    assert any("2 opening entities" in n for n in plan.notes)

@@ -73,6 +73,7 @@ OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip",
 WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
+LEAF_TOLERANCE = 0.05  # m: a door's leaf starts this close to its swing's hinge
 DOOR_SWING = (10.0, 100.0)  # degrees an arc of a door swing turns: drawn ajar (a leaf 15-40 degrees open) to wide open
 EXTENT = (3.0, 500.0)  # m, plausible building extents
 TEXT_HEIGHT = (0.05, 1.5)  # m, plausible model-space text heights of a plan
@@ -103,8 +104,12 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     doc = open_dxf(path)
     scale, notes = drawing_unit(doc, options.dxf_unit, path)
     tol = 0.1 * (options.resolution or DEFAULT_RESOLUTION) / scale  # curves flattened to a tenth of a pixel or finer
-    items = list(_flatten(doc.modelspace()))
+    items = list(_flatten(doc.modelspace(), EXTENT[0] / scale))
     openings = [e for e, layer, blocks in items if e.dxftype() in ENTITIES and _is_opening(e, layer, blocks, scale)]
+    leaves = _leaves(items, openings, LEAF_TOLERANCE / scale, tol)
+    if leaves:  # drawn where walls are (a floor drawn as a block, every line on its layer): the doors' leaves
+        openings += [e for e, _, _ in items if id(e) in leaves]
+        items = [item for item in items if id(item[0]) not in leaves]
     rings = [(ring, layer) for e, layer, _ in items if _is_room(e, layer)
              for ring in [_path_points(e, tol)] if len(ring) >= 3]
     opening_lines = _polylines(openings, tol)
@@ -277,6 +282,51 @@ def _is_opening(e, layer: str, blocks: tuple[str, ...], scale: float) -> bool:
     return _swing(e) and DOOR_WIDTH[0] <= e.dxf.radius * scale <= DOOR_WIDTH[1]
 
 
+def _leaves(items, openings: list, reach: float, tol: float) -> set[int]:
+    """The ids of the entities of ``items`` that draw a door's leaf, not among ``openings``: a line or a thin
+    polyline from a swing's hinge (the centre of an arc of ``openings`` turning a swing's angle, within
+    ``reach`` drawing units) into the sector it sweeps, as long as its radius (within ``reach``; a wall's end
+    drawn across the hinge is shorter), on a layer not named as something else. A door's leaf is a line
+    like a wall's; inside a door's block or on a door's layer it is an opening by name, but drawn elsewhere
+    (a floor drawn as one block, every line on the reference's wall layer) it stood 0.9 m into the room."""
+    from scipy.spatial import cKDTree
+
+    arcs = [e for e in openings if _swing(e)]
+    known = {id(e) for e in openings}
+    shapes = [(e, np.vstack(lines)) for e, layer, _ in items if e.dxftype() in ("LINE", "LWPOLYLINE", "POLYLINE")
+              and id(e) not in known and not _matches(layer, OTHER_WORDS + ROOM_WORDS)
+              and (e.dxftype() == "LINE" or len(e) <= 5) for lines in [_outlines(e, tol)] if lines]
+    if not arcs or not shapes:
+        return set()
+    hinge = np.array([_xy(a.ocs().to_wcs(a.dxf.center)) for a in arcs])
+    ends = np.array([[_xy(a.start_point), _xy(a.end_point)] for a in arcs]) - hinge[:, None]  # (K, 2, 2)
+    radius = np.array([a.dxf.radius for a in arcs])
+    tree = cKDTree(hinge)
+    out = set()
+    for e, pts in shapes:
+        for k in tree.query_ball_point(pts, reach, return_sorted=False).tolist() if len(pts) <= 10 else []:
+            for i in set(k):
+                q = pts - hinge[i]
+                r = np.hypot(*q.T)
+                far = q[r > reach]
+                s0, s1 = ends[i]
+                inside = (_cross(s0, far) * _cross(s0, s1) >= -reach * radius[i]) & \
+                         (_cross(far, s1) * _cross(s0, s1) >= -reach * radius[i])
+                if len(far) and radius[i] - reach <= r.max() <= radius[i] + reach and inside.all():
+                    out.add(id(e))
+    return out
+
+
+def _xy(v) -> tuple[float, float]:
+    return float(v[0]), float(v[1])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """z of the cross product of 2D vectors (broadcast)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
 def _is_room(e, layer: str) -> bool:
     return (e.dxftype() in ("LWPOLYLINE", "POLYLINE") and _closed(e) and len(e) >= 3 and _matches(layer, ROOM_WORDS)
             and not _matches(layer, WALL_WORDS))
@@ -405,13 +455,16 @@ def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings:
     return float(inside.sum() * TRIAL_RESOLUTION ** 2), int(len(np.unique(held[held > 0])))
 
 
-def _flatten(space, layer: str | None = None, blocks: tuple[str, ...] = ()):
+def _flatten(space, plan_size: float, layer: str | None = None, blocks: tuple[str, ...] = ()):
     """(entity, effective layer, enclosing block names) of a layout, block references and multilines
     expanded (a multiline's lines on its layer).
 
-    An entity on layer "0" inside a block is drawn on the reference's layer (AutoCAD's rule).
+    An entity on layer "0" inside a block is drawn on the reference's layer (AutoCAD's rule). A reference
+    whose texts span ``plan_size`` drawing units or more with what else it draws is a drawing of its own (a
+    floor drawn as a block, an external reference bound in), not a symbol: its entities are the drawing's, in
+    no block, so that its texts label its rooms (a symbol's lettering is no label, :func:`_labels`).
     """
-    from ezdxf import DXFError
+    from ezdxf import DXFError, bbox
 
     for e in space:
         own = e.dxf.layer if layer is None or e.dxf.layer != "0" else layer
@@ -422,9 +475,13 @@ def _flatten(space, layer: str | None = None, blocks: tuple[str, ...] = ()):
                 yield attrib, own, inside
             try:
                 inner = list(e.virtual_entities())
+                if kind == "INSERT" and any(i.dxftype() in TEXTS for i in inner):
+                    box = bbox.extents(inner, fast=True)
+                    if box.has_data and max(box.size.x, box.size.y) >= plan_size:
+                        inside = blocks
             except (DXFError, ValueError, TypeError, ZeroDivisionError):  # a degenerate reference: nothing drawn
                 continue
-            yield from _flatten(inner, own, inside)
+            yield from _flatten(inner, plan_size, own, inside)
         elif kind in ENTITIES or kind in TEXTS:
             yield e, own, blocks
 
@@ -513,7 +570,7 @@ def dxf_labels(path: str | Path, world_to_pixel, unit: float | None = None) -> d
     (metres -> px, the frame :func:`read_dxf_layout` gives its map)."""
     doc = open_dxf(path)
     scale = drawing_unit(doc, unit, Path(path))[0]
-    found = _labels(_flatten(doc.modelspace()), lambda p: np.asarray(world_to_pixel(p[None] * scale))[0])
+    found = _labels(_flatten(doc.modelspace(), EXTENT[0] / scale), lambda p: np.asarray(world_to_pixel(p[None] * scale))[0])
     return {_text(label): xy for _, label, xy in reversed(found)}  # the first of equal labels
 
 
