@@ -473,6 +473,7 @@ def test_door_swings_drawn_in_hairlines_are_floor_and_no_wall(tmp_path):
     and a swing at 30 degrees (a door in a slanted wall) are swings too."""
     img, hinge, width = _two_rooms_fine()
     plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
+    before = img.copy()
     _swing(img, hinge, width, 0)                                      # into the right room, down from the hinge
     _swing(img, (int(3 / FINE), int(3 / FINE)), 0.8 / FINE, 30, leaf=None)  # leafless, in the left room
     _swing(img, (int(8 / FINE), int(2 / FINE)), 0.8 / FINE, 30)       # turned 30 degrees, in the right room
@@ -480,6 +481,9 @@ def test_door_swings_drawn_in_hairlines_are_floor_and_no_wall(tmp_path):
     assert any(n.startswith("3 door swings") for n in plan.notes), plan.notes
     # the plain plan's inside and wall surface, but for the pixels where the hairlines touch the walls
     assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
+    # the swings are the plan's openings (a door drawn in its doorway, which room segmentation closes it with)
+    drawn = (img < 128) & (before >= 128)
+    assert not plain.openings.any() and plan.openings[drawn].mean() > 0.8 and not (plan.openings & ~plan.inside).any()
 
 
 def test_a_double_doors_two_swings_are_floor(tmp_path):

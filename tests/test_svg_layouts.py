@@ -157,6 +157,20 @@ def test_a_plain_svg_door_is_not_a_wall_and_keeps_the_inside_in(tmp_path):
     assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(15.88 * 7.88, rel=0.03)  # inside the 12 cm walls
 
 
+def test_an_untagged_swing_drawn_with_the_walls_is_floor(tmp_path):
+    # a 16 x 8 m room drawn in millimetres, 120 mm walls, its entrance a 1 m gap in the left wall and the door's
+    # arc and leaf stroked thin in the walls' own group, nothing tagged: read as a raster plan's swing, floor
+    path = _write(tmp_path, '<g stroke="#000" fill="none"><path stroke-width="120" d="M 1000,4000 V 1000 H 17000 '
+                  'V 9000 H 1000 V 5000"/><path stroke-width="10" d="M 1000,4000 A 1000,1000 0 0 1 2000,5000 '
+                  'L 1000,5000"/></g>', 'width="18000mm" height="10000mm" viewBox="0 0 18000 10000"')
+    plan = read_layout(path, LayoutOptions(resolution=0.05))
+    to_px = lambda x, y: (int(y / 50), int(x / 50))  # noqa: E731  (row, col) at 0.05 m/px, 1 unit = 1 mm
+    assert any("1 door swings" in n for n in plan.notes)
+    assert not plan.walls[to_px(1700, 4300)] and plan.inside[to_px(1700, 4300)]  # on the arc
+    assert not plan.walls[to_px(1500, 5000)]                                     # on the leaf
+    assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(15.88 * 7.88, rel=0.03)
+
+
 @pytest.mark.parametrize("text, error", [("<svg", "not a readable SVG"), ("<html/>", "not an SVG")])
 def test_a_file_that_is_not_an_svg_is_a_one_line_error(tmp_path, text, error):
     (tmp_path / "bad.svg").write_text(text)

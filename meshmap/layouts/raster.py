@@ -115,10 +115,10 @@ def read_raster(path: Path, options: LayoutOptions) -> Layout:
     grey, alpha = grey_image(image, image_path)
     if negate:
         grey = 255 - grey
-    inside, walls, outside, surface, notes = read_drawing(grey, alpha, m.resolution, image_path,
-                                                          fills=None if negate else colour_fills(image))
+    inside, walls, outside, surface, swings, notes = read_drawing(grey, alpha, m.resolution, image_path,
+                                                                  fills=None if negate else colour_fills(image))
     m = OccupancyMap.from_masks(surface, inside, m.resolution, origin=m.origin, mesh_to_map=m.mesh_to_map, path=path)
-    return Layout(m, walls, inside, outside, np.zeros(m.shape, bool), format=fmt, notes=notes)
+    return Layout(m, walls, inside, outside, swings, format=fmt, notes=notes)
 
 
 def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: float = 0.05,
@@ -141,8 +141,9 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
 
     Returns
     -------
-    inside, walls, outside, surface : (H, W) bool
-        ``surface`` is the boundary of ``inside``: the non-inside pixels 4-adjacent to it.
+    inside, walls, outside, surface, swings : (H, W) bool
+        ``surface`` is the boundary of ``inside``: the non-inside pixels 4-adjacent to it; ``swings`` the door
+        swings' pixels, floor (``inside``), the openings of the layout.
     notes : list of str
         What the reading assumed, said out loud.
     """
@@ -166,7 +167,7 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if shaded is not None:
         notes.append(f"{shaded.sum() * resolution ** 2:.1f} m^2 shaded light grey (greys {tints[0]}-{tints[1]}, pieces "
                      f"at least {FILL_WIDTH:g} m wide away from the image border) taken as floor")
-    free, drawn, pieces = without_drawings(grey, free, resolution)
+    free, drawn, pieces, swings = without_drawings(grey, free, resolution)
     notes += drawn
     comp, size, _ = pieces or pieces_of(~free)
     speck = size < SPECK / resolution
@@ -214,12 +215,13 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if not surface.any():
         raise MeshmapError(path, "the drawing's free space has no walls around it")
     walls = ~inside & ~outside | surface
-    return inside, walls, outside, surface, notes
+    return inside, walls, outside, surface, swings & inside, notes
 
 
 def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
-    """``free`` with what a plan draws in hairlines besides its walls taken as floor, the notes saying so, and
-    :func:`~meshmap.geometry.pieces_of` the ink left where it was computed for it (else None): door swings
+    """``free`` with what a plan draws in hairlines besides its walls taken as floor, the notes saying so,
+    :func:`~meshmap.geometry.pieces_of` the ink left where it was computed for it (else None), and the door
+    swings' pixels (a door drawn in its doorway, which room segmentation closes it with): door swings
     (:func:`door_swings`) and, in plans drawn fine enough to tell a hairline from a wall, furniture and fixtures
     outlined standing free (:func:`outlines`) or against the walls (:func:`outlines_at_walls`), and text; coarser,
     text printed bold alone. A sensor sees none of them as a wall: through a doorway, over a bed."""
@@ -237,9 +239,9 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
         # (no pixel taken as hairline, every piece is judged as bold text alone)
         text = outlines(comp, size, area, np.zeros_like(thin), grey, free, resolution)[1]
         if not text.any():
-            return free, notes, pieces
+            return free, notes, pieces, swings
         notes.append(f"{text.sum()} pieces of text and symbols standing free (bold) taken as floor")
-        return free | text[comp], notes, None
+        return free | text[comp], notes, None, swings
     drawn, text, dashes = outlines(comp, size, area, thin & ~free, grey, free, resolution)
     if drawn.any():
         free = free | drawn[comp]
@@ -264,7 +266,7 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
         notes.append(f"{hatch.sum() * resolution ** 2:.1f} m^2 of floor hatched in hairlines (tiles, boards) taken "
                      "as floor")
     # where their lines crossed, blobs wider than a hairline are left standing free: the pieces are others
-    return free, notes, None if drawn.any() or count or hatch is not None else pieces
+    return free, notes, None if drawn.any() or count or hatch is not None else pieces, swings
 
 
 def hatched_floors(thin: np.ndarray, wide: np.ndarray, resolution: float) -> np.ndarray | None:

@@ -20,8 +20,11 @@ furniture, dimensions and labels are not. When nothing says what a wall is, ever
 openings is painted as a viewer would (white page, fill and stroke composited with their
 colour and opacity, even-odd fills) and the grey picture is classified with the ROS trinary
 rule: dark strokes and fills are walls, white is free, translucent grey (a building's outside,
-as in the Halmstad layouts) unknown. Either way free space that reaches the page border, with
-the openings closed, is outside. ``Layout.walls`` keeps the walls whole; the map alignment fits
+as in the Halmstad layouts) unknown; what plans draw in thin strokes besides walls is floor, as a
+raster plan's reader takes it (:func:`meshmap.layouts.raster.without_drawings`: door swings,
+furniture, text, hatches). Either way free space that reaches the page border, with
+the openings closed (nothing tagged: through no gap up to a door's width, as a raster plan's),
+is outside. ``Layout.walls`` keeps the walls whole; the map alignment fits
 (``Layout.map.occupied``) has only their surface, the pixels next to the inside (a sensor sees no
 more of a wall), as every reader gives it; openings are free there, gaps.
 
@@ -52,8 +55,9 @@ from shapely import Polygon
 
 from meshmap.errors import MeshmapError
 from meshmap.layouts import Layout, LayoutOptions, Room, drawing_resolution, rooms_mask
-from meshmap.layouts.raster import (CAVITY, _reaches_border,  # the one flood from the image border
-                                    fill_colours, surface_of, without_cavities)
+from meshmap.layouts.raster import (CAVITY, DOOR_WIDTH, _reaches_border,  # the one flood from the image border
+                                    blank_page, fill_colours, surface_of, without_cavities,
+                                    without_drawings)
 from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
@@ -115,13 +119,18 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
         raise MeshmapError(path, f"no shape's class, id or layer label matches --svg-walls {options.svg_walls!r}")
     if walls_tagged:
         walls = _coverage([s for s in drawing.shapes if s.role == "wall"], to_px, shape) >= 0.5  # hairlines too
-        grey_unknown = np.zeros(shape, bool)
+        grey_unknown, swings_drawn = np.zeros(shape, bool), np.zeros(shape, bool)
         notes.append(f"walls: {sum(s.role == 'wall' for s in drawing.shapes)} shapes tagged as walls")
     else:
         painted = [s for s in drawing.shapes if s.role not in ("opening", "other")]
-        grid = classify(_paint(painted, to_px, shape), path=path)
-        walls, grey_unknown = grid == OCCUPIED, grid == UNKNOWN
+        grey = _paint(painted, to_px, shape)
+        grid = classify(grey, path=path)
+        # what plans draw in thin strokes besides walls, as a raster plan's reader takes it: door swings,
+        # furniture, text and hatches are floor (a sensor sees through a doorway and over a bed)
+        free, drawn, _, swings_drawn = without_drawings(grey, grid == FREE, res)
+        walls, grey_unknown = (grid == OCCUPIED) & ~free, (grid == UNKNOWN) & ~free
         notes.append("walls: nothing tagged as wall, every dark shape taken (--svg-walls to choose)")
+        notes += drawn
     if not walls.any():
         raise MeshmapError(path, "nothing in the drawing is a wall (no dark shape; --svg-walls to say which are)")
     drawn = [s for s in drawing.shapes if s.role == "opening"]
@@ -132,7 +141,9 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     room_mask = rooms_mask(rooms, shape)
     closed = walls | openings
     free = ~closed & ~grey_unknown
-    page = _reaches_border(free & ~swing)
+    # the page, not reaching in through the doorways: the swings tagged close theirs, and where they are floor
+    # (untagged, read as a raster plan's) a front door is closed as a raster plan's is, up to a door's width
+    page = _reaches_border(free & ~swing) if walls_tagged else blank_page(free & ~swing, DOOR_WIDTH / res)
     # free slivers outside the rooms (a window's or a leaf's stroke beyond the wall, which keeps the page out) are
     # no room, as in the other readers
     inside, cavities = without_cavities((free & ~page) | (room_mask & ~closed), CAVITY / res, room_mask)
@@ -147,7 +158,7 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     for text, xy in anchors:
         texts.setdefault(text, xy)
     outside = _reaches_border(~m.free & ~walls)
-    return Layout(m, walls, inside, outside, openings, rooms=rooms, texts=texts,
+    return Layout(m, walls, inside, outside, openings | swings_drawn & inside, rooms=rooms, texts=texts,
                   text_anchors=anchors, drawing_to_pixel=to_px, metres_per_unit=unit, format="svg", notes=notes,
                   scale_known=known)
 
