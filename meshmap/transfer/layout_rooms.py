@@ -18,7 +18,7 @@ from shapely import Polygon
 
 from meshmap.layouts import Layout, rooms_mask
 from meshmap.layouts.texts import parse_label, room_label
-from meshmap.transfer.segment import SegmentConfig, segment_rooms
+from meshmap.transfer.segment import SegmentConfig, segment_rooms, wavefront_fill
 
 GROW = 0.3  # m, how far a drawn room reaches over unlabelled floor towards its walls
 
@@ -56,7 +56,12 @@ def layout_rooms(plan: Layout, cfg: SegmentConfig = SegmentConfig(), labels: np.
         out = LayoutRooms(np.asarray(labels, np.uint16))
     else:
         drawn = drawn_rooms(plan, GROW / res)
-        segmented = segment_rooms(plan.inside & (drawn == 0), res, cfg)  # what the drawing's rooms leave
+        left = plan.inside & (drawn == 0)  # what the drawing's rooms leave
+        # segmented with the doors drawn (a DXF's swings and leaves, an SVG's doors) standing in their doorways,
+        # then grown over them: a room ends at its door, not at its narrowest place
+        segmented = segment_rooms(left & ~plan.openings, res, cfg)
+        if (left & plan.openings).any():
+            segmented = wavefront_fill(segmented, left)
         n = len(plan.rooms)
         out = LayoutRooms(np.where(segmented > 0, segmented.astype(np.int64) + n, drawn).astype(np.uint16),
                           from_drawing=len(np.unique(drawn[drawn > 0])))
