@@ -72,19 +72,13 @@ def finer(image: np.ndarray, k: float) -> np.ndarray:
 
 def draw_swings(image: np.ndarray, doors: np.ndarray, free: np.ndarray, k: float, grey: int) -> int:
     """Draw a swing at each door (``doors``, ``free``: the plan's masks at its own resolution; a door in any
-    direction) into ``image`` (``k`` times finer), in place; returns how many."""
-    n, comp = cv2.connectedComponents(doors.view(np.uint8), connectivity=8)
-    for i in range(1, n):
-        ys, xs = np.nonzero(comp == i)
-        p = np.c_[xs, ys].astype(float)
-        c = p.mean(0)
-        along = np.linalg.svd(p - c, full_matrices=False)[2][0]  # along the doorway
-        normal = along[::-1] * np.array([-1.0, 1.0])
-        width, thick = (np.ptp((p - c) @ v) + 1 for v in (along, normal))
-        probe = np.rint(c + normal * (thick / 2 + 3)).astype(int)  # which side is a room's floor
-        inside = 0 <= probe[1] < free.shape[0] and 0 <= probe[0] < free.shape[1] and free[probe[1], probe[0]]
-        side = normal if inside else -normal
-        hinge = ((c - along * width / 2 + side * thick / 2) + 0.5) * k - 0.5
+    direction, :func:`meshmap.synth.exports.doorways`) into ``image`` (``k`` times finer), in place; returns
+    how many."""
+    from meshmap.synth.exports import doorways
+
+    found = doorways(doors, free)
+    for c, along, side, width in found:
+        hinge = (c + 0.5) * k - 0.5
         tip = hinge + side * width * k
         px = lambda v: tuple(int(t) for t in np.rint(v * 16))  # 4 fractional bits
         cv2.line(image, px(hinge), px(tip), grey, 1, cv2.LINE_AA, shift=4)
@@ -92,7 +86,7 @@ def draw_swings(image: np.ndarray, doors: np.ndarray, free: np.ndarray, k: float
         lo, hi = sorted((a0, a1))
         lo, hi = (hi, lo + 360) if hi - lo > 180 else (lo, hi)
         cv2.ellipse(image, px(hinge), (int(round(width * k * 16)),) * 2, 0, lo, hi, grey, 1, cv2.LINE_AA, shift=4)
-    return n - 1
+    return len(found)
 
 
 def furnish(image: np.ndarray, plan, k: float, grey: int, rng: np.random.Generator, per_room: int = 2,
