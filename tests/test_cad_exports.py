@@ -65,3 +65,28 @@ def test_a_scan_aligns_to_the_rotated_block_export_where_its_truth_says(tmp_path
     dst = np.c_[to_drawing(scan.true_xy[wall]), np.ones(len(wall))] @ layout.drawing_to_pixel.T
     error = np.sqrt(np.mean(np.sum((a.forward(src) - dst[:, :2]) ** 2, 1))) * layout.map.resolution
     assert a.status == "accepted" and error < 0.1
+
+
+def test_a_courtyard_walled_in_and_named_by_nothing_is_outside_and_named_it_is_a_room(tmp_path):
+    """The five-fold floor's courtyard, white and walled in by its ring of rooms in a DXF, reached by no door:
+    outside (read as inside it was 14 % more floor); with a name printed in it, a room."""
+    import ezdxf
+
+    from meshmap.synth.plans import pentagon_plan
+
+    plan = pentagon_plan()
+    path, to_drawing = export_plan(plan, "aia-m", tmp_path / "pentagon")
+    middle = plan.layout_map().pixel_to_world(np.array([[plan.shape[1] / 2, plan.shape[0] / 2]]))  # the court's
+    layout = read_layout(path, LayoutOptions())
+    x, y = (layout.drawing_to_pixel @ np.r_[to_drawing(middle)[0], 1.0])[:2].round().astype(int)
+    truth = plan.inside.sum() * plan.resolution ** 2
+    assert layout.inside.sum() * layout.map.resolution ** 2 == pytest.approx(truth, rel=0.04)
+    assert not layout.inside[y, x] and layout.outside[y, x]
+    assert any("walled in, reached by no door" in n for n in layout.notes)
+    doc = ezdxf.readfile(path)
+    doc.modelspace().add_text("Courtyard", dxfattribs={"layer": "A-AREA-IDEN", "insert": tuple(to_drawing(middle)[0]),
+                                                       "height": 0.25})
+    doc.saveas(tmp_path / "named.dxf")
+    named = read_layout(tmp_path / "named.dxf", LayoutOptions())
+    rooms = layout_rooms(named)
+    assert named.inside[y, x] and rooms.names[int(rooms.labels[y, x])] == "Courtyard"

@@ -94,7 +94,7 @@ TEXTS = {"TEXT", "MTEXT", "ATTRIB"}
 
 def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     """A DXF floor plan as a layout (see the module docstring)."""
-    from meshmap.layouts.raster import CAVITY, blank_page, surface_of, without_cavities
+    from meshmap.layouts.raster import CAVITY, blank_page, enclosed_voids, surface_of, voids_note, without_cavities
 
     if options.dxf_layers is not None:
         try:
@@ -145,6 +145,10 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
         raise MeshmapError(path, f"the drawing's walls enclose no space ({how}); choose the wall layers with "
                                  "--dxf-layers")
     texts = [(text, label, tuple(float(v) for v in px(np.array(xy)))) for text, label, xy in labels]
+    voids = enclosed_voids(inside, openings_mask, filled, [xy for _, _, xy in texts])
+    if voids.any():
+        inside, outside = inside & ~voids, outside | voids
+        notes.append(voids_note(voids, res))
     _name_rooms(rooms, texts)
     origin = (float(lo[0]), float(lo[1]), 0.0)
     solid = wall | cavities & ~openings_mask

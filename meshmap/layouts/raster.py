@@ -915,6 +915,40 @@ def without_cavities(inside: np.ndarray, width: float, keep: np.ndarray | None =
     return inside & ~cavities, cavities
 
 
+def enclosed_voids(inside: np.ndarray, openings: np.ndarray, keep: np.ndarray,
+                   labels: list[tuple[float, float]]) -> np.ndarray:
+    """The pieces of ``inside`` that no room of the building reaches and nothing names: walled in by the
+    building (within its largest piece's footprint, holes filled), no opening on their rim, no pixel of
+    ``keep`` (the drawing's room polygons) and no label (``labels``: (x, y) px) in them. A courtyard, a light
+    well or a shaft, drawn white and walled in as a vector plan draws them, is no room: nobody walks or scans
+    it, and read as inside it was a room of its own (a five-fold floor's courtyard: 14 % more floor)."""
+    from scipy import ndimage
+
+    count, comp = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
+    if count <= 2:
+        return np.zeros_like(inside)
+    area = np.bincount(comp.ravel(), minlength=count)
+    main = int(np.argmax(area[1:])) + 1
+    footprint = ndimage.binary_fill_holes(comp == main)
+    reached = np.zeros(count, bool)  # pieces an opening touches, a room polygon covers or a label is in
+    near = cv2.dilate(openings.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)
+    reached[np.unique(comp[near | keep])] = True
+    at = np.round(np.asarray(labels, float).reshape(-1, 2)).astype(int)
+    at = at[(at[:, 0] >= 0) & (at[:, 0] < inside.shape[1]) & (at[:, 1] >= 0) & (at[:, 1] < inside.shape[0])]
+    reached[comp[at[:, 1], at[:, 0]]] = True
+    walled = np.bincount(comp[footprint].ravel(), minlength=count) == area  # every pixel within the footprint
+    void = walled & ~reached
+    void[[0, main]] = False
+    return void[comp]
+
+
+def voids_note(voids: np.ndarray, resolution: float) -> str:
+    """What :func:`enclosed_voids` took out, said."""
+    count = cv2.connectedComponents(voids.view(np.uint8), connectivity=4)[0] - 1
+    return (f"{count} piece{'s' * (count != 1)} of floor walled in, reached by no door and named by nothing "
+            f"(courtyards, light wells, shafts; {voids.sum() * resolution ** 2:.1f} m^2) taken as outside")
+
+
 def rolled(mask: np.ndarray, width: float, centres=None) -> np.ndarray:
     """What a disk ``width`` px across covers rolling inside ``mask`` (a morphological opening), with the
     corners it cannot reach: pieces of ``mask`` beside what it covers, smaller than ``width``^2."""

@@ -56,8 +56,8 @@ from shapely import Polygon
 from meshmap.errors import MeshmapError
 from meshmap.layouts import Layout, LayoutOptions, Room, drawing_resolution, rooms_mask
 from meshmap.layouts.raster import (CAVITY, DOOR_WIDTH, _reaches_border,  # the one flood from the image border
-                                    blank_page, fill_colours, surface_of, without_cavities,
-                                    without_drawings)
+                                    blank_page, enclosed_voids, fill_colours, surface_of, voids_note,
+                                    without_cavities, without_drawings)
 from meshmap.layouts.texts import room_dimensions, room_label, scale_of
 from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, classify
 
@@ -147,17 +147,21 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     # free slivers outside the rooms (a window's or a leaf's stroke beyond the wall, which keeps the page out) are
     # no room, as in the other readers
     inside, cavities = without_cavities((free & ~page) | (room_mask & ~closed), CAVITY / res, room_mask)
+    anchors = [(text, tuple(float(v) for v in to_px[:2, :2] @ xy + to_px[:2, 2])) for text, xy, _ in drawing.texts]
+    voids = enclosed_voids(inside, openings | swings_drawn, room_mask, [xy for _, xy in anchors])
+    if voids.any():
+        inside = inside & ~voids
+        notes.append(voids_note(voids, res))
     grid = np.full(shape, UNKNOWN, np.uint8)
     grid[inside | openings] = FREE
     # the walls' surface facing the inside, as every reader gives it: of the walls tagged, where they are (a
     # balcony's open side is none), else of whatever bounds the inside, as in a raster drawing
     grid[surface_of(inside, openings, walls | cavities if walls_tagged else None)] = OCCUPIED
     m = OccupancyMap(grid, float(res), path=path)
-    anchors = [(text, tuple(float(v) for v in to_px[:2, :2] @ xy + to_px[:2, 2])) for text, xy, _ in drawing.texts]
     texts: dict[str, tuple[float, float]] = {}
     for text, xy in anchors:
         texts.setdefault(text, xy)
-    outside = _reaches_border(~m.free & ~walls)
+    outside = _reaches_border(~m.free & ~walls) | voids
     return Layout(m, walls, inside, outside, openings | swings_drawn & inside, rooms=rooms, texts=texts,
                   text_anchors=anchors, drawing_to_pixel=to_px, metres_per_unit=unit, format="svg", notes=notes,
                   scale_known=known)
