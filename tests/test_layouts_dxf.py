@@ -452,3 +452,20 @@ def test_a_floor_drawn_as_a_block_names_its_rooms_its_leaves_are_no_walls_a_symb
     leaf = 6.5 * np.cos(turn) - 2.5 * np.sin(turn), 6.5 * np.sin(turn) + 2.5 * np.cos(turn)
     assert not plan.walls[_px(plan, *leaf)] and plan.inside[_px(plan, *leaf)]  # the leaf is no wall
     assert any("2 opening entities" in n for n in plan.notes)
+
+
+def test_what_a_viewer_does_not_show_and_demolished_walls_are_no_walls(tmp_path):
+    """The house with a partition to be demolished across its office (A-WALL-DEMO), another storey's walls on a
+    frozen layer, a wall on a layer turned off and an invisible line: read as the house alone."""
+    doc = ezdxf.readfile(_house(tmp_path / "house.dxf"))
+    msp = doc.modelspace()
+    msp.add_line((9500, 200), (9500, 7800), dxfattribs={"layer": "A-WALL-DEMO"})
+    doc.layers.add("Murs OG").freeze()
+    msp.add_line((200, 4000), (7000, 4000), dxfattribs={"layer": "Murs OG"})
+    doc.layers.add("Murs alt").off()
+    msp.add_line((200, 2000), (7000, 2000), dxfattribs={"layer": "Murs alt"})
+    msp.add_line((200, 6000), (7000, 6000), dxfattribs={"layer": "Murs", "invisible": 1})
+    doc.saveas(tmp_path / "shown.dxf")
+    house = read_layout(tmp_path / "house.dxf", LayoutOptions(RES))
+    shown = read_layout(tmp_path / "shown.dxf", LayoutOptions(RES))
+    assert np.array_equal(shown.walls, house.walls) and np.array_equal(shown.inside, house.inside)

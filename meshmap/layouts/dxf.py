@@ -69,7 +69,8 @@ OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip",
                "schrank", "cabinet", "border", "rahmen", "cadre", "sheet", "plot", "furniture", "furnishing",
                "mobilier", "mobiliario", "möblierung", "einrichtung", "dimension", "bemaßung", "bemassung", "cotation",
                "annotation", "equipment", "sanitary", "plumbing", "electrical", "power", "schraffur", "virtual",
-               "virtuell", "imaginary", "fictive")  # whole words: a stem here takes only the _ENDINGS
+               "virtuell", "imaginary", "fictive", "demo", "demolition", "demolish", "abbruch", "rückbau", "démolition",
+               "demolished", "demolir", "demolición", "demolizione")  # whole words: a stem here takes only the _ENDINGS
 WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
@@ -104,7 +105,7 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     doc = open_dxf(path)
     scale, notes = drawing_unit(doc, options.dxf_unit, path)
     tol = 0.1 * (options.resolution or DEFAULT_RESOLUTION) / scale  # curves flattened to a tenth of a pixel or finer
-    items = list(_flatten(doc.modelspace(), EXTENT[0] / scale))
+    items = list(_flatten(doc.modelspace(), EXTENT[0] / scale, hidden_layers(doc)))
     openings = [e for e, layer, blocks in items if e.dxftype() in ENTITIES and _is_opening(e, layer, blocks, scale)]
     leaves = _leaves(items, openings, LEAF_TOLERANCE / scale, tol)
     if leaves:  # drawn where walls are (a floor drawn as a block, every line on its layer): the doors' leaves
@@ -459,9 +460,11 @@ def _trial(wall_lines: list[np.ndarray], opening_lines: list[np.ndarray], rings:
     return float(inside.sum() * TRIAL_RESOLUTION ** 2), int(len(np.unique(held[held > 0])))
 
 
-def _flatten(space, plan_size: float, layer: str | None = None, blocks: tuple[str, ...] = ()):
-    """(entity, effective layer, enclosing block names) of a layout, block references and multilines
-    expanded (a multiline's lines on its layer).
+def _flatten(space, plan_size: float, hidden: frozenset[str] = frozenset(), layer: str | None = None,
+             blocks: tuple[str, ...] = ()):
+    """(entity, effective layer, enclosing block names) of a layout as a viewer shows it, block references and
+    multilines expanded (a multiline's lines on its layer): nothing on a layer of ``hidden`` (turned off or
+    frozen: another storey's walls, a demolished state) and no entity made invisible.
 
     An entity on layer "0" inside a block is drawn on the reference's layer (AutoCAD's rule). A reference
     whose texts span ``plan_size`` drawing units or more with what else it draws is a drawing of its own (a
@@ -473,6 +476,8 @@ def _flatten(space, plan_size: float, layer: str | None = None, blocks: tuple[st
     for e in space:
         own = e.dxf.layer if layer is None or e.dxf.layer != "0" else layer
         kind = e.dxftype()
+        if own in hidden or e.dxf.get("invisible", 0):
+            continue
         if kind in EXPANDED:
             inside = blocks + (e.dxf.name,) if kind == "INSERT" else blocks
             for attrib in e.attribs if kind == "INSERT" else ():
@@ -485,9 +490,14 @@ def _flatten(space, plan_size: float, layer: str | None = None, blocks: tuple[st
                         inside = blocks
             except (DXFError, ValueError, TypeError, ZeroDivisionError):  # a degenerate reference: nothing drawn
                 continue
-            yield from _flatten(inner, plan_size, own, inside)
+            yield from _flatten(inner, plan_size, hidden, own, inside)
         elif kind in ENTITIES or kind in TEXTS:
             yield e, own, blocks
+
+
+def hidden_layers(doc) -> frozenset[str]:
+    """The layers a viewer does not show: turned off or frozen."""
+    return frozenset(layer.dxf.name for layer in doc.layers if layer.is_off() or layer.is_frozen())
 
 
 def _path_points(e, tol: float) -> np.ndarray:
@@ -574,7 +584,7 @@ def dxf_labels(path: str | Path, world_to_pixel, unit: float | None = None) -> d
     (metres -> px, the frame :func:`read_dxf_layout` gives its map)."""
     doc = open_dxf(path)
     scale = drawing_unit(doc, unit, Path(path))[0]
-    found = _labels(_flatten(doc.modelspace(), EXTENT[0] / scale), lambda p: np.asarray(world_to_pixel(p[None] * scale))[0])
+    found = _labels(_flatten(doc.modelspace(), EXTENT[0] / scale, hidden_layers(doc)), lambda p: np.asarray(world_to_pixel(p[None] * scale))[0])
     return {_text(label): xy for _, label, xy in reversed(found)}  # the first of equal labels
 
 
