@@ -171,6 +171,20 @@ def test_an_untagged_swing_drawn_with_the_walls_is_floor(tmp_path):
     assert plan.inside.sum() * 0.05 ** 2 == pytest.approx(15.88 * 7.88, rel=0.03)
 
 
+@pytest.mark.parametrize("hidden", ['style="display:none"', 'visibility="hidden"', 'style="visibility: hidden"'])
+def test_what_a_viewer_does_not_show_is_no_wall(tmp_path, hidden):
+    # a 16 x 8 m room in mm and a 4 m bar across it that a viewer does not show, nor its label
+    room = ('<path stroke="#000" stroke-width="120" fill="none" d="M 1000,1000 H 17000 V 9000 H 1000 Z"/>'
+            '<text x="9000" y="5000" font-size="250">Office</text>')
+    page = 'width="18000mm" height="10000mm" viewBox="0 0 18000 10000"'
+    plain = read_layout(_write(tmp_path, room, page, "plain.svg"), LayoutOptions(resolution=0.05))
+    plan = read_layout(_write(tmp_path, room + f'<g {hidden}><rect x="3000" y="3000" width="4000" height="200" '
+                              'fill="#000"/><text x="4000" y="4000" font-size="250">Kitchen</text></g>', page),
+                       LayoutOptions(resolution=0.05))
+    assert np.array_equal(plan.walls, plain.walls) and np.array_equal(plan.inside, plain.inside)
+    assert list(plan.texts) == ["Office"]
+
+
 @pytest.mark.parametrize("text, error", [("<svg", "not a readable SVG"), ("<html/>", "not an SVG")])
 def test_a_file_that_is_not_an_svg_is_a_one_line_error(tmp_path, text, error):
     (tmp_path / "bad.svg").write_text(text)

@@ -1,8 +1,8 @@
 """SVG floor plans: read with svgelements, rasterised into a layout.
 
 Geometry comes from svgelements (the whole path grammar, elliptical arcs included, every
-transform, ``<use>``, CSS styles, ``display: none``), sampled into rings in the drawing's
-user units. What each shape is comes from the drawing itself: the ``class`` tokens, ``id``
+transform, ``<use>``, CSS styles; nothing ``display: none`` or ``visibility: hidden``, as a viewer
+shows it), sampled into rings in the drawing's user units. What each shape is comes from the drawing itself: the ``class`` tokens, ``id``
 and Inkscape layer label (``inkscape:label``) of the shape or its nearest tagged ancestor:
 
 * walls: ``Wall``, ``Walls``, ``Mur``, ``Wand``, ``A-WALL...`` (or ``walls``, a regular expression
@@ -226,11 +226,12 @@ def parse_svg(source: str | Path | io.StringIO, walls: str | None = None, name: 
             role = "other"
         elif role == "room" and cls:
             role = ""  # a room's label, dimension marks: not its outline
-        if isinstance(node, se.Shape):
+        shown = str(node.values.get("visibility", "visible")).strip() not in ("hidden", "collapse")  # (inherited)
+        if isinstance(node, se.Shape) and shown:
             rings = [(pts @ to_user[:2, :2].T + to_user[:2, 2], closed) for pts, closed in _rings(node)]
             if rings:
                 drawing.shapes.append(Shape(rings, role, *_style(node, to_user), group))
-        elif isinstance(node, se.Text) and node.text and node.text.strip():
+        elif isinstance(node, se.Text) and shown and node.text and node.text.strip():
             xy = np.array(_matrix(node.transform)) @ [_length(node.x, node), _length(node.y, node), 1.0]
             drawing.texts.append((" ".join(node.text.split()), (to_user @ xy)[:2], group))
         if isinstance(node, (se.Group, se.Use, se.SVG)):
