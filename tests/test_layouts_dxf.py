@@ -469,3 +469,22 @@ def test_what_a_viewer_does_not_show_and_demolished_walls_are_no_walls(tmp_path)
     house = read_layout(tmp_path / "house.dxf", LayoutOptions(RES))
     shown = read_layout(tmp_path / "shown.dxf", LayoutOptions(RES))
     assert np.array_equal(shown.walls, house.walls) and np.array_equal(shown.inside, house.inside)
+
+
+def test_us_national_cad_standard_layers_columns_are_walls_patterns_and_casework_are_not(tmp_path):
+    """A 10 x 6 m room (m) on A-WALL, a 0.4 m column on A-COLS in its middle, a floor pattern on A-FLOR-PATT, a
+    counter on Q-CASE and a fixture on P-FIXT: the column is a wall (it was not read), the rest is floor."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    _rect(msp, 0, 0, 10, 6, "A-WALL")
+    _rect(msp, 4.8, 2.8, 5.2, 3.2, "A-COLS")
+    for x in np.arange(0.5, 10, 0.5):
+        msp.add_line((x, 0), (x, 6), dxfattribs={"layer": "A-FLOR-PATT"})
+    _rect(msp, 7, 0, 10, 0.6, "Q-CASE")
+    _rect(msp, 1, 5, 1.6, 6, "P-FIXT")
+    doc.saveas(tmp_path / "ncs.dxf")
+    plan = read_layout(tmp_path / "ncs.dxf", LayoutOptions(RES))
+    assert plan.walls[_px(plan, 5, 3)] and plan.map.occupied[_px(plan, 4.8, 3)]   # the column, and its face
+    assert not plan.walls[_px(plan, 2.5, 3)] and not plan.walls[_px(plan, 8.5, 0.6)] and not plan.walls[_px(plan, 1.3, 5)]
+    assert any("A-COLS, A-WALL (by name)" in n for n in plan.notes), plan.notes

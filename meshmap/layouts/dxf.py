@@ -52,7 +52,7 @@ WALL_WORDS = ("wall", "mur", "wand", "wände", "waende", "mauer", "muro", "paret
               "cloison", "partition", "seinä", "seina", "vägg", "vagg", "vegg", "væg", "muur", "ściana", "sciana",
               "stěna", "stena", "стен", "стін", "column", "colonne", "columna", "colonna", "pillar", "pilar",
               "pilastro", "poteau", "stütze", "stuetze", "pfeiler", "pelare", "søjle", "pylväs", "kolom", "колон",
-              "壁", "墙", "牆", "柱")
+              "cols", "壁", "墙", "牆", "柱")  # COLS: the US National CAD Standard's columns (A-COLS, S-COLS)
 OPENING_WORDS = ("door", "tür", "tuer", "türe", "porte", "puerta", "porta", "deur", "dør", "dörr", "ovi", "drzwi",
                  "двер", "window", "win", "fenster", "fenêtre", "fenetre", "ventana", "finestra", "raam", "vindu",
                  "fönster", "ikkuna", "okno", "окн", "glass", "glaz", "glazing", "crystal", "cristal", "vitr", "verre",
@@ -70,7 +70,12 @@ OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip",
                "mobilier", "mobiliario", "möblierung", "einrichtung", "dimension", "bemaßung", "bemassung", "cotation",
                "annotation", "equipment", "sanitary", "plumbing", "electrical", "power", "schraffur", "virtual",
                "virtuell", "imaginary", "fictive", "demo", "demolition", "demolish", "abbruch", "rückbau", "démolition",
-               "demolished", "demolir", "demolición", "demolizione")  # whole words: a stem here takes only the _ENDINGS
+               "demolished", "demolir", "demolición", "demolizione",
+               # the US National CAD Standard's abbreviations: floor (A-FLOR-PATT, -STRS), patterns, fixtures,
+               # equipment, ceiling, lighting, symbols, details, casework, stairs, elevations, sections, title
+               # blocks, non-plotting, revisions, legends, schedules, keynotes
+               "flor", "patt", "fixt", "eqpm", "clng", "lite", "symb", "detl", "case", "strs", "elev", "sect", "ttlb",
+               "nplt", "revs", "legn", "schd", "keyn")  # whole words: a stem here takes only the _ENDINGS
 WALL_WIDTH = 0.05  # m, drawn width of a wall line
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
