@@ -314,16 +314,15 @@ def _leaves(items, openings: list, reach: float, tol: float) -> set[int]:
     tree = cKDTree(hinge)
     out = set()
     for e, pts in shapes:
-        for k in tree.query_ball_point(pts, reach, return_sorted=False).tolist() if len(pts) <= 10 else []:
-            for i in set(k):
-                q = pts - hinge[i]
-                r = np.hypot(*q.T)
-                far = q[r > reach]
-                s0, s1 = ends[i]
-                inside = (_cross(s0, far) * _cross(s0, s1) >= -reach * radius[i]) & \
-                         (_cross(far, s1) * _cross(s0, s1) >= -reach * radius[i])
-                if len(far) and radius[i] - reach <= r.max() <= radius[i] + reach and inside.all():
-                    out.add(id(e))
+        for i in set().union(*tree.query_ball_point(pts, reach)):  # the swings whose hinge a vertex is at
+            q = pts - hinge[i]
+            r = np.hypot(*q.T)
+            far = q[r > reach]
+            s0, s1 = ends[i]
+            turn = _cross(s0, s1)  # the far vertices between the arc's two ends, as seen from the hinge
+            within = (_cross(s0, far) * turn >= -reach * radius[i]) & (_cross(far, s1) * turn >= -reach * radius[i])
+            if len(far) and radius[i] - reach <= r.max() <= radius[i] + reach and within.all():
+                out.add(id(e))
     return out
 
 
