@@ -14,7 +14,8 @@ walls one black path, swings stroked, names as text, no classes).
 
 Each is read by ``meshmap.layouts.read_layout`` with no option. Printed per floor and export: the inside read
 against the plan's (m^2), how many of the plan's rooms are named right (``meshmap segment``'s room holding the
-room's middle carries its name), whether the plan's units were known; then every scan aligned to it as ``meshmap
+room's middle carries its name) and how much of their floor (each cell's room carries its room's name),
+whether the plan's units were known; then every scan aligned to it as ``meshmap
 align`` aligns (``AlignConfig().for_layout(scale_known)``) and to the plan's own image (heldout.py's layout,
 its scale unknown): status and RMS error (m) of the scan's truth (of an ambiguous answer, the listed placement
 nearest the truth, its similarity alone). The tallies at the end count right answers accepted, ambiguous and
@@ -51,17 +52,29 @@ SUCCESS = 1.0  # m RMS
 
 
 # ------------------------------------------------------------------ judging
-def named_right(layout, rooms, to_drawing) -> int:
+def named_right(layout, plan, rooms, to_drawing) -> tuple[int, float]:
     """How many of the plan's rooms the layout's rooms (``meshmap segment``'s: the drawing's polygons, segmentation
-    of the rest, names from the texts) name right: the room holding its middle has its label."""
+    of the rest, names from the texts) name right (the room holding its middle has its label), and the share of
+    the plan's room floor whose layout room has its room's label (each plan cell's middle looked up)."""
     found = layout_rooms(layout)
+
+    def label_of(room: int) -> tuple[str, str]:
+        return found.numbers.get(room, ""), found.names.get(room, "")
+
     count = 0
     for name, _, middle in rooms:
         x, y = (layout.drawing_to_pixel @ np.r_[to_drawing(middle[None])[0], 1.0])[:2]
-        room = int(found.labels[int(round(y)), int(round(x))])
         label = parse_label(name)
-        count += room > 0 and (found.numbers.get(room, ""), found.names.get(room, "")) == (label.number, label.name)
-    return count
+        count += label_of(int(found.labels[int(round(y)), int(round(x))])) == (label.number, label.name)
+    rows, cols = np.nonzero(plan.rooms)
+    xy = np.c_[to_drawing(plan.layout_map().pixel_to_world(np.c_[cols, rows].astype(float))), np.ones(len(rows))]
+    x, y = np.rint((xy @ layout.drawing_to_pixel.T)[:, :2]).astype(int).T
+    ok = (x >= 0) & (x < layout.shape[1]) & (y >= 0) & (y < layout.shape[0])
+    got = np.zeros(len(rows), int)
+    got[ok] = found.labels[y[ok], x[ok]]
+    want = {rid: (lab.number, lab.name) for rid, lab in ((r, parse_label(n)) for r, n in plan.names.items())}
+    right = [label_of(int(g)) == want[int(t)] for g, t in zip(got, plan.rooms[rows, cols])]
+    return count, float(np.mean(right))
 
 
 def answer(case, building, cfg) -> tuple[str, float]:
@@ -106,9 +119,10 @@ def main() -> None:
             got = [answer(H.Case(c.building, c.name, c.sensor, c.src, to_px(world(c.dst))), exported,
                           AlignConfig().for_layout(layout.scale_known)) for c in b.cases]
             rows[k] += got
-            named = named_right(layout, rooms, to_drawing)
+            named, floor = named_right(layout, plan, rooms, to_drawing)
             print(f"{name:10s} {k:13s} inside {read:6.1f} of {truth_inside:6.1f} m^2, rooms named {named:2d} of "
-                  f"{len(rooms):2d}, units {'known' if layout.scale_known else 'unknown'} | "
+                  f"{len(rooms):2d} ({100 * floor:4.1f} % of their floor), units "
+                  f"{'known' if layout.scale_known else 'unknown'} | "
                   + "  ".join(f"{s[:3]} {e:5.2f}/{o[0][:3]} {o[1]:5.2f}" for (s, e), o in zip(got, own)), flush=True)
     for k, got in rows.items():
         right = {s: sum(1 for st, e in got if st == s and e < SUCCESS) for s in ("accepted", "ambiguous", "rejected")}

@@ -219,7 +219,8 @@ def test_aia_wall_layer_and_a_door_swing_drawn_on_it(tmp_path):
     doc.saveas(tmp_path / "a.dxf")
     plan = read_layout(tmp_path / "a.dxf", LayoutOptions(RES))
     swing = (4 + 0.9 * np.cos(np.radians(45)), 0.9 * np.sin(np.radians(45)))
-    assert plan.openings[_px(plan, *swing)] and not plan.walls[_px(plan, *swing)]
+    assert not plan.walls[_px(plan, *swing)]  # the arc is no wall, nor an opening: its leaf open is (its radius)
+    assert not plan.openings[_px(plan, *swing)] and plan.openings[_px(plan, 4, 0.45)]
     assert plan.walls[_px(plan, 0, 2)] and not plan.walls[_px(plan, 2, 2.3)]
 
 
@@ -366,12 +367,14 @@ def _workshop(path):
 
 def test_light_partitions_are_walls_when_the_heavy_lines_alone_leave_the_labels_in_one_room(tmp_path):
     """The heaviest line weight alone would be the outer walls: one room round three labels. Every layer not
-    named as something else parts them, so it is the reading; the doors drawn ajar are openings."""
+    named as something else parts them, so it is the reading; the doors drawn ajar stand in their doorways
+    (the openings) and their arcs are floor."""
     plan = read_layout(_workshop(tmp_path / "workshop.dxf"), LayoutOptions(RES))
     assert plan.walls[_px(plan, 400, 400)] and plan.walls[_px(plan, 800, 300)] and plan.walls[_px(plan, 0, 300)]
     assert any("leave the 3 room labels in 1 room, not 3" in n for n in plan.notes)
     arc = (400 + 90 * np.cos(np.radians(75)), 100 + 90 * np.sin(np.radians(75)))
-    assert plan.openings[_px(plan, *arc)] and not plan.walls[_px(plan, *arc)]
+    assert not plan.walls[_px(plan, *arc)] and not plan.openings[_px(plan, *arc)]
+    assert plan.openings[_px(plan, 400, 145)]  # the door in its doorway: the arc's radius along it
     out = tmp_path / "rooms.png"
     assert main(["segment", str(tmp_path / "workshop.dxf"), "-o", str(out), "--resolution", str(RES)]) == 0
     rooms = {r["name"]: r["area_m2"] for r in json.loads(out.with_suffix(".json").read_text())["rooms"]}

@@ -473,7 +473,6 @@ def test_door_swings_drawn_in_hairlines_are_floor_and_no_wall(tmp_path):
     and a swing at 30 degrees (a door in a slanted wall) are swings too."""
     img, hinge, width = _two_rooms_fine()
     plain = read_layout(_write(tmp_path, img, "plain.png"), LayoutOptions(FINE))
-    before = img.copy()
     _swing(img, hinge, width, 0)                                      # into the right room, down from the hinge
     _swing(img, (int(3 / FINE), int(3 / FINE)), 0.8 / FINE, 30, leaf=None)  # leafless, in the left room
     _swing(img, (int(8 / FINE), int(2 / FINE)), 0.8 / FINE, 30)       # turned 30 degrees, in the right room
@@ -481,9 +480,17 @@ def test_door_swings_drawn_in_hairlines_are_floor_and_no_wall(tmp_path):
     assert any(n.startswith("3 door swings") for n in plan.notes), plan.notes
     # the plain plan's inside and wall surface, but for the pixels where the hairlines touch the walls
     assert (plan.inside != plain.inside).sum() <= 10 and (plan.map.occupied != plain.map.occupied).sum() <= 10
-    # the swings are the plan's openings (a door drawn in its doorway, which room segmentation closes it with)
-    drawn = (img < 128) & (before >= 128)
-    assert not plain.openings.any() and plan.openings[drawn].mean() > 0.8 and not (plan.openings & ~plan.inside).any()
+    # each swing's two radii are the plan's openings (the door in its doorway, which room segmentation closes it
+    # with, and its leaf open), not its arc: the floor the door sweeps is the room's it opens into
+    def near(deg, k):  # the openings within 2 px of the point k radii from the hinge at deg
+        x, y = np.rint(np.asarray(hinge) + k * width * np.array([np.cos(np.deg2rad(deg)), np.sin(np.deg2rad(deg))]))
+        return plan.openings[int(y) - 2:int(y) + 3, int(x) - 2:int(x) + 3].any()
+
+    assert not plain.openings.any() and not (plan.openings & ~plan.inside).any()
+    assert near(90, 0.5) and near(0, 0.5) and not near(45, 1.0) and not near(30, 1.0)
+    count, parts = cv2.connectedComponents((plan.inside & ~plan.openings).astype(np.uint8), connectivity=8)
+    left, right = (parts[int(1.5 / FINE), int(x / FINE)] for x in (1.5, 10.5))
+    assert left and right and left != right  # the doorway closed
 
 
 def test_a_double_doors_two_swings_are_floor(tmp_path):

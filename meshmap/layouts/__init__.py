@@ -75,7 +75,8 @@ class Layout:
     outside : (H, W) bool
         Space outside the building: what is not free and reaches the image border.
     openings : (H, W) bool
-        Doors and windows: gaps in the walls, not walls.
+        Doors and windows: gaps in the walls, not walls; a door drawn with its swing is its doorway and its
+        leaf open (not the arc), which room segmentation closes.
     rooms : list of Room
         Room polygons the drawing carries; empty when it carries none.
     texts : dict

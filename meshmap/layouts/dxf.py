@@ -160,7 +160,12 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     solid = wall | cavities & ~openings_mask
     m = OccupancyMap.from_masks(surface_of(inside, openings_mask, solid), inside, res, origin=origin, path=path)
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
-    return Layout(m, solid, inside, outside, openings_mask & ~wall, rooms=rooms,
+    # the layout's openings, which room segmentation closes: each swing's doorway and open leaf (its two radii,
+    # not its arc: the floor the door sweeps is the room's it opens into), the other openings as drawn
+    arcs = [e for e in openings if _swing(e)]
+    doors = _draw((h, w), [px(p) for p in _polylines([e for e in openings if not _swing(e)], tol) + _radii(arcs)],
+                  width)
+    return Layout(m, solid, inside, outside, doors & ~wall, rooms=rooms,
                   texts={_text(label): xy for _, label, xy in reversed(texts)},
                   text_anchors=[(text, xy) for text, _, xy in texts], drawing_to_pixel=to_px, metres_per_unit=scale,
                   format="dxf", notes=notes, scale_known=True)  # a unit of length, given, stated or told by its sizes
@@ -324,6 +329,11 @@ def _leaves(items, openings: list, reach: float, tol: float) -> set[int]:
             if len(far) and radius[i] - reach <= r.max() <= radius[i] + reach and within.all():
                 out.add(id(e))
     return out
+
+
+def _radii(arcs: list) -> list[np.ndarray]:
+    """The two radii of each arc (drawing units): of a door's swing, its doorway and its leaf open."""
+    return [np.array([_xy(a.ocs().to_wcs(a.dxf.center)), _xy(end)]) for a in arcs for end in (a.start_point, a.end_point)]
 
 
 def _xy(v) -> tuple[float, float]:

@@ -115,10 +115,10 @@ def read_raster(path: Path, options: LayoutOptions) -> Layout:
     grey, alpha = grey_image(image, image_path)
     if negate:
         grey = 255 - grey
-    inside, walls, outside, surface, swings, notes = read_drawing(grey, alpha, m.resolution, image_path,
-                                                                  fills=None if negate else colour_fills(image))
+    inside, walls, outside, surface, doors, notes = read_drawing(grey, alpha, m.resolution, image_path,
+                                                                 fills=None if negate else colour_fills(image))
     m = OccupancyMap.from_masks(surface, inside, m.resolution, origin=m.origin, mesh_to_map=m.mesh_to_map, path=path)
-    return Layout(m, walls, inside, outside, swings, format=fmt, notes=notes)
+    return Layout(m, walls, inside, outside, doors, format=fmt, notes=notes)
 
 
 def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: float = 0.05,
@@ -141,9 +141,9 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
 
     Returns
     -------
-    inside, walls, outside, surface, swings : (H, W) bool
-        ``surface`` is the boundary of ``inside``: the non-inside pixels 4-adjacent to it; ``swings`` the door
-        swings' pixels, floor (``inside``), the openings of the layout.
+    inside, walls, outside, surface, doors : (H, W) bool
+        ``surface`` is the boundary of ``inside``: the non-inside pixels 4-adjacent to it; ``doors`` the doors
+        drawn in their doorways (each swing's doorway and open leaf), floor, the openings of the layout.
     notes : list of str
         What the reading assumed, said out loud.
     """
@@ -167,7 +167,7 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if shaded is not None:
         notes.append(f"{shaded.sum() * resolution ** 2:.1f} m^2 shaded light grey (greys {tints[0]}-{tints[1]}, pieces "
                      f"at least {FILL_WIDTH:g} m wide away from the image border) taken as floor")
-    free, drawn, pieces, swings = without_drawings(grey, free, resolution)
+    free, drawn, pieces, doors = without_drawings(grey, free, resolution)
     notes += drawn
     comp, size, _ = pieces or pieces_of(~free)
     speck = size < SPECK / resolution
@@ -215,20 +215,20 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     if not surface.any():
         raise MeshmapError(path, "the drawing's free space has no walls around it")
     walls = ~inside & ~outside | surface
-    return inside, walls, outside, surface, swings & inside, notes
+    return inside, walls, outside, surface, doors & inside, notes
 
 
 def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
     """``free`` with what a plan draws in hairlines besides its walls taken as floor, the notes saying so,
-    :func:`~meshmap.geometry.pieces_of` the ink left where it was computed for it (else None), and the door
-    swings' pixels (a door drawn in its doorway, which room segmentation closes it with): door swings
+    :func:`~meshmap.geometry.pieces_of` the ink left where it was computed for it (else None), and the doors
+    drawn in their doorways (:func:`door_swings`' radii, which room segmentation closes them with): door swings
     (:func:`door_swings`) and, in plans drawn fine enough to tell a hairline from a wall, furniture and fixtures
     outlined standing free (:func:`outlines`) or against the walls (:func:`outlines_at_walls`), and text; coarser,
     text printed bold alone. A sensor sees none of them as a wall: through a doorway, over a bed."""
     notes = []
     thin, wide = hairlines(~free, resolution)
     runs = _runs(thin)
-    swings, count = door_swings(thin, resolution, runs)
+    swings, doors, count = door_swings(thin, resolution, runs)
     if count:  # (the blob where leaf meets arc, wider than a hairline, is left a speck standing free)
         free = free | swings
         notes.append(f"{count} door swings (hairline arcs of {SWING_RADIUS[0]:g}-{SWING_RADIUS[1]:g} m about a hinge, "
@@ -239,9 +239,9 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
         # (no pixel taken as hairline, every piece is judged as bold text alone)
         text = outlines(comp, size, area, np.zeros_like(thin), grey, free, resolution)[1]
         if not text.any():
-            return free, notes, pieces, swings
+            return free, notes, pieces, doors
         notes.append(f"{text.sum()} pieces of text and symbols standing free (bold) taken as floor")
-        return free | text[comp], notes, None, swings
+        return free | text[comp], notes, None, doors
     drawn, text, dashes = outlines(comp, size, area, thin & ~free, grey, free, resolution)
     if drawn.any():
         free = free | drawn[comp]
@@ -266,7 +266,7 @@ def without_drawings(grey: np.ndarray, free: np.ndarray, resolution: float):
         notes.append(f"{hatch.sum() * resolution ** 2:.1f} m^2 of floor hatched in hairlines (tiles, boards) taken "
                      "as floor")
     # where their lines crossed, blobs wider than a hairline are left standing free: the pieces are others
-    return free, notes, None if drawn.any() or count or hatch is not None else pieces, swings
+    return free, notes, None if drawn.any() or count or hatch is not None else pieces, doors
 
 
 def hatched_floors(thin: np.ndarray, wide: np.ndarray, resolution: float) -> np.ndarray | None:
@@ -302,19 +302,21 @@ def hatched_floors(thin: np.ndarray, wide: np.ndarray, resolution: float) -> np.
     return hatch | lines & at_wall & cv2.dilate(hatch.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
 
 
-def door_swings(thin: np.ndarray, resolution: float, runs=None) -> tuple[np.ndarray, int]:
+def door_swings(thin: np.ndarray, resolution: float, runs=None) -> tuple[np.ndarray, np.ndarray, int]:
     """The door swings among a plan's hairlines (``thin``, :func:`hairlines`): pieces that are a quarter circle's
     arc of a radius in ``SWING_RADIUS`` about a hinge, with or without the leaf from the hinge to one end, in any
     orientation, or two such mirrored (a double door, its arcs meeting in the doorway's middle); returns their
-    pixels and how many doors. ``runs``: :func:`_runs` of ``thin``, when known.
+    pixels, each swing's two radii drawn 2 px wide (its doorway and its leaf open: the door standing in its
+    doorway, which room segmentation closes it with) and how many doors. ``runs``: :func:`_runs` of ``thin``,
+    when known.
 
     Architectural plans draw every door so; read as ink, leaf and arc close the doorway and put 2.5 door widths
     of wall where a sensor sees none (``benchmarks/plan_drawings.py``).
     """
     _, xs, ys, _, starts, ends, side = runs or _runs(thin)
-    swings, count = np.zeros_like(thin), 0
+    swings, doors, count = np.zeros_like(thin), np.zeros(thin.shape, np.uint8), 0
     if not len(xs):
-        return swings, count
+        return swings, doors.view(bool), count
     lo, hi = (r / resolution for r in SWING_RADIUS)
     # an arc bulges 0.29 of its radius off its chord: a straight stroke (a wall drawn thin, between its junctions)
     # spreads a pixel or so across itself, and is no swing
@@ -337,8 +339,15 @@ def door_swings(thin: np.ndarray, resolution: float, runs=None) -> tuple[np.ndar
             within = (np.hypot(gx - hinge[0], gy - hinge[1]) <= r + 2) & (np.abs(np.angle(np.exp(
                 1j * (np.arctan2(gy - hinge[1], gx - hinge[0]) - heading)))) <= span / 2 + np.deg2rad(5))
             swings[box] |= thin[box] & within
+            # the arc's ends (its pixels' extreme turns about the heading, which leans to the leaf's side)
+            arc = thin[box] & within & (np.abs(np.hypot(gx - hinge[0], gy - hinge[1]) - r) <= max(1.5, 0.05 * r))
+            turn = np.angle(np.exp(1j * (np.arctan2(gy - hinge[1], gx - hinge[0]) - heading)))[arc]
+            for end in (heading + turn.min(), heading + turn.max()) if len(turn) else ():
+                tip = hinge + r * np.array([np.cos(end), np.sin(end)])
+                cv2.line(doors, *(tuple(int(v) for v in np.rint(q * 16)) for q in (hinge, tip)), 1, 2, cv2.LINE_8,
+                         shift=4)
         count += 1
-    return swings, count
+    return swings, doors.view(bool), count
 
 
 def _runs(mask: np.ndarray):

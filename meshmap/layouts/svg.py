@@ -119,7 +119,7 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
         raise MeshmapError(path, f"no shape's class, id or layer label matches --svg-walls {options.svg_walls!r}")
     if walls_tagged:
         walls = _coverage([s for s in drawing.shapes if s.role == "wall"], to_px, shape) >= 0.5  # hairlines too
-        grey_unknown, swings_drawn = np.zeros(shape, bool), np.zeros(shape, bool)
+        grey_unknown, doors = np.zeros(shape, bool), np.zeros(shape, bool)
         notes.append(f"walls: {sum(s.role == 'wall' for s in drawing.shapes)} shapes tagged as walls")
     else:
         painted = [s for s in drawing.shapes if s.role not in ("opening", "other")]
@@ -127,7 +127,7 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
         grid = classify(grey, path=path)
         # what plans draw in thin strokes besides walls, as a raster plan's reader takes it: door swings,
         # furniture, text and hatches are floor (a sensor sees through a doorway and over a bed)
-        free, drawn, _, swings_drawn = without_drawings(grey, grid == FREE, res)
+        free, drawn, _, doors = without_drawings(grey, grid == FREE, res)
         walls, grey_unknown = (grid == OCCUPIED) & ~free, (grid == UNKNOWN) & ~free
         notes.append("walls: nothing tagged as wall, every dark shape taken (--svg-walls to choose)")
         notes += drawn
@@ -148,7 +148,7 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     # no room, as in the other readers
     inside, cavities = without_cavities((free & ~page) | (room_mask & ~closed), CAVITY / res, room_mask)
     anchors = [(text, tuple(float(v) for v in to_px[:2, :2] @ xy + to_px[:2, 2])) for text, xy, _ in drawing.texts]
-    voids = enclosed_voids(inside, openings | swings_drawn, room_mask, [xy for _, xy in anchors])
+    voids = enclosed_voids(inside, openings | doors, room_mask, [xy for _, xy in anchors])
     if voids.any():
         inside = inside & ~voids
         notes.append(voids_note(voids, res))
@@ -162,7 +162,7 @@ def read_svg(path: Path, options: LayoutOptions) -> Layout:
     for text, xy in anchors:
         texts.setdefault(text, xy)
     outside = _reaches_border(~m.free & ~walls) | voids
-    return Layout(m, walls, inside, outside, openings | swings_drawn & inside, rooms=rooms, texts=texts,
+    return Layout(m, walls, inside, outside, openings | doors & inside, rooms=rooms, texts=texts,
                   text_anchors=anchors, drawing_to_pixel=to_px, metres_per_unit=unit, format="svg", notes=notes,
                   scale_known=known)
 
