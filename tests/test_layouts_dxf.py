@@ -491,3 +491,22 @@ def test_us_national_cad_standard_layers_columns_are_walls_patterns_and_casework
     assert plan.walls[_px(plan, 5, 3)] and plan.map.occupied[_px(plan, 4.8, 3)]   # the column, and its face
     assert not plan.walls[_px(plan, 2.5, 3)] and not plan.walls[_px(plan, 8.5, 0.6)] and not plan.walls[_px(plan, 1.3, 5)]
     assert any("A-COLS, A-WALL (by name)" in n for n in plan.notes), plan.notes
+
+
+def test_a_curved_window_is_no_door_and_parts_no_room(tmp_path):
+    """A 10 x 6 m room (m) whose facade bows out in a 3 m window arc turning 60 degrees on A-GLAZ: an opening,
+    but no door's swing (its radius is no door's), so its radii across the room close nothing for segmentation."""
+    from meshmap.transfer.layout_rooms import layout_rooms
+
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 6
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (10, 0), (10, 6), (6.5, 6)], dxfattribs={"layer": "A-WALL"})
+    msp.add_lwpolyline([(3.5, 6), (0, 6), (0, 0)], dxfattribs={"layer": "A-WALL"})
+    msp.add_arc((5, 6 - 3 * np.cos(np.radians(30))), 3, 60, 120, dxfattribs={"layer": "A-GLAZ"})
+    msp.add_text("Office", dxfattribs={"layer": "A-AREA-IDEN", "insert": (5, 3), "height": 0.25})
+    doc.saveas(tmp_path / "bow.dxf")
+    plan = read_layout(tmp_path / "bow.dxf", LayoutOptions(RES))
+    rooms = layout_rooms(plan)
+    assert len(set(np.unique(rooms.labels)) - {0}) == 1 and list(rooms.names.values()) == ["Office"]
+    assert not plan.openings[_px(plan, 5, 4.5)]  # the arc's centre side: no radius drawn across the room

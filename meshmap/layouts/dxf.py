@@ -112,7 +112,7 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     tol = 0.1 * (options.resolution or DEFAULT_RESOLUTION) / scale  # curves flattened to a tenth of a pixel or finer
     items = list(_flatten(doc.modelspace(), EXTENT[0] / scale, hidden_layers(doc)))
     openings = [e for e, layer, blocks in items if e.dxftype() in ENTITIES and _is_opening(e, layer, blocks, scale)]
-    leaves = _leaves(items, openings, LEAF_TOLERANCE / scale, tol)
+    leaves = _leaves(items, openings, scale, tol)
     if leaves:  # drawn where walls are (a floor drawn as a block, every line on its layer): the doors' leaves
         openings += [e for e, _, _ in items if id(e) in leaves]
         items = [item for item in items if id(item[0]) not in leaves]
@@ -162,9 +162,9 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
     # the layout's openings, which room segmentation closes: each swing's doorway and open leaf (its two radii,
     # not its arc: the floor the door sweeps is the room's it opens into), the other openings as drawn
-    arcs = [e for e in openings if _swing(e)]
-    doors = _draw((h, w), [px(p) for p in _polylines([e for e in openings if not _swing(e)], tol) + _radii(arcs)],
-                  width)
+    swings = [e for e in openings if _door_swing(e, scale)]
+    doors = _draw((h, w), [px(p) for p in _polylines([e for e in openings if not _door_swing(e, scale)], tol)
+                           + _radii(swings)], width)
     return Layout(m, solid, inside, outside, doors & ~wall, rooms=rooms,
                   texts={_text(label): xy for _, label, xy in reversed(texts)},
                   text_anchors=[(text, xy) for text, _, xy in texts], drawing_to_pixel=to_px, metres_per_unit=scale,
@@ -291,22 +291,28 @@ def _swing(e) -> bool:
     return DOOR_SWING[0] <= (e.dxf.end_angle - e.dxf.start_angle) % 360 <= DOOR_SWING[1]
 
 
-def _is_opening(e, layer: str, blocks: tuple[str, ...], scale: float) -> bool:
-    if _matches(layer, OPENING_WORDS) or any(_matches(b, OPENING_WORDS) for b in blocks):
-        return True
+def _door_swing(e, scale: float) -> bool:
+    """An arc turning a swing's angle with a door's radius: a door's swing (not a curved window or wall)."""
     return _swing(e) and DOOR_WIDTH[0] <= e.dxf.radius * scale <= DOOR_WIDTH[1]
 
 
-def _leaves(items, openings: list, reach: float, tol: float) -> set[int]:
+def _is_opening(e, layer: str, blocks: tuple[str, ...], scale: float) -> bool:
+    if _matches(layer, OPENING_WORDS) or any(_matches(b, OPENING_WORDS) for b in blocks):
+        return True
+    return _door_swing(e, scale)
+
+
+def _leaves(items, openings: list, scale: float, tol: float) -> set[int]:
     """The ids of the entities of ``items`` that draw a door's leaf, not among ``openings``: a line or a thin
-    polyline from a swing's hinge (the centre of an arc of ``openings`` turning a swing's angle, within
-    ``reach`` drawing units) into the sector it sweeps, as long as its radius (within ``reach``; a wall's end
-    drawn across the hinge is shorter), on a layer not named as something else. A door's leaf is a line
+    polyline from a swing's hinge (the centre of a door's swing among ``openings``, :func:`_door_swing`; within
+    ``LEAF_TOLERANCE``) into the sector it sweeps, as long as its radius (within the same: a wall's end drawn
+    across the hinge is shorter), on a layer not named as something else. A door's leaf is a line
     like a wall's; inside a door's block or on a door's layer it is an opening by name, but drawn elsewhere
     (a floor drawn as one block, every line on the reference's wall layer) it stood 0.9 m into the room."""
     from scipy.spatial import cKDTree
 
-    arcs = [e for e in openings if _swing(e)]
+    reach = LEAF_TOLERANCE / scale
+    arcs = [e for e in openings if _door_swing(e, scale)]
     known = {id(e) for e in openings}
     shapes = [(e, np.vstack(lines)) for e, layer, _ in items if e.dxftype() in ("LINE", "LWPOLYLINE", "POLYLINE")
               and id(e) not in known and not _matches(layer, OTHER_WORDS + ROOM_WORDS)

@@ -2,8 +2,9 @@
 
 Geometry comes from svgelements (the whole path grammar, elliptical arcs included, every
 transform, ``<use>``, CSS styles; nothing ``display: none`` or ``visibility: hidden``, as a viewer
-shows it), sampled into rings in the drawing's user units. What each shape is comes from the drawing itself: the ``class`` tokens, ``id``
-and Inkscape layer label (``inkscape:label``) of the shape or its nearest tagged ancestor:
+shows it), sampled into rings in the drawing's user units. What each shape is comes from the
+drawing itself: the ``class`` tokens, ``id`` and Inkscape layer label (``inkscape:label``) of the
+shape or its nearest tagged ancestor:
 
 * walls: ``Wall``, ``Walls``, ``Mur``, ``Wand``, ``A-WALL...`` (or ``walls``, a regular expression
   the tags must match whole, case-insensitive: ``--svg-walls``);
