@@ -171,6 +171,18 @@ def test_a_layout_read_at_a_wrong_resolution_is_refused(tmp_path, capsys):
     assert not (tmp_path / "big.png").exists()
 
 
+@pytest.mark.parametrize("name, content, says", [("plan.dwg", b"AC1032\x00\x00", "save it as DXF"),
+                                                  ("plan.pdf", b"%PDF-1.4\n", "export it as SVG")])
+def test_a_plan_in_a_format_not_read_says_what_to_give_instead(tmp_path, capsys, name, content, says):
+    """A DWG or a PDF was taken for a bare image and asked for its resolution; it is named for what it is."""
+    plan = tmp_path / name
+    plan.write_bytes(content)
+    assert main(["segment", str(plan), "--resolution", "0.05", "-o", str(tmp_path / "rooms.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and name in err and says in err and "Traceback" not in err
+    assert not (tmp_path / "rooms.png").exists()
+
+
 def test_the_console_script_exits_with_the_commands_code(tmp_path):
     """``meshmap`` as a process (``meshmap.cli.run``, which skips the exit's search for cycles): an error is one
     line and exit code 2, as :func:`main` returns in-process."""

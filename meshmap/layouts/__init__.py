@@ -217,6 +217,13 @@ def options_from_args(args, resolution: float | None = None) -> LayoutOptions:
                          dxf_unit=args.dxf_unit, dxf_layers=args.dxf_layers, layout_reading=args.layout_reading)
 
 
+# plans people have in formats no maintained reader reads, and what to give instead
+UNREAD = {".dwg": "a DWG drawing is not read: save it as DXF from the CAD program (or convert it with the ODA "
+                  "File Converter) and give the .dxf",
+          ".pdf": "a PDF plan is not read: export it as SVG (vector PDFs, e.g. with Inkscape or pdftocairo -svg) "
+                  "or as a PNG at a known resolution (pdftoppm -r 254 -png: 0.01 m/px at 1:100) and give that"}
+
+
 def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:
     """Read a floor plan (ROS YAML, image, SVG or DXF) into a :class:`Layout`."""
     path = Path(path)
@@ -224,6 +231,8 @@ def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> L
         raise MeshmapError(path, "the layout resolution must be a positive number of metres per pixel, "
                                  f"got {options.resolution}")
     suffix = path.suffix.lower()
+    if suffix in UNREAD:
+        raise MeshmapError(path, UNREAD[suffix])
     if suffix == ".svg":
         from meshmap.layouts.svg import read_svg
 
