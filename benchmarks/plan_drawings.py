@@ -47,7 +47,7 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 import heldout as H  # noqa: E402
-from meshmap.align import align  # noqa: E402
+from meshmap.align import AlignConfig, align  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
 
@@ -63,6 +63,16 @@ def floors():
     return out + [("office_gen", "office", office_plan(1, width=24.0, depth=14.0), 300),
                   ("rows", "office", row_office_plan(), 301), ("mirror", "office", mirrored_plan(office_plan(2, width=22.0)), 302),
                   ("pentagon", "office", pentagon_plan(), 303)]
+
+
+def answer(case, building, cfg=AlignConfig()) -> tuple[str, float]:
+    """The status of ``case`` aligned to ``building``'s layout and the RMS error (m) of its truth: of the answer
+    given or, when ambiguous, of the listed placement nearest the truth (its similarity), as a user would choose."""
+    a = align(case.sensor, building.layout, cfg)
+    error = H.rms(case, building, a.forward)
+    if a.status == "ambiguous":
+        error = min([error] + [H.rms(case, building, Similarity(np.array(p["similarity"]))) for p in a.alternatives])
+    return a.status, error
 
 
 def finer(image: np.ndarray, k: float) -> np.ndarray:
@@ -346,13 +356,7 @@ def main() -> None:
             fine = H.Case(case.building, case.name, case.sensor, case.src, (case.dst + 0.5) * k - 0.5 + pad)
             out = []
             for layout in layouts:
-                a = align(case.sensor, layout.map)
-                building = H.Building(name, kind, layout.map)
-                error = H.rms(fine, building, a.forward)
-                if a.status == "ambiguous":  # the listed placement nearest the truth, as a user would choose it
-                    error = min([error] + [H.rms(fine, building, Similarity(np.array(p["similarity"])))
-                                           for p in a.alternatives])
-                out += [a.status, error]
+                out += answer(fine, H.Building(name, kind, layout.map))
             rows.append(out)
             print(f"{case.name:24s} {count:5d} {taken:5d} | {out[0]:>9s} {out[1]:7.3f} | {out[2]:>9s} {out[3]:7.3f}",
                   flush=True)

@@ -38,10 +38,9 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 import heldout as H  # noqa: E402
-from plan_drawings import floors  # noqa: E402
+from plan_drawings import answer, floors  # noqa: E402
 
 from meshmap.align import AlignConfig, align  # noqa: E402
-from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
 from meshmap.layouts.texts import parse_label  # noqa: E402
@@ -75,14 +74,6 @@ def named_right(layout, plan, rooms, to_drawing) -> tuple[int, float]:
     want = {rid: (lab.number, lab.name) for rid, lab in ((r, parse_label(n)) for r, n in plan.names.items())}
     right = [label_of(int(g)) == want[int(t)] for g, t in zip(got, plan.rooms[rows, cols])]
     return count, float(np.mean(right))
-
-
-def answer(case, building, cfg) -> tuple[str, float]:
-    a = align(case.sensor, building.layout, cfg)
-    error = H.rms(case, building, a.forward)
-    if a.status == "ambiguous":  # the listed placement nearest the truth, as a user would choose it
-        error = min([error] + [H.rms(case, building, Similarity(np.array(p["similarity"]))) for p in a.alternatives])
-    return a.status, error
 
 
 def main() -> None:

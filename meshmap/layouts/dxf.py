@@ -112,13 +112,16 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     tol = 0.1 * (options.resolution or DEFAULT_RESOLUTION) / scale  # curves flattened to a tenth of a pixel or finer
     items = list(_flatten(doc.modelspace(), EXTENT[0] / scale, hidden_layers(doc)))
     openings = [e for e, layer, blocks in items if e.dxftype() in ENTITIES and _is_opening(e, layer, blocks, scale)]
-    leaves = _leaves(items, openings, scale, tol)
+    swings = [e for e in openings if _door_swing(e, scale)]
+    leaves = _leaves(items, openings, swings, scale, tol)
     if leaves:  # drawn where walls are (a floor drawn as a block, every line on its layer): the doors' leaves
         openings += [e for e, _, _ in items if id(e) in leaves]
         items = [item for item in items if id(item[0]) not in leaves]
     rings = [(ring, layer) for e, layer, _ in items if _is_room(e, layer)
              for ring in [_path_points(e, tol)] if len(ring) >= 3]
-    opening_lines = _polylines(openings, tol)
+    swung = {id(e) for e in swings}
+    unswung = _polylines([e for e in openings if id(e) not in swung], tol)  # the openings but the swings
+    opening_lines = unswung + _polylines(swings, tol)
     labels = _labels(items, lambda p: p)  # drawing units: the wall choice is tried before the raster is known
     walls, how = _enclosing(_wall_entities(items, options.dxf_layers, scale, doc), opening_lines,
                             [r for r, _ in rings], [xy for _, _, xy in labels], scale, tol)
@@ -162,9 +165,7 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
     # the layout's openings, which room segmentation closes: each swing's doorway and open leaf (its two radii,
     # not its arc: the floor the door sweeps is the room's it opens into), the other openings as drawn
-    swings = [e for e in openings if _door_swing(e, scale)]
-    doors = _draw((h, w), [px(p) for p in _polylines([e for e in openings if not _door_swing(e, scale)], tol)
-                           + _radii(swings)], width)
+    doors = _draw((h, w), [px(p) for p in unswung + _radii(swings)], width)
     return Layout(m, solid, inside, outside, doors & ~wall, rooms=rooms,
                   texts={_text(label): xy for _, label, xy in reversed(texts)},
                   text_anchors=[(text, xy) for text, _, xy in texts], drawing_to_pixel=to_px, metres_per_unit=scale,
@@ -302,26 +303,27 @@ def _is_opening(e, layer: str, blocks: tuple[str, ...], scale: float) -> bool:
     return _door_swing(e, scale)
 
 
-def _leaves(items, openings: list, scale: float, tol: float) -> set[int]:
+def _leaves(items, openings: list, swings: list, scale: float, tol: float) -> set[int]:
     """The ids of the entities of ``items`` that draw a door's leaf, not among ``openings``: a line or a thin
-    polyline from a swing's hinge (the centre of a door's swing among ``openings``, :func:`_door_swing`; within
+    polyline from a swing's hinge (the centre of one of ``swings``, the door swings among them; within
     ``LEAF_TOLERANCE``) into the sector it sweeps, as long as its radius (within the same: a wall's end drawn
     across the hinge is shorter), on a layer not named as something else. A door's leaf is a line
     like a wall's; inside a door's block or on a door's layer it is an opening by name, but drawn elsewhere
     (a floor drawn as one block, every line on the reference's wall layer) it stood 0.9 m into the room."""
     from scipy.spatial import cKDTree
 
+    if not swings:  # (the drawing's lines are flattened only when there is a hinge to look at)
+        return set()
     reach = LEAF_TOLERANCE / scale
-    arcs = [e for e in openings if _door_swing(e, scale)]
     known = {id(e) for e in openings}
     shapes = [(e, np.vstack(lines)) for e, layer, _ in items if e.dxftype() in ("LINE", "LWPOLYLINE", "POLYLINE")
               and id(e) not in known and not _matches(layer, OTHER_WORDS + ROOM_WORDS)
               and (e.dxftype() == "LINE" or len(e) <= 5) for lines in [_outlines(e, tol)] if lines]
-    if not arcs or not shapes:
+    if not shapes:
         return set()
-    hinge = np.array([_xy(a.ocs().to_wcs(a.dxf.center)) for a in arcs])
-    ends = np.array([[_xy(a.start_point), _xy(a.end_point)] for a in arcs]) - hinge[:, None]  # (K, 2, 2)
-    radius = np.array([a.dxf.radius for a in arcs])
+    hinge = np.array([_xy(a.ocs().to_wcs(a.dxf.center)) for a in swings])
+    ends = np.array([[_xy(a.start_point), _xy(a.end_point)] for a in swings]) - hinge[:, None]  # (K, 2, 2)
+    radius = np.array([a.dxf.radius for a in swings])
     tree = cKDTree(hinge)
     out = set()
     for e, pts in shapes:
