@@ -19,7 +19,10 @@ happen). Every answer not accepted is aligned again as its message tells the use
 middle of the room scanned (its default radius, 3 m), and counted again: accepted within 1 m; ambiguous still
 (a rectangular room fits as well turned round) but accepted once ``--rotation DEG`` of its placement nearest the
 truth is added, as the user who picks it from the list and the overlay does; accepted wrong; or still not
-accepted, its best placement within 1 m (what ``--force`` would then label with) or not.
+accepted, its best placement within 1 m (what ``--force`` would then label with) or not. Then again with
+``--room NAME``, the room's name as the floor's NAMES.json gives it (:mod:`meshmap.transfer.room_hint`: the
+room as ``meshmap label`` segments the layout), counted the same way, and whether the room so found holds the
+truth's middle of the scan.
 Scans are made from fixed seeds and cached under --cache.
 """
 
@@ -45,6 +48,7 @@ from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
 from meshmap.occupancy import OccupancyMap  # noqa: E402
+from meshmap.transfer.room_hint import room_index  # noqa: E402
 
 SUCCESS = 1.0  # m
 AREA = (8.0, 40.0)  # m^2, rooms scanned (smaller ones have too little wall to align; larger are halls)
@@ -66,12 +70,13 @@ def floors():
 
 
 def room_scans(name: str, plan, cache: Path, seed: int):
-    """(room name, clean or degraded, sensor map, truth src px, truth dst px) of every room of ``plan`` in AREA."""
+    """The floor's layout read as a drawing, and (room name, clean or degraded, sensor map, truth src px, truth dst
+    px) of every room of ``plan`` in AREA."""
     from meshmap.convert import convert
     from meshmap.synth import ScanConfig, generate_scan
     from meshmap.synth.degrade import SensorNoise, degrade
 
-    layout = read_layout(plan.save(cache / name / "plan")["yaml"], LayoutOptions(layout_reading="drawing")).map
+    layout = read_layout(plan.save(cache / name / "plan")["yaml"], LayoutOptions(layout_reading="drawing"))
     out = []
     for k, (room, label) in enumerate(sorted(plan.names.items())):
         if not AREA[0] <= (plan.rooms == room).sum() * plan.resolution ** 2 <= AREA[1]:
@@ -84,7 +89,7 @@ def room_scans(name: str, plan, cache: Path, seed: int):
             except MeshmapError as exc:  # a room too small or bare to make a map of
                 print(f"  {name} {label}: {exc}", flush=True)
                 continue
-            src, dst = wall_truth(scan, result.map, layout)
+            src, dst = wall_truth(scan, result.map, layout.map)
             d.mkdir(parents=True, exist_ok=True)
             result.map.save(d / "map.png")
             np.savez(d / "truth.npz", src=src, dst=dst)
@@ -116,19 +121,22 @@ def outcome(a, src: np.ndarray, dst: np.ndarray, res: float) -> tuple[str, float
     return ("refused listed" if min(judged, default=np.inf) < SUCCESS else "refused not listed"), given
 
 
-def near_outcome(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.ndarray) -> str:
-    """The answer aligned again with ``--near X Y`` at the truth's middle of the scan's explored cells (layout
-    metres, the CLI's default radius), as a column of NEAR."""
+def middle(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """The truth's place of the middle of the scan's explored cells (layout metres)."""
     truth = Similarity.fit(src, dst)
-    middle = layout.pixel_to_world(truth(np.argwhere(~sensor.unknown).mean(0)[::-1][None]))[0]
+    return layout.pixel_to_world(truth(np.argwhere(~sensor.unknown).mean(0)[::-1][None]))[0]
 
+
+def near_outcome(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.ndarray,
+                 near: tuple[float, ...]) -> str:
+    """The answer aligned again with ``--near`` ``near`` (layout metres [, radius]), as a column of NEAR."""
     def error(mapping) -> float:
         return rms(mapping, src, dst, layout.resolution)
 
-    a = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle)))
+    a = align(sensor, layout, hints=Hints.from_user(layout, near))
     if a.status == "ambiguous":  # the user picks the placement that is right from the list
         pick = min(a.alternatives, key=lambda p: error(Similarity(np.asarray(p["similarity"]))))
-        chosen = align(sensor, layout, hints=Hints.from_user(layout, tuple(middle), rotation=(pick["rotation_deg"],)))
+        chosen = align(sensor, layout, hints=Hints.from_user(layout, near, rotation=(pick["rotation_deg"],)))
         if chosen.status == "accepted":
             return NEAR[1] if error(chosen.forward) < SUCCESS else NEAR[2]
     if a.status == "accepted":
@@ -142,12 +150,13 @@ def main() -> None:
     parser.add_argument("--only", default="", help="only the floors whose name contains one of these (comma-separated)")
     args = parser.parse_args()
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
-    total, seconds, errors, near = Counter(), [], [], Counter()
+    total, seconds, errors, near, named, found = Counter(), [], [], Counter(), Counter(), Counter()
     rows = []
     for i, (name, plan) in enumerate(floors().items()):
         if args.only and not any(o and o in name for o in args.only.split(",")):
             continue
-        layout, scans = room_scans(name, plan, args.cache, seed=700 + 50 * i)
+        drawing, scans = room_scans(name, plan, args.cache, seed=700 + 50 * i)
+        layout, rooms = drawing.map, room_index(drawing, args.cache / name / "plan" / "names.json")
         tally = Counter()
         for label, kind, sensor, src, dst in scans:
             t = time.perf_counter()
@@ -157,10 +166,18 @@ def main() -> None:
             tally[column] += 1
             if column == "accepted":
                 errors.append(error)
-            told = "" if column == "accepted" else near_outcome(sensor, layout, src, dst)
-            near[told] += bool(told)
+            told = by_name = ""
+            if column != "accepted":
+                at = middle(sensor, layout, src, dst)
+                told = near_outcome(sensor, layout, src, dst, tuple(at))
+                room = rooms.near(rooms.find(label), layout)  # --room LABEL
+                by_name = near_outcome(sensor, layout, src, dst, room)
+                near[told] += 1
+                named[by_name] += 1
+                found[rooms.at(layout, *at) == label] += 1  # the room named holds the scan's middle
             print(f"  {name:12s} {label:14s} {kind:8s} {a.status:9s} {column:20s} {error:7.2f} m, "
-                  f"{len(a.alternatives)} listed, {seconds[-1]:.2f} s{'; --near: ' + told if told else ''}", flush=True)
+                  f"{len(a.alternatives)} listed, {seconds[-1]:.2f} s"
+                  + (f"; --near: {told}; --room: {by_name}" if told else ""), flush=True)
         total.update(tally)
         rows.append((name, len(scans), tally))
     print(f"\n{'floor':12s} {'scans':>5s} " + " ".join(f"{c:>20s}" for c in COLUMNS))
@@ -171,6 +188,9 @@ def main() -> None:
     if near:
         print(f"not accepted, aligned again with --near X Y at the room's middle ({sum(near.values())}): "
               + ", ".join(f"{near[c]} {c}" for c in NEAR))
+        print(f"not accepted, aligned again with --room NAME ({sum(named.values())}): "
+              + ", ".join(f"{named[c]} {c}" for c in NEAR)
+              + f"; the room of that name holds the scan's middle for {found[True]} of {sum(found.values())}")
     if seconds:
         print(f"align(): median {np.median(seconds):.2f} s; load average after {os.getloadavg()[0]:.2f} (1 min)")
 

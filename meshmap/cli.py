@@ -72,7 +72,7 @@ def _label(args: argparse.Namespace) -> None:
     outcome = label_file(args.mesh, args.layout, out, args.layout_resolution, args.rooms, args.names,
                          per_room=args.per_room, intermediate=args.intermediate, force=args.force,
                          progress=not args.quiet, glb=args.glb, layout_options=options_from_args(args),
-                         near=args.near, rotation=args.rotation)
+                         near=args.near, rotation=args.rotation, room=args.room)
     for warning in outcome.warnings:
         print(f"meshmap label: warning: {warning}", file=sys.stderr)
     for line in outcome.lines():

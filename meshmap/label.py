@@ -24,6 +24,7 @@ from meshmap.geometry import face_normals
 from meshmap.gravity import Gravity
 from meshmap.layouts import Layout
 from meshmap.occupancy import OccupancyMap
+from meshmap.transfer.layout_rooms import LABELLING
 from meshmap.transfer.rooms import room_colour
 from meshmap.transfer.segment import SegmentConfig, segment_rooms
 
@@ -35,10 +36,7 @@ UNLABELLED_NAME = "no room"  # the GLB node and report legend row of vertices in
 class LabelConfig:
     convert: ConvertConfig = field(default_factory=ConvertConfig)
     align: AlignConfig = field(default_factory=AlignConfig)
-    # The distance variant: Bormann's morphological rule records any connected free space under the upper
-    # area bound as one room, and a hall with the bedroom behind it is often under it (benchmarks/label.py
-    # --segment: 2 of 20 generated plans merged, none with the distance variant).
-    segment: SegmentConfig = field(default_factory=lambda: SegmentConfig(method="distance"))
+    segment: SegmentConfig = LABELLING  # the layout's rooms where it draws none
     wall_probe: float = 0.2  # m, a wall vertex is looked up this far in front of its surface
     wall_reach: float = 0.5  # m, a point on a wall (or just beyond) takes the nearest room this close
 
@@ -64,7 +62,8 @@ class Labelling:
 
 def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap, rooms: np.ndarray | None = None,
                    cfg: LabelConfig = LabelConfig(), force: bool = False,
-                   progress: Callable[[str], None] | None = None, path=None, hints: Hints = Hints()) -> Labelling:
+                   progress: Callable[[str], None] | None = None, path=None, hints: Hints = Hints(),
+                   name_at: Callable[[float, float], str | None] | None = None) -> Labelling:
     """Room id of every vertex (paper, sec. IV-C and Fig. 1, carried on to the mesh).
 
     Parameters
@@ -78,12 +77,17 @@ def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap
         Label even when the alignment's verdict is "rejected" or "ambiguous" (then with the best placement).
     hints : Hints
         Where the scan is in the layout, if known (``--near``, ``--rotation``).
+    name_at : callable, optional
+        The name of the room a layout point (metres) is in, or None: an answer not accepted says which room
+        each placement it lists is in (:meth:`meshmap.align.Alignment.name_places`).
     """
     step = progress or (lambda _: None)
     step("convert")
     converted = convert(vertices, faces, cfg.convert, path=path)                         # sensor map + mesh_to_map
     step("align")
     alignment = align(converted.map, layout, cfg.align, hints)                           # similarity + coherent warp
+    if name_at is not None and alignment.status != "accepted":
+        alignment.name_places(name_at)
     if alignment.refusal() and not force:
         raise RefusedAlignment(path, alignment.refusal(), alignment)
     step("rooms")
@@ -195,7 +199,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
                intermediate: bool = False, force: bool = False, cfg: LabelConfig = LabelConfig(),
                progress: bool = True, glb: bool = False, layout_options=None,
                plan: Layout | None = None, near: tuple[float, ...] | None = None,
-               rotation: tuple[float, ...] | None = None) -> LabelOutcome:
+               rotation: tuple[float, ...] | None = None, room: str | None = None) -> LabelOutcome:
     """Read a mesh and a layout, label every vertex, and write OUT.ply, OUT.json, OUT_preview.png and the
     layout's rooms as OUT.geojson atomically.
 
@@ -208,7 +212,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     alignment (OUT_alignment.json), its overlay and the layout's rooms;
     ``per_room`` writes OUT_rooms/ROOM.ply, one mesh per room; ``glb`` OUT.glb,
     one node per room (:mod:`meshmap.glb`). OUT.html is the report page. ``near`` (layout
-    metres [, radius]) and ``rotation`` (degrees [, tolerance]) narrow the alignment's search.
+    metres [, radius]) and ``rotation`` (degrees [, tolerance]) narrow the alignment's search, as does ``room``,
+    the name of the layout's room the scan was made in (:mod:`meshmap.transfer.room_hint`), instead of ``near``.
     """
     import time
 
@@ -223,6 +228,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     from meshmap.transfer.geojson import rooms_geojson
     from meshmap.transfer.layout_rooms import layout_rooms
     from meshmap.transfer.names import name_rooms, read_names
+    from meshmap.transfer.room_hint import RoomIndex
     from meshmap.transfer.rooms import load_rooms_image, preview, read_room_names, room_table
 
     out = Path(out)
@@ -237,17 +243,21 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
         layout = plan.map
         user = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
         found = layout_rooms(plan, cfg.segment, user)        # the drawing's rooms first, segmentation for the rest
+        names = {**(read_room_names(rooms_path) if rooms_path is not None else {}), **found.names}
+        warnings = list(found.warnings)
+        if names_path is not None:  # NAMES.json over the drawing's own texts
+            given, unplaced = name_rooms(found.labels, read_names(names_path, layout.shape, layout.world_to_pixel))
+            names.update(given)
+            warnings += unplaced
+        index = RoomIndex(found.labels, names, found.numbers)
+        if room is not None:
+            near = index.near(index.find(room, layout_path), layout)
         vertices, faces = load_arrays(mesh_path)
         # a plan in its own units: the mesh, in metres, is at scale 1 to it
         cfg = replace(cfg, align=cfg.align.for_layout(plan.scale_known))
         labelling = label_vertices(vertices, faces, layout, found.labels, cfg, force, step, path=mesh_path,
-                                   hints=Hints.from_user(layout, near, rotation))
-
-        names = {**(read_room_names(rooms_path) if rooms_path is not None else {}), **found.names}
-        warnings = list(found.warnings)
-        if names_path is not None:  # NAMES.json over the drawing's own texts
-            given, warnings = name_rooms(labelling.rooms, read_names(names_path, layout.shape, layout.world_to_pixel))
-            names.update(given)
+                                   hints=Hints.from_user(layout, near, rotation),
+                                   name_at=lambda x, y: index.at(layout, x, y))
         table = room_table(labelling.rooms, layout.resolution, names, found.numbers)
         outlines = {i: room for i, room in enumerate(plan.rooms, start=1)} if user is None else {}
         counts = np.bincount(labelling.room_id, minlength=int(labelling.rooms.max()) + 1)

@@ -136,11 +136,31 @@ def test_manifest_yaml_defaults_and_ids(tmp_path):
     assert jobs[0].options == {"force": True} and jobs[1].options == {"force": True, "resolution": 0.04}
 
 
+def test_a_row_says_the_room_its_scan_was_made_in_and_a_name_of_no_room_fails_that_scan_alone(building, tmp_path):
+    """``room`` (``--room NAME``; quoted in CSV options when it has spaces) narrows that scan's alignment; a
+    name of no room of the floor is the scan's one-line reason, naming the rooms there are."""
+    from meshmap.batch.tasks import label_scan
+
+    root, _, _ = building
+    path = root / "rooms.csv"
+    path.write_text("id,mesh,layout,names,floor,options\n"
+                    'east,east/scan.ply,flat/layout.yaml,flat/names.json,flat,room="Living  Room" force=false\n'
+                    "lost,east/scan.ply,flat/layout.yaml,flat/names.json,flat,room=attic\n")
+    east, lost = read_manifest(path)
+    (tmp_path / "out").mkdir()
+    assert east.options == {"force": False, "room": "Living  Room"} and lost.options == {"room": "attic"}
+    record = label_scan(lost, str(tmp_path / "out"), "k")
+    assert record["status"] == "failed" and "--room 'attic' names no room of the layout; its rooms: " in record["reason"]
+    assert "living room" in record["reason"] and "\n" not in record["reason"]
+    assert label_scan(east, str(tmp_path / "out"), "k")["status"] == "labelled"
+
+
 @pytest.mark.parametrize("text, problem", [
     ("id,mesh,layout,colour\na,a.ply,p.yaml,red\n", "unknown column(s) colour"),
     ("id,mesh,layout\na,a.ply,p.yaml\na,b.ply,p.yaml\n", "line 3: id 'a' already used in line 2"),
     ("id,mesh,layout\na,a.ply,\n", "line 2: no layout"),
     ("mesh,layout,options\na.ply,p.yaml,force=maybe\n", "force must be true or false"),
+    ('mesh,layout,options\na.ply,p.yaml,room="office 3\n', "line 2: options 'room=\"office 3': No closing quotation"),
     ("mesh,layout,floor\na.ply,p.yaml,f\nb.ply,q.yaml,f\n", "floor 'f' already has layout"),
 ])
 def test_bad_manifest_is_one_error_naming_the_row(tmp_path, text, problem):

@@ -14,6 +14,7 @@ from meshmap.align.warp import PiecewiseAffine, is_delaunay
 from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_path, read_json, write_json
 
+CHOOSE = "--room NAME (the room scanned, as the plan names it) or --near X Y (a layout point the scan covers, metres)"
 FORMAT = "meshmap-alignment"
 VERSION = 1
 
@@ -109,7 +110,7 @@ class Alignment:
     def refusal(self) -> str | None:
         """Why labelling through this alignment would be a guess (one line), or None when it is accepted."""
         if self.status == "ambiguous":
-            where = "; ".join(f"({a['x']:.1f}, {a['y']:.1f}) m at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
+            where = "; ".join(f"{_place(a)} at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
             if self.too_little() and self.hinted:
                 return (f"the scan fits the layout near the point given ({where}), but the walls it saw fit too "
                         "little to accept it there (a noisy scan: walls missing, grown or cluttered): --force takes "
@@ -117,22 +118,30 @@ class Alignment:
             if self.too_little():
                 places = "at " + where if len(self.alternatives) == 1 else f"in {len(self.alternatives)} places ({where})"
                 return (f"the scan fits the layout {places}{self.full_list_note()}, but too little of it to tell its "
-                        "place from any other of its shape (one room alone fits every room like it): choose with "
-                        "--near X Y (a layout point the scan covers, metres), or --force to take the best")
+                        f"place from any other of its shape (one room alone fits every room like it): choose with "
+                        f"{CHOOSE}, or --force to take the best")
             return (f"{len(self.alternatives)} placements fit the layout about equally well ({where})"
-                    f"{self.full_list_note()}: choose with --near X Y (a layout point the scan covers, metres) or "
-                    "--rotation DEG [TOL], or --force to take the best")
+                    f"{self.full_list_note()}: choose with {CHOOSE} or --rotation DEG [TOL], or --force to take the best")
         if self.status == "rejected":
-            judged = "; ".join(f"({p['x']:.1f}, {p['y']:.1f}) m at {p['rotation_deg']:.0f} deg, score {p['score']:.2f}"
+            judged = "; ".join(f"{_place(p)} at {p['rotation_deg']:.0f} deg, score {p['score']:.2f}"
                                for p in self.placements_judged())
             return (f"the alignment to the layout was rejected (verdict score {self.score:.2f}, forward fitness "
                     f"{self.fitness_forward:.2f}, reverse {self.fitness_reverse:.2f}): the scan may not belong to this "
                     "layout, or too little of it fits (a noisy scan of one room)"
                     + (f"; the best placements judged: {judged}" if judged else "")
-                    + "; if you know where it was made, --near X Y --force takes the best placement there (--force "
-                    "alone the best anywhere), and --rotation DEG which way round: a room turned in place fits "
-                    "about as well")
+                    + ("; --force takes the best placement where it was said to be made, and --rotation DEG which "
+                       "way round: a room turned in place fits about as well" if self.hinted else
+                       "; if you know where it was made, --near X Y --force or --room NAME --force (the room "
+                       "scanned, as the plan names it) takes the best placement there (--force alone the best "
+                       "anywhere), and --rotation DEG which way round: a room turned in place fits about as well"))
         return None
+
+    def name_places(self, room_at) -> None:
+        """Say in each placement judged and listed which room its middle lands in: ``room_at(x, y)`` (layout
+        metres) gives the room's name, or None."""
+        for p in [h["placement"] for h in self.hypotheses if "placement" in h] + self.alternatives:
+            if (room := room_at(p["x"], p["y"])) is not None:
+                p["room"] = room
 
     def placements_judged(self, most: int = 4) -> list[dict]:
         """Up to ``most`` of the placements the verdict judged, this alignment's own first, then by score, each a
@@ -269,3 +278,8 @@ def _array(value, what: str, shape: tuple[int, ...]) -> np.ndarray:
     if not np.isfinite(a).all():
         raise ValueError(f"{what}: not finite")
     return a
+
+
+def _place(p: dict) -> str:
+    """Where a placement puts the scan's middle: "(x, y) m", and "in ROOM" when that is in a named room."""
+    return f"({p['x']:.1f}, {p['y']:.1f}) m" + (f" in {p['room']}" if p.get("room") else "")

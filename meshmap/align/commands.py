@@ -44,6 +44,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_reading_options(p)
     p.add_argument("--no-nonrigid", action="store_true", help="stop after the global similarity")
     add_hint_arguments(p)
+    p.add_argument("--names", help='NAMES.json {"Kitchen": [x, y], ...} in layout pixels (or {"xy": [x, y], "units": '
+                   '"m"}): room names for --room and for the placements listed, besides the drawing\'s own')
     p.set_defaults(func=_align)
 
     p = sub.add_parser(
@@ -69,6 +71,9 @@ def add_hint_arguments(p: argparse.ArgumentParser) -> None:
                    help="a layout point the scan covers (metres, the layout's frame; an alternative's printed centre "
                    "is one): only placements covering it, whose middle lies within R (default 3) metres of it, are "
                    "searched")
+    p.add_argument("--room", metavar="NAME",
+                   help="the layout's room the scan was made in, as the plan prints it (name, number or both, any "
+                   "case): --near at its most interior point, with the radius reaching all its floor")
     p.add_argument("--rotation", type=float, nargs="+", metavar=("DEG", "TOL"),
                    help="only rotations within TOL (default 10) degrees of DEG (the 'rotation_deg' printed)")
 
@@ -80,6 +85,8 @@ def check_hints(args: argparse.Namespace) -> None:
     if args.rotation is not None and (len(args.rotation) > 2 or (len(args.rotation) == 2 and args.rotation[1] <= 0)
                                       or not all(math.isfinite(v) for v in args.rotation)):
         raise MeshmapError(None, f"--rotation takes DEG and an optional positive TOL, got {args.rotation}")
+    if args.near is not None and args.room is not None:
+        raise MeshmapError(None, "--near and --room both say where the scan was made: give one")
 
 
 def _align(args: argparse.Namespace) -> None:
@@ -108,11 +115,16 @@ def _align(args: argparse.Namespace) -> None:
 
         plan = reading.result()
     layout = plan.map
+    rooms = None if args.room is None else _rooms(plan, args.names)  # the layout's rooms by name
+    near = args.near if rooms is None else rooms.near(rooms.find(args.room, args.layout), layout)
     cfg = base.for_layout(plan.scale_known)  # a plan in its units: the scan's scale is about 1, the bars its own
     if args.scale_range is not None:
         cfg = dataclasses.replace(cfg, search=dataclasses.replace(cfg.search, scale_range=tuple(args.scale_range)))
     cfg = dataclasses.replace(cfg, nonrigid=not args.no_nonrigid)
-    alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation))
+    alignment = align(sensor, layout, cfg, Hints.from_user(layout, near, args.rotation))
+    if alignment.status != "accepted" and (rooms or args.names is not None or plan.names_rooms()):
+        rooms = rooms or _rooms(plan, args.names)  # which room each placement listed is in
+        alignment.name_places(lambda x, y: rooms.at(layout, x, y))
     picture = None
     if args.overlay:
         from meshmap.align.overlay import render_overlay
@@ -140,9 +152,17 @@ def _align(args: argparse.Namespace) -> None:
         print(f"meshmap align: {alignment.refusal()}", file=sys.stderr)
     if alignment.status == "ambiguous":
         for i, a in enumerate(alignment.alternatives, 1):
-            print(f"  {i}. score {a['score']:.3f}: centre at ({a['x']:.2f}, {a['y']:.2f}) m, rotation "
+            print(f"  {i}. score {a['score']:.3f}: centre at ({a['x']:.2f}, {a['y']:.2f}) m"
+                  + (f" in {a['room']}" if a.get("room") else "") + ", rotation "
                   f"{a['rotation_deg']:.1f} deg, scale {a['scale']:.3f}", file=sys.stderr)
     print(json.dumps(alignment.summary()))
+
+
+def _rooms(plan, names: str | None):
+    """The layout's rooms by name, as ``meshmap label`` finds them (the transfer stage, loaded only for this)."""
+    from meshmap.transfer.room_hint import room_index
+
+    return room_index(plan, names)
 
 
 def _map_points(args: argparse.Namespace) -> None:

@@ -19,14 +19,16 @@ from __future__ import annotations
 import csv
 import dataclasses
 import re
+import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from meshmap.errors import MeshmapError
 from meshmap.layouts import LayoutOptions
 
-# per-scan options of ``meshmap label`` a row may set, with their types
-OPTIONS = {"force": bool, "per_room": bool, "resolution": float, "up": str}
+# per-scan options of ``meshmap label`` a row may set, with their types (``room``: ``--room NAME``, the room
+# the scan was made in, quoted in CSV when it has spaces: room="office 3")
+OPTIONS = {"force": bool, "per_room": bool, "resolution": float, "up": str, "room": str}
 # how the layout is read: every LayoutOptions field (the command line's options), its ``resolution`` as
 # ``layout_resolution``
 LAYOUT_COLUMNS = {("layout_resolution" if f.name == "resolution" else f.name):
@@ -94,9 +96,16 @@ def _csv_rows(path: Path, text: str) -> list[tuple[int, dict]]:
 
 
 def _options_text(path: Path, line: int, text: str) -> dict:
-    """``force=true resolution=0.04`` (spaces or semicolons between) -> {"force": "true", ...}."""
+    """``force=true resolution=0.04 room="office 3"`` (spaces or semicolons between, values quoted as in a
+    shell) -> {"force": "true", ...}."""
     options = {}
-    for item in re.split(r"[;\s]+", text.strip()):
+    lexer = shlex.shlex(text, posix=True)
+    lexer.whitespace, lexer.whitespace_split = lexer.whitespace + ";", True
+    try:
+        items = list(lexer)
+    except ValueError as exc:  # an unclosed quote
+        raise MeshmapError(path, f"line {line}: options {text!r}: {exc}") from None
+    for item in items:
         if item:
             key, sep, value = item.partition("=")
             if not sep:

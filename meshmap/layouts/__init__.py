@@ -126,6 +126,10 @@ class Layout:
     def shape(self) -> tuple[int, int]:
         return self.map.shape
 
+    def names_rooms(self) -> bool:
+        """Whether the drawing may name rooms: a room outline named or numbered, or any text."""
+        return bool(self.texts) or any(r.name or r.number for r in self.rooms)
+
     def summary(self) -> str:
         """One line: what was read."""
         h, w = self.shape

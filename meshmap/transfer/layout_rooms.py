@@ -21,6 +21,10 @@ from meshmap.layouts.texts import parse_label, room_label
 from meshmap.transfer.segment import SegmentConfig, segment_rooms, wavefront_fill
 
 GROW = 0.3  # m, how far a drawn room reaches over unlabelled floor towards its walls
+# how ``meshmap label`` segments: the distance variant, as Bormann's morphological rule records any connected
+# free space under the upper area bound as one room, and a hall with the bedroom behind it is often under it
+# (benchmarks/label.py --segment: 2 of 20 generated plans merged, none with the distance variant)
+LABELLING = SegmentConfig(method="distance")
 
 
 @dataclass

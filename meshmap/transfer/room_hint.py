@@ -1,0 +1,107 @@
+"""Rooms by name: the room a user names as where a scan was made, and the room a layout point lies in.
+
+``--room NAME`` says the scan was made in the layout's room NAME, as the plan prints it: its name
+("Kitchen", "Salle TP"), its number ("C012") or both ("C012 Salle TP"), in any letter case and
+spacing. The rooms are the layout's as ``meshmap label`` labels with
+(:func:`~meshmap.transfer.layout_rooms.layout_rooms`: the drawing's polygons, segmentation for the
+rest, names from the drawing's texts and from NAMES.json). The hint is ``--near`` at the room's most
+interior point (its floor farthest from its edges) with the radius that reaches all of its floor:
+the scan's middle lands in the room and the scan covers that point, so a placement in the room
+next door is no answer to it.
+
+The other way round, :meth:`RoomIndex.at` names the room a placement's middle lands in, so that the
+placements an ambiguous answer lists say which room each is (a user knows the room they scanned
+better than its coordinates).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from meshmap.errors import MeshmapError
+from meshmap.layouts import Layout
+from meshmap.occupancy import OccupancyMap
+
+SLACK = 0.5  # m beyond the room's farthest floor: a scan's middle (of all it explored, floor seen through
+# the door too) may lie just outside the room it was made in
+LISTED = 12  # rooms named in the one-line error of a name that fits none
+
+
+def _key(text: str) -> str:
+    return " ".join(text.casefold().split())
+
+
+def _natural(text: str) -> list:
+    """Sort key putting "office 2" before "office 10"."""
+    return [(0, int(t), "") if t.isdigit() else (1, 0, t) for t in re.split(r"(\d+)", text.casefold()) if t]
+
+
+@dataclass(frozen=True)
+class RoomIndex:
+    """A layout's room labels (layout px, 0 = none) with their names and numbers."""
+
+    labels: np.ndarray
+    names: dict[int, str]
+    numbers: dict[int, str]
+
+    def title(self, room: int) -> str:
+        """As the plan prints it: number and name ("C012 Salle TP"), either alone, or "" for neither."""
+        return " ".join(filter(None, (self.numbers.get(room), self.names.get(room))))
+
+    def find(self, query: str, path: str | Path | None = None) -> int:
+        """The one room printed as ``query`` (its name, its number or both, either order); a one-line error
+        naming ``path`` when none is, or several are."""
+        rooms = sorted(set(self.names) | set(self.numbers))
+        if not rooms:
+            raise MeshmapError(path, f"--room {query!r}: the layout names no rooms (no room texts or outlines "
+                                     "named: give NAMES.json with --names, or --near X Y)")
+        q = _key(query)
+        hits = [r for r in rooms if q in {_key(t) for t in (self.names.get(r, ""), self.numbers.get(r, ""),
+                                                             self.title(r),
+                                                             f"{self.names.get(r, '')} {self.numbers.get(r, '')}")}]
+        if not hits:
+            titles = sorted({self.title(r) for r in rooms}, key=_natural)
+            more = f" and {len(titles) - LISTED} more" if len(titles) > LISTED else ""
+            raise MeshmapError(path, f"--room {query!r} names no room of the layout; its rooms: "
+                                     f"{', '.join(titles[:LISTED])}{more}")
+        if len(hits) > 1:
+            raise MeshmapError(path, f"--room {query!r} names {len(hits)} rooms of the layout ("
+                                     + ", ".join(self.title(r) for r in hits[:LISTED])
+                                     + "): give its number, or --near X Y")
+        return hits[0]
+
+    def near(self, room: int, layout: OccupancyMap) -> tuple[float, float, float]:
+        """``--near X Y R`` (layout metres) of ``room``: its most interior point and the radius reaching all
+        of its floor, plus ``SLACK``."""
+        mask = np.pad(self.labels == room, 1).astype(np.uint8)  # the image's edge is the room's edge too
+        depth = cv2.distanceTransform(mask, cv2.DIST_L2, 5)[1:-1, 1:-1]
+        row, col = np.unravel_index(int(np.argmax(depth)), depth.shape)
+        rows, cols = np.nonzero(self.labels == room)
+        reach = float(np.hypot(cols - col, rows - row).max()) * layout.resolution
+        x, y = layout.pixel_to_world(np.array([col, row], float))
+        return float(x), float(y), reach + SLACK
+
+    def at(self, layout: OccupancyMap, x: float, y: float) -> str | None:
+        """The title of the room the layout point (metres) lies in, or None (no room, or one unnamed)."""
+        col, row = np.rint(layout.world_to_pixel(np.array([x, y], float))).astype(int)
+        h, w = self.labels.shape
+        room = int(self.labels[row, col]) if 0 <= row < h and 0 <= col < w else 0
+        return (self.title(room) or None) if room else None
+
+
+def room_index(plan: Layout, names_path: str | Path | None = None, labels: np.ndarray | None = None) -> RoomIndex:
+    """The layout's rooms as ``meshmap label`` finds and names them (``labels``: the user's own room image,
+    only named; ``names_path``: NAMES.json over the drawing's texts)."""
+    from meshmap.transfer.layout_rooms import LABELLING, layout_rooms
+    from meshmap.transfer.names import name_rooms, read_names
+
+    found = layout_rooms(plan, LABELLING, labels)
+    names = dict(found.names)
+    if names_path is not None:
+        names.update(name_rooms(found.labels, read_names(names_path, plan.shape, plan.map.world_to_pixel))[0])
+    return RoomIndex(found.labels, names, dict(found.numbers))

@@ -1,0 +1,114 @@
+"""``--room NAME``: the room a user names as where the scan was made, and the rooms an answer's placements land in
+(generated floors with exact truth)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from meshmap.cli import main
+from meshmap.errors import MeshmapError
+from meshmap.synth import ScanConfig, generate_scan
+from meshmap.synth.plans import pentagon_plan, row_office_plan
+from meshmap.transfer.room_hint import RoomIndex
+from test_align_trust import one_office, rms_error, true_centre
+from test_label import vertex_accuracy
+
+
+def index_of(labels: np.ndarray) -> RoomIndex:
+    return RoomIndex(labels, {1: "Salle TP", 2: "Salle TP", 3: "Cuisine", 4: "office 10", 5: "office 2"},
+                     {1: "C012", 2: "C014", 3: "C001"})
+
+
+def test_a_room_is_found_by_its_name_its_number_or_both_in_any_case_and_spacing():
+    rooms = index_of(np.zeros((4, 4), np.uint16))
+    assert rooms.find("cuisine") == rooms.find("C001") == rooms.find("  c001   CUISINE ") == rooms.find("Cuisine C001") == 3
+    assert rooms.find("c014") == 2 and rooms.title(2) == "C014 Salle TP" and rooms.title(5) == "office 2"
+
+
+def test_a_name_of_no_room_or_of_several_is_a_one_line_error_saying_which_rooms_there_are():
+    rooms = index_of(np.zeros((4, 4), np.uint16))
+    with pytest.raises(MeshmapError, match="names 2 rooms of the layout \\(C012 Salle TP, C014 Salle TP\\): give its number"):
+        rooms.find("salle tp", "plan.dxf")
+    with pytest.raises(MeshmapError) as no_room:
+        rooms.find("Kitchen", "plan.dxf")
+    text = str(no_room.value)
+    assert text.startswith("plan.dxf: --room 'Kitchen' names no room") and "\n" not in text
+    assert text.index("office 2") < text.index("office 10")  # in the order a reader counts
+    with pytest.raises(MeshmapError, match="names no rooms .*--names"):
+        RoomIndex(np.zeros((4, 4), np.uint16), {}, {}).find("Kitchen")
+
+
+def test_the_hint_of_a_named_room_is_its_most_interior_point_and_a_radius_reaching_all_its_floor():
+    plan = row_office_plan(offices=4)
+    layout = plan.layout_map()
+    rooms = RoomIndex(plan.rooms, dict(plan.names), {})
+    office = next(k for k, name in plan.names.items() if name == "office 3")
+    x, y, r = rooms.near(rooms.find("Office 3"), layout)
+    col, row = np.rint(layout.world_to_pixel(np.array([x, y]))).astype(int)
+    assert plan.rooms[row, col] == office and rooms.at(layout, x, y) == "office 3"
+    cells = layout.pixel_to_world(np.argwhere(plan.rooms == office)[:, ::-1].astype(float))
+    reach = np.hypot(*(cells - [x, y]).T).max()
+    assert reach < r <= reach + 0.6  # all of it, and little more
+    walls = np.argwhere(plan.rooms != office)  # the point is in the middle, not at an edge: 1 m and more from them
+    assert np.hypot(*(walls - [row, col]).T).min() * layout.resolution > 1.0
+
+
+def test_room_chooses_among_identical_offices_the_one_named_and_the_list_says_which_room_each_placement_is(
+        tmp_path, capsys):
+    """One office of a row of identical ones is ambiguous, its placements listed with the offices they land in
+    (its own among them); --room with the office's name (as NAMES.json gives it) and the rotation accepts it
+    where it was made; a name of no room, or --room with --near, is a one-line error."""
+    plan = row_office_plan(offices=4)
+    layout, _, s = one_office(4)
+    paths = plan.save(tmp_path / "plan")
+    s.sensor.save(tmp_path / "sensor.png")
+    out = tmp_path / "a.json"
+    args = ["align", str(tmp_path / "sensor.yaml"), str(paths["yaml"]), "-o", str(out), "--names", str(paths["names"])]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    data = json.loads(out.read_text())
+    assert data["status"] == "ambiguous"
+    listed = {p["room"] for p in data["alternatives"]}
+    assert "office 3" in listed and len(listed) >= 4 and all(name.startswith("office") for name in listed)
+    right = min(data["alternatives"], key=lambda p: np.hypot(p["x"] - true_centre(s, layout)[0],
+                                                              p["y"] - true_centre(s, layout)[1]))
+    assert right["room"] == "office 3" and f" m in office 3, rotation {right['rotation_deg']:.1f} deg" in err
+    assert main(args + ["--room", "OFFICE 3", "--rotation", "75"]) == 0
+    data = json.loads(out.read_text())
+    assert data["status"] == "accepted"
+    from meshmap.align import Alignment
+
+    assert rms_error(Alignment.load(out).forward, s) < 0.1
+    capsys.readouterr()
+    for bad, problem in ((["--room", "office 9"], "names no room of the layout; its rooms: corridor, office 1"),
+                         (["--room", "office 3", "--near", "1", "1"], "--near and --room")):
+        assert main(args + bad) == 2
+        line = capsys.readouterr().err.strip()
+        assert problem in line and len(line.splitlines()) == 1
+    assert json.loads(out.read_text())["status"] == "accepted"  # the answer before is left as it was
+
+
+def test_label_names_the_rooms_of_the_places_a_refused_scan_fits_and_takes_room_as_the_hint(tmp_path, capsys):
+    """A five-fold floor's outer room and its neighbours fit several places: label refuses, naming the room
+    each placement's middle lands in; --room the room the scan's middle truly is in labels the mesh, its
+    vertices in their true rooms (the plan's room image given, so that its ids are the truth's)."""
+    plan = pentagon_plan()
+    scan = generate_scan(plan, ScanConfig(seed=7, scanned_rooms=[1, *sorted(plan.adjacency()[1])]))
+    scan.save(tmp_path / "scan")
+    paths = plan.save(tmp_path / "plan")
+    args = ["label", str(tmp_path / "scan" / "scan.ply"), "--layout", str(paths["yaml"]), "--rooms",
+            str(paths["rooms"]), "--names", str(paths["names"]), "-o", str(tmp_path / "out" / "l.ply"), "-q"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "placements fit" in err and "--room NAME" in err
+    assert sum(f" m in {name} at " in err for name in plan.names.values()) >= 2  # the places it fits, by room
+    assert not (tmp_path / "out").exists()
+    layout = plan.layout_map()
+    col, row = np.rint(layout.world_to_pixel(scan.true_xy[scan.room > 0].mean(0))).astype(int)
+    assert main(args + ["--room", plan.names[int(plan.rooms[row, col])]]) == 0
+    ply = trimesh.load(tmp_path / "out" / "l.ply", process=False).metadata["_ply_raw"]["vertex"]["data"]
+    assert vertex_accuracy(plan, scan, ply["room_id"])[0] >= 0.95
