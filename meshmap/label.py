@@ -251,6 +251,8 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             warnings += unplaced
         index = RoomIndex(found.labels, names, found.numbers)
         if room is not None:
+            if near is not None:
+                raise MeshmapError(None, "--near and --room both say where the scan was made: give one")
             near = index.near(index.find(room, layout_path), layout)
         vertices, faces = load_arrays(mesh_path)
         # a plan in its own units: the mesh, in metres, is at scale 1 to it
