@@ -20,13 +20,15 @@ from test_label import vertex_accuracy
 
 def index_of(labels: np.ndarray) -> RoomIndex:
     return RoomIndex(labels, {1: "Salle TP", 2: "Salle TP", 3: "Cuisine", 4: "office 10", 5: "office 2"},
-                     {1: "C012", 2: "C014", 3: "C001"})
+                     {1: "C012", 2: "C014", 3: "C001", 6: "101"})
 
 
 def test_a_room_is_found_by_its_name_its_number_or_both_in_any_case_and_spacing():
     rooms = index_of(np.zeros((4, 4), np.uint16))
     assert rooms.find("cuisine") == rooms.find("C001") == rooms.find("  c001   CUISINE ") == rooms.find("Cuisine C001") == 3
     assert rooms.find("c014") == 2 and rooms.title(2) == "C014 Salle TP" and rooms.title(5) == "office 2"
+    assert rooms.find("Room 101") == rooms.find("Nr. 101") == 6  # as a number is printed on a plan
+    assert rooms.find("C012 Salle TP 71.25 m²") == 1  # as the school's labels print it
 
 
 def test_a_name_of_no_room_or_of_several_is_a_one_line_error_saying_which_rooms_there_are():
@@ -112,3 +114,30 @@ def test_label_names_the_rooms_of_the_places_a_refused_scan_fits_and_takes_room_
     assert main(args + ["--room", plan.names[int(plan.rooms[row, col])]]) == 0
     ply = trimesh.load(tmp_path / "out" / "l.ply", process=False).metadata["_ply_raw"]["vertex"]["data"]
     assert vertex_accuracy(plan, scan, ply["room_id"])[0] >= 0.95
+
+
+def test_a_dxf_plans_own_room_texts_name_the_placements_and_the_room_hint(tmp_path, capsys):
+    """The row of offices exported as CAD draws it with no room outlines (weights-cm: the names as TEXT): the
+    answer lists the offices by the names the drawing prints, and --room places the scan in the one named,
+    its middle within 0.1 m of the truth's (the truth's metres through the export's map to drawing units)."""
+    from meshmap.align import Alignment
+    from meshmap.layouts import LayoutOptions, read_layout
+    from meshmap.synth.exports import export_plan
+
+    plan = row_office_plan(offices=4)
+    layout, _, s = one_office(4)
+    path, to_drawing = export_plan(plan, "weights-cm", tmp_path / "offices")
+    s.sensor.save(tmp_path / "sensor.png")
+    out = tmp_path / "a.json"
+    args = ["align", str(tmp_path / "sensor.yaml"), str(path), "-o", str(out)]
+    assert main(args) == 0
+    listed = [p.get("room") for p in json.loads(out.read_text())["alternatives"]]
+    assert "office 3" in listed and all(name and name.startswith("office") for name in listed)
+    assert main(args + ["--room", "Office 3", "--rotation", "75"]) == 0
+    capsys.readouterr()
+    drawing = read_layout(path, LayoutOptions())
+    middle = np.argwhere(~s.sensor.unknown).mean(0)[::-1][None]  # sensor px
+    truth = (drawing.drawing_to_pixel @ np.r_[to_drawing(true_centre(s, layout)[None])[0], 1.0])[:2]
+    answer = Alignment.load(out)
+    assert answer.status == "accepted"
+    assert np.hypot(*(answer.forward(middle)[0] - truth)) * drawing.map.resolution < 0.1

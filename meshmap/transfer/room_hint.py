@@ -1,8 +1,8 @@
 """Rooms by name: the room a user names as where a scan was made, and the room a layout point lies in.
 
 ``--room NAME`` says the scan was made in the layout's room NAME, as the plan prints it: its name
-("Kitchen", "Salle TP"), its number ("C012") or both ("C012 Salle TP"), in any letter case and
-spacing. The rooms are the layout's as ``meshmap label`` labels with
+("Kitchen", "Salle TP"), its number ("C012", "Room 101") or both ("C012 Salle TP"), in any letter case
+and spacing. The rooms are the layout's as ``meshmap label`` labels with
 (:func:`~meshmap.transfer.layout_rooms.layout_rooms`: the drawing's polygons, segmentation for the
 rest, names from the drawing's texts and from NAMES.json). The hint is ``--near`` at the room's most
 interior point (its floor farthest from its edges) with the radius that reaches all of its floor:
@@ -25,6 +25,7 @@ import numpy as np
 
 from meshmap.errors import MeshmapError
 from meshmap.layouts import Layout
+from meshmap.layouts.texts import parse_label
 from meshmap.occupancy import OccupancyMap
 
 SLACK = 0.5  # m beyond the room's farthest floor: a scan's middle (of all it explored, floor seen through
@@ -60,10 +61,12 @@ class RoomIndex:
         if not rooms:
             raise MeshmapError(path, f"--room {query!r}: the layout names no rooms (no room texts or outlines "
                                      "named: give NAMES.json with --names, or --near X Y)")
-        q = _key(query)
+        q, said = _key(query), parse_label(query)  # "Room 101", "101 Salle TP 71 m²": as a room's text reads
         hits = [r for r in rooms if q in {_key(t) for t in (self.names.get(r, ""), self.numbers.get(r, ""),
                                                              self.title(r),
-                                                             f"{self.names.get(r, '')} {self.numbers.get(r, '')}")}]
+                                                             f"{self.names.get(r, '')} {self.numbers.get(r, '')}")}
+                or (said.number and _key(said.number) == _key(self.numbers.get(r, ""))
+                    and _key(said.name) in ("", _key(self.names.get(r, ""))))]
         if not hits:
             titles = sorted({self.title(r) for r in rooms}, key=_natural)
             more = f" and {len(titles) - LISTED} more" if len(titles) > LISTED else ""
