@@ -21,8 +21,9 @@ def flat():
 
 @pytest.mark.parametrize("convention", CONVENTIONS)
 def test_an_exported_flat_reads_as_its_plan_and_names_every_room(tmp_path, flat, convention):
-    """Each export is read with its units, its inside within 4 % of the plan's (a DXF's 0.05 m lines take half
-    their width off every face) and its walls' faces within 10 % of the plan's length, and every room segmented
+    """Each export is read with its units, its inside within 2 % of the plan's (a DXF's wall lines are its
+    faces: before, their 0.05 m drawn width took half of it off every face, 2-4 %) and its walls' faces within
+    10 % of the plan's length, and every room segmented
     and named as the plan names it: with no room outlines
     (weights-cm, block-rotated, plain-svg) the doors drawn close the rooms for segmentation (the hall, living
     room, kitchen and bathroom were one room before), and the plan drawn as one block labels its rooms."""
@@ -30,7 +31,7 @@ def test_an_exported_flat_reads_as_its_plan_and_names_every_room(tmp_path, flat,
     layout = read_layout(path, LayoutOptions())
     assert layout.scale_known
     truth = flat.inside.sum() * flat.resolution ** 2
-    assert layout.inside.sum() * layout.map.resolution ** 2 == pytest.approx(truth, rel=0.04)
+    assert layout.inside.sum() * layout.map.resolution ** 2 == pytest.approx(truth, rel=0.02)
     # the walls' faces as long as the plan's: a solid hatch read as no walls had none, swings read as walls more
     faces = flat.layout_map().occupied.sum() * flat.resolution
     if convention == "block-rotated":  # a face turned 30 degrees is a run of pixels cos 30 of its length long
@@ -80,7 +81,7 @@ def test_a_courtyard_walled_in_and_named_by_nothing_is_outside_and_named_it_is_a
     layout = read_layout(path, LayoutOptions())
     x, y = (layout.drawing_to_pixel @ np.r_[to_drawing(middle)[0], 1.0])[:2].round().astype(int)
     truth = plan.inside.sum() * plan.resolution ** 2
-    assert layout.inside.sum() * layout.map.resolution ** 2 == pytest.approx(truth, rel=0.04)
+    assert layout.inside.sum() * layout.map.resolution ** 2 == pytest.approx(truth, rel=0.02)
     assert not layout.inside[y, x] and layout.outside[y, x]
     assert any("walled in, reached by no door" in n for n in layout.notes)
     doc = ezdxf.readfile(path)

@@ -30,7 +30,10 @@ The raster covers what was read plus ``MARGIN`` at ``resolution``; its ROS origi
 ``pixel_to_world`` give drawing coordinates in metres and ``Layout.drawing_to_pixel`` takes
 drawing units to px. Inside is the free space the page cannot reach through gaps narrower
 than a door (and every room polygon); free space narrower than ``CAVITY`` outside the room polygons
-(between a wall's two lines, between room zones drawn on the walls' faces) is wall, not room.
+(between a wall's two lines, between room zones drawn on the walls' faces) is wall, not room. A wall
+line is a face: drawn ``WALL_WIDTH`` wide to close the gaps where lines miss each other, its half on the
+inside's side is the inside's again (where that joins no two pieces of it), so the wall surface is the
+line's own pixels.
 """
 
 from __future__ import annotations
@@ -76,7 +79,8 @@ OTHER_WORDS = ("furn", "möbel", "moebel", "mobil", "meuble", "mueble", "equip",
                # blocks, non-plotting, revisions, legends, schedules, keynotes
                "flor", "patt", "fixt", "eqpm", "clng", "lite", "symb", "detl", "case", "strs", "elev", "sect", "ttlb",
                "nplt", "revs", "legn", "schd", "keyn")  # whole words: a stem here takes only the _ENDINGS
-WALL_WIDTH = 0.05  # m, drawn width of a wall line
+WALL_WIDTH = 0.05  # m, drawn width of a wall line: it closes the small gaps where a drawing's lines miss each
+# other and keeps the page out; its half on the inside's side is given back to the inside (a line is a face)
 MARGIN = 1.0  # m around the drawing
 DOOR_WIDTH = (0.5, 1.3)  # m, plausible door widths (a swing arc's radius, a door block's size)
 LEAF_TOLERANCE = 0.05  # m: a door's leaf starts this close to its swing's hinge
@@ -158,9 +162,17 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     if voids.any():
         inside, outside = inside & ~voids, outside | voids
         notes.append(voids_note(voids, res))
+    # a wall line is the wall's face: the inside reaches it, not the edge of its drawn width (which took a pixel
+    # off every face: the inside read 2-3 % small, the faces' surface a pixel in front of them)
+    margin = wall & ~_draw((h, w), [px(p) for p in wall_lines], 1) & ~openings_mask  # (none at 1 px wide)
+    for _ in range(width if margin.any() else 0):  # (OpenCV draws thickness t at most t px either side)
+        taken = _own_margin(inside, margin)
+        if not taken.any():
+            break
+        inside = inside | taken
     _name_rooms(rooms, texts)
     origin = (float(lo[0]), float(lo[1]), 0.0)
-    solid = wall | cavities & ~openings_mask
+    solid = wall & ~inside | cavities & ~openings_mask
     m = OccupancyMap.from_masks(surface_of(inside, openings_mask, solid), inside, res, origin=origin, path=path)
     notes += [how, f"{len(walls)} wall and {len(openings)} opening entities, {len(rooms)} room polygons"]
     # the layout's openings, which room segmentation closes: each swing's doorway and open leaf (its two radii,
@@ -571,6 +583,24 @@ def _closed(e) -> bool:
 def _polylines(entities, tol: float) -> list[np.ndarray]:
     """Entities flattened to polylines in drawing units, to within ``tol`` drawing units (:func:`_outlines`)."""
     return [p for e in entities for p in _outlines(e, tol)]
+
+
+def _own_margin(inside: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    """The pixels of ``margin`` 4-adjacent to one piece of ``inside`` only, and to no such pixel of another's:
+    what the inside may take without joining two rooms (a wall line drawn wide also closes the gaps where a
+    drawing's lines miss each other, 1-2 px, which the thin line leaves open)."""
+    _, pieces = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    none = np.float32(pieces.max() + 1)
+
+    def highest_lowest(labels: np.ndarray, where: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (cv2.dilate(np.where(where, labels, 0).astype(np.float32), cross),
+                cv2.erode(np.where(where, labels, none).astype(np.float32), cross))
+
+    hi, lo = highest_lowest(pieces, inside)
+    one = margin & ~inside & (hi > 0) & (hi == lo)
+    hi2, lo2 = highest_lowest(hi, one)  # next to a pixel another piece would take: a gap between them
+    return one & (hi2 == hi) & (lo2 == hi)
 
 
 def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np.ndarray:
