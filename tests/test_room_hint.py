@@ -79,6 +79,11 @@ def test_room_chooses_among_identical_offices_the_one_named_and_the_list_says_wh
     right = min(data["alternatives"], key=lambda p: np.hypot(p["x"] - true_centre(s, layout)[0],
                                                               p["y"] - true_centre(s, layout)[1]))
     assert right["room"] == "office 3" and f" m in office 3, rotation {right['rotation_deg']:.1f} deg" in err
+    from meshmap.align.alignment import Alignment
+    from meshmap.align.overlay import rooms_listed
+
+    said = rooms_listed(Alignment.load(out).alternatives)  # the overlay's legend: which room each number is
+    assert said.startswith("; placements 1 in office") and f"{data['alternatives'].index(right) + 1} in office 3" in said
     assert main(args + ["--room", "OFFICE 3", "--rotation", "75"]) == 0
     data = json.loads(out.read_text())
     assert data["status"] == "accepted"

@@ -4,7 +4,8 @@ Given a :class:`~meshmap.layouts.Layout`, the layout part shows what was read an
 below the map (``Layout.summary()`` included); given only its OccupancyMap, the map in grey. An
 ambiguous or rejected alignment also shows the other placements it lists (its ``alternatives``, or
 the placements judged of a refusal): the rim of what the scan explored under each, every placement
-numbered at its centre as ``meshmap align`` prints them, so that a user sees which to choose with ``--near``.
+numbered at its centre as ``meshmap align`` prints them (and the room it lands in below, where the plan names
+it), so that a user sees which to choose with ``--near`` or ``--room``.
 """
 
 from __future__ import annotations
@@ -64,7 +65,14 @@ def render_overlay(sensor: OccupancyMap, layout, alignment: Alignment, step: int
     if plan is None:
         return canvas
     legend = LEGEND + ([(LISTED_BGR, "other placements listed (numbered as printed)")] if len(listed) > 1 else [])
-    return np.vstack([canvas, legend_band(w, plan.summary(), legend)])
+    return np.vstack([canvas, legend_band(w, plan.summary() + rooms_listed(listed), legend)])
+
+
+def rooms_listed(listed: list[dict]) -> str:
+    """"; placements 1 in office 3, 2 in office 5" of the numbered placements whose middle lies in a named room
+    (``Alignment.name_places``), "" for one placement or none named: the picture says which room each number is."""
+    named = [f"{k} in {p['room']}" for k, p in enumerate(listed, 1) if p.get("room")]
+    return f"; placements {', '.join(named)}" if len(listed) > 1 and named else ""
 
 
 def _listed(alignment: Alignment) -> list[dict]:
