@@ -155,6 +155,33 @@ def test_a_row_says_the_room_its_scan_was_made_in_and_a_name_of_no_room_fails_th
     assert label_scan(east, str(tmp_path / "out"), "k")["status"] == "labelled"
 
 
+def test_a_row_says_where_its_scan_was_made_and_which_way_round(building, batch, tmp_path):
+    """``near`` and ``rotation`` (``--near X Y [R]``, ``--rotation DEG [TOL]``) narrow that scan's alignment: told
+    the right place it is found there, told another place it is refused, with --force placed there."""
+    from meshmap.batch.tasks import label_scan
+
+    root, plan, scans = building
+    _, records = batch
+    layout = plan.layout_map()
+    middle = {k: layout.pixel_to_world(np.argwhere(s.scanned).mean(0)[::-1][None])[0] for k, s in scans.items()}
+    turn = records["east"]["alignment"]["rotation_deg"]
+    path = root / "hints.csv"
+    path.write_text("id,mesh,layout,names,floor,options\n" + "".join(
+        f'{i},east/scan.ply,flat/layout.yaml,flat/names.json,flat,{o}\n' for i, o in (
+            ("here", f'near="{middle["east"][0]:.2f} {middle["east"][1]:.2f}" rotation={turn + 360:.1f}'),
+            ("there", f'near="{middle["west"][0]:.2f} {middle["west"][1]:.2f} 1.5"'),
+            ("turned", f'rotation="{turn + 180:.1f} 5" force=true'))))
+    jobs = {j.id: j for j in read_manifest(path)}
+    assert jobs["there"].options == {"near": (round(middle["west"][0], 2), round(middle["west"][1], 2), 1.5)}
+    (tmp_path / "out").mkdir()
+    got = {i: label_scan(j, str(tmp_path / "out"), "k") for i, j in jobs.items()}
+    assert got["here"]["verdict"] == "accepted"
+    assert np.allclose(got["here"]["alignment"]["translation_px"], records["east"]["alignment"]["translation_px"], atol=1)
+    assert got["there"]["status"] != "labelled" and "\n" not in got["there"]["reason"]
+    assert got["turned"]["status"] == "labelled"
+    assert abs((got["turned"]["alignment"]["rotation_deg"] - turn - 180 + 180) % 360 - 180) <= 5
+
+
 @pytest.mark.parametrize("text, problem", [
     ("id,mesh,layout,colour\na,a.ply,p.yaml,red\n", "unknown column(s) colour"),
     ("id,mesh,layout\na,a.ply,p.yaml\na,b.ply,p.yaml\n", "line 3: id 'a' already used in line 2"),
@@ -162,6 +189,10 @@ def test_a_row_says_the_room_its_scan_was_made_in_and_a_name_of_no_room_fails_th
     ("mesh,layout,options\na.ply,p.yaml,force=maybe\n", "force must be true or false"),
     ('mesh,layout,options\na.ply,p.yaml,room="office 3\n', "line 2: options 'room=\"office 3': No closing quotation"),
     ("mesh,layout,floor\na.ply,p.yaml,f\nb.ply,q.yaml,f\n", "floor 'f' already has layout"),
+    ("mesh,layout,options\na.ply,p.yaml,near=3\n", "line 2: near takes X Y and an optional positive R, got [3.0]"),
+    ('mesh,layout,options\na.ply,p.yaml,near="3 4" room=hall\n', "line 2: near and room both say where"),
+    ("mesh,layout,options\na.ply,p.yaml,rotation=ninety\n", "line 2: rotation must be numbers, got 'ninety'"),
+    ("mesh,layout,options\na.ply,p.yaml,near=3,4\n", "line 2: more cells than the 3 columns"),
 ])
 def test_bad_manifest_is_one_error_naming_the_row(tmp_path, text, problem):
     path = tmp_path / "m.csv"

@@ -6,7 +6,6 @@ import argparse
 import csv
 import io
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -79,14 +78,11 @@ def add_hint_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def check_hints(args: argparse.Namespace) -> None:
-    if args.near is not None and (len(args.near) not in (2, 3) or (len(args.near) == 3 and args.near[2] <= 0)
-                                  or not all(math.isfinite(v) for v in args.near)):  # NaN too
-        raise MeshmapError(None, f"--near takes X Y and an optional positive R, got {args.near}")
-    if args.rotation is not None and (len(args.rotation) > 2 or (len(args.rotation) == 2 and args.rotation[1] <= 0)
-                                      or not all(math.isfinite(v) for v in args.rotation)):
-        raise MeshmapError(None, f"--rotation takes DEG and an optional positive TOL, got {args.rotation}")
-    if args.near is not None and args.room is not None:
-        raise MeshmapError(None, "--near and --room both say where the scan was made: give one")
+    from meshmap.align.global_search import Hints
+
+    problem = Hints.problem(args.near, args.rotation, args.room)
+    if problem:
+        raise MeshmapError(None, problem)
 
 
 def _align(args: argparse.Namespace) -> None:

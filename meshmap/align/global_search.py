@@ -56,6 +56,21 @@ class Hints:
     rotation: float | None = None  # the similarity's angle (radians) ...
     tolerance: float = np.deg2rad(10.0)  # ... within this
 
+    @staticmethod
+    def problem(near: tuple[float, ...] | None, rotation: tuple[float, ...] | None, room: str | None = None,
+                flag: str = "--") -> str | None:
+        """What is wrong with ``near`` (X Y [R]), ``rotation`` (DEG [TOL]) and ``room`` given together, in words
+        naming them as ``flag`` + name (``--near`` on the command line, ``near`` in a batch manifest), or None."""
+        if near is not None and (len(near) not in (2, 3) or (len(near) == 3 and near[2] <= 0)
+                                 or not all(np.isfinite(near))):  # NaN too
+            return f"{flag}near takes X Y and an optional positive R, got {list(near)}"
+        if rotation is not None and (len(rotation) not in (1, 2) or (len(rotation) == 2 and rotation[1] <= 0)
+                                     or not all(np.isfinite(rotation))):
+            return f"{flag}rotation takes DEG and an optional positive TOL, got {list(rotation)}"
+        if near is not None and room is not None:
+            return f"{flag}near and {flag}room both say where the scan was made: give one"
+        return None
+
     @classmethod
     def from_user(cls, layout, near: tuple[float, ...] | None = None,
                   rotation: tuple[float, ...] | None = None) -> "Hints":

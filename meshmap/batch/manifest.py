@@ -23,12 +23,15 @@ import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from meshmap.align.global_search import Hints
 from meshmap.errors import MeshmapError
 from meshmap.layouts import LayoutOptions
 
-# per-scan options of ``meshmap label`` a row may set, with their types (``room``: ``--room NAME``, the room
-# the scan was made in, quoted in CSV when it has spaces: room="office 3")
-OPTIONS = {"force": bool, "per_room": bool, "resolution": float, "up": str, "room": str}
+# per-scan options of ``meshmap label`` a row may set, with their types: ``room`` (``--room NAME``, the room
+# the scan was made in, quoted in CSV when it has spaces: room="office 3"), ``near`` (``--near X Y [R]``:
+# near="12.5 3.2" in CSV, a list in YAML) and ``rotation`` (``--rotation DEG [TOL]``), numbers as one value
+OPTIONS = {"force": bool, "per_room": bool, "resolution": float, "up": str, "room": str, "near": tuple,
+           "rotation": tuple}
 # how the layout is read: every LayoutOptions field (the command line's options), its ``resolution`` as
 # ``layout_resolution``
 LAYOUT_COLUMNS = {("layout_resolution" if f.name == "resolution" else f.name):
@@ -88,7 +91,10 @@ def _csv_rows(path: Path, text: str) -> list[tuple[int, dict]]:
         raise MeshmapError(path, f"unknown column(s) {', '.join(unknown)} (columns: {', '.join(COLUMNS)})")
     rows = []
     for row in reader:
-        values = {k.strip(): (v or "").strip() for k, v in row.items() if k is not None}
+        if None in row:  # csv's key for cells beyond the header's: a value with commas, unquoted
+            raise MeshmapError(path, f"line {reader.line_num}: more cells than the {len(header)} columns "
+                               f"({', '.join(header)}); quote a value with commas")
+        values = {k.strip(): (v or "").strip() for k, v in row.items()}
         if any(values.values()):
             values["options"] = _options_text(path, reader.line_num, values.get("options", ""))
             rows.append((reader.line_num, {k: v for k, v in values.items() if v not in ("", None)}))
@@ -155,11 +161,22 @@ def _parse_row(path: Path, where: str, row: dict, base: Path) -> dict:
         raise MeshmapError(path, f"{where}: unknown option(s) {', '.join(map(str, unknown))} "
                            f"(options: {', '.join(OPTIONS)})")
     parsed["options"] = {k: _value(path, where, k, v, OPTIONS[k]) for k, v in sorted(options.items())}
+    given = parsed["options"]
+    problem = Hints.problem(given.get("near"), given.get("rotation"), given.get("room"), flag="")
+    if problem:
+        raise MeshmapError(path, f"{where}: {problem}")
     return parsed
 
 
 def _value(path: Path, where: str, key: str, value, kind: type):
-    """A cell as ``kind``: numbers from text, booleans from true/false/yes/no/1/0."""
+    """A cell as ``kind``: numbers from text, booleans from true/false/yes/no/1/0, a tuple of numbers from a list
+    or from text ("12.5 3.2", commas allowed)."""
+    if kind is tuple:
+        items = value if isinstance(value, (list, tuple)) else str(value).replace(",", " ").split()
+        try:
+            return tuple(float(v) for v in items)
+        except (TypeError, ValueError):
+            raise MeshmapError(path, f"{where}: {key} must be numbers, got {value!r}") from None
     if kind is bool:
         text = str(value).strip().lower()
         if text in {"true", "yes", "1"}:

@@ -41,7 +41,8 @@ def label_scan(job: ScanJob, out_dir: str, key: str) -> dict:
             outcome = label_file(job.mesh, job.layout, folder / f"{job.id}.ply", job.layout_options.resolution,
                                  job.rooms, job.names, per_room=job.options.get("per_room", False),
                                  intermediate=True, force=job.options.get("force", False), cfg=_config(job),
-                                 progress=False, plan=_layout(job), room=job.options.get("room"))
+                                 progress=False, plan=_layout(job), room=job.options.get("room"),
+                                 near=job.options.get("near"), rotation=job.options.get("rotation"))
         summary = outcome.summary
         record.update(verdict=summary["alignment"]["status"], alignment=summary["alignment"], warnings=outcome.warnings,
                       rooms=[r["name"] or str(r["id"]) for r in summary["legend"]],
