@@ -234,6 +234,9 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     out = Path(out)
     if out.suffix.lower() != ".ply":
         raise MeshmapError(out, "output must end in .ply")
+    problem = Hints.problem(near, rotation, room)
+    if problem:
+        raise MeshmapError(None, problem)
     t0 = time.perf_counter()
     with stage_bar(["load", "convert", "align", "rooms", "write"], progress) as step:
         step("load")
@@ -251,8 +254,6 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             warnings += unplaced
         index = RoomIndex(found.labels, names, found.numbers)
         if room is not None:
-            if near is not None:
-                raise MeshmapError(None, "--near and --room both say where the scan was made: give one")
             near = index.near(index.find(room, layout_path), layout)
         vertices, faces = load_arrays(mesh_path)
         # a plan in its own units: the mesh, in metres, is at scale 1 to it

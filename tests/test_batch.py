@@ -136,6 +136,16 @@ def test_manifest_yaml_defaults_and_ids(tmp_path):
     assert jobs[0].options == {"force": True} and jobs[1].options == {"force": True, "resolution": 0.04}
 
 
+def test_a_room_is_read_as_written_and_yaml_numbers_for_it_are_refused(tmp_path):
+    """``#`` starts no comment and a backslash escapes nothing in a CSV's options; YAML reads room: 012 as 10,
+    so a room that is not text is an error saying to quote it."""
+    (tmp_path / "m.csv").write_text('mesh,layout,options\na.ply,p.yaml,room=#12 force=true\nb.ply,p.yaml,room=B\\2\n')
+    assert [j.options for j in read_manifest(tmp_path / "m.csv")] == [{"force": True, "room": "#12"}, {"room": "B\\2"}]
+    (tmp_path / "m.yaml").write_text("- {mesh: a.ply, layout: p.yaml, options: {room: 012}}\n")
+    with pytest.raises(MeshmapError, match="scan 1: room must be text, got 10 \\(quote it in YAML"):
+        read_manifest(tmp_path / "m.yaml")
+
+
 def test_a_row_says_the_room_its_scan_was_made_in_and_a_name_of_no_room_fails_that_scan_alone(building, tmp_path):
     """``room`` (``--room NAME``; quoted in CSV options when it has spaces) narrows that scan's alignment; a
     name of no room of the floor is the scan's one-line reason, naming the rooms there are."""
@@ -193,6 +203,7 @@ def test_a_row_says_where_its_scan_was_made_and_which_way_round(building, batch,
     ('mesh,layout,options\na.ply,p.yaml,near="3 4" room=hall\n', "line 2: near and room both say where"),
     ("mesh,layout,options\na.ply,p.yaml,rotation=ninety\n", "line 2: rotation must be numbers, got 'ninety'"),
     ("mesh,layout,options\na.ply,p.yaml,near=3,4\n", "line 2: more cells than the 3 columns"),
+    ("mesh,layout,options\na.ply,p.yaml,room= force=true\n", "line 2: room is empty"),
 ])
 def test_bad_manifest_is_one_error_naming_the_row(tmp_path, text, problem):
     path = tmp_path / "m.csv"

@@ -29,6 +29,8 @@ def test_a_room_is_found_by_its_name_its_number_or_both_in_any_case_and_spacing(
     assert rooms.find("c014") == 2 and rooms.title(2) == "C014 Salle TP" and rooms.title(5) == "office 2"
     assert rooms.find("Room 101") == rooms.find("Nr. 101") == 6  # as a number is printed on a plan
     assert rooms.find("C012 Salle TP 71.25 m²") == 1  # as the school's labels print it
+    german = RoomIndex(np.zeros((4, 4), np.uint16), {1: "Küche", 2: "Flur"}, {})
+    assert german.find("KU\u0308CHE") == 1  # decomposed, as some CAD tools write it
 
 
 def test_a_name_of_no_room_or_of_several_is_a_one_line_error_saying_which_rooms_there_are():
@@ -42,6 +44,10 @@ def test_a_name_of_no_room_or_of_several_is_a_one_line_error_saying_which_rooms_
     assert text.index("office 2") < text.index("office 10")  # in the order a reader counts
     with pytest.raises(MeshmapError, match="names no rooms .*--names"):
         RoomIndex(np.zeros((4, 4), np.uint16), {}, {}).find("Kitchen")
+    with pytest.raises(MeshmapError, match="--room is empty"):  # not the one room without a number
+        RoomIndex(np.zeros((4, 4), np.uint16), {1: "Kitchen"}, {}).find("  ")
+    with pytest.raises(MeshmapError, match="names 2 rooms .*\\(Bad, Bad\\), which the plan does not tell apart: give --near"):
+        RoomIndex(np.zeros((4, 4), np.uint16), {1: "Bad", 2: "Bad"}, {}).find("bad")
 
 
 def test_the_hint_of_a_named_room_is_its_most_interior_point_and_a_radius_reaching_all_its_floor():
@@ -146,3 +152,14 @@ def test_a_dxf_plans_own_room_texts_name_the_placements_and_the_room_hint(tmp_pa
     answer = Alignment.load(out)
     assert answer.status == "accepted"
     assert np.hypot(*(answer.forward(middle)[0] - truth)) * drawing.map.resolution < 0.1
+
+
+@pytest.mark.parametrize("hints, problem", [({"near": (5.0,)}, "--near takes X Y and an optional positive R"),
+                                            ({"near": (1.0, 2.0), "room": "hall"}, "--near and --room both say"),
+                                            ({"rotation": (90.0, -1.0)}, "--rotation takes DEG and an optional positive"),
+                                            ({"room": " "}, "--room is empty")])
+def test_label_file_checks_its_hints_as_the_command_line_does_before_reading_anything(tmp_path, hints, problem):
+    from meshmap.label import label_file
+
+    with pytest.raises(MeshmapError, match=problem):  # (the files do not exist: they are not read first)
+        label_file(tmp_path / "scan.ply", tmp_path / "plan.yaml", tmp_path / "out.ply", **hints)

@@ -112,7 +112,7 @@ class Alignment:
         if self.status == "ambiguous":
             where = "; ".join(f"{_place(a)} at {a['rotation_deg']:.0f} deg" for a in self.alternatives)
             if self.too_little() and self.hinted:
-                return (f"the scan fits the layout near the point given ({where}), but the walls it saw fit too "
+                return (f"the scan fits the layout where it was said to be made ({where}), but the walls it saw fit too "
                         "little to accept it there (a noisy scan: walls missing, grown or cluttered): --force takes "
                         "the best placement there")
             if self.too_little():
@@ -120,8 +120,10 @@ class Alignment:
                 return (f"the scan fits the layout {places}{self.full_list_note()}, but too little of it to tell its "
                         f"place from any other of its shape (one room alone fits every room like it): choose with "
                         f"{CHOOSE}, or --force to take the best")
+            choose = ("--rotation DEG [TOL], or --near X Y R with a smaller R" if self.hinted else
+                      f"{CHOOSE} or --rotation DEG [TOL]")  # told where: which way round, or nearer
             return (f"{len(self.alternatives)} placements fit the layout about equally well ({where})"
-                    f"{self.full_list_note()}: choose with {CHOOSE} or --rotation DEG [TOL], or --force to take the best")
+                    f"{self.full_list_note()}: choose with {choose}, or --force to take the best")
         if self.status == "rejected":
             judged = "; ".join(f"{_place(p)} at {p['rotation_deg']:.0f} deg, score {p['score']:.2f}"
                                for p in self.placements_judged())

@@ -107,6 +107,7 @@ def _align(args: argparse.Namespace) -> None:
         reading = pool.submit(read_layout, args.layout, options_from_args(args, args.dst_resolution))
         sensor = OccupancyMap.load(args.sensor, args.src_resolution)
         from meshmap.align import align
+        from meshmap.align.alignment import CHOOSE
         from meshmap.align.global_search import Hints
 
         plan = reading.result()
@@ -140,10 +141,10 @@ def _align(args: argparse.Namespace) -> None:
         n = len(alignment.alternatives)
         print(f"meshmap align: ambiguous: the scan fits {'1 place' if n == 1 else f'{n} places'}"
               f"{alignment.full_list_note()}, but too little of it to tell its place from any other of its shape "
-              "(choose with --near X Y):", file=sys.stderr)
+              f"(choose with {CHOOSE}):", file=sys.stderr)
     elif alignment.status == "ambiguous":
         print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well"
-              f"{alignment.full_list_note()} (choose with --near X Y or --rotation DEG):", file=sys.stderr)
+              f"{alignment.full_list_note()} (choose with {CHOOSE} or --rotation DEG):", file=sys.stderr)
     elif alignment.status == "rejected":
         print(f"meshmap align: {alignment.refusal()}", file=sys.stderr)
     if alignment.status == "ambiguous":

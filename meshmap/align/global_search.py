@@ -67,6 +67,8 @@ class Hints:
         if rotation is not None and (len(rotation) not in (1, 2) or (len(rotation) == 2 and rotation[1] <= 0)
                                      or not all(np.isfinite(rotation))):
             return f"{flag}rotation takes DEG and an optional positive TOL, got {list(rotation)}"
+        if room is not None and not room.strip():
+            return f"{flag}room is empty: give the room's name or number as the plan prints it"
         if near is not None and room is not None:
             return f"{flag}near and {flag}room both say where the scan was made: give one"
         return None

@@ -70,8 +70,9 @@ def render_overlay(sensor: OccupancyMap, layout, alignment: Alignment, step: int
 
 def rooms_listed(listed: list[dict]) -> str:
     """"; placements 1 in office 3, 2 in office 5" of the numbered placements whose middle lies in a named room
-    (``Alignment.name_places``), "" for one placement or none named: the picture says which room each number is."""
-    named = [f"{k} in {p['room']}" for k, p in enumerate(listed, 1) if p.get("room")]
+    (``Alignment.name_places``), "" for one placement or none named: the picture says which room each number is.
+    A name the legend's font cannot draw (no Latin letters or digits) is left out rather than drawn blank."""
+    named = [f"{k} in {as_drawn(p['room'])}" for k, p in enumerate(listed, 1) if as_drawn(p.get("room") or "").strip()]
     return f"; placements {', '.join(named)}" if len(listed) > 1 and named else ""
 
 
@@ -116,9 +117,14 @@ def layout_picture(plan) -> np.ndarray:
     return picture
 
 
+def as_drawn(text: str) -> str:
+    """``text`` as the legend can draw it: OpenCV's Hershey fonts have ASCII only ("Küche" -> "Kuche")."""
+    return unicodedata.normalize("NFKD", text).encode("ascii", "ignore").decode()
+
+
 def legend_band(width: int, summary: str, legend: list[tuple[tuple[int, int, int], str]] = LEGEND) -> np.ndarray:
     """A white band ``width`` px wide: the ``legend`` swatches, then ``summary`` wrapped to the width."""
-    ascii_text = unicodedata.normalize("NFKD", summary).encode("ascii", "ignore").decode()  # Hershey fonts: ASCII
+    ascii_text = as_drawn(summary)
 
     def size(text: str) -> int:
         return cv2.getTextSize(text, FONT, FONT_SCALE, 1)[0][0]

@@ -107,6 +107,7 @@ def _options_text(path: Path, line: int, text: str) -> dict:
     options = {}
     lexer = shlex.shlex(text, posix=True)
     lexer.whitespace, lexer.whitespace_split = lexer.whitespace + ";", True
+    lexer.commenters, lexer.escape = "", ""  # room=#12 is a room, C:\plans a path: no comments, no escapes
     try:
         items = list(lexer)
     except ValueError as exc:  # an unclosed quote
@@ -184,6 +185,8 @@ def _value(path: Path, where: str, key: str, value, kind: type):
         if text in {"false", "no", "0"}:
             return False
         raise MeshmapError(path, f"{where}: {key} must be true or false, got {value!r}")
+    if kind is str and not isinstance(value, str):  # YAML's own reading: room: 012 is 10, room: 1.10 is 1.1
+        raise MeshmapError(path, f"{where}: {key} must be text, got {value!r} (quote it in YAML: {key}: \"{value}\")")
     try:
         result = kind(value)
     except (TypeError, ValueError):

@@ -17,6 +17,7 @@ better than its coordinates).
 from __future__ import annotations
 
 import re
+import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,7 +35,9 @@ LISTED = 12  # rooms named in the one-line error of a name that fits none
 
 
 def _key(text: str) -> str:
-    return " ".join(text.casefold().split())
+    """A name as compared: compatibility-composed (a CAD tool's decomposed "Ku\u0308che" is "Küche"), any case,
+    any spacing."""
+    return " ".join(unicodedata.normalize("NFKC", text).casefold().split())
 
 
 def _natural(text: str) -> list:
@@ -62,6 +65,8 @@ class RoomIndex:
             raise MeshmapError(path, f"--room {query!r}: the layout names no rooms (no room texts or outlines "
                                      "named: give NAMES.json with --names, or --near X Y)")
         q, said = _key(query), parse_label(query)  # "Room 101", "101 Salle TP 71 m²": as a room's text reads
+        if not q:
+            raise MeshmapError(path, "--room is empty: give the room's name or number as the plan prints it")
         hits = [r for r in rooms if q in {_key(t) for t in (self.names.get(r, ""), self.numbers.get(r, ""),
                                                              self.title(r),
                                                              f"{self.names.get(r, '')} {self.numbers.get(r, '')}")}
@@ -73,9 +78,11 @@ class RoomIndex:
             raise MeshmapError(path, f"--room {query!r} names no room of the layout; its rooms: "
                                      f"{', '.join(titles[:LISTED])}{more}")
         if len(hits) > 1:
+            numbered = len({self.numbers.get(r) for r in hits} - {None, ""}) == len(hits)  # a number tells them apart
             raise MeshmapError(path, f"--room {query!r} names {len(hits)} rooms of the layout ("
                                      + ", ".join(self.title(r) for r in hits[:LISTED])
-                                     + "): give its number, or --near X Y")
+                                     + ("): give its number, or --near X Y" if numbered else
+                                        "), which the plan does not tell apart: give --near X Y"))
         return hits[0]
 
     def near(self, room: int, layout: OccupancyMap) -> tuple[float, float, float]:
@@ -97,13 +104,13 @@ class RoomIndex:
         return (self.title(room) or None) if room else None
 
 
-def room_index(plan: Layout, names_path: str | Path | None = None, labels: np.ndarray | None = None) -> RoomIndex:
-    """The layout's rooms as ``meshmap label`` finds and names them (``labels``: the user's own room image,
-    only named; ``names_path``: NAMES.json over the drawing's texts)."""
+def room_index(plan: Layout, names_path: str | Path | None = None) -> RoomIndex:
+    """The layout's rooms as ``meshmap label`` finds and names them (``names_path``: NAMES.json over the
+    drawing's texts)."""
     from meshmap.transfer.layout_rooms import LABELLING, layout_rooms
     from meshmap.transfer.names import name_rooms, read_names
 
-    found = layout_rooms(plan, LABELLING, labels)
+    found = layout_rooms(plan, LABELLING)
     names = dict(found.names)
     if names_path is not None:
         names.update(name_rooms(found.labels, read_names(names_path, plan.shape, plan.map.world_to_pixel))[0])
