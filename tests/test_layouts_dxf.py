@@ -187,25 +187,35 @@ def test_a_hatch_with_a_hole_is_two_outlines(tmp_path):
     assert plan.inside.sum() * RES * RES == pytest.approx(11.6 * 7.6, rel=0.02)
 
 
-def test_a_wall_line_is_the_walls_face_and_a_gap_its_drawn_width_closes_stays_closed(tmp_path):
+@pytest.mark.parametrize("partition", [((4, 0), (4, 2.97)), ((3, 0), (5, 3)), ((3, 0), (4.98, 2.97))])
+def test_a_wall_line_is_the_walls_face_and_a_gap_its_drawn_width_closes_stays_closed(tmp_path, partition):
     """The inside reaches the wall lines themselves (a line is a face: its drawn width took a pixel off every
     face, a 4 x 3 m room read 2-3 % small), but not through the 0.03 m where a partition stops short of the
-    outer wall, which that width closes: the two rooms stay two."""
+    outer wall, which that width closes, nor diagonally across a slanted one: the two rooms stay two, also
+    to 8-connected segmentation; nor through the 0.03 m between two lines of the outer wall, to the page."""
     doc = ezdxf.new()
     doc.header["$INSUNITS"] = 6
     msp = doc.modelspace()
-    _rect(msp, 0, 0, 8, 3, "A-WALL")
-    msp.add_line((4, 0), (4, 2.97), dxfattribs={"layer": "A-WALL"})
+    for a, b in (((0, 0), (8, 0)), ((8, 0), (8, 3)), ((8, 3), (6.015, 3)), ((5.985, 3), (0, 3)), ((0, 3), (0, 0))):
+        msp.add_line(a, b, dxfattribs={"layer": "A-WALL"})
+    msp.add_line(*partition, dxfattribs={"layer": "A-WALL"})
     doc.saveas(tmp_path / "two.dxf")
     for res in (0.01, 0.02):  # the line drawn 5 and 2 px wide (thickness in OpenCV's sense: 7 and 3 px)
         plan = read_layout(tmp_path / "two.dxf", LayoutOptions(res))
-        count, pieces = cv2.connectedComponents(plan.inside.astype(np.uint8), connectivity=4)
+        count, pieces = cv2.connectedComponents(plan.inside.astype(np.uint8), connectivity=8)
         assert count - 1 == 2
+        assert not (cv2.dilate(plan.outside.astype(np.uint8), np.ones((3, 3), np.uint8)).view(bool) & plan.inside).any()
         areas = np.bincount(pieces[pieces > 0])[1:] * res * res
-        truth = (4 - res) * (3 - res)  # half a pixel a face: the line's own pixel is wall
-        assert areas == pytest.approx([truth, truth], rel=0.002)
-        # the outer walls and the partition, a single line: the same pixels are its face from either side
-        assert plan.map.occupied.sum() * res == pytest.approx(2 * (8 + 3) + 2.97, rel=0.02)
+        if partition[0][0] == 4:
+            truth = (4 - res) * (3 - res)  # half a pixel a face: the line's own pixel is wall
+            assert areas == pytest.approx([truth, truth], rel=0.002)
+            # the outer walls and the partition, single lines: the same pixels are its face from either side
+            assert plan.map.occupied.sum() * res == pytest.approx(2 * (8 + 3) + 2.97, rel=0.02)
+        else:  # a slanted line between two rooms takes its corners from them too (|dx| + |dy| pixels in all):
+            # 8-connected pieces either side of it do not touch there
+            (x0, y0), (x1, y1) = partition
+            assert areas.sum() == pytest.approx(24 - 11 * res - (abs(x1 - x0) + abs(y1 - y0)) * res, rel=0.002)
+            assert areas[0] == pytest.approx(areas[1], rel=0.01)
 
 
 def _weighted(path, layer_names=("L1", "L2")):

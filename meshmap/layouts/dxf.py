@@ -165,11 +165,13 @@ def read_dxf_layout(path: Path, options: LayoutOptions) -> Layout:
     # a wall line is the wall's face: the inside reaches it, not the edge of its drawn width (which took a pixel
     # off every face: the inside read 2-3 % small, the faces' surface a pixel in front of them)
     margin = wall & ~_draw((h, w), [px(p) for p in wall_lines], 1) & ~openings_mask  # (none at 1 px wide)
+    before = inside
     for _ in range(width if margin.any() else 0):  # (OpenCV draws thickness t at most t px either side)
-        taken = _own_margin(inside, margin)
+        taken = _own_margin(inside, margin, outside)
         if not taken.any():
             break
         inside = inside | taken
+    inside &= ~_corners(inside, inside & ~before)
     _name_rooms(rooms, texts)
     origin = (float(lo[0]), float(lo[1]), 0.0)
     solid = wall & ~inside | cavities & ~openings_mask
@@ -585,22 +587,36 @@ def _polylines(entities, tol: float) -> list[np.ndarray]:
     return [p for e in entities for p in _outlines(e, tol)]
 
 
-def _own_margin(inside: np.ndarray, margin: np.ndarray) -> np.ndarray:
-    """The pixels of ``margin`` 4-adjacent to one piece of ``inside`` only, and to no such pixel of another's:
-    what the inside may take without joining two rooms (a wall line drawn wide also closes the gaps where a
-    drawing's lines miss each other, 1-2 px, which the thin line leaves open)."""
+def _own_margin(inside: np.ndarray, margin: np.ndarray, outside: np.ndarray) -> np.ndarray:
+    """The pixels of ``margin`` 4-adjacent to one piece of ``inside`` only, and to no such pixel of another piece's
+    or of ``outside``'s: what the inside may take without joining two rooms, or a room to the page (a wall line
+    drawn wide also closes the gaps where a drawing's lines miss each other, 1-2 px, which the thin line leaves
+    open)."""
     _, pieces = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
+    page = pieces.max() + 1
+    pieces = np.where(outside, page, pieces)
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    none = np.float32(pieces.max() + 1)
+    none = np.float32(page + 1)
 
     def highest_lowest(labels: np.ndarray, where: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return (cv2.dilate(np.where(where, labels, 0).astype(np.float32), cross),
                 cv2.erode(np.where(where, labels, none).astype(np.float32), cross))
 
-    hi, lo = highest_lowest(pieces, inside)
-    one = margin & ~inside & (hi > 0) & (hi == lo)
-    hi2, lo2 = highest_lowest(hi, one)  # next to a pixel another piece would take: a gap between them
-    return one & (hi2 == hi) & (lo2 == hi)
+    hi, lo = highest_lowest(pieces, inside | outside)
+    one = margin & ~inside & ~outside & (hi > 0) & (hi == lo)
+    hi2, lo2 = highest_lowest(hi, one)  # next to a pixel another piece (or the page) would take: a gap between them
+    return one & (hi2 == hi) & (lo2 == hi) & (hi < page)
+
+
+def _corners(inside: np.ndarray, taken: np.ndarray) -> np.ndarray:
+    """The pixels of ``taken`` (by :func:`_own_margin`) that touch another piece of ``inside`` at a corner: across
+    a slanted 1 px line the pieces either side touch so, and 8-connected segmentation would join them. Where no
+    two rooms meet, as along a wall's outline, nothing is given back."""
+    _, pieces = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
+    square, none = np.ones((3, 3), np.uint8), np.float32(pieces.max() + 1)
+    lowest = cv2.erode(np.where(inside, pieces, none).astype(np.float32), square)
+    highest = cv2.dilate(pieces.astype(np.float32), square)
+    return taken & ((lowest < pieces) | (highest > pieces))
 
 
 def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np.ndarray:
