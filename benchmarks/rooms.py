@@ -128,15 +128,16 @@ def middle(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.
 
 
 def near_outcome(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.ndarray,
-                 near: tuple[float, ...]) -> str:
-    """The answer aligned again with ``--near`` ``near`` (layout metres [, radius]), as a column of NEAR."""
+                 near: tuple[float, ...] | None = None, within: np.ndarray | None = None) -> str:
+    """The answer aligned again with ``--near`` ``near`` (layout metres [, radius]) or ``--room`` (``within``, the
+    room's region), as a column of NEAR."""
     def error(mapping) -> float:
         return rms(mapping, src, dst, layout.resolution)
 
-    a = align(sensor, layout, hints=Hints.from_user(layout, near))
+    a = align(sensor, layout, hints=Hints.from_user(layout, near, within=within))
     if a.status == "ambiguous":  # the user picks the placement that is right from the list
         pick = min(a.alternatives, key=lambda p: error(Similarity(np.asarray(p["similarity"]))))
-        chosen = align(sensor, layout, hints=Hints.from_user(layout, near, rotation=(pick["rotation_deg"],)))
+        chosen = align(sensor, layout, hints=Hints.from_user(layout, near, (pick["rotation_deg"],), within))
         if chosen.status == "accepted":
             return NEAR[1] if error(chosen.forward) < SUCCESS else NEAR[2]
     if a.status == "accepted":
@@ -170,8 +171,7 @@ def main() -> None:
             if column != "accepted":
                 at = middle(sensor, layout, src, dst)
                 told = near_outcome(sensor, layout, src, dst, tuple(at))
-                room = rooms.near(rooms.find(label), layout)  # --room LABEL
-                by_name = near_outcome(sensor, layout, src, dst, room)
+                by_name = near_outcome(sensor, layout, src, dst, within=rooms.region(rooms.find(label), layout))
                 near[told] += 1
                 named[by_name] += 1
                 found[rooms.at(layout, *at) == label] += 1  # the room named holds the scan's middle

@@ -253,13 +253,12 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             names.update(given)
             warnings += unplaced
         index = RoomIndex(found.labels, names, found.numbers)
-        if room is not None:
-            near = index.near(index.find(room, layout_path), layout)
+        within = None if room is None else index.region(index.find(room, layout_path), layout)
         vertices, faces = load_arrays(mesh_path)
         # a plan in its own units: the mesh, in metres, is at scale 1 to it
         cfg = replace(cfg, align=cfg.align.for_layout(plan.scale_known))
         labelling = label_vertices(vertices, faces, layout, found.labels, cfg, force, step, path=mesh_path,
-                                   hints=Hints.from_user(layout, near, rotation),
+                                   hints=Hints.from_user(layout, near, rotation, within),
                                    name_at=lambda x, y: index.at(layout, x, y))
         table = room_table(labelling.rooms, layout.resolution, names, found.numbers)
         outlines = {i: room for i, room in enumerate(plan.rooms, start=1)} if user is None else {}

@@ -146,7 +146,8 @@ def test_a_room_is_read_as_written_and_yaml_numbers_for_it_are_refused(tmp_path)
         read_manifest(tmp_path / "m.yaml")
 
 
-def test_a_row_says_the_room_its_scan_was_made_in_and_a_name_of_no_room_fails_that_scan_alone(building, tmp_path):
+def test_a_row_says_the_room_its_scan_was_made_in_and_a_name_of_no_room_fails_that_scan_alone(building, batch,
+                                                                                             tmp_path):
     """``room`` (``--room NAME``; quoted in CSV options when it has spaces) narrows that scan's alignment; a
     name of no room of the floor is the scan's one-line reason, naming the rooms there are."""
     from meshmap.batch.tasks import label_scan
@@ -162,7 +163,9 @@ def test_a_row_says_the_room_its_scan_was_made_in_and_a_name_of_no_room_fails_th
     record = label_scan(lost, str(tmp_path / "out"), "k")
     assert record["status"] == "failed" and "--room 'attic' names no room of the layout; its rooms: " in record["reason"]
     assert "living room" in record["reason"] and "\n" not in record["reason"]
-    assert label_scan(east, str(tmp_path / "out"), "k")["status"] == "labelled"
+    record = label_scan(east, str(tmp_path / "out"), "k")
+    assert record["status"] == "labelled" and record["verdict"] == "accepted"  # where it is without the hint
+    assert np.allclose(record["alignment"]["translation_px"], batch[1]["east"]["alignment"]["translation_px"], atol=1)
 
 
 def test_a_row_says_where_its_scan_was_made_and_which_way_round(building, batch, tmp_path):

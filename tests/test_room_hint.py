@@ -5,15 +5,22 @@ from __future__ import annotations
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 import trimesh
+from scipy import ndimage
 
 from meshmap.cli import main
 from meshmap.errors import MeshmapError
-from meshmap.synth import ScanConfig, generate_scan
+from meshmap.align import AlignConfig, align
+from meshmap.align.global_search import Hints
+from meshmap.align.similarity import Similarity
+from meshmap.occupancy import OccupancyMap
+from meshmap.synth import ScanConfig, generate_scan, office_plan
 from meshmap.synth.plans import pentagon_plan, row_office_plan
-from meshmap.transfer.room_hint import RoomIndex
+from meshmap.transfer.room_hint import SLACK, RoomIndex
+from test_align_synthetic import scan
 from test_align_trust import one_office, rms_error, true_centre
 from test_label import vertex_accuracy
 
@@ -50,19 +57,37 @@ def test_a_name_of_no_room_or_of_several_is_a_one_line_error_saying_which_rooms_
         RoomIndex(np.zeros((4, 4), np.uint16), {1: "Bad", 2: "Bad"}, {}).find("bad")
 
 
-def test_the_hint_of_a_named_room_is_its_most_interior_point_and_a_radius_reaching_all_its_floor():
+def test_the_hint_of_a_named_room_is_its_floor_and_half_a_metre_beyond():
     plan = row_office_plan(offices=4)
     layout = plan.layout_map()
     rooms = RoomIndex(plan.rooms, dict(plan.names), {})
-    office = next(k for k, name in plan.names.items() if name == "office 3")
-    x, y, r = rooms.near(rooms.find("Office 3"), layout)
-    col, row = np.rint(layout.world_to_pixel(np.array([x, y]))).astype(int)
-    assert plan.rooms[row, col] == office and rooms.at(layout, x, y) == "office 3"
-    cells = layout.pixel_to_world(np.argwhere(plan.rooms == office)[:, ::-1].astype(float))
-    reach = np.hypot(*(cells - [x, y]).T).max()
-    assert reach < r <= reach + 0.6  # all of it, and little more
-    walls = np.argwhere(plan.rooms != office)  # the point is in the middle, not at an edge: 1 m and more from them
-    assert np.hypot(*(walls - [row, col]).T).min() * layout.resolution > 1.0
+    office = plan.rooms == next(k for k, name in plan.names.items() if name == "office 3")
+    region = rooms.region(rooms.find("Office 3"), layout)
+    assert region[office].all() and rooms.at(layout, *layout.pixel_to_world(np.argwhere(office).mean(0)[::-1])) == "office 3"
+    beyond = ndimage.distance_transform_edt(~office)[region] * layout.resolution  # how far outside the room
+    assert beyond.max() == pytest.approx(SLACK, abs=layout.resolution)
+
+
+@pytest.mark.parametrize("plan", [office_plan(8), row_office_plan(offices=8)], ids=["office", "rows"])
+@pytest.mark.parametrize("end", [(0.0, 0.35), (0.65, 1.0)])
+def test_a_scan_of_one_end_of_a_corridor_is_placed_in_it_when_the_corridor_is_named(plan, end):
+    """--room is where the scan's middle lands, not a point it covers: told "corridor", a scan of one end of
+    it is placed there (as --near at the corridor's middle, which the scan does not cover, it was placed
+    14-16 m off, and accepted there)."""
+    layout = plan.layout_map()
+    rooms = RoomIndex(plan.rooms, dict(plan.names), {})
+    corridor = plan.rooms == rooms.find("corridor")
+    cols = np.nonzero(corridor)[1]
+    lo, hi = np.quantile(cols, end)
+    part = corridor & (np.arange(corridor.shape[1]) >= lo) & (np.arange(corridor.shape[1]) <= hi)
+    beside = cv2.dilate(part.astype(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    s = scan(OccupancyMap.from_masks(layout.occupied & beside, part, layout.resolution), 30.0, 1.0, seed=3)
+    a = align(s.sensor, layout, AlignConfig(nonrigid=False),
+              Hints.from_user(layout, within=rooms.region(rooms.find("Corridor"), layout)))
+    listed = [a.forward] if a.status == "accepted" else [Similarity(np.asarray(p["similarity"])) for p in a.alternatives]
+    assert a.status != "rejected" and min(rms_error(m, s) for m in listed) < 0.15
+    if a.status == "accepted":
+        assert rms_error(a.forward, s) < 0.15
 
 
 def test_room_chooses_among_identical_offices_the_one_named_and_the_list_says_which_room_each_placement_is(

@@ -48,7 +48,7 @@ class Alignment:
     terms: dict = field(default_factory=dict)  # the verdict's terms (meshmap.align.verdict.Terms)
     alternatives: list = field(default_factory=list)  # when ambiguous: the placements that fit, best first (one
     # when it fits but too little of the scan does to single it out)
-    hinted: bool = False  # the search was narrowed to a point the user gave (--near)
+    hinted: bool = False  # the search was narrowed to where the user said the scan was made (--near, --room)
 
     def __post_init__(self):
         self.status = self.status or ("accepted" if self.accepted else "rejected")

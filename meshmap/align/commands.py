@@ -113,12 +113,12 @@ def _align(args: argparse.Namespace) -> None:
         plan = reading.result()
     layout = plan.map
     rooms = None if args.room is None else _rooms(plan, args.names)  # the layout's rooms by name
-    near = args.near if rooms is None else rooms.near(rooms.find(args.room, args.layout), layout)
+    within = None if rooms is None else rooms.region(rooms.find(args.room, args.layout), layout)
     cfg = base.for_layout(plan.scale_known)  # a plan in its units: the scan's scale is about 1, the bars its own
     if args.scale_range is not None:
         cfg = dataclasses.replace(cfg, search=dataclasses.replace(cfg.search, scale_range=tuple(args.scale_range)))
     cfg = dataclasses.replace(cfg, nonrigid=not args.no_nonrigid)
-    alignment = align(sensor, layout, cfg, Hints.from_user(layout, near, args.rotation))
+    alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation, within))
     if alignment.status != "accepted" and (rooms or args.names is not None or plan.names_rooms()):
         rooms = rooms or _rooms(plan, args.names)  # which room each placement listed is in
         alignment.name_places(lambda x, y: rooms.at(layout, x, y))

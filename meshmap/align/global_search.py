@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import cv2
@@ -55,6 +55,14 @@ class Hints:
     radius: float = 0.0  # ... within this many px of it, and the scan covers it (``COVER``)
     rotation: float | None = None  # the similarity's angle (radians) ...
     tolerance: float = np.deg2rad(10.0)  # ... within this
+    # (H, W) bool, layout px (``--room``): the explored centre lands on it; the scan need cover no given point of
+    # it (a scan of one end of a corridor covers none of its middle)
+    within: np.ndarray | None = field(default=None, compare=False)
+
+    @property
+    def placed(self) -> bool:
+        """Whether the user said where the scan was made (``--near`` or ``--room``; a rotation places nothing)."""
+        return self.near is not None or self.within is not None
 
     @staticmethod
     def problem(near: tuple[float, ...] | None, rotation: tuple[float, ...] | None, room: str | None = None,
@@ -75,10 +83,10 @@ class Hints:
 
     @classmethod
     def from_user(cls, layout, near: tuple[float, ...] | None = None,
-                  rotation: tuple[float, ...] | None = None) -> "Hints":
+                  rotation: tuple[float, ...] | None = None, within: np.ndarray | None = None) -> "Hints":
         """From ``--near X Y [R]`` (metres in the layout's frame, R default 3) and ``--rotation DEG [TOL]``
-        (degrees as printed, TOL default 10)."""
-        kw = {}
+        (degrees as printed, TOL default 10); ``within``, a mask of the layout's pixels, instead of ``near``."""
+        kw = {} if within is None else {"within": np.asarray(within, bool)}
         if near is not None:
             kw["near"] = tuple(float(v) for v in layout.world_to_pixel(np.asarray(near[:2], float)))
             kw["radius"] = layout.metres_to_pixels(near[2] if len(near) > 2 else 3.0)
@@ -117,7 +125,7 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     pts = subsample(sensor_xy, cfg.max_points)
     free_pts = subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
-    near = None if hints.near is None else _Near(hints, sensor_xy, sensor_free_xy, nominal_scale, res, cfg)
+    near = _Near(hints, sensor_xy, sensor_free_xy, nominal_scale, res, cfg) if hints.placed else None
     coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints,
                             near)
     # a floor of look-alike rooms: every room a small scan fits is a hypothesis (the coarse score is flat among them)
@@ -249,7 +257,8 @@ def rotation_hypotheses(sensor_occupied: np.ndarray, layout_occupied: np.ndarray
 
 class _Near:
     """``--near``: whether a similarity puts the scan's explored middle within the radius of the point and the
-    scan covers the point (the cell landing on it within ``reach`` sensor px of an explored one, ``COVER``).
+    scan covers the point (the cell landing on it within ``reach`` sensor px of an explored one, ``COVER``);
+    ``--room`` (``Hints.within``): whether it puts the middle on the room's pixels.
     Explored cells are those of the coarse search's grid (sensor px), the middle is theirs (of the free space
     the search scores: floor seen through a window is no place the user was)."""
 
@@ -258,11 +267,16 @@ class _Near:
         cell = nominal_scale * res / cfg.coarse_cell  # coarse cells per sensor px
         self.explored = np.vstack([_unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)])
         self.centre = self.explored.mean(0)
-        self.point, self.radius = np.asarray(hints.near, float), hints.radius
+        self.within = hints.within
+        self.point, self.radius = (None, 0.0) if hints.near is None else (np.asarray(hints.near, float), hints.radius)
         off = np.sqrt(((self.explored - self.centre) ** 2).sum(1).min())  # how far the middle lies from them
         self.reach = off + COVER / res / nominal_scale
 
     def __call__(self, sim: Similarity) -> bool:
+        if self.within is not None:
+            col, row = np.rint(sim(self.centre[None])[0]).astype(int)
+            h, w = self.within.shape
+            return bool(0 <= row < h and 0 <= col < w and self.within[row, col])
         if np.hypot(*(sim(self.centre[None])[0] - self.point)) > self.radius:
             return False
         q = sim.inverse()(self.point[None])[0]
@@ -294,12 +308,15 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
     centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
     # --near's point and radius in coarse cells, the reach of the scan's cover in sensor px
-    target = None if near is None else (near.point / ratio, near.radius / ratio.mean(), near.reach)
+    target = None if near is None or near.point is None else (near.point / ratio, near.radius / ratio.mean(), near.reach)
+    within = None if hints.within is None else cv2.dilate(  # the room's coarse cells, and those touching them
+        (cv2.resize(hints.within.astype(np.float32), size, interpolation=cv2.INTER_AREA) > 0).view(np.uint8),
+        np.ones((3, 3), np.uint8)).view(bool)
     found, floor = [], -np.inf
     with ThreadPoolExecutor(WORKERS) as pool, _opencv_threads(1):  # the angles' DFTs side by side
         for scale in scales[np.argsort(np.abs(np.log(scales / nominal_scale)), kind="stable")]:  # the likeliest first
             found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, target, centre, pool,
-                                cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor)
+                                cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor, within)
             best = max((h.score for h in found), default=-np.inf) + cfg.free_weight  # in the correlation's units
             floor = best - cfg.alike * abs(best)  # lesser peaks below it are never kept: none is looked for
     return found
@@ -308,7 +325,7 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
 def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
                F: np.ndarray, ratio: np.ndarray, free_weight: float, near: tuple[np.ndarray, float] | None,
                centre: np.ndarray, pool: ThreadPoolExecutor, peaks: int = 1, spacing: float = 1.0, close: float = 0.0,
-               floor: float = -np.inf) -> list[Hypothesis]:
+               floor: float = -np.inf, within: np.ndarray | None = None) -> list[Hypothesis]:
     """For each angle, the translation maximising the coarse score of the sensor's cells and up to ``peaks`` - 1
     more that do locally, within ``close`` of it and above ``floor`` (:func:`_peaks`, ``spacing`` in coarse cells;
     one FFT each).
@@ -318,7 +335,8 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     px per sensor px, ``ratio`` the layout px per coarse cell along x and y; ``near`` (a point and
     a radius in coarse cells), when given, keeps only translations that put the sensor's
     ``centre`` (sensor px) within the radius of the point and whose explored cells (``occ`` and ``free``)
-    cover it: the cell landing on the point lies within the reach (sensor px) of one of them.
+    cover it: the cell landing on the point lies within the reach (sensor px) of one of them; ``within`` (a mask
+    of coarse cells) instead keeps those putting the centre on one of its cells.
     """
     pts = np.vstack([occ, free])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
@@ -352,10 +370,16 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
 
     list(pool.map(correlate, range(WORKERS)))  # (list: a worker's exception is raised here)
     corr = corr.reshape(len(angles), -1)
+    cx = scale / ratio[0] * (c[:, 0] * centre[0] - s[:, 0] * centre[1]) - x0[:, 0]  # the centre's template cell
+    cy = scale / ratio[1] * (s[:, 0] * centre[0] + c[:, 0] * centre[1]) - y0[:, 0]
+    if within is not None:  # the translations (dx, dy) taking the centre's cell onto a cell of the room
+        ry, rx = np.nonzero(within)
+        dy, dx = (ry[None, :] - np.rint(cy)[:, None]).astype(int), (rx[None, :] - np.rint(cx)[:, None]).astype(int)
+        allowed = np.zeros(corr.shape, bool)
+        allowed[np.broadcast_to(k, dy.shape), (dy % shape[0]) * shape[1] + dx % shape[1]] = True
+        corr = np.where(allowed, corr, -np.inf)
     if near is not None:  # the translations (dx, dy) taking the centre's cell within the radius of the point ...
         (px, py), r, reach = near
-        cx = scale / ratio[0] * (c[:, 0] * centre[0] - s[:, 0] * centre[1]) - x0[:, 0]
-        cy = scale / ratio[1] * (s[:, 0] * centre[0] + c[:, 0] * centre[1]) - y0[:, 0]
         oy, ox = np.mgrid[-np.ceil(r):np.ceil(r) + 1, -np.ceil(r):np.ceil(r) + 1].reshape(2, -1)
         disc = ox ** 2 + oy ** 2 <= max(r, 0.5) ** 2
         dy, dx = np.rint(py - cy)[:, None] + oy[disc], np.rint(px - cx)[:, None] + ox[disc]  # (angles, disc)

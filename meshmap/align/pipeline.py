@@ -65,8 +65,10 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
                                step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
     with threadpool_limits(limits=1):  # small BLAS calls stall for seconds on busy OpenBLAS threads
         near = None if hints.near is None else tuple(np.asarray(hints.near) - l0)  # in the cut layout's pixels
-        best = _moved(_align(sensor_part, layout_part, cfg, dataclasses.replace(hints, near=near)), s0, l0,
-                      sensor.shape, layout.shape)
+        (c0, r0), (h, w) = l0.astype(int), layout_part.shape
+        within = None if hints.within is None else hints.within[r0:r0 + h, c0:c0 + w]
+        best = _moved(_align(sensor_part, layout_part, cfg, dataclasses.replace(hints, near=near, within=within)),
+                      s0, l0, sensor.shape, layout.shape)
     for p in _placements(best):  # where the middle of the scan lands, in the whole layout's metres
         p["x"], p["y"] = (round(float(v), 3) for v in layout.pixel_to_world(np.asarray(p.pop("xy_px")) + l0))
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
@@ -104,9 +106,9 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     results = [_nonrigid_and_verdict(h, corners, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
     centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
     placements = [_placement(r, centre, layout) for r in results]
-    i, status, rivals = judge(placements, cfg.verdict, hinted=hints.near is not None)  # a rotation alone places nothing
+    i, status, rivals = judge(placements, cfg.verdict, hinted=hints.placed)  # a rotation alone places nothing
     best = results[i]
-    best.status, best.accepted, best.hinted = status, status == "accepted", hints.near is not None
+    best.status, best.accepted, best.hinted = status, status == "accepted", hints.placed
     best.alternatives = [placements[j] for j in [i] + rivals] if status == "ambiguous" else []
     clock("nonrigid_and_verdict")
     best.timings = clock.laps

@@ -4,10 +4,9 @@
 ("Kitchen", "Salle TP"), its number ("C012", "Room 101") or both ("C012 Salle TP"), in any letter case
 and spacing. The rooms are the layout's as ``meshmap label`` labels with
 (:func:`~meshmap.transfer.layout_rooms.layout_rooms`: the drawing's polygons, segmentation for the
-rest, names from the drawing's texts and from NAMES.json). The hint is ``--near`` at the room's most
-interior point (its floor farthest from its edges) with the radius that reaches all of its floor:
-the scan's middle lands in the room and the scan covers that point, so a placement in the room
-next door is no answer to it.
+rest, names from the drawing's texts and from NAMES.json). The hint is that the scan's middle lands in the
+room (``Hints.within``, :meth:`RoomIndex.region`), whatever part of it the scan covers: a placement in the
+room next door is no answer to it, and a scan of one end of a corridor is one.
 
 The other way round, :meth:`RoomIndex.at` names the room a placement's middle lands in, so that the
 placements an ambiguous answer lists say which room each is (a user knows the room they scanned
@@ -29,7 +28,7 @@ from meshmap.layouts import Layout
 from meshmap.layouts.texts import parse_label
 from meshmap.occupancy import OccupancyMap
 
-SLACK = 0.5  # m beyond the room's farthest floor: a scan's middle (of all it explored, floor seen through
+SLACK = 0.5  # m beyond the room's floor: a scan's middle (of all it explored, floor seen through
 # the door too) may lie just outside the room it was made in
 LISTED = 12  # rooms named in the one-line error of a name that fits none
 
@@ -85,16 +84,12 @@ class RoomIndex:
                                         "), which the plan does not tell apart: give --near X Y"))
         return hits[0]
 
-    def near(self, room: int, layout: OccupancyMap) -> tuple[float, float, float]:
-        """``--near X Y R`` (layout metres) of ``room``: its most interior point and the radius reaching all
-        of its floor, plus ``SLACK``."""
-        mask = np.pad(self.labels == room, 1).astype(np.uint8)  # the image's edge is the room's edge too
-        depth = cv2.distanceTransform(mask, cv2.DIST_L2, 5)[1:-1, 1:-1]
-        row, col = np.unravel_index(int(np.argmax(depth)), depth.shape)
-        rows, cols = np.nonzero(self.labels == room)
-        reach = float(np.hypot(cols - col, rows - row).max()) * layout.resolution
-        x, y = layout.pixel_to_world(np.array([col, row], float))
-        return float(x), float(y), reach + SLACK
+    def region(self, room: int, layout: OccupancyMap) -> np.ndarray:
+        """Where the middle of a scan made in ``room`` may land (``Hints.within``): its floor and ``SLACK``
+        beyond, layout px."""
+        reach = int(np.ceil(SLACK / layout.resolution))
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1, 2 * reach + 1))
+        return cv2.dilate((self.labels == room).astype(np.uint8), disc).view(bool)
 
     def at(self, layout: OccupancyMap, x: float, y: float) -> str | None:
         """The title of the room the layout point (metres) lies in, or None (no room, or one unnamed)."""
