@@ -66,6 +66,11 @@ def test_the_hint_of_a_named_room_is_its_floor_and_half_a_metre_beyond():
     assert region[office].all() and rooms.at(layout, *layout.pixel_to_world(np.argwhere(office).mean(0)[::-1])) == "office 3"
     beyond = ndimage.distance_transform_edt(~office)[region] * layout.resolution  # how far outside the room
     assert beyond.max() == pytest.approx(SLACK, abs=layout.resolution)
+    # a point on its wall or in its doorway is in it, as --room of its name takes a scan's middle there
+    rows, cols = np.nonzero(region & (plan.rooms == 0))
+    names = {rooms.at(layout, *layout.pixel_to_world(np.array([c, r], float))) for r, c in zip(rows, cols)}
+    assert "office 3" in names and None not in names
+    assert rooms.at(layout, -5.0, -5.0) is None  # off the plan
 
 
 @pytest.mark.parametrize("plan", [office_plan(8), row_office_plan(offices=8)], ids=["office", "rows"])

@@ -92,11 +92,18 @@ class RoomIndex:
         return cv2.dilate((self.labels == room).astype(np.uint8), disc).view(bool)
 
     def at(self, layout: OccupancyMap, x: float, y: float) -> str | None:
-        """The title of the room the layout point (metres) lies in, or None (no room, or one unnamed)."""
+        """The title of the room the layout point (metres) lies in, or on a wall or in a doorway the nearest room
+        within ``SLACK`` (where ``--room`` of that name takes a scan's middle), or None (none, or one unnamed)."""
         col, row = np.rint(layout.world_to_pixel(np.array([x, y], float))).astype(int)
-        h, w = self.labels.shape
-        room = int(self.labels[row, col]) if 0 <= row < h and 0 <= col < w else 0
-        return (self.title(room) or None) if room else None
+        reach = int(np.ceil(SLACK / layout.resolution))
+        (h, w), r0, c0 = self.labels.shape, max(row - reach, 0), max(col - reach, 0)
+        window = self.labels[r0:max(row + reach + 1, 0), c0:max(col + reach + 1, 0)]
+        rows, cols = np.nonzero(window)
+        distance = np.hypot(rows + r0 - row, cols + c0 - col)
+        if not len(distance) or distance.min() > reach:
+            return None
+        k = int(np.argmin(distance))
+        return self.title(int(window[rows[k], cols[k]])) or None
 
 
 def room_index(plan: Layout, names_path: str | Path | None = None) -> RoomIndex:
