@@ -281,6 +281,14 @@ def test_index_page_lists_every_scan_with_its_reason_and_shows_the_floor(batch):
         assert f'"{link}"' in page and (out / link).is_file()
 
 
+def test_the_index_says_what_a_row_told_the_alignment():
+    from meshmap.batch.index import told
+
+    options = {"room": "office 3", "rotation": (90.0, 5.0), "force": True, "resolution": 0.04}
+    assert told({"job": {"options": options}}) == "room office 3, rotation 90 5 deg, force"
+    assert told({"job": {"options": {"near": [12.5, 3.25]}}}) == "near 12.5 3.25 m" and told({}) == ""
+
+
 def test_a_worker_reads_a_layout_once_while_its_files_stay_the_same(building):
     from meshmap.batch.tasks import _layout
 

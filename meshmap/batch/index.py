@@ -22,8 +22,8 @@ def index_html(out_dir: Path, records: list[dict], floors: list[dict], title: st
 <html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title><style>{STYLE}</style></head>
 <body><h1>{escape(title)}</h1>
 <p>{len(records)} scans: {escape(_counts(records))}. Fitness: forward / reverse (paper, sec. IV-A).</p>
-<table><tr><th>scan</th><th>floor</th><th>status</th><th>reason</th><th>fitness</th><th>verdict</th><th>rooms</th>
-<th>seconds</th><th>files</th></tr>
+<table><tr><th>scan</th><th>floor</th><th>told</th><th>status</th><th>reason</th><th>fitness</th><th>verdict</th>
+<th>rooms</th><th>seconds</th><th>files</th></tr>
 {rows}
 </table>
 <h2>Floors</h2>
@@ -44,12 +44,23 @@ def _row(out_dir: Path, r: dict) -> str:
     links = [f'<a href="{escape(r["id"])}/{escape(r["id"] + suffix)}">{label}</a>'
              for suffix, label in LINKS.items() if (folder / (r["id"] + suffix)).is_file()]
     rooms = r.get("rooms") or []
-    cells = [escape(r["id"]), escape(r["floor"]), f'<span class="{escape(r["status"])}">{escape(r["status"])}</span>',
+    cells = [escape(r["id"]), escape(r["floor"]), escape(told(r)),
+             f'<span class="{escape(r["status"])}">{escape(r["status"])}</span>',
              escape(r.get("reason", "")), fitness, escape(r.get("verdict", "")),
              f'{len(rooms)}: {escape(", ".join(rooms))}' if rooms else "",
              f'{r["seconds"]:.1f}' if "seconds" in r else "", " ".join(links)]
-    return "<tr>" + "".join(f'<td class="n">{c}</td>' if i in (4, 7) else f"<td>{c}</td>"
+    return "<tr>" + "".join(f'<td class="n">{c}</td>' if i in (5, 8) else f"<td>{c}</td>"
                             for i, c in enumerate(cells)) + "</tr>"
+
+
+def told(r: dict) -> str:
+    """What the manifest told the alignment of the scan: "room office 3, rotation 90 deg", "near 12.5 3.2 m",
+    "force"; "" for nothing (a placement forced or hinted is the user's word, not the maps')."""
+    options = (r.get("job") or {}).get("options") or {}
+    said = [f"room {options['room']}"] if options.get("room") else []
+    said += [f"near {' '.join(f'{v:g}' for v in options['near'])} m"] if options.get("near") else []
+    said += [f"rotation {' '.join(f'{v:g}' for v in options['rotation'])} deg"] if options.get("rotation") else []
+    return ", ".join(said + (["force"] if options.get("force") else []))
 
 
 def _floor(f: dict) -> str:
