@@ -23,6 +23,10 @@ accepted, its best placement within 1 m (what ``--force`` would then label with)
 ``--room NAME``, the room's name as the floor's NAMES.json gives it (:mod:`meshmap.transfer.room_hint`: the
 room as ``meshmap label`` segments the layout), counted the same way, and whether the room so found holds the
 truth's middle of the scan.
+Every room of 16-80 m^2 (corridors and halls too) is also scanned in part: the map of the room alone cut to
+the half of it at one end of its long axis (``one_end``), clean and degraded, and tabled apart: a user who
+scanned one end of a corridor, whose ``--room corridor`` must not exclude the right placement (as ``--near``
+at the room's middle, which the scan does not cover, it did).
 Scans are made from fixed seeds and cached under --cache.
 """
 
@@ -47,11 +51,13 @@ from meshmap.align.global_search import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
-from meshmap.occupancy import OccupancyMap  # noqa: E402
+from meshmap.occupancy import UNKNOWN, OccupancyMap  # noqa: E402
 from meshmap.transfer.room_hint import room_index  # noqa: E402
 
 SUCCESS = 1.0  # m
 AREA = (8.0, 40.0)  # m^2, rooms scanned (smaller ones have too little wall to align; larger are halls)
+PART_AREA = (16.0, 80.0)  # m^2, rooms also scanned in part, one end of them (corridors and halls too)
+PART = 0.5  # the share of the room's length along its long axis that a part scan explores
 COLUMNS = ("accepted", "ambiguous listed", "ambiguous not listed", "refused listed", "refused not listed", "acc.wrong")
 NEAR = ("accepted", "accepted choosing the rotation listed", "acc.wrong", "not accepted, best within 1 m",
         "not accepted, best farther")
@@ -70,8 +76,9 @@ def floors():
 
 
 def room_scans(name: str, plan, cache: Path, seed: int):
-    """The floor's layout read as a drawing, and (room name, clean or degraded, sensor map, truth src px, truth dst
-    px) of every room of ``plan`` in AREA."""
+    """The floor's layout read as a drawing, and (room name, kind, sensor map, truth src px, truth dst px) of every
+    room of ``plan`` in AREA (kinds clean and degraded), and of one end of every room in PART_AREA (part clean and
+    part degraded)."""
     from meshmap.convert import convert
     from meshmap.synth import ScanConfig, generate_scan
     from meshmap.synth.degrade import SensorNoise, degrade
@@ -79,7 +86,9 @@ def room_scans(name: str, plan, cache: Path, seed: int):
     layout = read_layout(plan.save(cache / name / "plan")["yaml"], LayoutOptions(layout_reading="drawing"))
     out = []
     for k, (room, label) in enumerate(sorted(plan.names.items())):
-        if not AREA[0] <= (plan.rooms == room).sum() * plan.resolution ** 2 <= AREA[1]:
+        area = (plan.rooms == room).sum() * plan.resolution ** 2
+        whole, part = AREA[0] <= area <= AREA[1], PART_AREA[0] <= area <= PART_AREA[1]
+        if not (whole or part):
             continue
         d = cache / name / f"room_{room}"
         if not (d / "truth.npz").is_file():
@@ -95,10 +104,32 @@ def room_scans(name: str, plan, cache: Path, seed: int):
             np.savez(d / "truth.npz", src=src, dst=dst)
         truth = np.load(d / "truth.npz")
         clean = OccupancyMap.load(d / "map.yaml")
-        rng = np.random.default_rng(seed + k + 7)
-        noisy = degrade(clean, SensorNoise.random(rng), seed=seed + k + 7)
-        out += [(label, "clean", clean, truth["src"], truth["dst"]), (label, "degraded", noisy, truth["src"], truth["dst"])]
+        maps = {"clean": (clean, truth["src"], truth["dst"])} if whole else {}
+        if part:
+            maps["part clean"] = one_end(clean, plan.rooms == room, truth["src"], truth["dst"])
+        for kind, (m, src, dst) in maps.items():
+            rng = np.random.default_rng(seed + k + 7 + 100 * kind.startswith("part"))
+            noisy = degrade(m, SensorNoise.random(rng), seed=seed + k + 7)
+            out += [(label, kind, m, src, dst), (label, kind.replace("clean", "degraded"), noisy, src, dst)]
     return layout, out
+
+
+def one_end(sensor: OccupancyMap, room: np.ndarray, src: np.ndarray, dst: np.ndarray):
+    """The sensor map of a whole room cut to the ``PART`` of it at one end of its long axis (what the truth puts
+    there, and 0.3 m beyond for the walls across it), with the truth's points there: a user who scanned one end of
+    a corridor or a hall."""
+    rows, cols = np.nonzero(room)
+    xy = np.c_[cols, rows].astype(float)
+    axis = np.linalg.svd(xy - xy.mean(0), full_matrices=False)[2][0]  # the room's long axis, layout px
+    along = (xy - xy.mean(0)) @ axis
+    cut = along.min() + PART * (along.max() - along.min())
+    truth = Similarity.fit(src, dst)  # sensor px -> layout px (the scan drifts 1 degree: near enough to cut by)
+    ij = np.argwhere(np.ones(sensor.shape, bool))
+    beyond = (truth(ij[:, ::-1].astype(float)) - xy.mean(0)) @ axis > cut + 0.3 / sensor.resolution
+    grid = sensor.grid.copy()
+    grid[ij[beyond, 0], ij[beyond, 1]] = UNKNOWN
+    kept = (truth(src) - xy.mean(0)) @ axis <= cut
+    return OccupancyMap(grid, sensor.resolution, sensor.origin, path=sensor.path), src[kept], dst[kept]
 
 
 def rms(mapping, src: np.ndarray, dst: np.ndarray, res: float) -> float:
@@ -151,46 +182,52 @@ def main() -> None:
     parser.add_argument("--only", default="", help="only the floors whose name contains one of these (comma-separated)")
     args = parser.parse_args()
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
-    total, seconds, errors, near, named, found = Counter(), [], [], Counter(), Counter(), Counter()
-    rows = []
+    groups = ("whole rooms", "one end of a room")  # kinds clean and degraded; part clean and part degraded
+    tallies = {g: {} for g in groups}  # group -> floor -> Counter of COLUMNS
+    errors, near, named, found = ({g: c() for g in groups} for c in (list, Counter, Counter, Counter))
+    seconds = []
     for i, (name, plan) in enumerate(floors().items()):
         if args.only and not any(o and o in name for o in args.only.split(",")):
             continue
         drawing, scans = room_scans(name, plan, args.cache, seed=700 + 50 * i)
         layout, rooms = drawing.map, room_index(drawing, args.cache / name / "plan" / "names.json")
-        tally = Counter()
         for label, kind, sensor, src, dst in scans:
+            group = groups[kind.startswith("part")]
             t = time.perf_counter()
             a = align(sensor, layout)
             seconds.append(time.perf_counter() - t)
             column, error = outcome(a, src, dst, layout.resolution)
-            tally[column] += 1
+            tallies[group].setdefault(name, Counter())[column] += 1
             if column == "accepted":
-                errors.append(error)
+                errors[group].append(error)
             told = by_name = ""
             if column != "accepted":
                 at = middle(sensor, layout, src, dst)
                 told = near_outcome(sensor, layout, src, dst, tuple(at))
                 by_name = near_outcome(sensor, layout, src, dst, within=rooms.region(rooms.find(label), layout))
-                near[told] += 1
-                named[by_name] += 1
-                found[rooms.at(layout, *at) == label] += 1  # the room named holds the scan's middle
-            print(f"  {name:12s} {label:14s} {kind:8s} {a.status:9s} {column:20s} {error:7.2f} m, "
+                near[group][told] += 1
+                named[group][by_name] += 1
+                found[group][rooms.at(layout, *at) == label] += 1  # the room named holds the scan's middle
+            print(f"  {name:12s} {label:14s} {kind:14s} {a.status:9s} {column:20s} {error:7.2f} m, "
                   f"{len(a.alternatives)} listed, {seconds[-1]:.2f} s"
                   + (f"; --near: {told}; --room: {by_name}" if told else ""), flush=True)
-        total.update(tally)
-        rows.append((name, len(scans), tally))
-    print(f"\n{'floor':12s} {'scans':>5s} " + " ".join(f"{c:>20s}" for c in COLUMNS))
-    for name, n, tally in rows + [("total", sum(n for _, n, _ in rows), total)]:
-        print(f"{name:12s} {n:5d} " + " ".join(f"{tally[c]:20d}" for c in COLUMNS))
-    if errors:
-        print(f"accepted right: median error {np.median(errors):.3f} m, worst {max(errors):.3f} m")
-    if near:
-        print(f"not accepted, aligned again with --near X Y at the room's middle ({sum(near.values())}): "
-              + ", ".join(f"{near[c]} {c}" for c in NEAR))
-        print(f"not accepted, aligned again with --room NAME ({sum(named.values())}): "
-              + ", ".join(f"{named[c]} {c}" for c in NEAR)
-              + f"; the room of that name holds the scan's middle for {found[True]} of {sum(found.values())}")
+    for group in groups:
+        rows = tallies[group]
+        if not rows:
+            continue
+        total = sum(rows.values(), Counter())
+        print(f"\n{group:17s} {'scans':>5s} " + " ".join(f"{c:>20s}" for c in COLUMNS))
+        for name, tally in [*rows.items(), ("total", total)]:
+            print(f"{name:17s} {sum(tally.values()):5d} " + " ".join(f"{tally[c]:20d}" for c in COLUMNS))
+        if errors[group]:
+            print(f"accepted right: median error {np.median(errors[group]):.3f} m, worst {max(errors[group]):.3f} m")
+        if near[group]:
+            print(f"not accepted, aligned again with --near X Y at the scan's middle ({sum(near[group].values())}): "
+                  + ", ".join(f"{near[group][c]} {c}" for c in NEAR))
+            print(f"not accepted, aligned again with --room NAME ({sum(named[group].values())}): "
+                  + ", ".join(f"{named[group][c]} {c}" for c in NEAR)
+                  + f"; the room of that name holds the scan's middle for {found[group][True]} of "
+                  f"{sum(found[group].values())}")
     if seconds:
         print(f"align(): median {np.median(seconds):.2f} s; load average after {os.getloadavg()[0]:.2f} (1 min)")
 
