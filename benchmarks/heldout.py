@@ -64,7 +64,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from halmstad import ENVS, associations, keypoints, robust_similarity  # noqa: E402
 
 from meshmap.align import AlignConfig, VerdictConfig, align  # noqa: E402
-from meshmap.align.global_search import Hints  # noqa: E402
+from meshmap.align.hints import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.config import TERMS  # noqa: E402
 from meshmap.align.verdict import distinct, judge  # noqa: E402

@@ -47,7 +47,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 from heldout import wall_truth  # noqa: E402  (a scan's truth, as heldout.py samples it)
 from meshmap.align import align  # noqa: E402
-from meshmap.align.global_search import Hints  # noqa: E402
+from meshmap.align.hints import Hints  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402

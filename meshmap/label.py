@@ -17,7 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.align import AlignConfig, Alignment, align
-from meshmap.align.global_search import Hints
+from meshmap.align.hints import Hints
 from meshmap.convert import ConvertConfig, ConvertResult, convert
 from meshmap.errors import MeshmapError
 from meshmap.geometry import face_normals

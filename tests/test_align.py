@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
-from meshmap.align.global_search import Hints
+from meshmap.align.hints import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
 from test_align_synthetic import office_layout, pavilion_layout, scan

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from meshmap.align import AlignConfig, Alignment, align
-from meshmap.align.global_search import Hints, orientation_map, rotation_hypotheses
+from meshmap.align.global_search import orientation_map, rotation_hypotheses
+from meshmap.align.hints import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.cli import main
 from meshmap.geometry import specks

@@ -14,7 +14,7 @@ from scipy import ndimage
 from meshmap.cli import main
 from meshmap.errors import MeshmapError
 from meshmap.align import AlignConfig, align
-from meshmap.align.global_search import Hints
+from meshmap.align.hints import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.occupancy import OccupancyMap
 from meshmap.synth import ScanConfig, generate_scan, office_plan

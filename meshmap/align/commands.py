@@ -78,7 +78,7 @@ def add_hint_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def check_hints(args: argparse.Namespace) -> None:
-    from meshmap.align.global_search import Hints
+    from meshmap.align.hints import Hints
 
     problem = Hints.problem(args.near, args.rotation, args.room)
     if problem:
@@ -108,7 +108,7 @@ def _align(args: argparse.Namespace) -> None:
         sensor = OccupancyMap.load(args.sensor, args.src_resolution)
         from meshmap.align import align
         from meshmap.align.alignment import CHOOSE
-        from meshmap.align.global_search import Hints
+        from meshmap.align.hints import Hints
 
         plan = reading.result()
     layout = plan.map

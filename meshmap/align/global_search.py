@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import cv2
@@ -30,8 +30,8 @@ import numpy as np
 
 from meshmap.align.config import SearchConfig
 from meshmap.align.fitness import distance_map, fitness_map, gradient_map, mean_fitness, sample, sample_sided, side_of
+from meshmap.align.hints import Hints
 from meshmap.align.similarity import Similarity
-from meshmap.errors import MeshmapError
 from meshmap.geometry import smooth_1d
 
 WORKERS = 2  # threads of the coarse correlations: on 2 cores they cut the coarse search by a quarter to a third (E5)
@@ -45,60 +45,6 @@ class Hypothesis:
     score: float  # walls - free_weight * (1 - free), at the finest refinement sigma
     walls: float = 0.0  # mean fitness of the sensor's occupied cells
     free: float = 0.0  # share of the sensor's free cells landing on the layout's free space
-
-
-@dataclass(frozen=True)
-class Hints:
-    """What the user knows of the placement, in layout pixels and radians (``meshmap align --near/--rotation``)."""
-
-    near: tuple[float, float] | None = None  # layout px: the sensor's explored centre lands ...
-    radius: float = 0.0  # ... within this many px of it, and the scan covers it (``COVER``)
-    rotation: float | None = None  # the similarity's angle (radians) ...
-    tolerance: float = np.deg2rad(10.0)  # ... within this
-    # (H, W) bool, layout px (``--room``): the explored centre lands on it; the scan need cover no given point of
-    # it (a scan of one end of a corridor covers none of its middle)
-    within: np.ndarray | None = field(default=None, compare=False)
-
-    @property
-    def placed(self) -> bool:
-        """Whether the user said where the scan was made (``--near`` or ``--room``; a rotation places nothing)."""
-        return self.near is not None or self.within is not None
-
-    @staticmethod
-    def problem(near: tuple[float, ...] | None, rotation: tuple[float, ...] | None, room: str | None = None,
-                flag: str = "--") -> str | None:
-        """What is wrong with ``near`` (X Y [R]), ``rotation`` (DEG [TOL]) and ``room`` given together, in words
-        naming them as ``flag`` + name (``--near`` on the command line, ``near`` in a batch manifest), or None."""
-        if near is not None and (len(near) not in (2, 3) or (len(near) == 3 and near[2] <= 0)
-                                 or not all(np.isfinite(near))):  # NaN too
-            return f"{flag}near takes X Y and an optional positive R, got {list(near)}"
-        if rotation is not None and (len(rotation) not in (1, 2) or (len(rotation) == 2 and rotation[1] <= 0)
-                                     or not all(np.isfinite(rotation))):
-            return f"{flag}rotation takes DEG and an optional positive TOL, got {list(rotation)}"
-        if room is not None and not room.strip():
-            return f"{flag}room is empty: give the room's name or number as the plan prints it"
-        if near is not None and room is not None:
-            return f"{flag}near and {flag}room both say where the scan was made: give one"
-        return None
-
-    @classmethod
-    def from_user(cls, layout, near: tuple[float, ...] | None = None,
-                  rotation: tuple[float, ...] | None = None, within: np.ndarray | None = None) -> "Hints":
-        """From ``--near X Y [R]`` (metres in the layout's frame, R default 3) and ``--rotation DEG [TOL]``
-        (degrees as printed, TOL default 10); ``within``, a mask of the layout's pixels, instead of ``near``."""
-        kw = {} if within is None else {"within": np.asarray(within, bool)}
-        if near is not None:
-            kw["near"] = tuple(float(v) for v in layout.world_to_pixel(np.asarray(near[:2], float)))
-            kw["radius"] = layout.metres_to_pixels(near[2] if len(near) > 2 else 3.0)
-            (x, y), (h, w), r = kw["near"], layout.shape, kw["radius"]
-            if not (-r <= x <= w - 1 + r and -r <= y <= h - 1 + r):  # no placement could ever satisfy it
-                lo, hi = layout.pixel_to_world(np.array([[0.0, h - 1.0], [w - 1.0, 0.0]]))
-                raise MeshmapError(layout.path, f"--near {near[0]:g} {near[1]:g} lies outside the layout, which "
-                                                f"spans x {lo[0]:.1f} to {hi[0]:.1f} m, y {lo[1]:.1f} to {hi[1]:.1f} m")
-        if rotation is not None:
-            kw["rotation"] = float(np.deg2rad(rotation[0]))
-            kw["tolerance"] = float(np.deg2rad(rotation[1] if len(rotation) > 1 else 10.0))
-        return cls(**kw)
 
 
 def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,

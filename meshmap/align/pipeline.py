@@ -19,7 +19,8 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map, sided_face_distance
-from meshmap.align.global_search import Hints, Hypothesis, global_search, subsample, walled_in
+from meshmap.align.global_search import Hypothesis, global_search, subsample, walled_in
+from meshmap.align.hints import Hints
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_side, free_space_gain, held_out_gain, wall_middle, warp_share,
                                     with_counterpart)

@@ -23,7 +23,7 @@ import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from meshmap.align.global_search import Hints
+from meshmap.align.hints import Hints
 from meshmap.errors import MeshmapError
 from meshmap.layouts import LayoutOptions
 
