@@ -72,7 +72,8 @@ def add_hint_arguments(p: argparse.ArgumentParser) -> None:
                    "searched")
     p.add_argument("--room", metavar="NAME",
                    help="the layout's room the scan was made in, as the plan prints it (name, number or both, any "
-                   "case): --near at its most interior point, with the radius reaching all its floor")
+                   "case): only placements putting the middle of what the scan explored in that room (or within "
+                   "0.5 m of it) are searched; for a scan of several rooms, the room its middle lies in")
     p.add_argument("--rotation", type=float, nargs="+", metavar=("DEG", "TOL"),
                    help="only rotations within TOL (default 10) degrees of DEG (the 'rotation_deg' printed)")
 
