@@ -106,18 +106,18 @@ def room_scans(name: str, plan, cache: Path, seed: int):
         clean = OccupancyMap.load(d / "map.yaml")
         maps = {"clean": (clean, truth["src"], truth["dst"])} if whole else {}
         if part:
-            maps["part clean"] = one_end(clean, plan.rooms == room, truth["src"], truth["dst"])
+            maps["part clean"] = one_end(clean, plan.rooms == room, plan.resolution, truth["src"], truth["dst"])
         for kind, (m, src, dst) in maps.items():
-            rng = np.random.default_rng(seed + k + 7 + 100 * kind.startswith("part"))
-            noisy = degrade(m, SensorNoise.random(rng), seed=seed + k + 7)
+            noise_seed = seed + k + 7 + 100 * kind.startswith("part")
+            noisy = degrade(m, SensorNoise.random(np.random.default_rng(noise_seed)), seed=noise_seed)
             out += [(label, kind, m, src, dst), (label, kind.replace("clean", "degraded"), noisy, src, dst)]
     return layout, out
 
 
-def one_end(sensor: OccupancyMap, room: np.ndarray, src: np.ndarray, dst: np.ndarray):
+def one_end(sensor: OccupancyMap, room: np.ndarray, res: float, src: np.ndarray, dst: np.ndarray):
     """The sensor map of a whole room cut to the ``PART`` of it at one end of its long axis (what the truth puts
     there, and 0.3 m beyond for the walls across it), with the truth's points there: a user who scanned one end of
-    a corridor or a hall."""
+    a corridor or a hall. ``room``: the room's layout pixels, ``res`` their metres."""
     rows, cols = np.nonzero(room)
     xy = np.c_[cols, rows].astype(float)
     axis = np.linalg.svd(xy - xy.mean(0), full_matrices=False)[2][0]  # the room's long axis, layout px
@@ -125,7 +125,7 @@ def one_end(sensor: OccupancyMap, room: np.ndarray, src: np.ndarray, dst: np.nda
     cut = along.min() + PART * (along.max() - along.min())
     truth = Similarity.fit(src, dst)  # sensor px -> layout px (the scan drifts 1 degree: near enough to cut by)
     ij = np.argwhere(np.ones(sensor.shape, bool))
-    beyond = (truth(ij[:, ::-1].astype(float)) - xy.mean(0)) @ axis > cut + 0.3 / sensor.resolution
+    beyond = (truth(ij[:, ::-1].astype(float)) - xy.mean(0)) @ axis > cut + 0.3 / res
     grid = sensor.grid.copy()
     grid[ij[beyond, 0], ij[beyond, 1]] = UNKNOWN
     kept = (truth(src) - xy.mean(0)) @ axis <= cut
@@ -204,10 +204,12 @@ def main() -> None:
             if column != "accepted":
                 at = middle(sensor, layout, src, dst)
                 told = near_outcome(sensor, layout, src, dst, tuple(at))
-                by_name = near_outcome(sensor, layout, src, dst, within=rooms.region(rooms.find(label), layout))
+                region = rooms.region(rooms.find(label), layout)
+                by_name = near_outcome(sensor, layout, src, dst, within=region)
                 near[group][told] += 1
                 named[group][by_name] += 1
-                found[group][rooms.at(layout, *at) == label] += 1  # the room named holds the scan's middle
+                col, row = np.rint(layout.world_to_pixel(at)).astype(int)
+                found[group][bool(region[row, col])] += 1  # the room named (and 0.5 m) holds the scan's middle
             print(f"  {name:12s} {label:14s} {kind:14s} {a.status:9s} {column:20s} {error:7.2f} m, "
                   f"{len(a.alternatives)} listed, {seconds[-1]:.2f} s"
                   + (f"; --near: {told}; --room: {by_name}" if told else ""), flush=True)
@@ -226,7 +228,7 @@ def main() -> None:
                   + ", ".join(f"{near[group][c]} {c}" for c in NEAR))
             print(f"not accepted, aligned again with --room NAME ({sum(named[group].values())}): "
                   + ", ".join(f"{named[group][c]} {c}" for c in NEAR)
-                  + f"; the room of that name holds the scan's middle for {found[group][True]} of "
+                  + f"; the room of that name (and 0.5 m beyond) holds the scan's middle for {found[group][True]} of "
                   f"{sum(found[group].values())}")
     if seconds:
         print(f"align(): median {np.median(seconds):.2f} s; load average after {os.getloadavg()[0]:.2f} (1 min)")

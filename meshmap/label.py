@@ -76,7 +76,7 @@ def label_vertices(vertices: np.ndarray, faces: np.ndarray, layout: OccupancyMap
     force : bool
         Label even when the alignment's verdict is "rejected" or "ambiguous" (then with the best placement).
     hints : Hints
-        Where the scan is in the layout, if known (``--near``, ``--rotation``).
+        Where the scan is in the layout, if known (``--near`` or ``--room``, ``--rotation``).
     name_at : callable, optional
         The name of the room a layout point (metres) is in, or None: an answer not accepted says which room
         each placement it lists is in (:meth:`meshmap.align.Alignment.name_places`).

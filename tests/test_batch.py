@@ -141,8 +141,10 @@ def test_a_room_is_read_as_written_and_yaml_numbers_for_it_are_refused(tmp_path)
     so a room that is not text is an error saying to quote it."""
     (tmp_path / "m.csv").write_text('mesh,layout,options\na.ply,p.yaml,room=#12 force=true\nb.ply,p.yaml,room=B\\2\n')
     assert [j.options for j in read_manifest(tmp_path / "m.csv")] == [{"force": True, "room": "#12"}, {"room": "B\\2"}]
+    (tmp_path / "l.yaml").write_text("- {mesh: a.ply, layout: p.dxf, dxf_layers: 0}\n")  # DXF's layer 0: text
+    assert read_manifest(tmp_path / "l.yaml")[0].layout_options.dxf_layers == "0"
     (tmp_path / "m.yaml").write_text("- {mesh: a.ply, layout: p.yaml, options: {room: 012}}\n")
-    with pytest.raises(MeshmapError, match="scan 1: room must be text, got 10 \\(quote it in YAML"):
+    with pytest.raises(MeshmapError, match="scan 1: room must be text, got 10 \\(YAML reads .*: quote the room as"):
         read_manifest(tmp_path / "m.yaml")
 
 

@@ -95,6 +95,26 @@ def test_a_scan_of_one_end_of_a_corridor_is_placed_in_it_when_the_corridor_is_na
         assert rms_error(a.forward, s) < 0.15
 
 
+@pytest.mark.parametrize("scanned, told", [("office 1", "meeting room"), ("office 1", "office 9"),
+                                           ("office 5", "corridor")])
+def test_a_scan_told_the_wrong_room_is_not_accepted_and_lists_only_places_in_the_room_told(scanned, told):
+    """--room keeps placements whose middle lands in the room told: a scan of another room fits there at best
+    shrunk or stretched, and is refused or listed there, never accepted (a hint's lower bar applies only to
+    placements in it: were none kept in it, those outside would be judged without it)."""
+    plan = office_plan(8)
+    layout = plan.layout_map()
+    rooms = RoomIndex(plan.rooms, dict(plan.names), {})
+    room = plan.rooms == rooms.find(scanned)
+    beside = cv2.dilate(room.astype(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    s = scan(OccupancyMap.from_masks(layout.occupied & beside, room, layout.resolution), 30.0, 1.0, seed=3)
+    region = rooms.region(rooms.find(told), layout)
+    a = align(s.sensor, layout, AlignConfig(nonrigid=False), Hints.from_user(layout, within=region))
+    assert a.status != "accepted"
+    for p in a.alternatives:
+        col, row = np.rint(layout.world_to_pixel(np.array([p["x"], p["y"]]))).astype(int)
+        assert region[row, col]
+
+
 def test_room_chooses_among_identical_offices_the_one_named_and_the_list_says_which_room_each_placement_is(
         tmp_path, capsys):
     """One office of a row of identical ones is ambiguous, its placements listed with the offices they land in
@@ -187,7 +207,9 @@ def test_a_dxf_plans_own_room_texts_name_the_placements_and_the_room_hint(tmp_pa
 @pytest.mark.parametrize("hints, problem", [({"near": (5.0,)}, "--near takes X Y and an optional positive R"),
                                             ({"near": (1.0, 2.0), "room": "hall"}, "--near and --room both say"),
                                             ({"rotation": (90.0, -1.0)}, "--rotation takes DEG and an optional positive"),
-                                            ({"room": " "}, "--room is empty")])
+                                            ({"room": " "}, "--room is empty"),
+                                            ({"room": 12}, "--room is not text \\(12\\)"),
+                                            ({"near": ("a", "b")}, "--near takes X Y")])
 def test_label_file_checks_its_hints_as_the_command_line_does_before_reading_anything(tmp_path, hints, problem):
     from meshmap.label import label_file
 

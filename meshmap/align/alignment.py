@@ -15,6 +15,8 @@ from meshmap.errors import MeshmapError
 from meshmap.fileio import atomic_path, read_json, write_json
 
 CHOOSE = "--room NAME (the room scanned, as the plan names it) or --near X Y (a layout point the scan covers, metres)"
+# told where already (--near or --room): which way round, or a point the scan covers, nearer
+HINTED_CHOOSE = "--rotation DEG [TOL], or --near X Y R with a small R (a point the scan covers)"
 FORMAT = "meshmap-alignment"
 VERSION = 1
 
@@ -120,7 +122,7 @@ class Alignment:
                 return (f"the scan fits the layout {places}{self.full_list_note()}, but too little of it to tell its "
                         f"place from any other of its shape (one room alone fits every room like it): choose with "
                         f"{CHOOSE}, or --force to take the best")
-            choose = ("--rotation DEG [TOL], or --near X Y R with a smaller R" if self.hinted else
+            choose = (HINTED_CHOOSE if self.hinted else
                       f"{CHOOSE} or --rotation DEG [TOL]")  # told where: which way round, or nearer
             return (f"{len(self.alternatives)} placements fit the layout about equally well ({where})"
                     f"{self.full_list_note()}: choose with {choose}, or --force to take the best")

@@ -65,7 +65,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 
 def add_hint_arguments(p: argparse.ArgumentParser) -> None:
-    """``--near`` and ``--rotation``: what the user knows of the placement, for symmetric or repetitive floors."""
+    """``--near``, ``--room`` and ``--rotation``: what the user knows of the placement, for symmetric or repetitive
+    floors."""
     p.add_argument("--near", type=float, nargs="+", metavar=("X Y", "R"),
                    help="a layout point the scan covers (metres, the layout's frame; an alternative's printed centre "
                    "is one): only placements covering it, whose middle lies within R (default 3) metres of it, are "
@@ -108,7 +109,7 @@ def _align(args: argparse.Namespace) -> None:
         reading = pool.submit(read_layout, args.layout, options_from_args(args, args.dst_resolution))
         sensor = OccupancyMap.load(args.sensor, args.src_resolution)
         from meshmap.align import align
-        from meshmap.align.alignment import CHOOSE
+        from meshmap.align.alignment import CHOOSE, HINTED_CHOOSE
         from meshmap.align.hints import Hints
 
         plan = reading.result()
@@ -145,7 +146,8 @@ def _align(args: argparse.Namespace) -> None:
               f"(choose with {CHOOSE}):", file=sys.stderr)
     elif alignment.status == "ambiguous":
         print(f"meshmap align: ambiguous: {len(alignment.alternatives)} placements fit about equally well"
-              f"{alignment.full_list_note()} (choose with {CHOOSE} or --rotation DEG):", file=sys.stderr)
+              f"{alignment.full_list_note()} (choose with "
+              f"{HINTED_CHOOSE if alignment.hinted else CHOOSE + ' or --rotation DEG'}):", file=sys.stderr)
     elif alignment.status == "rejected":
         print(f"meshmap align: {alignment.refusal()}", file=sys.stderr)
     if alignment.status == "ambiguous":

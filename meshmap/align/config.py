@@ -141,7 +141,7 @@ class VerdictConfig:
     # all buildings when the search began scoring the free space within the scan's walls: 1.0251 before) ...
     fit_threshold: float = 0.7028  # ... ambiguous when only the fit (:meth:`fit`: the score without its evidence,
     # walls missed forgiven) exceeds this: it fits, but so might others; rejected when neither does
-    hint_threshold: float = 0.6825  # with --near a placement that fits is accepted when the fit of the walls the
+    hint_threshold: float = 0.6825  # with --near or --room a placement that fits is accepted when the fit of the walls the
     # sensor saw (``fit(seen=True)``) exceeds this: the fit bar before missed walls were forgiven (fitted then by
     # heldout.py, kept). A hint says where, not that a placement turned or stretched in that room is right because
     # the walls that would refute it were not seen (rooms.py: two offices of a row, none of whose placements judged

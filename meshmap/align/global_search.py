@@ -20,6 +20,7 @@ only for the sensor's walls next to its free space) and ranked by the same score
 
 from __future__ import annotations
 
+import dataclasses
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -45,13 +46,15 @@ class Hypothesis:
     score: float  # walls - free_weight * (1 - free), at the finest refinement sigma
     walls: float = 0.0  # mean fitness of the sensor's occupied cells
     free: float = 0.0  # share of the sensor's free cells landing on the layout's free space
+    outside: bool = False  # kept although the user's hint rules it out (none refined stays in it)
 
 
 def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,
                   layout_free: np.ndarray, layout_distance: np.ndarray, nominal_scale: float, res: float,
                   cfg: SearchConfig, hints: Hints = Hints(), sensor_wall_xy: np.ndarray | None = None,
                   sensor_wall_sides: np.ndarray | None = None,
-                  layout_sided: Callable[[], np.ndarray] | None = None) -> list[Hypothesis]:
+                  layout_sided: Callable[[], np.ndarray] | None = None,
+                  middle: np.ndarray | None = None) -> list[Hypothesis]:
     """Best similarity hypotheses, best first, taking sensor pixels to layout pixels.
 
     ``sensor_xy`` (N, 2) are the sensor's occupied cells, ``sensor_free_xy`` (M, 2) its free
@@ -66,12 +69,13 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     matches each wall cell to the faces looking its way only (a partition's two faces would pull a wall's band
     of cells onto its middle), one with free space either side to every face.
     ``nominal_scale`` is the resolutions' ratio (sensor px size / layout px size) and
-    ``res`` the layout's metres per pixel.
+    ``res`` the layout's metres per pixel. ``middle`` (sensor px) is the point ``--room``'s region must hold,
+    the middle a placement is printed and named by (default: the explored cells' mean).
     """
     pts = subsample(sensor_xy, cfg.max_points)
     free_pts = subsample(sensor_free_xy, cfg.max_points)
     same = _Duplicates(pts, tolerance=cfg.distinct / res)
-    near = _Near(hints, sensor_xy, sensor_free_xy, nominal_scale, res, cfg) if hints.placed else None
+    near = _Near(hints, sensor_xy, sensor_free_xy, nominal_scale, res, cfg, middle) if hints.placed else None
     coarse = _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nominal_scale, res, cfg, hints,
                             near)
     # a floor of look-alike rooms: every room a small scan fits is a hypothesis (the coarse score is flat among them)
@@ -98,8 +102,9 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
         M_g = gradient_map(M_f) if normals is None else [gradient_map(m) for m in M_f]
         hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight, normals)
                 for h in hyps]
-        if near is not None:  # a refinement that slid out of the hint is no answer to it (unless none stays in)
-            hyps = [h for h in hyps if near(h.similarity)] or hyps
+        if near is not None:  # a refinement that slid out of the hint is no answer to it (unless none stays in:
+            # then the hint's lower bars do not apply to them)
+            hyps = [h for h in hyps if near(h.similarity)] or [dataclasses.replace(h, outside=True) for h in hyps]
         hyps = same.drop(hyps, cfg.keep, cfg.max_keep, 1 - cfg.ambiguity)
     return hyps
 
@@ -209,18 +214,19 @@ class _Near:
     the search scores: floor seen through a window is no place the user was)."""
 
     def __init__(self, hints: Hints, sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, nominal_scale: float,
-                 res: float, cfg: SearchConfig):
+                 res: float, cfg: SearchConfig, middle: np.ndarray | None = None):
         cell = nominal_scale * res / cfg.coarse_cell  # coarse cells per sensor px
         self.explored = np.vstack([_unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)])
         self.centre = self.explored.mean(0)
-        self.within = hints.within
+        # --room: the middle a placement is named by lands in the room (default: the explored cells' mean)
+        self.within, self.middle = hints.within, self.centre if middle is None else np.asarray(middle, float)
         self.point, self.radius = (None, 0.0) if hints.near is None else (np.asarray(hints.near, float), hints.radius)
         off = np.sqrt(((self.explored - self.centre) ** 2).sum(1).min())  # how far the middle lies from them
         self.reach = off + COVER / res / nominal_scale
 
     def __call__(self, sim: Similarity) -> bool:
         if self.within is not None:
-            col, row = np.rint(sim(self.centre[None])[0]).astype(int)
+            col, row = np.rint(sim(self.middle[None])[0]).astype(int)
             h, w = self.within.shape
             return bool(0 <= row < h and 0 <= col < w and self.within[row, col])
         if np.hypot(*(sim(self.centre[None])[0] - self.point)) > self.radius:
@@ -253,6 +259,8 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     cell = nominal_scale / factor
     occ, free = _unique_cells(sensor_xy, cell), _unique_cells(sensor_free_xy, cell)
     centre = np.vstack([occ, free]).mean(0)  # of the explored cells: the centre a placement is judged by
+    if near is not None and near.within is not None:
+        centre = near.middle  # (--room's: the one it is named by)
     # --near's point and radius in coarse cells, the reach of the scan's cover in sensor px
     target = None if near is None or near.point is None else (near.point / ratio, near.radius / ratio.mean(), near.reach)
     within = None if hints.within is None else cv2.dilate(  # the room's coarse cells, and those touching them

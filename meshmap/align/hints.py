@@ -33,18 +33,24 @@ class Hints:
         return self.near is not None or self.within is not None
 
     @staticmethod
-    def problem(near: tuple[float, ...] | None, rotation: tuple[float, ...] | None, room: str | None = None,
-                flag: str = "--") -> str | None:
+    def problem(near, rotation, room=None, flag: str = "--") -> str | None:
         """What is wrong with ``near`` (X Y [R]), ``rotation`` (DEG [TOL]) and ``room`` given together, in words
         naming them as ``flag`` + name (``--near`` on the command line, ``near`` in a batch manifest), or None."""
-        if near is not None and (len(near) not in (2, 3) or (len(near) == 3 and near[2] <= 0)
-                                 or not all(np.isfinite(near))):  # NaN too
+        def numbers(values):
+            try:
+                return [float(v) for v in values]
+            except (TypeError, ValueError):
+                return None
+
+        if near is not None and ((n := numbers(near)) is None or len(n) not in (2, 3) or (len(n) == 3 and n[2] <= 0)
+                                 or not all(np.isfinite(n))):  # NaN too
             return f"{flag}near takes X Y and an optional positive R, got {list(near)}"
-        if rotation is not None and (len(rotation) not in (1, 2) or (len(rotation) == 2 and rotation[1] <= 0)
-                                     or not all(np.isfinite(rotation))):
+        if rotation is not None and ((t := numbers(rotation)) is None or len(t) not in (1, 2)
+                                     or (len(t) == 2 and t[1] <= 0) or not all(np.isfinite(t))):
             return f"{flag}rotation takes DEG and an optional positive TOL, got {list(rotation)}"
-        if room is not None and not room.strip():
-            return f"{flag}room is empty: give the room's name or number as the plan prints it"
+        if room is not None and (not isinstance(room, str) or not room.strip()):
+            return f"{flag}room is {'empty' if isinstance(room, str) else f'not text ({room!r})'}: give the room's " \
+                   "name or number as the plan prints it"
         if near is not None and room is not None:
             return f"{flag}near and {flag}room both say where the scan was made: give one"
         return None
@@ -54,6 +60,8 @@ class Hints:
                   rotation: tuple[float, ...] | None = None, within: np.ndarray | None = None) -> "Hints":
         """From ``--near X Y [R]`` (metres in the layout's frame, R default 3) and ``--rotation DEG [TOL]``
         (degrees as printed, TOL default 10); ``within``, a mask of the layout's pixels, instead of ``near``."""
+        if within is not None and (near is not None or np.shape(within) != tuple(layout.shape)):
+            raise ValueError("within is a mask of the layout's pixels, given instead of near")
         kw = {} if within is None else {"within": np.asarray(within, bool)}
         if near is not None:
             kw["near"] = tuple(float(v) for v in layout.world_to_pixel(np.asarray(near[:2], float)))

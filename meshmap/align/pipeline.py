@@ -51,7 +51,7 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it.
 
     ``hints`` (layout px, radians) restrict the search to placements putting the sensor's middle
-    near a layout point and to rotations near a given one.
+    near a layout point (``--near``) or in a room (``--room``), and to rotations near a given one.
     """
     _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
@@ -97,19 +97,21 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
             walls = wall_middle(walls, sensor.occupied, to_free, sensor.metres_to_pixels(cfg.search.wall_middle))
         M_d = faces.result()
         prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
+        centre = np.argwhere(~sensor.unknown).mean(0)[::-1]  # the explored area's centre, sensor px
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
                                    sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls,
-                                   sides, None if sided is None else sided.result)
+                                   sides, None if sided is None else sided.result, middle=centre)
         clock("global")
         M_g, (corners, X), shared = prepared.result()  # the control points as found, and on their walls' middles
     top = hypotheses[0].score
     contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
     results = [_nonrigid_and_verdict(h, corners, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
-    centre = np.argwhere(~sensor.unknown).mean(0)[::-1][None]  # the explored area's centre, sensor px
-    placements = [_placement(r, centre, layout) for r in results]
-    i, status, rivals = judge(placements, cfg.verdict, hinted=hints.placed)  # a rotation alone places nothing
+    placements = [_placement(r, centre[None], layout) for r in results]
+    # a rotation alone places nothing; placements the hint rules out (kept as none stayed in it) get no hint's bar
+    hinted = hints.placed and not hypotheses[0].outside
+    i, status, rivals = judge(placements, cfg.verdict, hinted=hinted)
     best = results[i]
-    best.status, best.accepted, best.hinted = status, status == "accepted", hints.placed
+    best.status, best.accepted, best.hinted = status, status == "accepted", hinted
     best.alternatives = [placements[j] for j in [i] + rivals] if status == "ambiguous" else []
     clock("nonrigid_and_verdict")
     best.timings = clock.laps

@@ -113,7 +113,7 @@ def judge(placements: list[dict], cfg: VerdictConfig, hinted: bool = False) -> t
     placement that fits is listed. Else it is ``rejected``: nothing fits. ``hinted``: the
     search was narrowed to a place by the user, whose knowledge is the evidence the maps
     lack, so a placement that fits, and whose walls the sensor saw fit past
-    ``cfg.hint_threshold``, is accepted unless a rival comes close (``--near``; a rotation
+    ``cfg.hint_threshold``, is accepted unless a rival comes close (``--near`` or ``--room``; a rotation
     alone places nothing).
     """
     terms = [list(p["terms"].values()) for p in placements]

@@ -185,8 +185,9 @@ def _value(path: Path, where: str, key: str, value, kind: type):
         if text in {"false", "no", "0"}:
             return False
         raise MeshmapError(path, f"{where}: {key} must be true or false, got {value!r}")
-    if kind is str and not isinstance(value, str):  # YAML's own reading: room: 012 is 10, room: 1.10 is 1.1
-        raise MeshmapError(path, f"{where}: {key} must be text, got {value!r} (quote it in YAML: {key}: \"{value}\")")
+    if key == "room" and not isinstance(value, str):  # YAML's own reading: room: 012 is 10, room: 1.10 is 1.1
+        raise MeshmapError(path, f"{where}: room must be text, got {value!r} (YAML reads some numbers its own way: "
+                                 "quote the room as the plan prints it, room: \"012\")")
     try:
         result = kind(value)
     except (TypeError, ValueError):

@@ -20,8 +20,8 @@ import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
+from scipy import ndimage
 
 from meshmap.errors import MeshmapError
 from meshmap.layouts import Layout
@@ -86,18 +86,16 @@ class RoomIndex:
 
     def region(self, room: int, layout: OccupancyMap) -> np.ndarray:
         """Where the middle of a scan made in ``room`` may land (``Hints.within``): its floor and ``SLACK``
-        beyond, layout px."""
-        reach = int(np.ceil(SLACK / layout.resolution))
-        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1, 2 * reach + 1))
-        return cv2.dilate((self.labels == room).astype(np.uint8), disc).view(bool)
+        beyond, layout px (the pixels :meth:`at` names it by)."""
+        return ndimage.distance_transform_edt(self.labels != room) <= SLACK / layout.resolution
 
     def at(self, layout: OccupancyMap, x: float, y: float) -> str | None:
         """The title of the room the layout point (metres) lies in, or on a wall or in a doorway the nearest room
         within ``SLACK`` (where ``--room`` of that name takes a scan's middle), or None (none, or one unnamed)."""
         col, row = np.rint(layout.world_to_pixel(np.array([x, y], float))).astype(int)
-        reach = int(np.ceil(SLACK / layout.resolution))
-        (h, w), r0, c0 = self.labels.shape, max(row - reach, 0), max(col - reach, 0)
-        window = self.labels[r0:max(row + reach + 1, 0), c0:max(col + reach + 1, 0)]
+        reach = SLACK / layout.resolution
+        r0, c0, span = max(row - int(reach), 0), max(col - int(reach), 0), int(reach) + 1
+        window = self.labels[r0:max(row + span, 0), c0:max(col + span, 0)]
         rows, cols = np.nonzero(window)
         distance = np.hypot(rows + r0 - row, cols + c0 - col)
         if not len(distance) or distance.min() > reach:
