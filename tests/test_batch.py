@@ -122,6 +122,20 @@ def test_killed_run_resumes_with_the_unfinished_scans_only(building):
     assert not list(out.glob(".*.partial"))
 
 
+def test_a_result_of_other_code_is_made_again_not_resumed(building, monkeypatch, tmp_path):
+    """The resume key covers meshmap's own sources: a fix between releases changes the key (the version alone
+    stayed 0.1.0 while --room changed what it means), the same code keeps it."""
+    from meshmap.batch import store
+
+    root, _, _ = building
+    job = read_manifest(manifest(root, [("one", "east/scan.ply")], "code.csv"))[0]
+    hasher = store.Hasher(tmp_path)
+    key = store.input_key(job, hasher)
+    assert store.input_key(job, hasher) == key
+    monkeypatch.setattr(store, "code_digest", lambda: "another checkout")
+    assert store.input_key(job, hasher) != key
+
+
 def test_manifest_yaml_defaults_and_ids(tmp_path):
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()

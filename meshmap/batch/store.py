@@ -11,6 +11,7 @@ whose folder holds a final record with the same key; any other scan, and the
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -78,13 +79,24 @@ class Hasher:
 
 
 def input_key(job: ScanJob, hasher: Hasher) -> str:
-    """SHA-256 over the scan's input contents, options and the meshmap version: equal key, equal result."""
+    """SHA-256 over the scan's input contents, options and the meshmap code itself: equal key, equal result."""
     from meshmap import __version__
 
     described = {"files": {str(p): hasher(p) for p in input_files(job)},
                  "layout_options": dataclasses.asdict(job.layout_options), "options": job.options,
-                 "meshmap": __version__}
+                 "meshmap": __version__, "code": code_digest()}
     return hashlib.sha256(json.dumps(described, sort_keys=True).encode()).hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """SHA-256 over meshmap's own sources: a result made by other code (a fix between releases, an edited
+    checkout) is made again, not resumed (the version alone stayed 0.1.0 while --room changed its meaning)."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def finished(out_dir: Path, job: ScanJob, key: str) -> dict | None:
