@@ -209,7 +209,8 @@ def test_a_dxf_plans_own_room_texts_name_the_placements_and_the_room_hint(tmp_pa
                                             ({"rotation": (90.0, -1.0)}, "--rotation takes DEG and an optional positive"),
                                             ({"room": " "}, "--room is empty"),
                                             ({"room": 12}, "--room is not text \\(12\\)"),
-                                            ({"near": ("a", "b")}, "--near takes X Y")])
+                                            ({"near": ("a", "b")}, "--near takes X Y"),
+                                            ({"near": 5.0}, "--near takes X Y .*, got 5.0")])
 def test_label_file_checks_its_hints_as_the_command_line_does_before_reading_anything(tmp_path, hints, problem):
     from meshmap.label import label_file
 

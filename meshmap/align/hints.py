@@ -42,12 +42,16 @@ class Hints:
             except (TypeError, ValueError):
                 return None
 
+        def shown(values) -> str:  # as given: "1 2 3 4", "5.0"
+            return " ".join(f"{v:g}" if isinstance(v, (int, float)) else str(v) for v in values) \
+                if isinstance(values, (list, tuple)) else repr(values)
+
         if near is not None and ((n := numbers(near)) is None or len(n) not in (2, 3) or (len(n) == 3 and n[2] <= 0)
                                  or not all(np.isfinite(n))):  # NaN too
-            return f"{flag}near takes X Y and an optional positive R, got {list(near)}"
+            return f"{flag}near takes X Y and an optional positive R, got {shown(near)}"
         if rotation is not None and ((t := numbers(rotation)) is None or len(t) not in (1, 2)
                                      or (len(t) == 2 and t[1] <= 0) or not all(np.isfinite(t))):
-            return f"{flag}rotation takes DEG and an optional positive TOL, got {list(rotation)}"
+            return f"{flag}rotation takes DEG and an optional positive TOL, got {shown(rotation)}"
         if room is not None and (not isinstance(room, str) or not room.strip()):
             return f"{flag}room is {'empty' if isinstance(room, str) else f'not text ({room!r})'}: give the room's " \
                    "name or number as the plan prints it"
