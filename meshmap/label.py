@@ -226,9 +226,7 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
     from meshmap.progress import stage_bar
     from meshmap.report import report_html
     from meshmap.transfer.geojson import rooms_geojson
-    from meshmap.transfer.layout_rooms import layout_rooms
-    from meshmap.transfer.names import name_rooms, read_names
-    from meshmap.transfer.room_hint import RoomIndex
+    from meshmap.transfer.room_hint import named_rooms
     from meshmap.transfer.rooms import load_rooms_image, preview, read_room_names, room_table
 
     out = Path(out)
@@ -245,14 +243,10 @@ def label_file(mesh_path: str | Path, layout_path: str | Path, out: str | Path, 
             plan = read_layout(layout_path, replace(options, resolution=layout_resolution or options.resolution))
         layout = plan.map
         user = None if rooms_path is None else load_rooms_image(rooms_path, layout.shape)
-        found = layout_rooms(plan, cfg.segment, user)        # the drawing's rooms first, segmentation for the rest
-        names = {**(read_room_names(rooms_path) if rooms_path is not None else {}), **found.names}
-        warnings = list(found.warnings)
-        if names_path is not None:  # NAMES.json over the drawing's own texts
-            given, unplaced = name_rooms(found.labels, read_names(names_path, layout.shape, layout.world_to_pixel))
-            names.update(given)
-            warnings += unplaced
-        index = RoomIndex(found.labels, names, found.numbers)
+        # the drawing's rooms first, segmentation for the rest; NAMES.json over the drawing's own texts
+        found, index, warnings = named_rooms(plan, names_path, cfg.segment, user,
+                                             read_room_names(rooms_path) if rooms_path is not None else {})
+        names = index.names
         within = None if room is None else index.region(index.find(room, layout_path), layout)
         vertices, faces = load_arrays(mesh_path)
         # a plan in its own units: the mesh, in metres, is at scale 1 to it

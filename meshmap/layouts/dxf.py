@@ -596,15 +596,9 @@ def _own_margin(inside: np.ndarray, margin: np.ndarray, outside: np.ndarray) -> 
     page = pieces.max() + 1
     pieces = np.where(outside, page, pieces)
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    none = np.float32(page + 1)
-
-    def highest_lowest(labels: np.ndarray, where: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return (cv2.dilate(np.where(where, labels, 0).astype(np.float32), cross),
-                cv2.erode(np.where(where, labels, none).astype(np.float32), cross))
-
-    hi, lo = highest_lowest(pieces, inside | outside)
+    hi, lo = _neighbour_labels(pieces, inside | outside, cross)
     one = margin & ~inside & ~outside & (hi > 0) & (hi == lo)
-    hi2, lo2 = highest_lowest(hi, one)  # next to a pixel another piece (or the page) would take: a gap between them
+    hi2, lo2 = _neighbour_labels(hi, one, cross)  # next to a pixel another piece (or the page) would take: a gap
     return one & (hi2 == hi) & (lo2 == hi) & (hi < page)
 
 
@@ -613,10 +607,16 @@ def _corners(inside: np.ndarray, taken: np.ndarray) -> np.ndarray:
     a slanted 1 px line the pieces either side touch so, and 8-connected segmentation would join them. Where no
     two rooms meet, as along a wall's outline, nothing is given back."""
     _, pieces = cv2.connectedComponents(inside.view(np.uint8), connectivity=4)
-    square, none = np.ones((3, 3), np.uint8), np.float32(pieces.max() + 1)
-    lowest = cv2.erode(np.where(inside, pieces, none).astype(np.float32), square)
-    highest = cv2.dilate(pieces.astype(np.float32), square)
+    highest, lowest = _neighbour_labels(pieces, inside, np.ones((3, 3), np.uint8))
     return taken & ((lowest < pieces) | (highest > pieces))
+
+
+def _neighbour_labels(labels: np.ndarray, where: np.ndarray, kernel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The highest and the lowest of ``labels`` (positive) at ``where`` under ``kernel`` about each pixel (0 and
+    more than any label where there is none)."""
+    none = np.float32(labels.max() + 1)
+    return (cv2.dilate(np.where(where, labels, 0).astype(np.float32), kernel),
+            cv2.erode(np.where(where, labels, none).astype(np.float32), kernel))
 
 
 def _draw(shape: tuple[int, int], polylines: list[np.ndarray], width: int) -> np.ndarray:

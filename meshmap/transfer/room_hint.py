@@ -104,14 +104,24 @@ class RoomIndex:
         return self.title(int(window[rows[k], cols[k]])) or None
 
 
-def room_index(plan: Layout, names_path: str | Path | None = None) -> RoomIndex:
-    """The layout's rooms as ``meshmap label`` finds and names them (``names_path``: NAMES.json over the
-    drawing's texts)."""
+def named_rooms(plan: Layout, names_path: str | Path | None = None, segment=None, user: np.ndarray | None = None,
+                user_names: dict[int, str] | None = None):
+    """The layout's rooms as ``meshmap label`` finds and names them: its
+    :class:`~meshmap.transfer.layout_rooms.LayoutRooms` (``user``, the user's own room image, or the drawing's
+    polygons and ``segment``, default ``LABELLING``, for the rest), their :class:`RoomIndex` (names from
+    ``user_names``, the drawing's texts and, over them, NAMES.json at ``names_path``) and the warnings of both."""
     from meshmap.transfer.layout_rooms import LABELLING, layout_rooms
     from meshmap.transfer.names import name_rooms, read_names
 
-    found = layout_rooms(plan, LABELLING)
-    names = dict(found.names)
+    found = layout_rooms(plan, segment or LABELLING, user)
+    names, warnings = {**(user_names or {}), **found.names}, list(found.warnings)
     if names_path is not None:
-        names.update(name_rooms(found.labels, read_names(names_path, plan.shape, plan.map.world_to_pixel))[0])
-    return RoomIndex(found.labels, names, dict(found.numbers))
+        given, unplaced = name_rooms(found.labels, read_names(names_path, plan.shape, plan.map.world_to_pixel))
+        names.update(given)
+        warnings += unplaced
+    return found, RoomIndex(found.labels, names, dict(found.numbers)), warnings
+
+
+def room_index(plan: Layout, names_path: str | Path | None = None) -> RoomIndex:
+    """The layout's rooms by name, as ``meshmap label`` finds and names them (:func:`named_rooms`)."""
+    return named_rooms(plan, names_path)[1]
