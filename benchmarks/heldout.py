@@ -542,6 +542,9 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
     found = [r for r in one_room if min(p["error"] for p in r.placements) < SUCCESS]
     print(f"refused right: {len(refused)}, of them {len(one_room)} one-room scans ({len(found)} with a placement "
           f"within {SUCCESS:g} m among those judged, {len(one_room) - len(found)} without)")
+    if refused:  # which: the answer given and the nearest of those judged, in m, and how many were
+        print("  " + "; ".join(f"{r.case} {r.best_error:.2f} (nearest judged {min(p['error'] for p in r.placements):.2f} "
+                               f"of {len(r.placements)})" for r in refused))
     near = [r.near for r in refused if r.near is not None]
     if near:
         print(f"refused right, told where the scan was made (--near X Y at its true middle, --force): "
