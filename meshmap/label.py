@@ -17,7 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from meshmap.align import AlignConfig, Alignment, align
-from meshmap.align.hints import Hints
+from meshmap.align.hints import ON_HINT, Hints
 from meshmap.convert import ConvertConfig, ConvertResult, convert
 from meshmap.errors import MeshmapError
 from meshmap.geometry import face_normals
@@ -187,7 +187,8 @@ class LabelOutcome:
         a = self.summary["alignment"]
         status = a.get("status", "accepted" if a["accepted"] else "rejected")
         return [f"read {self.summary['layout_read']}", self.summary["layout_rooms"],
-                f"alignment {status if a['accepted'] else status.upper() + ' (forced)'}: forward fitness "
+                f"alignment {status if a['accepted'] else status.upper() + ' (forced)'}"
+                f"{' ' + ON_HINT + ';' if a.get('on_hint') else ':'} forward fitness "
                 f"{a['fitness_forward']:.3f}, reverse {a['fitness_reverse']:.3f}, scale {a['scale']:.3f}, "
                 f"rotation {a['rotation_deg']:.1f} deg",
                 f"{len(self.legend)} rooms; {self.summary['unlabelled_vertices']} of {total} vertices in no room",

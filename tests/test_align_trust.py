@@ -274,6 +274,32 @@ def test_one_room_of_a_flat_with_look_alike_rooms_is_ambiguous_until_near_confir
     assert confirmed.status == "accepted" and rms_error(confirmed.forward, s) < 0.1
 
 
+def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
+    """Part of a kitchen scanned alone (60 % of it along x), told where and which way round: the walls it saw fit
+    there and it is accepted, right, but its score is under the bar an unhinted placement must pass, and the answer
+    says that it rests on the hint (the summary, ALIGNMENT.json read back, the command's line); the whole flat told
+    where it is, accepted on its own evidence, does not."""
+    plan = apartment_plan(1, width=12.0, depth=9.0)
+    flat = plan.layout_map()
+    kitchen = plan.rooms == next(r for r, name in plan.names.items() if name == "kitchen")
+    near = cv2.dilate(kitchen.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    s = scan(OccupancyMap.from_masks(flat.occupied & near, kitchen, RES), 35.0, 1.0, keep_x=(0, 0.6), seed=8)
+    x, y = true_centre(s, flat)
+    told = align(s.sensor, flat, hints=Hints.from_user(flat, (x, y), rotation=(35.0,)))
+    assert told.status == "accepted" and rms_error(told.forward, s) < 0.05
+    assert told.score <= AlignConfig().verdict.threshold and told.on_hint() and told.summary()["on_hint"]
+    assert Alignment.load(_saved(told, tmp_path)).on_hint()
+    whole = scan(flat, 35.0, 1.0, seed=8)
+    evidence = align(whole.sensor, flat, hints=Hints.from_user(flat, tuple(true_centre(whole, flat))))
+    assert evidence.status == "accepted" and not evidence.on_hint() and not evidence.summary()["on_hint"]
+    s.sensor.save(tmp_path / "sensor.png")
+    flat.save(tmp_path / "layout.png")
+    args = ["align", str(tmp_path / "sensor.yaml"), str(tmp_path / "layout.yaml"), "-o", str(tmp_path / "b.json")]
+    assert main(args + ["--near", f"{x:.3f}", f"{y:.3f}", "--rotation", "35"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["on_hint"] and "accepted on the hint" in err and "single that place out" in err
+
+
 def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():
     """The verdict's two bars: a placement whose fit (the score without its evidence) does not pass the fit
     threshold, nor its score the threshold, fits nowhere (rejected); one that fits but has too little evidence

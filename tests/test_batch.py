@@ -305,6 +305,17 @@ def test_the_index_says_what_a_row_told_the_alignment():
     assert told({"job": {"options": {"near": [12.5, 3.25]}}}) == "near 12.5 3.25 m" and told({}) == ""
 
 
+def test_the_index_says_which_rows_were_accepted_on_the_hint_alone(tmp_path):
+    """A row accepted only because its manifest said where (``Alignment.on_hint``) says so beside its verdict."""
+    from meshmap.batch.index import _row
+
+    record = {"id": "east", "floor": "flat", "status": "labelled", "verdict": "accepted",
+              "job": {"options": {"room": "kitchen"}}}
+    hinted = _row(tmp_path, {**record, "alignment": {"on_hint": True}})
+    plain = _row(tmp_path, {**record, "alignment": {"on_hint": False}})
+    assert "accepted <span title=" in hinted and "maps alone do not single" in hinted and "on the hint" not in plain
+
+
 def test_a_worker_reads_a_layout_once_while_its_files_stay_the_same(building):
     from meshmap.batch.tasks import _layout
 

@@ -191,3 +191,14 @@ def test_centimetre_scan_is_labelled_like_a_metre_one():
     assert n > 0.5 * len(scan.room)
     assert accuracy >= 0.97
     assert accuracy >= vertex_accuracy(plan, metre, in_metres.room_id)[0] - 0.005  # 0.982 against 0.997 before
+
+
+def test_labels_printed_lines_say_an_alignment_was_accepted_on_the_hint_alone():
+    from meshmap.label import LabelOutcome
+
+    alignment = {"status": "accepted", "accepted": True, "fitness_forward": 0.7, "fitness_reverse": 0.6, "scale": 1.0,
+                 "rotation_deg": 35.0}
+    summary = {"layout_read": "a plan", "layout_rooms": "rooms", "unlabelled_vertices": 0, "alignment": alignment}
+    line = lambda on_hint: LabelOutcome([], [], {**summary, "alignment": {**alignment, "on_hint": on_hint}}, []).lines()[2]  # noqa: E731
+    assert line(True).startswith("alignment accepted on the hint: the walls the scan saw fit") and "; forward" in line(True)
+    assert line(False).startswith("alignment accepted: forward fitness")

@@ -106,3 +106,15 @@ def test_page_rebuilt_without_the_intermediate_pictures_says_how_to_get_them(lab
     text = page.read_text()
     assert len(re.findall(r'<img src="data:image/png', text)) == 1
     assert text.count("meshmap label --intermediate writes it") == 2
+
+
+def test_an_alignment_accepted_on_the_hint_alone_says_so():
+    from meshmap.report.page import report_html
+
+    summary = {"legend": [{"id": 3, "name": "hall", "colour": [1, 2, 3], "vertices": 3, "area_m2": 4.0}],
+               "unlabelled_vertices": 0, "verdict": "accepted",
+               "alignment": {"status": "accepted", "on_hint": True, "fitness_forward": 0.7, "fitness_reverse": 0.6}}
+    page = report_html(np.eye(3), np.array([[0, 1, 2]]), np.array([3, 3, 3]), summary, {}, "x.ply")
+    assert 'class="verdict accepted"' in page and "<b>accepted</b> on the hint: the walls the scan saw fit" in page
+    summary["alignment"]["on_hint"] = False
+    assert "on the hint" not in report_html(np.eye(3), np.array([[0, 1, 2]]), np.array([3, 3, 3]), summary, {}, "x.ply")

@@ -76,6 +76,7 @@ class Alignment:
         return {
             "status": self.status,
             "accepted": self.accepted,
+            "on_hint": self.on_hint(),
             "score": round(self.score, 4),
             **{k: round(v, 4) for k, v in self.terms.items() if k not in ("forward", "reverse")},
             "fitness_forward": round(self.fitness_forward, 4),
@@ -94,10 +95,24 @@ class Alignment:
             "alternatives": [{k: v for k, v in a.items() if k not in ("similarity", "terms")} for a in self.alternatives],
         }
 
+    def on_hint(self) -> bool:
+        """Accepted on the user's word: told where the scan was made (``--near``, ``--room``), the walls it saw fit
+        there, but its score is under the bar an unhinted placement must pass (:func:`~meshmap.align.verdict.judge`):
+        the maps alone do not single that place out (a room alone fits every room of its shape)."""
+        return self.status == "accepted" and self.hinted and self.under_bar()
+
     def too_little(self) -> bool:
         """Ambiguous because too little of the scan fits to single out a place (its score is below the verdict's
         threshold although it fits), rather than because distinct placements score as well."""
-        return self.status == "ambiguous" and self.score <= self.parameters.get("verdict", {}).get("threshold", np.inf)
+        return self.status == "ambiguous" and self.under_bar()
+
+    def under_bar(self) -> bool:
+        """Its score is at or under the verdict's threshold, the bar a placement must pass to be accepted unhinted."""
+        return self.score <= self.bar()
+
+    def bar(self) -> float:
+        """The verdict's threshold this alignment was judged by (that of its layout: ``VerdictConfig.for_layout``)."""
+        return self.parameters.get("verdict", {}).get("threshold", np.inf)
 
     def list_is_full(self) -> bool:
         """Ambiguous with as many placements as an answer lists (``SearchConfig.max_keep``): in a floor of more

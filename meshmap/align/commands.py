@@ -110,7 +110,7 @@ def _align(args: argparse.Namespace) -> None:
         sensor = OccupancyMap.load(args.sensor, args.src_resolution)
         from meshmap.align import align
         from meshmap.align.alignment import CHOOSE, HINTED_CHOOSE
-        from meshmap.align.hints import Hints
+        from meshmap.align.hints import ON_HINT, Hints
 
         plan = reading.result()
     layout = plan.map
@@ -137,7 +137,10 @@ def _align(args: argparse.Namespace) -> None:
     if plan.scale_known and args.scale_range is None:
         print("meshmap align: scale searched {:g} to {:g}: the plan's units give its size (--scale-range to "
               "widen)".format(*cfg.search.scale_range), file=sys.stderr)
-    if alignment.too_little() and alignment.hinted:
+    if alignment.on_hint():
+        print(f"meshmap align: accepted {ON_HINT} (score {alignment.score:.2f}, at or under the {alignment.bar():.2f} it "
+              "needs unhinted)", file=sys.stderr)
+    elif alignment.too_little() and alignment.hinted:
         print(f"meshmap align: ambiguous: {alignment.refusal()}:", file=sys.stderr)
     elif alignment.too_little():
         n = len(alignment.alternatives)

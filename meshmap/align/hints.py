@@ -14,6 +14,10 @@ import numpy as np
 
 from meshmap.errors import MeshmapError
 
+# what an answer accepted on the user's word is (``Alignment.on_hint``): said after "accepted"
+ON_HINT = ("on the hint: the walls the scan saw fit where it was said to be made, but the maps alone do not single "
+           "that place out")
+
 
 @dataclass(frozen=True)
 class Hints:

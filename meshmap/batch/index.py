@@ -5,6 +5,8 @@ from __future__ import annotations
 from html import escape
 from pathlib import Path
 
+from meshmap.align.hints import ON_HINT
+
 # a scan's files worth a link, by the suffix meshmap label gives them (OUT.html: the report page, when written)
 LINKS = {".html": "report", ".ply": "PLY", ".json": "legend", "_preview.png": "preview", "_overlay.png": "overlay",
          "_map.yaml": "sensor map", "_alignment.json": "alignment"}
@@ -46,7 +48,8 @@ def _row(out_dir: Path, r: dict) -> str:
     rooms = r.get("rooms") or []
     cells = [escape(r["id"]), escape(r["floor"]), escape(told(r)),
              f'<span class="{escape(r["status"])}">{escape(r["status"])}</span>',
-             escape(r.get("reason", "")), fitness, escape(r.get("verdict", "")),
+             escape(r.get("reason", "")), fitness,
+             escape(r.get("verdict", "")) + (f' <span title="{escape(ON_HINT)}">on the hint</span>' if a.get("on_hint") else ""),
              f'{len(rooms)}: {escape(", ".join(rooms))}' if rooms else "",
              f'{r["seconds"]:.1f}' if "seconds" in r else "", " ".join(links)]
     return "<tr>" + "".join(f'<td class="n">{c}</td>' if i in (5, 8) else f"<td>{c}</td>"

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from meshmap.align.hints import ON_HINT
 from meshmap.errors import MeshmapError
 from meshmap.label import UNLABELLED_COLOUR, UNLABELLED_NAME
 from meshmap.report.encode import encode_mesh, room_index
@@ -112,7 +113,7 @@ def _script_text(text: str) -> str:
 def _verdict(summary: dict) -> str:
     a = summary.get("alignment", {})
     status = a.get("status") or summary.get("verdict", "accepted" if a.get("accepted") else "rejected")
-    forced = " (labelled anyway: --force)" if summary.get("forced") else ""
+    forced = " (labelled anyway: --force)" if summary.get("forced") else f" {ON_HINT}" if a.get("on_hint") else ""
     terms = ", ".join(f"{label} {a[key]:.3f}" for key, label in
                       (("fitness_forward", "forward fitness"), ("fitness_reverse", "reverse fitness"))
                       if isinstance(a.get(key), (int, float)))
