@@ -22,7 +22,9 @@ truth is added, as the user who picks it from the list and the overlay does; acc
 accepted, its best placement within 1 m (what ``--force`` would then label with) or not. Then again with
 ``--room NAME``, the room's name as the floor's NAMES.json gives it (:mod:`meshmap.transfer.room_hint`: the
 room as ``meshmap label`` segments the layout), counted the same way, and whether the room so found holds the
-truth's middle of the scan.
+truth's middle of the scan. Of the answers so accepted, right and wrong, those accepted on the hint alone
+(``Alignment.on_hint``: their score under the bar an unhinted answer must pass, so that they say they rest on
+the user's word) are counted.
 Every room of 16-80 m^2 (corridors and halls too) is also scanned in part: the map of the room alone cut to
 the half of it at one end of its long axis (``one_end``), clean and degraded, and tabled apart: a user who
 scanned one end of a corridor, whose ``--room corridor`` must not exclude the right placement (as ``--near``
@@ -159,9 +161,9 @@ def middle(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.
 
 
 def near_outcome(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, dst: np.ndarray,
-                 near: tuple[float, ...] | None = None, within: np.ndarray | None = None) -> str:
+                 near: tuple[float, ...] | None = None, within: np.ndarray | None = None) -> tuple[str, bool]:
     """The answer aligned again with ``--near`` ``near`` (layout metres [, radius]) or ``--room`` (``within``, the
-    room's region), as a column of NEAR."""
+    room's region), as a column of NEAR, and whether it was accepted on the hint alone (``Alignment.on_hint``)."""
     def error(mapping) -> float:
         return rms(mapping, src, dst, layout.resolution)
 
@@ -170,10 +172,10 @@ def near_outcome(sensor: OccupancyMap, layout: OccupancyMap, src: np.ndarray, ds
         pick = min(a.alternatives, key=lambda p: error(Similarity(np.asarray(p["similarity"]))))
         chosen = align(sensor, layout, hints=Hints.from_user(layout, near, (pick["rotation_deg"],), within))
         if chosen.status == "accepted":
-            return NEAR[1] if error(chosen.forward) < SUCCESS else NEAR[2]
+            return (NEAR[1] if error(chosen.forward) < SUCCESS else NEAR[2]), chosen.on_hint()
     if a.status == "accepted":
-        return NEAR[0] if error(a.forward) < SUCCESS else NEAR[2]
-    return NEAR[3] if error(a.forward) < SUCCESS else NEAR[4]
+        return (NEAR[0] if error(a.forward) < SUCCESS else NEAR[2]), a.on_hint()
+    return (NEAR[3] if error(a.forward) < SUCCESS else NEAR[4]), False
 
 
 def main() -> None:
@@ -185,6 +187,7 @@ def main() -> None:
     groups = ("whole rooms", "one end of a room")  # kinds clean and degraded; part clean and part degraded
     tallies = {g: {} for g in groups}  # group -> floor -> Counter of COLUMNS
     errors, near, named, found = ({g: c() for g in groups} for c in (list, Counter, Counter, Counter))
+    alone = {g: {"--near": Counter(), "--room": Counter()} for g in groups}  # accepted on the hint alone, by column
     seconds = []
     for i, (name, plan) in enumerate(floors().items()):
         if args.only and not any(o and o in name for o in args.only.split(",")):
@@ -203,9 +206,11 @@ def main() -> None:
             told = by_name = ""
             if column != "accepted":
                 at = middle(sensor, layout, src, dst)
-                told = near_outcome(sensor, layout, src, dst, tuple(at))
+                told, on_hint = near_outcome(sensor, layout, src, dst, tuple(at))
+                alone[group]["--near"][told] += on_hint
                 region = rooms.region(rooms.find(label), layout)
-                by_name = near_outcome(sensor, layout, src, dst, within=region)
+                by_name, on_hint = near_outcome(sensor, layout, src, dst, within=region)
+                alone[group]["--room"][by_name] += on_hint
                 near[group][told] += 1
                 named[group][by_name] += 1
                 col, row = np.rint(layout.world_to_pixel(at)).astype(int)
@@ -230,6 +235,10 @@ def main() -> None:
                   + ", ".join(f"{named[group][c]} {c}" for c in NEAR)
                   + f"; the room of that name (and 0.5 m beyond) holds the scan's middle for {found[group][True]} of "
                   f"{sum(found[group].values())}")
+            for hint, tally in alone[group].items():  # the user's word, not the maps', made these answers
+                print(f"accepted on the hint alone (its score under the bar an unhinted answer must pass), {hint}: "
+                      + ", ".join(f"{tally[c]} of the {named_count} {c}" for c in NEAR[:3]
+                                  if (named_count := (near if hint == "--near" else named)[group][c])))
     if seconds:
         print(f"align(): median {np.median(seconds):.2f} s; load average after {os.getloadavg()[0]:.2f} (1 min)")
 
