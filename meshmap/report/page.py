@@ -113,12 +113,13 @@ def _script_text(text: str) -> str:
 def _verdict(summary: dict) -> str:
     a = summary.get("alignment", {})
     status = a.get("status") or summary.get("verdict", "accepted" if a.get("accepted") else "rejected")
-    forced = " (labelled anyway: --force)" if summary.get("forced") else f" {ON_HINT}" if a.get("on_hint") else ""
+    on_hint = a.get("on_hint") and not summary.get("forced")
+    note = " (labelled anyway: --force)" if summary.get("forced") else f" {html.escape(ON_HINT)}" if on_hint else ""
     terms = ", ".join(f"{label} {a[key]:.3f}" for key, label in
                       (("fitness_forward", "forward fitness"), ("fitness_reverse", "reverse fitness"))
                       if isinstance(a.get(key), (int, float)))
-    return (f'<p class="verdict {html.escape(str(status))}">alignment <b>{html.escape(str(status))}</b>{forced}'
-            f'{": " + terms if terms else ""}</p>')
+    return (f'<p class="verdict {html.escape(str(status))}">alignment <b>{html.escape(str(status))}</b>{note}'
+            f'{("; " if on_hint else ": ") + terms if terms else ""}</p>')
 
 
 def _legend(legend: list[dict], unlabelled: int) -> str:
