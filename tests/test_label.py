@@ -199,6 +199,10 @@ def test_labels_printed_lines_say_an_alignment_was_accepted_on_the_hint_alone():
     alignment = {"status": "accepted", "accepted": True, "fitness_forward": 0.7, "fitness_reverse": 0.6, "scale": 1.0,
                  "rotation_deg": 35.0}
     summary = {"layout_read": "a plan", "layout_rooms": "rooms", "unlabelled_vertices": 0, "alignment": alignment}
-    line = lambda on_hint: LabelOutcome([], [], {**summary, "alignment": {**alignment, "on_hint": on_hint}}, []).lines()[2]  # noqa: E731
-    assert line(True).startswith("alignment accepted on the hint: the walls the scan saw fit") and "; forward" in line(True)
+
+    def line(on_hint: bool) -> str:
+        return LabelOutcome([], [], {**summary, "alignment": {**alignment, "on_hint": on_hint}}, []).lines()[2]
+
+    assert line(True).startswith("alignment accepted on the hint: the walls the scan saw fit")
+    assert "; forward fitness" in line(True)
     assert line(False).startswith("alignment accepted: forward fitness")

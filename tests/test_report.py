@@ -116,5 +116,9 @@ def test_an_alignment_accepted_on_the_hint_alone_says_so():
                "alignment": {"status": "accepted", "on_hint": True, "fitness_forward": 0.7, "fitness_reverse": 0.6}}
     page = report_html(np.eye(3), np.array([[0, 1, 2]]), np.array([3, 3, 3]), summary, {}, "x.ply")
     assert 'class="verdict accepted"' in page and "<b>accepted</b> on the hint: the walls the scan saw fit" in page
-    summary["alignment"]["on_hint"] = False
-    assert "on the hint" not in report_html(np.eye(3), np.array([[0, 1, 2]]), np.array([3, 3, 3]), summary, {}, "x.ply")
+    page = lambda **changed: report_html(np.eye(3), np.array([[0, 1, 2]]), np.array([3, 3, 3]),  # noqa: E731
+                                         {**summary, **changed}, {}, "x.ply")
+    assert "on the hint" in page(forced=True) and "--force" not in page(forced=True)  # --force changed nothing
+    ambiguous = {**summary["alignment"], "status": "ambiguous", "on_hint": False}
+    assert "(labelled anyway: --force)" in page(alignment=ambiguous, forced=True)
+    assert "on the hint" not in page(alignment={**summary["alignment"], "on_hint": False})

@@ -97,7 +97,7 @@ class Alignment:
 
     def on_hint(self) -> bool:
         """Accepted on the user's word: told where the scan was made (``--near``, ``--room``), the walls it saw fit
-        there, but its score is under the bar an unhinted placement must pass (:func:`~meshmap.align.verdict.judge`):
+        there, but its score is at or under the bar an unhinted placement must pass (:func:`~meshmap.align.verdict.judge`):
         the maps alone do not single that place out (a room alone fits every room of its shape)."""
         return self.status == "accepted" and self.hinted and self.under_bar()
 

@@ -49,7 +49,8 @@ def _row(out_dir: Path, r: dict) -> str:
     cells = [escape(r["id"]), escape(r["floor"]), escape(told(r)),
              f'<span class="{escape(r["status"])}">{escape(r["status"])}</span>',
              escape(r.get("reason", "")), fitness,
-             escape(r.get("verdict", "")) + (f' <span title="{escape(ON_HINT)}">on the hint</span>' if a.get("on_hint") else ""),
+             escape(r.get("verdict", "")) + (f' <span title="{escape(ON_HINT)}">on the hint</span>'
+                                             if a.get("on_hint") else ""),
              f'{len(rooms)}: {escape(", ".join(rooms))}' if rooms else "",
              f'{r["seconds"]:.1f}' if "seconds" in r else "", " ".join(links)]
     return "<tr>" + "".join(f'<td class="n">{c}</td>' if i in (5, 8) else f"<td>{c}</td>"

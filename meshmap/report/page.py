@@ -113,8 +113,9 @@ def _script_text(text: str) -> str:
 def _verdict(summary: dict) -> str:
     a = summary.get("alignment", {})
     status = a.get("status") or summary.get("verdict", "accepted" if a.get("accepted") else "rejected")
-    on_hint = a.get("on_hint") and not summary.get("forced")
-    note = " (labelled anyway: --force)" if summary.get("forced") else f" {html.escape(ON_HINT)}" if on_hint else ""
+    forced = summary.get("forced") and status != "accepted"  # (--force given to an accepted one changed nothing)
+    on_hint = a.get("on_hint") and not forced
+    note = " (labelled anyway: --force)" if forced else f" {html.escape(ON_HINT)}" if on_hint else ""
     terms = ", ".join(f"{label} {a[key]:.3f}" for key, label in
                       (("fitness_forward", "forward fitness"), ("fitness_reverse", "reverse fitness"))
                       if isinstance(a.get(key), (int, float)))
