@@ -40,7 +40,10 @@ answer, of the listed placement closest to the truth as the user gets it who cho
 from the list (aligned again with --near X Y --rotation DEG as listed; its similarity's
 error if that is not accepted); "ref" is the best similarity fitted to the truth. Each table ends with what
 the nonrigid stage did to the right answers: per building, their median error against that of their similarity
-alone (the warp's cross-validation judged by the truth, whatever the verdict). The fit on all buildings is
+alone (the warp's cross-validation judged by the truth, whatever the verdict). A wrong-building answer that is
+ambiguous lists placements a user with the wrong plan may pick: each whose seen walls pass a hint's bar is aligned
+again with its place and rotation as hints, and the tables count those accepted so (and how many of them say they
+were accepted on the hint alone, ``Alignment.on_hint``). The fit on all buildings is
 printed last: it is the shipped VerdictConfig.
 """
 
@@ -127,6 +130,9 @@ class Result:
     # middle, as a user who knows the room gets it with --near X Y --force from a refusal
     similarity_error: float | None = None  # right cases: m, the best placement's similarity alone (before the
     # warp), to tell what the nonrigid stage did
+    picked: dict | None = None  # wrong-building cases: {placement index: [status, on the hint alone]} of each
+    # placement whose seen walls pass the hint's bar, aligned again as the user with the wrong plan who picks it
+    # from the list does (--near X Y --rotation DEG)
 
 
 # ------------------------------------------------------------------ data
@@ -293,6 +299,8 @@ def run(bs: list[Building], only: str, cache: Path, reuse: bool = False) -> list
                     r.chosen, cached = choose(case, layout_of, r.placements), False
                 if r.right and r.near is None:  # (nor the hint at the truth)
                     r.near, cached = hinted(case, layout_of), False
+                if not r.right and r.picked is None:  # (nor the wrong plan's placements picked)
+                    r.picked, cached = pick(case, layout_of, r.placements), False
                 if not cached:
                     path.write_text(json.dumps(r.__dict__, default=float))
                 results.append(r)
@@ -323,7 +331,7 @@ def one(case: Case, b: Building, right: bool) -> Result:
     return Result(case.name, case.building, b.name, right, placements, placements[best]["error"],
                   rms(case, b, Similarity.fit(case.src, case.dst)) if right else float("nan"), seconds,
                   choose(case, b, placements) if right else None, hinted(case, b) if right else None,
-                  similarity_error)
+                  similarity_error, None if right else pick(case, b, placements))
 
 
 def choose(case: Case, b: Building, placements: list[dict]) -> dict:
@@ -332,10 +340,27 @@ def choose(case: Case, b: Building, placements: list[dict]) -> dict:
     out = {}
     for i, p in enumerate(placements):
         if p["error"] < SUCCESS:
-            a = align(case.sensor, b.layout, config(b),
-                      hints=Hints.from_user(b.layout, (p["x"], p["y"]), (p["rotation_deg"],)))
+            a = chosen(case, b, p)
             out[str(i)] = [a.status, rms(case, b, a.forward)]
     return out
+
+
+def pick(case: Case, b: Building, placements: list[dict]) -> dict:
+    """What a user with the wrong plan gets who picks a placement from the list: each placement whose seen walls
+    pass the hint's bar (the others a hint cannot accept) aligned again so, its status and whether it was accepted
+    on the hint alone (``Alignment.on_hint``)."""
+    cfg, out = config(b).verdict, {}
+    for i, p in enumerate(placements):
+        if cfg.fit(list(p["terms"].values()), seen=True) > cfg.hint_threshold:
+            a = chosen(case, b, p)
+            out[str(i)] = [a.status, a.on_hint()]
+    return out
+
+
+def chosen(case: Case, b: Building, p: dict):
+    """The alignment of ``case`` to ``b`` with the placement ``p``'s place and rotation as hints."""
+    return align(case.sensor, b.layout, config(b),
+                 hints=Hints.from_user(b.layout, (p["x"], p["y"]), (p["rotation_deg"],)))
 
 
 def hinted(case: Case, b: Building) -> float:
@@ -559,7 +584,8 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
                 chosen += [got[1] for j, got in (r.chosen or {}).items() if int(j) in [i] + rivals and got[0] == "accepted"]
     print(f"ambiguous right: {ambiguous}, of them {len(chosen)} list a right placement that, chosen (--near X Y "
           f"--rotation DEG as listed), is accepted" + (f" (median error {np.median(chosen):.3f} m)" if chosen else ""))
-    listing = []  # wrong-building answers ambiguous: does one of their listed placements pass a hint's bar?
+    listing, taken = [], []  # wrong-building answers ambiguous: does one of their listed placements pass a hint's
+    # bar, and what does the user with the wrong plan who picks each get?
     for r in results:
         if r.building in names and not r.right:
             cfg = fitted[r.building]
@@ -567,8 +593,11 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
             if status == "ambiguous":
                 listing.append(any(cfg.fit(list(r.placements[j]["terms"].values()), seen=True) > cfg.hint_threshold
                                    for j in [i] + rivals))
+                got = [(r.picked or {}).get(str(j)) for j in [i] + rivals]
+                taken.append([on_hint for status, on_hint in filter(None, got) if status == "accepted"])
     print(f"ambiguous wrong-building: {len(listing)}, of them {sum(listing)} listing a placement whose seen walls pass "
-          "a hint's bar (a user with the wrong plan who picks it with --near may have it accepted)")
+          f"a hint's bar; picked from the list (--near X Y --rotation DEG), {sum(map(bool, taken))} of them have one "
+          f"accepted ({sum(map(len, taken))} placements, {sum(map(sum, taken))} on the hint alone, saying so)")
     above = []
     for name in names:  # the median error of the scans of several rooms against the best similarity's
         mine = [r for r in results if r.building == name and r.right and ONE_ROOM not in r.case]
