@@ -168,7 +168,10 @@ def test_align_prints_the_placements_of_an_ambiguous_answer_and_near_chooses(pen
     assert "placements fit" in cap.err and len(data["alternatives"]) == len(cap.err.strip().splitlines()) - 2
     x, y = true_centre(s, layout)
     assert main(args + ["--near", f"{x:.2f}", f"{y:.2f}"]) == 0
-    assert json.loads(out.read_text())["status"] == "accepted"
+    data = json.loads(out.read_text())
+    # accepted on its own score once the hint rules out its four twins, and so on the hint: the maps alone list five
+    assert data["status"] == "accepted" and data["unhinted"] == {"status": "ambiguous", "placements": 5, "same": False}
+    assert "accepted on the hint" in capsys.readouterr().err and Alignment.load(out).on_hint()
     assert main(args + ["--near", "1"]) == 2 and "--near" in capsys.readouterr().err
     assert main(args + ["--near", "1e9", "1e9"]) == 2                  # no placement could be near it
     err = capsys.readouterr().err.strip()
@@ -278,7 +281,7 @@ def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
     """Part of a kitchen scanned alone (60 % of it along x), told where and which way round: the walls it saw fit
     there and it is accepted, right, but its score is under the bar an unhinted placement must pass, and the answer
     says that it rests on the hint (the summary, ALIGNMENT.json read back, the command's line); the whole flat told
-    where it is, accepted on its own evidence, does not."""
+    where it is, which the maps alone accept there too, does not."""
     plan = apartment_plan(1, width=12.0, depth=9.0)
     flat = plan.layout_map()
     kitchen = plan.rooms == next(r for r, name in plan.names.items() if name == "kitchen")
@@ -292,12 +295,14 @@ def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
     whole = scan(flat, 35.0, 1.0, seed=8)
     evidence = align(whole.sensor, flat, hints=Hints.from_user(flat, tuple(true_centre(whole, flat))))
     assert evidence.status == "accepted" and not evidence.on_hint() and not evidence.summary()["on_hint"]
+    assert evidence.unhinted == {"status": "accepted", "placements": 1, "same": True}
     s.sensor.save(tmp_path / "sensor.png")
     flat.save(tmp_path / "layout.png")
     args = ["align", str(tmp_path / "sensor.yaml"), str(tmp_path / "layout.yaml"), "-o", str(tmp_path / "b.json")]
     assert main(args + ["--near", f"{x:.3f}", f"{y:.3f}", "--rotation", "35"]) == 0
     out, err = capsys.readouterr()
     assert json.loads(out)["on_hint"] and "accepted on the hint" in err and "single that place out" in err
+    assert "at or under the 1.03 it needs unhinted" in err
 
 
 def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():

@@ -51,6 +51,8 @@ class Alignment:
     alternatives: list = field(default_factory=list)  # when ambiguous: the placements that fit, best first (one
     # when it fits but too little of the scan does to single it out)
     hinted: bool = False  # the search was narrowed to where the user said the scan was made (--near, --room)
+    unhinted: dict = field(default_factory=dict)  # told where and accepted there: what the maps alone answer, the
+    # scan aligned again without the hint ({'status', 'placements' listed, 'same': accepted at this placement})
 
     def __post_init__(self):
         self.status = self.status or ("accepted" if self.accepted else "rejected")
@@ -96,10 +98,27 @@ class Alignment:
         }
 
     def on_hint(self) -> bool:
-        """Accepted on the user's word: told where the scan was made (``--near``, ``--room``), the walls it saw fit
-        there, but its score is at or under the bar an unhinted placement must pass (:func:`~meshmap.align.verdict.judge`):
-        the maps alone do not single that place out (a room alone fits every room of its shape)."""
-        return self.status == "accepted" and self.hinted and self.under_bar()
+        """Accepted on the user's word: told where the scan was made (``--near``, ``--room``) and accepted there,
+        where the maps alone (``unhinted``: the scan aligned again without the hint) do not accept it: too little of
+        it fits to single that place out (a room alone fits every room of its shape; its score at or under the bar
+        an unhinted placement must pass), other places fit about as well (a symmetric floor), or they place it
+        elsewhere. (An ALIGNMENT.json written before ``unhinted`` was kept: its score at or under the bar.)"""
+        if self.status != "accepted" or not self.hinted:
+            return False
+        return not self.unhinted["same"] if self.unhinted else self.under_bar()
+
+    def why_on_hint(self) -> str:
+        """What says an answer :meth:`on_hint` rests on the hint, to be said after ``hints.ON_HINT``."""
+        if self.under_bar() or not self.unhinted:
+            return f"score {self.score:.2f}, at or under the {self.bar():.2f} it needs unhinted"
+        status, n = self.unhinted["status"], self.unhinted["placements"]
+        return {"ambiguous": f"unhinted, {n} placements fit about as well",
+                "accepted": "unhinted, it is placed elsewhere"}.get(status, "unhinted, it is rejected")
+
+    def own_placement(self) -> dict | None:
+        """The placement judged that this alignment is (where it puts the scan's middle, its rotation, ...)."""
+        return next((h["placement"] for h in self.hypotheses
+                     if "placement" in h and np.allclose(h["placement"]["similarity"], self.similarity)), None)
 
     def too_little(self) -> bool:
         """Ambiguous because too little of the scan fits to single out a place (its score is below the verdict's
@@ -191,6 +210,7 @@ class Alignment:
             "verdict": {"score": self.score, "terms": self.terms},
             "alternatives": self.alternatives,
             "hinted": self.hinted,
+            "unhinted": self.unhinted,
             "hypotheses": self.hypotheses,
             "ascents": self.ascents,
             "nonrigid": self.nonrigid,
@@ -258,6 +278,7 @@ class Alignment:
                 terms=dict(data.get("verdict", {}).get("terms", {})),
                 alternatives=list(data.get("alternatives", [])),
                 hinted=bool(data.get("hinted", False)),
+                unhinted=dict(data.get("unhinted", {})),
             )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())

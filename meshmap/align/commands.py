@@ -138,8 +138,7 @@ def _align(args: argparse.Namespace) -> None:
         print("meshmap align: scale searched {:g} to {:g}: the plan's units give its size (--scale-range to "
               "widen)".format(*cfg.search.scale_range), file=sys.stderr)
     if alignment.on_hint():
-        print(f"meshmap align: accepted {ON_HINT} (score {alignment.score:.2f}, at or under the "
-              f"{alignment.bar():.2f} it needs unhinted)", file=sys.stderr)
+        print(f"meshmap align: accepted {ON_HINT} ({alignment.why_on_hint()})", file=sys.stderr)
     elif alignment.too_little() and alignment.hinted:
         print(f"meshmap align: ambiguous: {alignment.refusal()}:", file=sys.stderr)
     elif alignment.too_little():

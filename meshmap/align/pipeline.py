@@ -25,7 +25,7 @@ from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, 
                                     free_side, free_space_gain, held_out_gain, wall_middle, warp_share,
                                     with_counterpart)
 from meshmap.align.similarity import Similarity
-from meshmap.align.verdict import Cells, judge, verdict_terms
+from meshmap.align.verdict import Cells, distinct, judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
 from meshmap.geometry import bounding_box, specks
@@ -75,7 +75,19 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
     best.inputs["sensor"]["specks"] = occupied - int(np.count_nonzero(sensor.occupied))  # occupied cells aligned as unknown
+    if hints.placed and best.status == "accepted":  # would the maps alone say so? (a symmetric floor's place
+        best.unhinted = _unhinted(sensor, layout, cfg, best)  # passes the bar, but so do its twins the hint ruled out)
     return best
+
+
+def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told: Alignment) -> dict:
+    """What the maps alone answer of a scan accepted where the user said: aligned again without the hint, its
+    status, how many placements it lists, and whether it accepts the same placement (:func:`distinct`)."""
+    alone = align(sensor, layout, cfg)
+    mine, theirs = told.own_placement(), alone.own_placement()
+    same = alone.status == "accepted" and None not in (mine, theirs) and not distinct(mine, theirs, cfg.verdict)
+    return {"status": alone.status, "placements": len(alone.alternatives) or int(alone.status == "accepted"),
+            "same": bool(same)}
 
 
 def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
