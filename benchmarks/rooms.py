@@ -22,9 +22,9 @@ truth is added, as the user who picks it from the list and the overlay does; acc
 accepted, its best placement within 1 m (what ``--force`` would then label with) or not. Then again with
 ``--room NAME``, the room's name as the floor's NAMES.json gives it (:mod:`meshmap.transfer.room_hint`: the
 room as ``meshmap label`` segments the layout), counted the same way, and whether the room so found holds the
-truth's middle of the scan. Of the answers so accepted, right and wrong, those accepted on the hint alone
-(``Alignment.on_hint``: their score under the bar an unhinted answer must pass, so that they say they rest on
-the user's word) are counted.
+truth's middle of the scan. Of the answers so accepted, right and wrong, those that say they were accepted on
+the hint alone (``Alignment.on_hint``) are counted: every one should, as only the scans the maps alone do not
+accept are aligned again.
 Every room of 16-80 m^2 (corridors and halls too) is also scanned in part: the map of the room alone cut to
 the half of it at one end of its long axis (``one_end``), clean and degraded, and tabled apart: a user who
 scanned one end of a corridor, whose ``--room corridor`` must not exclude the right placement (as ``--near``
@@ -236,7 +236,7 @@ def main() -> None:
                   + f"; the room of that name (and 0.5 m beyond) holds the scan's middle for {found[group][True]} of "
                   f"{sum(found[group].values())}")
             for hint, tally in alone[group].items():  # the user's word, not the maps', made these answers
-                print(f"accepted on the hint alone (its score under the bar an unhinted answer must pass), {hint}: "
+                print(f"accepted on the hint alone (saying so: Alignment.on_hint), {hint}: "
                       + ", ".join(f"{tally[c]} of the {named_count} {c}" for c in NEAR[:3]
                                   if (named_count := (near if hint == "--near" else named)[group][c])))
     if seconds:
