@@ -291,7 +291,7 @@ def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
     told = align(s.sensor, flat, hints=Hints.from_user(flat, (x, y), rotation=(35.0,)))
     assert told.status == "accepted" and rms_error(told.forward, s) < 0.05
     assert told.score <= AlignConfig().verdict.threshold and told.on_hint() and told.summary()["on_hint"]
-    assert Alignment.load(_saved(told, tmp_path)).on_hint()
+    assert Alignment.load(_saved(told, tmp_path)).on_hint() and told.timings["unhinted"] > 0  # its seconds counted
     whole = scan(flat, 35.0, 1.0, seed=8)
     evidence = align(whole.sensor, flat, hints=Hints.from_user(flat, tuple(true_centre(whole, flat))))
     assert evidence.status == "accepted" and not evidence.on_hint() and not evidence.summary()["on_hint"]

@@ -84,6 +84,7 @@ def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told
     """What the maps alone answer of a scan accepted where the user said: aligned again without the hint, its
     status, how many placements it lists, and whether it accepts the same placement (:func:`distinct`)."""
     alone = align(sensor, layout, cfg)
+    told.timings["unhinted"] = round(float(sum(alone.timings.values())), 3)  # (the summary's seconds count it)
     mine, theirs = told.own_placement(), alone.own_placement()
     same = alone.status == "accepted" and None not in (mine, theirs) and not distinct(mine, theirs, cfg.verdict)
     return {"status": alone.status, "placements": len(alone.alternatives) or int(alone.status == "accepted"),
