@@ -346,9 +346,10 @@ def choose(case: Case, b: Building, placements: list[dict]) -> dict:
 
 
 def pick(case: Case, b: Building, placements: list[dict]) -> dict:
-    """What a user with the wrong plan gets who picks a placement from the list: each placement whose seen walls
-    pass the hint's bar (the others a hint cannot accept) aligned again so, its status and whether it was accepted
-    on the hint alone (``Alignment.on_hint``)."""
+    """What a user with the wrong plan gets who picks a placement from the list: each placement judged whose seen
+    walls pass the shipped hint's bar (the others a hint cannot accept; which are listed depends on the held-out
+    fold's verdict, judged later) aligned again so, its status and whether it was accepted on the hint alone
+    (``Alignment.on_hint``)."""
     cfg, out = config(b).verdict, {}
     for i, p in enumerate(placements):
         if cfg.fit(list(p["terms"].values()), seen=True) > cfg.hint_threshold:

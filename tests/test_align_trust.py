@@ -172,6 +172,8 @@ def test_align_prints_the_placements_of_an_ambiguous_answer_and_near_chooses(pen
     # accepted on its own score once the hint rules out its four twins, and so on the hint: the maps alone list five
     assert data["status"] == "accepted" and data["unhinted"] == {"status": "ambiguous", "placements": 5, "same": False}
     assert "accepted on the hint" in capsys.readouterr().err and Alignment.load(out).on_hint()
+    turned = align(s.sensor, layout, AlignConfig(nonrigid=False), Hints.from_user(layout, rotation=(np.degrees(s.similarity.angle),)))
+    assert turned.status == "accepted" and not turned.hinted and turned.on_hint()  # which way round: on the hint too
     assert main(args + ["--near", "1"]) == 2 and "--near" in capsys.readouterr().err
     assert main(args + ["--near", "1e9", "1e9"]) == 2                  # no placement could be near it
     err = capsys.readouterr().err.strip()
@@ -295,14 +297,23 @@ def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
     whole = scan(flat, 35.0, 1.0, seed=8)
     evidence = align(whole.sensor, flat, hints=Hints.from_user(flat, tuple(true_centre(whole, flat))))
     assert evidence.status == "accepted" and not evidence.on_hint() and not evidence.summary()["on_hint"]
-    assert evidence.unhinted == {"status": "accepted", "placements": 1, "same": True}
+    assert {k: evidence.unhinted[k] for k in ("status", "placements", "same")} == {"status": "accepted",
+                                                                                    "placements": 1, "same": True}
     s.sensor.save(tmp_path / "sensor.png")
     flat.save(tmp_path / "layout.png")
     args = ["align", str(tmp_path / "sensor.yaml"), str(tmp_path / "layout.yaml"), "-o", str(tmp_path / "b.json")]
     assert main(args + ["--near", f"{x:.3f}", f"{y:.3f}", "--rotation", "35"]) == 0
     out, err = capsys.readouterr()
     assert json.loads(out)["on_hint"] and "accepted on the hint" in err and "single that place out" in err
-    assert "at or under the 1.03 it needs unhinted" in err
+    assert f"({told.why_on_hint()})" in err and told.why_on_hint().startswith("unhinted, ")
+    # what the maps alone said comes first; a file from before it was kept falls back to the score against the bar
+    elsewhere = {"status": "accepted", "placements": 1, "same": False, "x": 3.25, "y": 1.5, "rotation_deg": 90.0}
+    assert dataclasses.replace(told, unhinted=elsewhere).why_on_hint() == \
+        "unhinted, it is accepted at (3.2, 1.5) m, rotation 90 deg"
+    assert dataclasses.replace(told, unhinted={"status": "rejected", "placements": 0, "same": False}).on_hint()
+    old = dataclasses.replace(told, unhinted={})
+    assert old.on_hint() and old.why_on_hint().startswith("score 0.9") and "at or under the 1.0255" in old.why_on_hint()
+    assert not dataclasses.replace(evidence, unhinted={}).on_hint()  # above the bar: its own evidence
 
 
 def test_a_placement_that_only_fits_is_ambiguous_and_a_near_hint_accepts_it():

@@ -98,22 +98,29 @@ class Alignment:
         }
 
     def on_hint(self) -> bool:
-        """Accepted on the user's word: told where the scan was made (``--near``, ``--room``) and accepted there,
-        where the maps alone (``unhinted``: the scan aligned again without the hint) do not accept it: too little of
-        it fits to single that place out (a room alone fits every room of its shape; its score at or under the bar
-        an unhinted placement must pass), other places fit about as well (a symmetric floor), or they place it
-        elsewhere. (An ALIGNMENT.json written before ``unhinted`` was kept: its score at or under the bar.)"""
-        if self.status != "accepted" or not self.hinted:
+        """Accepted on the user's word: told where the scan was made or which way round (``--near``, ``--room``,
+        ``--rotation``) and accepted so, where the maps alone (``unhinted``: the scan aligned again without the
+        hints) do not accept that placement: too little of it fits to single that place out (a room alone fits
+        every room of its shape), other places or rotations fit about as well (a symmetric floor), or they place it
+        elsewhere; or its score is at or under the bar an unhinted placement must pass. (An ALIGNMENT.json
+        written before ``unhinted`` was kept: told where and its score at or under the bar.)"""
+        if self.status != "accepted":
             return False
-        return not self.unhinted["same"] if self.unhinted else self.under_bar()
+        if self.unhinted:
+            return self.under_bar() or not self.unhinted.get("same", False)
+        return self.hinted and self.under_bar()
 
     def why_on_hint(self) -> str:
-        """What says an answer :meth:`on_hint` rests on the hint, to be said after ``hints.ON_HINT``."""
-        if self.under_bar() or not self.unhinted:
-            return f"score {self.score:.2f}, at or under the {self.bar():.2f} it needs unhinted"
-        status, n = self.unhinted["status"], self.unhinted["placements"]
-        return {"ambiguous": f"unhinted, {n} placements fit about as well",
-                "accepted": "unhinted, it is placed elsewhere"}.get(status, "unhinted, it is rejected")
+        """What says an answer :meth:`on_hint` rests on the hints, to be said after ``hints.ON_HINT``: what the
+        maps alone answer, or (an older file) its score against the bar."""
+        u, score = self.unhinted, f"score {self.score:.4f}, at or under the {self.bar():.4f} it needs unhinted"
+        if u.get("status") == "accepted" and not u.get("same", False):
+            return (f"unhinted, it is accepted at ({u['x']:.1f}, {u['y']:.1f}) m, rotation {u['rotation_deg']:.0f} deg"
+                    if "x" in u else "unhinted, it is accepted elsewhere")
+        if u.get("status") == "ambiguous":
+            return (f"unhinted, {u['placements']} placements fit about as well" if u.get("placements", 0) > 1 else
+                    "unhinted, too little of it fits to single out its place")
+        return "unhinted, it is rejected" if u.get("status") == "rejected" else score
 
     def own_placement(self) -> dict | None:
         """The placement judged that this alignment is (where it puts the scan's middle, its rotation, ...)."""

@@ -75,20 +75,23 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
     best.inputs["sensor"]["specks"] = occupied - int(np.count_nonzero(sensor.occupied))  # occupied cells aligned as unknown
-    if hints.placed and best.status == "accepted":  # would the maps alone say so? (a symmetric floor's place
-        best.unhinted = _unhinted(sensor, layout, cfg, best)  # passes the bar, but so do its twins the hint ruled out)
+    if best.status == "accepted" and (best.hinted or hints.rotation is not None):  # would the maps alone say so? (a
+        best.unhinted = _unhinted(sensor, layout, cfg, best)  # symmetric floor's place passes the bar, and so do
+        # its twins the hints ruled out; a place the hint's bars ruled out, ``hinted`` False, was judged unhinted)
     return best
 
 
 def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told: Alignment) -> dict:
-    """What the maps alone answer of a scan accepted where the user said: aligned again without the hint, its
-    status, how many placements it lists, and whether it accepts the same placement (:func:`distinct`)."""
+    """What the maps alone answer of a scan accepted where or which way round the user said: aligned again without
+    the hints, its status, how many placements it lists, whether it accepts the same placement (:func:`distinct`)
+    and, accepted, where (its middle in layout metres, its rotation)."""
     alone = align(sensor, layout, cfg)
     told.timings["unhinted"] = round(float(sum(alone.timings.values())), 3)  # (the summary's seconds count it)
     mine, theirs = told.own_placement(), alone.own_placement()
     same = alone.status == "accepted" and None not in (mine, theirs) and not distinct(mine, theirs, cfg.verdict)
+    where = {k: theirs[k] for k in ("x", "y", "rotation_deg")} if alone.status == "accepted" and theirs else {}
     return {"status": alone.status, "placements": len(alone.alternatives) or int(alone.status == "accepted"),
-            "same": bool(same)}
+            "same": bool(same), **where}
 
 
 def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
