@@ -194,9 +194,8 @@ class Alignment:
         way round, the scan may go."""
         given = self.parameters.get("verdict", {})
         cfg = VerdictConfig(**{k: given[k] for k in ("distinct", "distinct_angle") if k in given})
-        judged = [h["placement"] for h in self.hypotheses if "placement" in h]
-        order = sorted(range(len(judged)), key=lambda i: (not np.allclose(judged[i]["similarity"], self.similarity),
-                                                          -judged[i]["score"]))  # its own (False) first
+        judged, own = [h["placement"] for h in self.hypotheses if "placement" in h], self.own_placement()
+        order = sorted(range(len(judged)), key=lambda i: (judged[i] is not own, -judged[i]["score"]))  # its own first
         return [judged[i] for i in distinct_answers(judged, order, cfg, most)]
 
     # ------------------------------------------------------------------ I/O

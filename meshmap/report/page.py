@@ -114,7 +114,7 @@ def _verdict(summary: dict) -> str:
     a = summary.get("alignment", {})
     status = a.get("status") or summary.get("verdict", "accepted" if a.get("accepted") else "rejected")
     forced = summary.get("forced") and status != "accepted"  # (--force given to an accepted one changed nothing)
-    on_hint = a.get("on_hint") and not forced
+    on_hint = a.get("on_hint")  # (accepted, so never forced)
     note = " (labelled anyway: --force)" if forced else f" {html.escape(ON_HINT)}" if on_hint else ""
     terms = ", ".join(f"{label} {a[key]:.3f}" for key, label in
                       (("fitness_forward", "forward fitness"), ("fitness_reverse", "reverse fitness"))
