@@ -17,6 +17,9 @@ the ROC AUC of the verdict's fitness and the threshold that separates best. Last
 median seconds per alignment: the whole command (wall and CPU, each map's median of
 ``--repeat`` runs) and align() by stage, with the load average (the machine is shared);
 ``--baseline DIR`` also times another checkout's command, interleaved, and prints the ratio.
+Each checkout's meshmap is compiled to bytecode before it is timed (``compileall``), as pip installs it: the
+commands do not pay for compiling its modules, which a machine setting PYTHONDONTWRITEBYTECODE (this one
+does) would otherwise make them do on every run, 0.08-0.1 s.
 """
 
 from __future__ import annotations
@@ -104,10 +107,21 @@ def run_command(sensor: Path, layout: Path, out: Path, code: Path = REPO) -> tup
     t, cpu = time.perf_counter(), _children_cpu()
     proc = subprocess.run([sys.executable, "-m", "meshmap.cli", "align", str(sensor), str(layout), "-o", str(out),
                            "--src-resolution", str(RES), "--dst-resolution", str(RES)],
-                          capture_output=True, text=True, cwd=code, env={**os.environ, "PYTHONPATH": str(code)})
+                          capture_output=True, text=True, cwd=code, env=_environment(code))
     if proc.returncode:
         raise SystemExit(f"meshmap align {sensor.name} failed: {proc.stderr.strip()}")
     return time.perf_counter() - t, _children_cpu() - cpu
+
+
+def compile_code(code: Path) -> None:
+    """The meshmap in ``code`` compiled to bytecode (its ``__pycache__``), as an installed one is."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(code / "meshmap")], check=True,
+                   env=_environment(code), stdout=subprocess.DEVNULL)
+
+
+def _environment(code: Path) -> dict:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}  # the bytecode is read
+    return {**env, "PYTHONPATH": str(code)}
 
 
 def _children_cpu() -> float:
@@ -117,6 +131,8 @@ def _children_cpu() -> float:
 
 def align_all(data: Path, only: str, tmp: Path, repeat: int = 1, baseline: Path | None = None) -> list[MapResult]:
     results = []
+    for code in filter(None, (REPO, baseline)):
+        compile_code(code)
     for env, n in ENVS.items():
         layout_path = data / "maps" / env / "layout" / f"{env}_layout.png"
         layout_h = OccupancyMap.load(layout_path, RES).shape[0]
