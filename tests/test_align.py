@@ -309,13 +309,16 @@ def test_sided_distances_keep_a_partitions_two_faces_apart():
     plus_x, minus_x = (sided[[tuple(v) for v in SIDES.tolist()].index(k)] for k in ((1, 0), (-1, 0)))
     assert np.allclose(plus_x[10, 12:18], [3.5, 2.5, 1.5, 0.5, 0.5, 1.5])
     assert np.allclose(minus_x[10, 12:19], [1.5, 0.5, 0.5, 1.5, 2.5, 3.5, 4.5])
+    # a wall at most ``thin`` cells thick is one surface, a line drawn for the whole wall: both faces for either side
+    lines = sided_face_distance(walls, free, thin=2)
+    assert all(np.allclose(side[10, 9:21], d[10, 9:21]) for side in lines)  # (the outer walls' are sided)
+    assert np.array_equal(sided_face_distance(walls, free, thin=1), sided)  # two cells are a partition's two faces
 
 
-def test_a_room_scanned_alone_between_partitions_is_placed_at_its_size_on_sided_faces():
-    """A flat's living room scanned alone (furnished, converted), most of its walls partitions 0.1 m thick, placed
-    near where the user says it is with ``SearchConfig.sided``: within 1 cm of the truth's best similarity, its
-    scale within 0.5 %. Matched to either face of a partition (the default), its walls' bands of cells are pulled
-    onto the partitions' middles: 0.19 m off, 3.5 % large."""
+@pytest.fixture(scope="module")
+def living_room_alone():
+    """A flat's living room scanned alone (furnished, 1 degree of drift, converted), most of its walls partitions
+    0.1 m thick; its layout, the truth (wall vertices in both maps) and where the truth puts the scan's middle."""
     from meshmap.convert import convert
     from meshmap.label import mesh_to_pixels
     from meshmap.synth import WALL, ScanConfig, apartment_plan, generate_scan
@@ -329,11 +332,29 @@ def test_a_room_scanned_alone_between_partitions_is_placed_at_its_size_on_sided_
     src, dst = mesh_to_pixels(c.map, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
     truth = Similarity.fit(src, dst)
     centre = layout.pixel_to_world(truth(np.argwhere(~c.map.unknown).mean(0)[::-1][None]))[0]
-    sided = AlignConfig(search=dataclasses.replace(AlignConfig().search, sided=True), nonrigid=False)
-    a = align(c.map, layout, sided, Hints.from_user(layout, (*centre, 1.0)))
-    S = Similarity(a.similarity)
+    return c.map, layout, src, dst, truth, centre
+
+
+@pytest.mark.parametrize("search", [{}, {"sided": True}])
+def test_a_room_scanned_alone_between_partitions_is_placed_at_its_size(living_room_alone, search):
+    """The living room, placed near where the user says it is: within 1 cm of the truth's best similarity, its
+    scale within 0.5 %, whether only the answer (the default, ``SearchConfig.sided_answer``) or every placement
+    (``sided``) is refined on the faces looking each wall's way. Matched to either face of a partition, its walls'
+    bands of cells settle on the partitions' middles or far faces: 0.19 m off, 3.5 % large. The verdict judges the
+    placement before that last refinement, as its bars were fitted: the same status, score and terms."""
+    sensor, layout, src, dst, truth, centre = living_room_alone
+    hints = Hints.from_user(layout, (*centre, 1.0))
+    either = dataclasses.replace(AlignConfig().search, sided_answer=False)
+    cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, **search), nonrigid=False)
+    a, large = (align(sensor, layout, c, hints) for c in (cfg, AlignConfig(search=either, nonrigid=False)))
+    S, L = Similarity(a.similarity), Similarity(large.similarity)
     rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
     assert rms(S) < rms(truth) + 0.01 and S.scale / truth.scale == pytest.approx(1.0, abs=0.005)
+    assert rms(L) > rms(truth) + 0.1 and L.scale / truth.scale > 1.02
+    if not search:
+        assert a.status == large.status and a.score == pytest.approx(large.score, abs=1e-6)  # (threads may sum
+        assert a.terms == pytest.approx(large.terms, abs=1e-6)  # in another order)
+        assert a.own_placement()["scale"] == pytest.approx(S.scale, abs=1e-4)
 
 
 @pytest.mark.parametrize("kind", ["office", "apartment"])

@@ -280,15 +280,15 @@ def test_one_room_of_a_flat_with_look_alike_rooms_is_ambiguous_until_near_confir
 
 
 def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
-    """Part of a kitchen scanned alone (60 % of it along x), told where and which way round: the walls it saw fit
+    """Part of a kitchen scanned alone (60 % of it along x, the faces of its walls), told where and which way round: the walls it saw fit
     there and it is accepted, right, but its score is under the bar an unhinted placement must pass, and the answer
     says that it rests on the hint (the summary, ALIGNMENT.json read back, the command's line); the whole flat told
     where it is, which the maps alone accept there too, does not."""
     plan = apartment_plan(1, width=12.0, depth=9.0)
     flat = plan.layout_map()
     kitchen = plan.rooms == next(r for r, name in plan.names.items() if name == "kitchen")
-    near = cv2.dilate(kitchen.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
-    s = scan(OccupancyMap.from_masks(flat.occupied & near, kitchen, RES), 35.0, 1.0, keep_x=(0, 0.6), seed=8)
+    faces = cv2.dilate(kitchen.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0  # a sensor sees its walls' faces
+    s = scan(OccupancyMap.from_masks(flat.occupied & faces, kitchen, RES), 35.0, 1.0, keep_x=(0, 0.6), seed=8)
     x, y = true_centre(s, flat)
     told = align(s.sensor, flat, hints=Hints.from_user(flat, (x, y), rotation=(35.0,)))
     assert told.status == "accepted" and rms_error(told.forward, s) < 0.05

@@ -46,21 +46,29 @@ def _face_front(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
 SIDES = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])  # the way a wall face's free side looks: +x, -x, +y, -y
 
 
-def sided_face_distance(occupied: np.ndarray, free: np.ndarray) -> np.ndarray:
+def sided_face_distance(occupied: np.ndarray, free: np.ndarray, thin: int = 0) -> np.ndarray:
     """:func:`face_distance` to the faces whose free side looks along each of ``SIDES``, (4, H, W) px.
 
-    Two faces a thin wall apart (a partition's, 0.1 m) are one plateau of the distance to either: a
-    sensor wall's band of cells, spread around its surface, fits best straddling both, half the wall's
-    thickness off its own face, and a room scanned alone fits 1-5 % large (``benchmarks/rooms.py``). A
-    sensor wall cell knows which way its free space lies (:func:`meshmap.align.optimize.free_side`);
-    matched only to the faces looking that way, it is pulled back onto its own.
+    Two faces a partition apart (0.1 m) are one plateau of the distance to either, or two equal
+    optima: a sensor wall's band of cells fits straddling the partition or on its far face, and a room
+    scanned alone fits 1-6 % large (``benchmarks/rooms.py``). A sensor wall cell knows which way its
+    free space lies (:func:`meshmap.align.optimize.free_side`); matched only to the faces looking that
+    way, it is pulled back onto its own. A wall at most ``thin`` cells thick (free space again that
+    close behind its face) is one surface, not two: a line drawn for a wall, 2-3 px on Halmstad's
+    plans, stands for the whole wall, seen from both rooms; both its faces are faces of every side.
     """
     front = _face_front(occupied, free)
-    out = np.empty((len(SIDES), *occupied.shape), np.float32)
-    for k, (dx, dy) in enumerate(SIDES):
+    faces, lines = [], np.zeros(occupied.shape, bool)
+    for dx, dy in SIDES:
         facing = front & _shifted(occupied, dx, dy)  # the occupied cell behind it at (x - dx, y - dy)
-        back = occupied & _shifted(facing, -dx, -dy)
-        out[k] = distance_map(facing | back) + np.float32(0.5) if back.any() else FAR
+        faces.append(facing | occupied & _shifted(facing, -dx, -dy))
+        if thin:  # free space again j cells behind: a wall j - 1 cells thick (or j - 2 and a gap before it)
+            line = facing & np.logical_or.reduce([_shifted(free, j * dx, j * dy) for j in range(2, thin + 2)])
+            lines |= line | occupied & _shifted(line, -dx, -dy)
+    out = np.empty((len(SIDES), *occupied.shape), np.float32)
+    for k, face in enumerate(faces):
+        face = face | lines
+        out[k] = distance_map(face) + np.float32(0.5) if (face & occupied).any() else FAR
     return out
 
 

@@ -19,7 +19,7 @@ from meshmap.align.alignment import Alignment
 from meshmap.align.config import AlignConfig, OptimizeConfig
 from meshmap.align.control_points import control_points
 from meshmap.align.fitness import distance_map, face_distance, fitness_map, gradient_map, sided_face_distance
-from meshmap.align.global_search import Hypothesis, global_search, subsample, walled_in
+from meshmap.align.global_search import Hypothesis, global_search, similarity_ascent, subsample, walled_in
 from meshmap.align.hints import Hints
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
                                     free_side, free_space_gain, held_out_gain, wall_middle, warp_share,
@@ -98,7 +98,8 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     clock = Clock()
     with ThreadPoolExecutor(1) as pool:  # what needs one map alone runs on the other core
         faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
-        sided = pool.submit(sided_face_distance, layout.occupied, layout.free) if cfg.search.sided else None
+        thin = round(layout.metres_to_pixels(cfg.search.thin_wall))
+        sided = pool.submit(sided_face_distance, layout.occupied, layout.free, thin) if cfg.search.sided else None
         to_free = distance_map(sensor.free)
         px = sensor.metres_to_pixels
         seen = sensor.occupied & (to_free <= px(cfg.search.wall_band))
@@ -107,16 +108,19 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
                       step=max(1, int(px(RAY_CELL))))
         cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, inside, seen))
         walls = subsample(walls, cfg.search.max_points)
-        sides = None if sided is None else free_side(walls, to_free)  # the way each faces (before moving to its
-        # wall's middle)
+        sides = free_side(walls, to_free) if sided or cfg.search.sided_answer else None  # the way each faces
+        # (before moving to its wall's middle)
         if cfg.search.wall_middle is not None:
             walls = wall_middle(walls, sensor.occupied, to_free, sensor.metres_to_pixels(cfg.search.wall_middle))
         M_d = faces.result()
         prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
+        own_faces = pool.submit(_sided_gradients, layout, M_d, thin, cfg.search.refine_sigmas[-1]) \
+            if cfg.search.sided_answer and not cfg.search.sided else None  # (``sided`` refined every one so)
         centre = np.argwhere(~sensor.unknown).mean(0)[::-1]  # the explored area's centre, sensor px
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
                                    sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls,
-                                   sides, None if sided is None else sided.result, middle=centre)
+                                   None if sided is None else sides, None if sided is None else sided.result,
+                                   middle=centre)
         clock("global")
         M_g, (corners, X), shared = prepared.result()  # the control points as found, and on their walls' middles
     top = hypotheses[0].score
@@ -127,6 +131,14 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
     hinted = hints.placed and not hypotheses[0].outside
     i, status, rivals = judge(placements, cfg.verdict, hinted=hinted)
     best = results[i]
+    if own_faces is not None:  # the verdict's choice on the faces looking each wall's way (its bars were fitted on
+        # placements matched to either face)
+        on_own = _on_own_faces(best, walls, sides, own_faces.result(), sensor, layout, cfg)
+        if on_own is not None:
+            free_cells = shared[-1]  # (the cells of the sensor's free space, as the nonrigid stage checks)
+            best = _with_geometry(best, _warped(on_own, X, M_d, M_g, sensor, layout, cfg, free_cells)[0])
+            placements[i].update({k: v for k, v in _placement(best, centre[None], layout).items()
+                                  if k not in ("score", "terms")})
     best.status, best.accepted, best.hinted = status, status == "accepted", hinted
     best.alternatives = [placements[j] for j in [i] + rivals] if status == "ambiguous" else []
     clock("nonrigid_and_verdict")
@@ -153,6 +165,36 @@ def _nonrigid_inputs(sensor: OccupancyMap, layout: OccupancyMap, M_d: np.ndarray
               Cells.sample(sensor.occupied, sensor.free, ~sensor.unknown, layout.occupied, px(cfg.verdict.sigma),
                            cfg.verdict), _sample_cells(sensor.free, FREE_CELLS))
     return M_g, (X, middle), shared
+
+
+def _sided_gradients(layout: OccupancyMap, M_d: np.ndarray, thin: int, sigma: float) -> list[np.ndarray]:
+    """M_g of the faces looking each way of ``SIDES`` and, last, of every face (``M_d``), at ``sigma`` m."""
+    sided = np.concatenate([sided_face_distance(layout.occupied, layout.free, thin), M_d[None]])
+    return [gradient_map(m) for m in fitness_map(None, layout.metres_to_pixels(sigma), M_d=sided)]
+
+
+def _on_own_faces(a: Alignment, walls: np.ndarray, sides: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
+                  layout: OccupancyMap, cfg: AlignConfig) -> Similarity | None:
+    """The similarity of ``a`` refined once more (the last refinement's sigma), each of the wall cells the sensor
+    saw (``walls``, facing ``sides``: :func:`~meshmap.align.optimize.free_side`) matched to the faces looking its
+    way only (:func:`~meshmap.align.fitness.sided_face_distance`): across a partition a wall's band of cells fits
+    either face as well, and a room scanned alone settles on the far ones, 1-6 % large. None when that moves the
+    walls by less than a quarter of a layout pixel (RMS): the answer stands as judged."""
+    if not len(walls):
+        return None
+    S, nominal = Similarity(a.similarity), sensor.resolution / layout.resolution
+    bounds = (nominal * cfg.search.scale_range[0], nominal * cfg.search.scale_range[1])
+    refined = similarity_ascent(S, walls, M_g, layout.metres_to_pixels(cfg.search.refine_sigmas[-1]) ** 2, bounds,
+                                normals=sides)
+    moved = np.sqrt(np.mean(np.sum((refined(walls) - S(walls)) ** 2, 1)))
+    return refined if moved >= 0.25 else None
+
+
+def _with_geometry(judged: Alignment, refined: Alignment) -> Alignment:
+    """The answer as judged (its status, score and terms) with the refined one's similarity and warp."""
+    return dataclasses.replace(judged, similarity=refined.similarity, warp=refined.warp,
+                               control_points=refined.control_points, ascents=refined.ascents,
+                               nonrigid=refined.nonrigid)
 
 
 def _content(m: OccupancyMap, margin: float, step: int = 1) -> tuple[np.ndarray, OccupancyMap]:
@@ -198,14 +240,12 @@ def _nonrigid_and_verdict(h: Hypothesis, corners: np.ndarray, X: np.ndarray, M_d
     as found) that the similarity puts on a wall."""
     S = h.similarity
     sensor_distance, sensor_bound_distance, layout_free_distance, cells, free_cells = shared
-    X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid, free_cells)
-    a = Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,  # the verdict fills in
-                  ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents], nonrigid=kept)
+    a, whole = _warped(S, X, M_d, M_g, sensor, layout, cfg, free_cells)
     # the verdict judges the placement with the whole warp, as it was calibrated: on a wrong building the
     # ascent drifts and shows it, where the similarity the cross-validation keeps would hide it
     placement = dataclasses.replace(a, warp=whole)
     px = sensor.metres_to_pixels  # the sensor's metres: shrinking a map must not loosen the verdict
-    k = len(X)
+    k = len(a.control_points)
     motion = np.sqrt(np.mean(np.sum(whole.displacements[:k] ** 2, 1))) if k else 0.0
     t = verdict_terms(cells, sensor_distance, sensor_bound_distance, M_d, layout_free_distance, placement.forward,
                       _inverse_near(placement),
@@ -217,6 +257,16 @@ def _nonrigid_and_verdict(h: Hypothesis, corners: np.ndarray, X: np.ndarray, M_d
     a.fitness_forward, a.fitness_reverse = t.forward, t.reverse
     a.terms, a.score = dataclasses.asdict(t), cfg.verdict.score(t)
     return a
+
+
+def _warped(S: Similarity, X: np.ndarray, M_d: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
+            layout: OccupancyMap, cfg: AlignConfig, free_cells: np.ndarray) -> tuple[Alignment, PiecewiseAffine]:
+    """The nonrigid stage from ``S`` (:func:`_nonrigid`): the alignment, its verdict not filled in, and the whole
+    warp, before its cross-validation kept some of it."""
+    X, warp, whole, ascents, kept = _nonrigid(S, X, M_d, M_g, sensor, layout, cfg.optimize, cfg.nonrigid, free_cells)
+    return Alignment(S.matrix, warp, X, 0.0, 0.0, False, sensor.shape, layout.shape,
+                     ascents=[{"iterations": r.iterations, "converged": r.converged} for r in ascents],
+                     nonrigid=kept), whole
 
 
 def _placement(a: Alignment, centre: np.ndarray, layout: OccupancyMap) -> dict:
