@@ -96,7 +96,7 @@ def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told
 
 def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
     clock = Clock()
-    with ThreadPoolExecutor(1) as pool:  # what needs one map alone runs on the other core
+    with ThreadPoolExecutor(1) as pool:  # what needs one map alone, or no verdict yet, runs on the other core
         faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
         thin = round(layout.metres_to_pixels(cfg.search.thin_wall))
         sided = pool.submit(sided_face_distance, layout.occupied, layout.free, thin) if cfg.search.sided else None
@@ -114,31 +114,33 @@ def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: 
             walls = wall_middle(walls, sensor.occupied, to_free, sensor.metres_to_pixels(cfg.search.wall_middle))
         M_d = faces.result()
         prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
-        own_faces = pool.submit(_sided_gradients, layout, M_d, thin, cfg.search.refine_sigmas[-1]) \
-            if cfg.search.sided_answer and not cfg.search.sided else None  # (``sided`` refined every one so)
         centre = np.argwhere(~sensor.unknown).mean(0)[::-1]  # the explored area's centre, sensor px
         hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
                                    sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls,
                                    None if sided is None else sides, None if sided is None else sided.result,
                                    middle=centre)
         clock("global")
+        top = hypotheses[0].score
+        contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
+        sigma = layout.metres_to_pixels(cfg.search.refine_sigmas[-1])
+        own_faces = pool.submit(_sided_gradients, layout, M_d, thin, sigma,  # where the contenders put the walls
+                                _window([h.similarity(walls) for h in contenders], layout.shape, 6 * sigma)) \
+            if cfg.search.sided_answer and not cfg.search.sided and len(walls) else None  # (``sided`` refined all)
         M_g, (corners, X), shared = prepared.result()  # the control points as found, and on their walls' middles
-    top = hypotheses[0].score
-    contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
-    results = [_nonrigid_and_verdict(h, corners, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
-    placements = [_placement(r, centre[None], layout) for r in results]
-    # a rotation alone places nothing; placements the hint rules out (kept as none stayed in it) get no hint's bar
-    hinted = hints.placed and not hypotheses[0].outside
-    i, status, rivals = judge(placements, cfg.verdict, hinted=hinted)
-    best = results[i]
-    if own_faces is not None:  # the verdict's choice on the faces looking each wall's way (its bars were fitted on
-        # placements matched to either face)
-        on_own = _on_own_faces(best, walls, sides, own_faces.result(), sensor, layout, cfg)
-        if on_own is not None:
-            free_cells = shared[-1]  # (the cells of the sensor's free space, as the nonrigid stage checks)
-            best = _with_geometry(best, _warped(on_own, X, M_d, M_g, sensor, layout, cfg, free_cells)[0])
-            placements[i].update({k: v for k, v in _placement(best, centre[None], layout).items()
-                                  if k not in ("score", "terms")})
+        results = [_nonrigid_and_verdict(h, corners, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
+        placements = [_placement(r, centre[None], layout) for r in results]
+        # a rotation alone places nothing; placements the hint rules out (kept as none stayed in it) get no hint's bar
+        hinted = hints.placed and not hypotheses[0].outside
+        i, status, rivals = judge(placements, cfg.verdict, hinted=hinted)
+        best = results[i]
+        if own_faces is not None:  # the verdict's choice on the faces looking each wall's way (its bars were
+            # fitted on placements matched to either face)
+            on_own = _on_own_faces(best, walls, sides, *own_faces.result(), sensor, layout, cfg)
+            if on_own is not None:
+                free_cells = shared[-1]  # (the cells of the sensor's free space, as the nonrigid stage checks)
+                best = _with_geometry(best, _warped(on_own, X, M_d, M_g, sensor, layout, cfg, free_cells)[0])
+                placements[i].update({k: v for k, v in _placement(best, centre[None], layout).items()
+                                      if k not in ("score", "terms")})
     best.status, best.accepted, best.hinted = status, status == "accepted", hinted
     best.alternatives = [placements[j] for j in [i] + rivals] if status == "ambiguous" else []
     clock("nonrigid_and_verdict")
@@ -167,25 +169,38 @@ def _nonrigid_inputs(sensor: OccupancyMap, layout: OccupancyMap, M_d: np.ndarray
     return M_g, (X, middle), shared
 
 
-def _sided_gradients(layout: OccupancyMap, M_d: np.ndarray, thin: int, sigma: float) -> list[np.ndarray]:
-    """M_g of the faces looking each way of ``SIDES`` and, last, of every face (``M_d``), at ``sigma`` m."""
-    sided = np.concatenate([sided_face_distance(layout.occupied, layout.free, thin), M_d[None]])
-    return [gradient_map(m) for m in fitness_map(None, layout.metres_to_pixels(sigma), M_d=sided)]
+def _window(points: list[np.ndarray], shape: tuple[int, int], margin: float) -> tuple[slice, slice]:
+    """The rows and columns of a map of ``shape`` around every point (x, y) of ``points``, ``margin`` px beyond."""
+    q = np.concatenate(points)
+    lo = np.clip(np.floor(q.min(0) - margin), 0, np.array(shape[::-1]) - 1).astype(int)
+    hi = np.clip(np.ceil(q.max(0) + margin) + 1, lo + 1, shape[::-1]).astype(int)
+    return slice(lo[1], hi[1]), slice(lo[0], hi[0])
 
 
-def _on_own_faces(a: Alignment, walls: np.ndarray, sides: np.ndarray, M_g: list[np.ndarray], sensor: OccupancyMap,
-                  layout: OccupancyMap, cfg: AlignConfig) -> Similarity | None:
+def _sided_gradients(layout: OccupancyMap, M_d: np.ndarray, thin: int, sigma: float, window: tuple[slice, slice]
+                     ) -> tuple[list[np.ndarray], np.ndarray]:
+    """M_g at ``sigma`` px of the faces looking each way of ``SIDES`` and, last, of every face (``M_d``), in
+    ``window`` of the layout (beyond it the points it was cut around feel no face), and the window's corner."""
+    sided = np.concatenate([sided_face_distance(layout.occupied[window], layout.free[window], thin),
+                            M_d[window][None]])
+    return [gradient_map(m) for m in fitness_map(None, sigma, M_d=sided)], np.array([w.start for w in window[::-1]])
+
+
+def _on_own_faces(a: Alignment, walls: np.ndarray, sides: np.ndarray, M_g: list[np.ndarray], corner: np.ndarray,
+                  sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig) -> Similarity | None:
     """The similarity of ``a`` refined once more (the last refinement's sigma), each of the wall cells the sensor
     saw (``walls``, facing ``sides``: :func:`~meshmap.align.optimize.free_side`) matched to the faces looking its
-    way only (:func:`~meshmap.align.fitness.sided_face_distance`): across a partition a wall's band of cells fits
-    either face as well, and a room scanned alone settles on the far ones, 1-6 % large. None when that moves the
-    walls by less than a quarter of a layout pixel (RMS): the answer stands as judged."""
-    if not len(walls):
-        return None
+    way only (:func:`~meshmap.align.fitness.sided_face_distance`; ``M_g``, its gradient maps, cover the layout
+    from ``corner``, x y): across a partition a wall's band of cells fits either face as well, and a room scanned
+    alone settles on the far ones, 1-6 % large. None when that moves the walls by less than a quarter of a layout
+    pixel (RMS): the answer stands as judged."""
     S, nominal = Similarity(a.similarity), sensor.resolution / layout.resolution
+    to_window = np.eye(3)
+    to_window[:2, 2] = -corner
     bounds = (nominal * cfg.search.scale_range[0], nominal * cfg.search.scale_range[1])
-    refined = similarity_ascent(S, walls, M_g, layout.metres_to_pixels(cfg.search.refine_sigmas[-1]) ** 2, bounds,
-                                normals=sides)
+    refined = similarity_ascent(Similarity(to_window @ S.matrix), walls, M_g,
+                                layout.metres_to_pixels(cfg.search.refine_sigmas[-1]) ** 2, bounds, normals=sides)
+    refined = Similarity(np.linalg.inv(to_window) @ refined.matrix)
     moved = np.sqrt(np.mean(np.sum((refined(walls) - S(walls)) ** 2, 1)))
     return refined if moved >= 0.25 else None
 
