@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from meshmap.align import AlignConfig, Alignment, align
+from meshmap.align import AlignConfig, Alignment, align, prepare_sensor
 from meshmap.align.hints import Hints
 from meshmap.align.similarity import Similarity
 from meshmap.errors import MeshmapError
@@ -355,6 +355,20 @@ def test_a_room_scanned_alone_between_partitions_is_placed_at_its_size(living_ro
         assert a.status == large.status and a.score == pytest.approx(large.score, abs=1e-6)  # (threads may sum
         assert a.terms == pytest.approx(large.terms, abs=1e-6)  # in another order)
         assert a.own_placement()["scale"] == pytest.approx(S.scale, abs=1e-4)
+
+
+def test_a_sensor_map_prepared_before_aligns_as_align_prepares_it(living_room_alone):
+    """``meshmap align`` prepares the sensor's side while the plan is read (:func:`prepare_sensor`): the same
+    answer as align() preparing it, its seconds among the timings; a map that cannot be aligned is refused there."""
+    sensor, layout, *_ = living_room_alone
+    cfg = AlignConfig(nonrigid=False)
+    prepared = prepare_sensor(sensor, cfg)
+    a, b = align(sensor, layout, cfg), align(sensor, layout, cfg, prepared=prepared)
+    assert a.status == b.status and np.array_equal(a.similarity, b.similarity)
+    assert a.terms == pytest.approx(b.terms, abs=1e-9) and b.timings["sensor"] == round(prepared.seconds, 4) > 0
+    assert b.inputs["sensor"] == a.inputs["sensor"]  # its specks counted
+    with pytest.raises(MeshmapError, match="sensor map"):
+        prepare_sensor(dataclasses.replace(sensor, grid=np.full_like(sensor.grid, 205)), cfg)
 
 
 @pytest.mark.parametrize("kind", ["office", "apartment"])

@@ -18,10 +18,11 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from meshmap.align.alignment import Alignment
     from meshmap.align.config import AlignConfig, OptimizeConfig, PointsConfig, SearchConfig, VerdictConfig
-    from meshmap.align.pipeline import align
+    from meshmap.align.pipeline import align, prepare_sensor
 
 _LAZY = {
     "align": "meshmap.align.pipeline",
+    "prepare_sensor": "meshmap.align.pipeline",
     "Alignment": "meshmap.align.alignment",
     "AlignConfig": "meshmap.align.config",
     "SearchConfig": "meshmap.align.config",
@@ -30,7 +31,7 @@ _LAZY = {
     "VerdictConfig": "meshmap.align.config",
 }
 
-__all__ = ["align", "Alignment", "AlignConfig", "SearchConfig", "PointsConfig", "OptimizeConfig", "VerdictConfig"]
+__all__ = ["align", "prepare_sensor", "Alignment", "AlignConfig", "SearchConfig", "PointsConfig", "OptimizeConfig", "VerdictConfig"]
 
 
 def __getattr__(name: str):

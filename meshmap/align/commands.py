@@ -105,13 +105,15 @@ def _align(args: argparse.Namespace) -> None:
         if Path(out).is_dir():
             raise MeshmapError(out, "is a directory; give the file's path")
     check_hints(args)
-    with ThreadPoolExecutor(1) as pool:  # the plan is read while the sensor map loads and the aligner is imported
+    with ThreadPoolExecutor(1) as pool:  # the plan is read while the sensor map loads, the aligner is imported and
+        # the sensor's side of the alignment is prepared
         reading = pool.submit(read_layout, args.layout, options_from_args(args, args.dst_resolution))
         sensor = OccupancyMap.load(args.sensor, args.src_resolution)
-        from meshmap.align import align
+        from meshmap.align import align, prepare_sensor
         from meshmap.align.alignment import CHOOSE, HINTED_CHOOSE
         from meshmap.align.hints import ON_HINT, Hints
 
+        prepared = prepare_sensor(sensor, base)  # (what it takes of the configuration no plan changes)
         plan = reading.result()
     layout = plan.map
     rooms = None if args.room is None else _rooms(plan, args.names)  # the layout's rooms by name
@@ -120,7 +122,7 @@ def _align(args: argparse.Namespace) -> None:
     if args.scale_range is not None:
         cfg = dataclasses.replace(cfg, search=dataclasses.replace(cfg.search, scale_range=tuple(args.scale_range)))
     cfg = dataclasses.replace(cfg, nonrigid=not args.no_nonrigid)
-    alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation, within))
+    alignment = align(sensor, layout, cfg, Hints.from_user(layout, args.near, args.rotation, within), prepared)
     if alignment.status != "accepted" and (rooms or args.names is not None or plan.names_rooms()):
         rooms = rooms or _rooms(plan, args.names)  # which room each placement listed is in
         alignment.name_places(lambda x, y: rooms.at(layout, x, y))

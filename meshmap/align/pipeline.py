@@ -9,7 +9,8 @@ and no other placement, distinct from it (``VerdictConfig.distinct``), scores ne
 from __future__ import annotations
 
 import dataclasses
-from concurrent.futures import ThreadPoolExecutor
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Callable
 
 import numpy as np
@@ -32,7 +33,7 @@ from meshmap.geometry import bounding_box, specks
 from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.progress import Clock
 
-__all__ = ["align"]
+__all__ = ["align", "prepare_sensor"]
 
 MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
@@ -47,46 +48,90 @@ Shared = tuple[np.ndarray, np.ndarray, np.ndarray, Cells, np.ndarray]
 
 
 def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignConfig(),
-          hints: Hints = Hints()) -> Alignment:
+          hints: Hints = Hints(), prepared: SensorSide | None = None) -> Alignment:
     """Align a partial sensor map to a layout (paper, sec. III); the result says how far to trust it.
 
     ``hints`` (layout px, radians) restrict the search to placements putting the sensor's middle
     near a layout point (``--near``) or in a room (``--room``), and to rotations near a given one.
+    ``prepared``: :func:`prepare_sensor` of this sensor map with this configuration's search, when made
+    before (``meshmap align`` makes it while the plan is read).
     """
-    _check_alignable(sensor, "sensor map")
     _check_alignable(layout, "layout")
-    occupied = int(np.count_nonzero(sensor.occupied))
-    sensor = _without_specks(sensor, cfg.speck)
-    _check_alignable(sensor, f"sensor map without its specks (occupied pieces under {cfg.speck:g} m)")
-    # both maps cut to what they hold (the layout with the reach of its widest fitness map): every image-wide
-    # step (distance and fitness maps, FFTs, corners) costs by the pixel, and most of a plan's image is empty
-    s0, sensor_part = _content(sensor, sensor.metres_to_pixels(SENSOR_MARGIN),
-                               step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
+    # the layout cut to what it holds, with the reach of its widest fitness map (as the sensor map is)
     l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, *cfg.optimize.sigma_f)),
                                step=max(1, round(layout.metres_to_pixels(cfg.search.coarse_cell))))
-    with threadpool_limits(limits=1):  # small BLAS calls stall for seconds on busy OpenBLAS threads
+    # small BLAS calls stall for seconds on busy OpenBLAS threads; what needs one map alone, or no verdict yet,
+    # runs on the other core
+    with threadpool_limits(limits=1), ThreadPoolExecutor(1) as pool:
+        faces = pool.submit(face_distance, layout_part.occupied, layout_part.free)  # DT of the layout's wall faces
+        prepared = prepare_sensor(sensor, cfg) if prepared is None else prepared
         near = None if hints.near is None else tuple(np.asarray(hints.near) - l0)  # in the cut layout's pixels
         (c0, r0), (h, w) = l0.astype(int), layout_part.shape
         within = None if hints.within is None else hints.within[r0:r0 + h, c0:c0 + w]
-        best = _moved(_align(sensor_part, layout_part, cfg, dataclasses.replace(hints, near=near, within=within)),
-                      s0, l0, sensor.shape, layout.shape)
+        best = _moved(_align(prepared, layout_part, faces, cfg, dataclasses.replace(hints, near=near, within=within),
+                             pool), prepared.corner, l0, sensor.shape, layout.shape)
     for p in _placements(best):  # where the middle of the scan lands, in the whole layout's metres
         p["x"], p["y"] = (round(float(v), 3) for v in layout.pixel_to_world(np.asarray(p.pop("xy_px")) + l0))
     best.inputs = {name: {"path": None if m.path is None else str(m.path), "resolution": m.resolution,
                           "shape": list(m.shape)} for name, m in (("sensor", sensor), ("layout", layout))}
-    best.inputs["sensor"]["specks"] = occupied - int(np.count_nonzero(sensor.occupied))  # occupied cells aligned as unknown
+    best.inputs["sensor"]["specks"] = prepared.specks  # occupied cells aligned as unknown
     if best.status == "accepted" and (best.hinted or hints.rotation is not None):  # would the maps alone say so? (a
-        best.unhinted = _unhinted(sensor, layout, cfg, best)  # symmetric floor's place passes the bar, and so do
-        # its twins the hints ruled out; a place the hint's bars ruled out, ``hinted`` False, was judged unhinted)
+        best.unhinted = _unhinted(sensor, layout, cfg, best, prepared)  # symmetric floor's place passes the bar,
+        # and so do its twins the hints ruled out; a place the hint's bars ruled out, ``hinted`` False, was judged
+        # unhinted)
     return best
 
 
-def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told: Alignment) -> dict:
+@dataclasses.dataclass(frozen=True)
+class SensorSide:
+    """What the alignment needs of the sensor map alone (:func:`prepare_sensor`), in the cut map's pixels."""
+
+    map: OccupancyMap  # without its specks, cut to its known cells and ``SENSOR_MARGIN``
+    corner: np.ndarray  # (x, y) px of the cut in the whole map
+    specks: int  # occupied cells left out as specks
+    to_free: np.ndarray  # px from every cell to the nearest free one
+    cells: np.ndarray  # (N, 2) occupied cells
+    free: np.ndarray  # (M, 2) free cells within the sensor's own walls (``global_search.walled_in``)
+    walls: np.ndarray  # (K, 2) the wall cells it saw, on their walls' middles (``SearchConfig.wall_middle``)
+    sides: np.ndarray | None  # (K, 2) the way each of ``walls`` faces (``optimize.free_side``), when used
+    centre: np.ndarray  # (x, y) the explored area's middle
+    seconds: float  # what preparing it took
+
+
+def prepare_sensor(sensor: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> SensorSide:
+    """The sensor map checked (a one-line error for one that cannot be aligned), its specks left out, cut to what
+    it holds, and its cells, free space and walls as the search takes them (``cfg.search``, sensor metres)."""
+    t = time.perf_counter()
+    _check_alignable(sensor, "sensor map")
+    occupied = int(np.count_nonzero(sensor.occupied))
+    sensor = _without_specks(sensor, cfg.speck)
+    _check_alignable(sensor, f"sensor map without its specks (occupied pieces under {cfg.speck:g} m)")
+    # cut to what it holds: every image-wide step (distance and fitness maps, FFTs, corners) costs by the pixel
+    corner, m = _content(sensor, sensor.metres_to_pixels(SENSOR_MARGIN),
+                         step=max(1, round(sensor.metres_to_pixels(cfg.search.coarse_cell))))
+    search, px = cfg.search, m.metres_to_pixels
+    to_free = distance_map(m.free)
+    seen = m.occupied & (to_free <= px(search.wall_band))
+    inside = m.free if search.free_core is None else \
+        walled_in(m.occupied, m.free, px(search.free_core), px(search.pinhole), step=max(1, int(px(RAY_CELL))))
+    cells, free, walls = (np.argwhere(c)[:, ::-1].astype(float) for c in (m.occupied, inside, seen))
+    walls = subsample(walls, search.max_points)
+    sides = free_side(walls, to_free) if search.sided or search.sided_answer else None  # (before moving to the
+    # middle of its wall)
+    if search.wall_middle is not None:
+        walls = wall_middle(walls, m.occupied, to_free, px(search.wall_middle))
+    return SensorSide(m, corner, occupied - int(np.count_nonzero(sensor.occupied)), to_free, cells, free, walls,
+                      sides, np.argwhere(~m.unknown).mean(0)[::-1], time.perf_counter() - t)
+
+
+def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told: Alignment,
+              prepared: SensorSide) -> dict:
     """What the maps alone answer of a scan accepted where or which way round the user said: aligned again without
     the hints, its status, how many placements it lists, whether it accepts the same placement (:func:`distinct`)
     and, accepted, where (its middle in layout metres, its rotation)."""
-    alone = align(sensor, layout, cfg)
-    told.timings["unhinted"] = round(float(sum(alone.timings.values())), 3)  # (the summary's seconds count it)
+    alone = align(sensor, layout, cfg, prepared=prepared)
+    told.timings["unhinted"] = round(float(sum(alone.timings.values()) - alone.timings["sensor"]), 3)  # (the
+    # summary's seconds count it; the sensor map was prepared once for both)
     mine, theirs = told.own_placement(), alone.own_placement()
     same = alone.status == "accepted" and None not in (mine, theirs) and not distinct(mine, theirs, cfg.verdict)
     where = {k: theirs[k] for k in ("x", "y", "rotation_deg")} if alone.status == "accepted" and theirs else {}
@@ -94,57 +139,46 @@ def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told
             "same": bool(same), **where}
 
 
-def _align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, hints: Hints) -> Alignment:
+def _align(scan: SensorSide, layout: OccupancyMap, faces: Future, cfg: AlignConfig, hints: Hints,
+           pool: ThreadPoolExecutor) -> Alignment:
+    """:func:`align` of the cut maps: the sensor's side prepared, the layout's face distances (``faces``, M_d) on
+    their way from ``pool``, which takes what else needs one map alone or no verdict yet."""
     clock = Clock()
-    with ThreadPoolExecutor(1) as pool:  # what needs one map alone, or no verdict yet, runs on the other core
-        faces = pool.submit(face_distance, layout.occupied, layout.free)  # DT of the layout's wall faces
-        thin = round(layout.metres_to_pixels(cfg.search.thin_wall))
-        sided = pool.submit(sided_face_distance, layout.occupied, layout.free, thin) if cfg.search.sided else None
-        to_free = distance_map(sensor.free)
-        px = sensor.metres_to_pixels
-        seen = sensor.occupied & (to_free <= px(cfg.search.wall_band))
-        inside = sensor.free if cfg.search.free_core is None else \
-            walled_in(sensor.occupied, sensor.free, px(cfg.search.free_core), px(cfg.search.pinhole),
-                      step=max(1, int(px(RAY_CELL))))
-        cells, free, walls = (np.argwhere(m)[:, ::-1].astype(float) for m in (sensor.occupied, inside, seen))
-        walls = subsample(walls, cfg.search.max_points)
-        sides = free_side(walls, to_free) if sided or cfg.search.sided_answer else None  # the way each faces
-        # (before moving to its wall's middle)
-        if cfg.search.wall_middle is not None:
-            walls = wall_middle(walls, sensor.occupied, to_free, sensor.metres_to_pixels(cfg.search.wall_middle))
-        M_d = faces.result()
-        prepared = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
-        centre = np.argwhere(~sensor.unknown).mean(0)[::-1]  # the explored area's centre, sensor px
-        hypotheses = global_search(cells, free, layout.occupied, layout.free, M_d,  # no initial guess
-                                   sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls,
-                                   None if sided is None else sides, None if sided is None else sided.result,
-                                   middle=centre)
-        clock("global")
-        top = hypotheses[0].score
-        contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
-        sigma = layout.metres_to_pixels(cfg.search.refine_sigmas[-1])
-        own_faces = pool.submit(_sided_gradients, layout, M_d, thin, sigma,  # where the contenders put the walls
-                                _window([h.similarity(walls) for h in contenders], layout.shape, 6 * sigma)) \
-            if cfg.search.sided_answer and not cfg.search.sided and len(walls) else None  # (``sided`` refined all)
-        M_g, (corners, X), shared = prepared.result()  # the control points as found, and on their walls' middles
-        results = [_nonrigid_and_verdict(h, corners, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
-        placements = [_placement(r, centre[None], layout) for r in results]
-        # a rotation alone places nothing; placements the hint rules out (kept as none stayed in it) get no hint's bar
-        hinted = hints.placed and not hypotheses[0].outside
-        i, status, rivals = judge(placements, cfg.verdict, hinted=hinted)
-        best = results[i]
-        if own_faces is not None:  # the verdict's choice on the faces looking each wall's way (its bars were
-            # fitted on placements matched to either face)
-            on_own = _on_own_faces(best, walls, sides, *own_faces.result(), sensor, layout, cfg)
-            if on_own is not None:
-                free_cells = shared[-1]  # (the cells of the sensor's free space, as the nonrigid stage checks)
-                best = _with_geometry(best, _warped(on_own, X, M_d, M_g, sensor, layout, cfg, free_cells)[0])
-                placements[i].update({k: v for k, v in _placement(best, centre[None], layout).items()
-                                      if k not in ("score", "terms")})
+    sensor, to_free, walls, sides, centre = scan.map, scan.to_free, scan.walls, scan.sides, scan.centre
+    thin = round(layout.metres_to_pixels(cfg.search.thin_wall))
+    sided = pool.submit(sided_face_distance, layout.occupied, layout.free, thin) if cfg.search.sided else None
+    M_d = faces.result()
+    inputs = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
+    hypotheses = global_search(scan.cells, scan.free, layout.occupied, layout.free, M_d,  # no initial guess
+                               sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls,
+                               None if sided is None else sides, None if sided is None else sided.result,
+                               middle=centre)
+    clock("global")
+    top = hypotheses[0].score
+    contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
+    sigma = layout.metres_to_pixels(cfg.search.refine_sigmas[-1])
+    own_faces = pool.submit(_sided_gradients, layout, M_d, thin, sigma,  # where the contenders put the walls
+                            _window([h.similarity(walls) for h in contenders], layout.shape, 6 * sigma)) \
+        if cfg.search.sided_answer and not cfg.search.sided and len(walls) else None  # (``sided`` refined all)
+    M_g, (corners, X), shared = inputs.result()  # the control points as found, and on their walls' middles
+    results = [_nonrigid_and_verdict(h, corners, X, M_d, M_g, sensor, shared, layout, cfg) for h in contenders]
+    placements = [_placement(r, centre[None], layout) for r in results]
+    # a rotation alone places nothing; placements the hint rules out (kept as none stayed in it) get no hint's bar
+    hinted = hints.placed and not hypotheses[0].outside
+    i, status, rivals = judge(placements, cfg.verdict, hinted=hinted)
+    best = results[i]
+    if own_faces is not None:  # the verdict's choice on the faces looking each wall's way (its bars were
+        # fitted on placements matched to either face)
+        on_own = _on_own_faces(best, walls, sides, *own_faces.result(), sensor, layout, cfg)
+        if on_own is not None:
+            free_cells = shared[-1]  # (the cells of the sensor's free space, as the nonrigid stage checks)
+            best = _with_geometry(best, _warped(on_own, X, M_d, M_g, sensor, layout, cfg, free_cells)[0])
+            placements[i].update({k: v for k, v in _placement(best, centre[None], layout).items()
+                                  if k not in ("score", "terms")})
     best.status, best.accepted, best.hinted = status, status == "accepted", hinted
     best.alternatives = [placements[j] for j in [i] + rivals] if status == "ambiguous" else []
     clock("nonrigid_and_verdict")
-    best.timings = clock.laps
+    best.timings = {"sensor": round(scan.seconds, 4), **clock.laps}
     best.hypotheses = [{"similarity": h.similarity.matrix.tolist(), "score": h.score, "walls": h.walls, "free": h.free,
                         **({"placement": placements[k]} if k < len(placements) else {})}
                        for k, h in enumerate(hypotheses)]  # the first len(placements) are the contenders
