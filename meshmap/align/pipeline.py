@@ -93,7 +93,7 @@ class SensorSide:
     cells: np.ndarray  # (N, 2) occupied cells
     free: np.ndarray  # (M, 2) free cells within the sensor's own walls (``global_search.walled_in``)
     walls: np.ndarray  # (K, 2) the wall cells it saw, on their walls' middles (``SearchConfig.wall_middle``)
-    sides: np.ndarray | None  # (K, 2) the way each of ``walls`` faces (``optimize.free_side``), when used
+    sides: np.ndarray  # (K, 2) the way each of ``walls`` faces (``optimize.free_side``)
     centre: np.ndarray  # (x, y) the explored area's middle
     seconds: float  # what preparing it took
 
@@ -116,8 +116,7 @@ def prepare_sensor(sensor: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Se
         walled_in(m.occupied, m.free, px(search.free_core), px(search.pinhole), step=max(1, int(px(RAY_CELL))))
     cells, free, walls = (np.argwhere(c)[:, ::-1].astype(float) for c in (m.occupied, inside, seen))
     walls = subsample(walls, search.max_points)
-    sides = free_side(walls, to_free) if search.sided or search.sided_answer else None  # (before moving to the
-    # middle of its wall)
+    sides = free_side(walls, to_free)  # (before moving to the middle of its wall)
     if search.wall_middle is not None:
         walls = wall_middle(walls, m.occupied, to_free, px(search.wall_middle))
     return SensorSide(m, corner, occupied - int(np.count_nonzero(sensor.occupied)), to_free, cells, free, walls,
