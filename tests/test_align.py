@@ -344,17 +344,40 @@ def test_a_room_scanned_alone_between_partitions_is_placed_at_its_size(living_ro
     placement before that last refinement, as its bars were fitted: the same status, score and terms."""
     sensor, layout, src, dst, truth, centre = living_room_alone
     hints = Hints.from_user(layout, (*centre, 1.0))
-    either = dataclasses.replace(AlignConfig().search, sided_answer=False)
     cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, **search), nonrigid=False)
-    a, large = (align(sensor, layout, c, hints) for c in (cfg, AlignConfig(search=either, nonrigid=False)))
-    S, L = Similarity(a.similarity), Similarity(large.similarity)
+    a = align(sensor, layout, cfg, hints)
+    S = Similarity(a.similarity)
     rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
     assert rms(S) < rms(truth) + 0.01 and S.scale / truth.scale == pytest.approx(1.0, abs=0.005)
-    assert rms(L) > rms(truth) + 0.1 and L.scale / truth.scale > 1.02
     if not search:
+        either = dataclasses.replace(AlignConfig().search, sided_answer=False)
+        large = align(sensor, layout, AlignConfig(search=either, nonrigid=False), hints)
+        L = Similarity(large.similarity)
+        assert rms(L) > rms(truth) + 0.1 and L.scale / truth.scale > 1.02
         assert a.status == large.status and a.score == pytest.approx(large.score, abs=1e-6)  # (threads may sum
         assert a.terms == pytest.approx(large.terms, abs=1e-6)  # in another order)
         assert a.own_placement()["scale"] == pytest.approx(S.scale, abs=1e-4)
+
+
+def test_the_answer_is_refined_on_sided_faces_cut_around_it_as_on_the_whole_layout(living_room_alone):
+    """The sided faces of the answer's refinement are made only around where the contenders put the walls
+    (``pipeline._window``, 6 sigma beyond): the refined similarity is that of the whole layout's, to 1e-3 px."""
+    from meshmap.align.fitness import face_distance
+    from meshmap.align.pipeline import _on_own_faces, _sided_gradients, _window
+
+    sensor, layout, src, dst, truth, centre = living_room_alone
+    cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, sided_answer=False), nonrigid=False)
+    a, scan = align(sensor, layout, cfg, Hints.from_user(layout, (*centre, 1.0))), prepare_sensor(sensor, cfg)
+    # the answer in the cut sensor map's pixels, as the pipeline refines it
+    to_cut = np.eye(3)
+    to_cut[:2, 2] = scan.corner
+    judged = dataclasses.replace(a, similarity=a.similarity @ to_cut)
+    sigma, M_d = layout.metres_to_pixels(0.1), face_distance(layout.occupied, layout.free)
+    cut = _window([Similarity(judged.similarity)(scan.walls)], layout.shape, 6 * sigma)
+    assert (cut[0].stop - cut[0].start) * (cut[1].stop - cut[1].start) < 0.5 * layout.occupied.size  # a room's
+    refined = [_on_own_faces(judged, scan.walls, scan.sides, *_sided_gradients(layout, M_d, 1, sigma, window),
+                             scan.map, layout, cfg) for window in (cut, tuple(slice(0, n) for n in layout.shape))]
+    assert refined[0] is not None and np.abs(refined[0](scan.walls) - refined[1](scan.walls)).max() < 1e-3
 
 
 def test_a_sensor_map_prepared_before_aligns_as_align_prepares_it(living_room_alone):
@@ -367,6 +390,9 @@ def test_a_sensor_map_prepared_before_aligns_as_align_prepares_it(living_room_al
     assert a.status == b.status and np.array_equal(a.similarity, b.similarity)
     assert a.terms == pytest.approx(b.terms, abs=1e-9) and b.timings["sensor"] == round(prepared.seconds, 4) > 0
     assert b.inputs["sensor"] == a.inputs["sensor"]  # its specks counted
+    with pytest.raises(ValueError, match="another sensor map or search"):  # prepared with other walls' band
+        align(sensor, layout, cfg, prepared=prepare_sensor(sensor, dataclasses.replace(
+            cfg, search=dataclasses.replace(cfg.search, wall_band=0.2))))
     with pytest.raises(MeshmapError, match="sensor map"):
         prepare_sensor(dataclasses.replace(sensor, grid=np.full_like(sensor.grid, 205)), cfg)
 

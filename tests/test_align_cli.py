@@ -138,6 +138,24 @@ def test_map_too_small_to_align(maps, tmp_path, capsys):
            out_dir, "too small to align")
 
 
+def test_with_both_inputs_bad_the_first_problem_is_said(maps, tmp_path, capsys):
+    """A sensor map too small to align beside a plan that cannot be read: the plan's problem, as ever (the sensor's
+    side is prepared while the plan is read); beside a plan too small as well: the sensor map's, named first."""
+    from meshmap.occupancy import OccupancyMap
+
+    grid = np.full((12, 12), 254, np.uint8)
+    grid[3:6, 3:6] = 0
+    tiny, _ = OccupancyMap(grid, RES).save(tmp_path / "tiny.png")
+    small, _ = OccupancyMap(grid, RES).save(tmp_path / "small_plan.png")
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not a png at all")
+    out_dir = tmp_path / "out"
+    for plan, needles in ((bad, ("bad.png",)), (small.with_suffix(".yaml"), ("tiny.yaml", "too small to align"))):
+        err = _fails(capsys, ["align", str(tiny.with_suffix(".yaml")), str(plan), "-o", str(out_dir / "a.json")],
+                     out_dir, *needles)
+        assert "small_plan" not in err
+
+
 def test_alignment_of_another_format_version(maps, tmp_path, capsys):
     d, *_ = maps
     out = tmp_path / "a.json"

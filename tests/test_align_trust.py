@@ -280,10 +280,12 @@ def test_one_room_of_a_flat_with_look_alike_rooms_is_ambiguous_until_near_confir
 
 
 def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
-    """Part of a kitchen scanned alone (60 % of it along x, the faces of its walls), told where and which way round: the walls it saw fit
+    """Part of a kitchen scanned alone (60 % of it along x), told where and which way round: the walls it saw fit
     there and it is accepted, right, but its score is under the bar an unhinted placement must pass, and the answer
     says that it rests on the hint (the summary, ALIGNMENT.json read back, the command's line); the whole flat told
-    where it is, which the maps alone accept there too, does not."""
+    where it is, which the maps alone accept there too, does not. The scan sees its walls' faces, as a sensor does:
+    made of their whole masses, free on one side only, its bands' middles would be refined onto the kitchen's faces,
+    half a partition small (0.050 m off against 0.021 m unrefined; README, *Every room alone*)."""
     plan = apartment_plan(1, width=12.0, depth=9.0)
     flat = plan.layout_map()
     kitchen = plan.rooms == next(r for r, name in plan.names.items() if name == "kitchen")

@@ -113,7 +113,11 @@ def _align(args: argparse.Namespace) -> None:
         from meshmap.align.alignment import CHOOSE, HINTED_CHOOSE
         from meshmap.align.hints import ON_HINT, Hints
 
-        prepared = prepare_sensor(sensor, base)  # (what it takes of the configuration no plan changes)
+        try:
+            prepared = prepare_sensor(sensor, base)  # (what it takes of the configuration no plan changes)
+        except MeshmapError:
+            reading.result()  # a plan that cannot be read is said first, as before the sensor's side was prepared here
+            raise
         plan = reading.result()
     layout = plan.map
     rooms = None if args.room is None else _rooms(plan, args.names)  # the layout's rooms by name

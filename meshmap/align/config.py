@@ -61,8 +61,9 @@ class SearchConfig:
     sided_answer: bool = True  # the placement the verdict chose (whatever its status) refined once more as
     # ``sided`` refines every one: it is judged as the verdict's bars were fitted, on placements matched to either
     # face, and the answer given then sits on the faces its walls look from
-    thin_wall: float = 0.07  # m of the layout: a wall this thin is a line drawn for the whole wall, one surface
-    # seen from both rooms, both its faces matched from either side (Halmstad's plans: 0.04-0.06 m lines)
+    thin_wall: float = 0.07  # m of the layout, rounded to whole pixels (4 at 0.02 m/px: walls up to 0.08 m): a
+    # wall this thin is a line drawn for the whole wall, one surface seen from both rooms, both its faces matched
+    # from either side (Halmstad's plans: 0.04-0.06 m lines)
     free_core: float | None = 0.32  # m of the sensor map (a coarse cell): the free space scored is the inside of
     # the sensor's own walls closed by this, opened by twice this and grown back by twice this over its rim
     # (``global_search.walled_in``): not what leaked beyond them through windows and glass; None scores it all

@@ -33,7 +33,7 @@ from meshmap.geometry import bounding_box, specks
 from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.progress import Clock
 
-__all__ = ["align", "prepare_sensor"]
+__all__ = ["align", "prepare_sensor", "SensorSide"]
 
 MIN_OCCUPIED_CELLS = 50
 MIN_EXTENT = 1.0  # m, the sensor's occupied cells must span at least this
@@ -56,6 +56,10 @@ def align(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig = AlignCo
     ``prepared``: :func:`prepare_sensor` of this sensor map with this configuration's search, when made
     before (``meshmap align`` makes it while the plan is read).
     """
+    if prepared is None:
+        _check_alignable(sensor, "sensor map")  # (first, as the user names them)
+    elif prepared.made_of != _made_of(sensor, cfg):
+        raise ValueError("prepared: prepare_sensor of another sensor map or search configuration")
     _check_alignable(layout, "layout")
     # the layout cut to what it holds, with the reach of its widest fitness map (as the sensor map is)
     l0, layout_part = _content(layout, layout.metres_to_pixels(3 * max(cfg.search.sigma, *cfg.optimize.sigma_f)),
@@ -96,12 +100,13 @@ class SensorSide:
     sides: np.ndarray  # (K, 2) the way each of ``walls`` faces (``optimize.free_side``)
     centre: np.ndarray  # (x, y) the explored area's middle
     seconds: float  # what preparing it took
+    made_of: tuple  # the whole map's shape and resolution and the configuration it was prepared with
 
 
 def prepare_sensor(sensor: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> SensorSide:
     """The sensor map checked (a one-line error for one that cannot be aligned), its specks left out, cut to what
     it holds, and its cells, free space and walls as the search takes them (``cfg.search``, sensor metres)."""
-    t = time.perf_counter()
+    t, made_of = time.perf_counter(), _made_of(sensor, cfg)
     _check_alignable(sensor, "sensor map")
     occupied = int(np.count_nonzero(sensor.occupied))
     sensor = _without_specks(sensor, cfg.speck)
@@ -120,7 +125,13 @@ def prepare_sensor(sensor: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Se
     if search.wall_middle is not None:
         walls = wall_middle(walls, m.occupied, to_free, px(search.wall_middle))
     return SensorSide(m, corner, occupied - int(np.count_nonzero(sensor.occupied)), to_free, cells, free, walls,
-                      sides, np.argwhere(~m.unknown).mean(0)[::-1], time.perf_counter() - t)
+                      sides, np.argwhere(~m.unknown).mean(0)[::-1], time.perf_counter() - t, made_of)
+
+
+def _made_of(sensor: OccupancyMap, cfg: AlignConfig) -> tuple:
+    """What :func:`prepare_sensor` depends on besides the map's cells: its size and resolution, the specks' extent
+    and the search (its scale range aside, which a plan's units set)."""
+    return sensor.shape, sensor.resolution, cfg.speck, dataclasses.replace(cfg.search, scale_range=(0.0, 0.0))
 
 
 def _unhinted(sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig, told: Alignment,
@@ -214,8 +225,8 @@ def _sided_gradients(layout: OccupancyMap, M_d: np.ndarray, thin: int, sigma: fl
                      ) -> tuple[list[np.ndarray], np.ndarray]:
     """M_g at ``sigma`` px of the faces looking each way of ``SIDES`` and, last, of every face (``M_d``), in
     ``window`` of the layout (beyond it the points it was cut around feel no face), and the window's corner."""
-    sided = np.concatenate([sided_face_distance(layout.occupied[window], layout.free[window], thin),
-                            M_d[window][None]])
+    part = OccupancyMap(layout.grid[window], layout.resolution)
+    sided = np.concatenate([sided_face_distance(part.occupied, part.free, thin), M_d[window][None]])
     return [gradient_map(m) for m in fitness_map(None, sigma, M_d=sided)], np.array([w.start for w in window[::-1]])
 
 
