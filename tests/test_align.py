@@ -375,7 +375,7 @@ def test_the_answer_is_refined_on_sided_faces_cut_around_it_as_on_the_whole_layo
     sigma, M_d = layout.metres_to_pixels(0.1), face_distance(layout.occupied, layout.free)
     cut = _window([Similarity(judged.similarity)(scan.walls)], layout.shape, 6 * sigma)
     assert (cut[0].stop - cut[0].start) * (cut[1].stop - cut[1].start) < 0.5 * layout.occupied.size  # a room's
-    refined = [_on_own_faces(judged, scan.walls, scan.sides, *_sided_gradients(layout, M_d, 1, sigma, window),
+    refined = [_on_own_faces(judged, scan.walls, scan.sides, *_sided_gradients(layout, M_d, 1, sigma, window), sigma,
                              scan.map, layout, cfg) for window in (cut, tuple(slice(0, n) for n in layout.shape))]
     assert refined[0] is not None and np.abs(refined[0](scan.walls) - refined[1](scan.walls)).max() < 1e-3
 

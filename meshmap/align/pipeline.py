@@ -179,7 +179,7 @@ def _align(scan: SensorSide, layout: OccupancyMap, faces: Future, cfg: AlignConf
     best = results[i]
     if own_faces is not None:  # the verdict's choice on the faces looking each wall's way (its bars were
         # fitted on placements matched to either face)
-        on_own = _on_own_faces(best, walls, sides, *own_faces.result(), sensor, layout, cfg)
+        on_own = _on_own_faces(best, walls, sides, *own_faces.result(), sigma, sensor, layout, cfg)
         if on_own is not None:
             free_cells = shared[-1]  # (the cells of the sensor's free space, as the nonrigid stage checks)
             best = _with_geometry(best, _warped(on_own, X, M_d, M_g, sensor, layout, cfg, free_cells)[0])
@@ -231,20 +231,17 @@ def _sided_gradients(layout: OccupancyMap, M_d: np.ndarray, thin: int, sigma: fl
 
 
 def _on_own_faces(a: Alignment, walls: np.ndarray, sides: np.ndarray, M_g: list[np.ndarray], corner: np.ndarray,
-                  sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig) -> Similarity | None:
-    """The similarity of ``a`` refined once more (the last refinement's sigma), each of the wall cells the sensor
+                  sigma: float, sensor: OccupancyMap, layout: OccupancyMap, cfg: AlignConfig) -> Similarity | None:
+    """The similarity of ``a`` refined once more (at ``sigma`` px, ``M_g``'s), each of the wall cells the sensor
     saw (``walls``, facing ``sides``: :func:`~meshmap.align.optimize.free_side`) matched to the faces looking its
     way only (:func:`~meshmap.align.fitness.sided_face_distance`; ``M_g``, its gradient maps, cover the layout
     from ``corner``, x y): across a partition a wall's band of cells fits either face as well, and a room scanned
     alone settles on the far ones, 1-6 % large. None when that moves the walls by less than a quarter of a layout
     pixel (RMS): the answer stands as judged."""
     S, nominal = Similarity(a.similarity), sensor.resolution / layout.resolution
-    to_window = np.eye(3)
-    to_window[:2, 2] = -corner
     bounds = (nominal * cfg.search.scale_range[0], nominal * cfg.search.scale_range[1])
-    refined = similarity_ascent(Similarity(to_window @ S.matrix), walls, M_g,
-                                layout.metres_to_pixels(cfg.search.refine_sigmas[-1]) ** 2, bounds, normals=sides)
-    refined = Similarity(np.linalg.inv(to_window) @ refined.matrix)
+    refined = similarity_ascent(Similarity(_shift(-corner) @ S.matrix), walls, M_g, sigma ** 2, bounds, normals=sides)
+    refined = Similarity(_shift(corner) @ refined.matrix)
     moved = np.sqrt(np.mean(np.sum((refined(walls) - S(walls)) ** 2, 1)))
     return refined if moved >= 0.25 else None
 
@@ -268,13 +265,8 @@ def _content(m: OccupancyMap, margin: float, step: int = 1) -> tuple[np.ndarray,
 def _moved(a: Alignment, src_corner: np.ndarray, dst_corner: np.ndarray, src_shape: tuple[int, int],
            dst_shape: tuple[int, int]) -> Alignment:
     """The alignment of two cut maps as that of the whole ones, whose pixels are the cut ones' plus the corners."""
-    def shift_by(corner: np.ndarray) -> np.ndarray:
-        m = np.eye(3)
-        m[:2, 2] = corner
-        return m
-
     def moved(matrix) -> np.ndarray:
-        return shift_by(dst_corner) @ np.asarray(matrix) @ shift_by(-src_corner)
+        return _shift(dst_corner) @ np.asarray(matrix) @ _shift(-src_corner)
 
     a.similarity = moved(a.similarity)
     a.warp = PiecewiseAffine(a.warp.nodes + dst_corner, a.warp.displacements)
@@ -284,6 +276,13 @@ def _moved(a: Alignment, src_corner: np.ndarray, dst_corner: np.ndarray, src_sha
     for p in _placements(a):
         p["similarity"] = moved(p["similarity"]).tolist()
     return a
+
+
+def _shift(by: np.ndarray) -> np.ndarray:
+    """The 3x3 homogeneous matrix moving points (x, y) by ``by``."""
+    m = np.eye(3)
+    m[:2, 2] = by
+    return m
 
 
 def _placements(a: Alignment) -> list[dict]:
