@@ -36,6 +36,7 @@ from meshmap.align.similarity import Similarity
 from meshmap.geometry import smooth_1d
 
 WORKERS = 2  # threads of the coarse correlations: on 2 cores they cut the coarse search by a quarter to a third (E5)
+MIN_MOTION = 0.05  # px (layout): the finest similarity ascent stops when no point moves farther in a step
 COVER = 0.5  # m (layout): --near's point lies within this of the cells the scan explored (beyond how far the scan's
 # middle lies from them): the user knows a point of the place scanned, so a placement in the next room is no answer
 
@@ -50,7 +51,7 @@ class Hypothesis:
 
 
 def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occupied: np.ndarray,
-                  layout_free: np.ndarray, layout_distance: np.ndarray, nominal_scale: float, res: float,
+                  layout_free: np.ndarray, layout_distance: Callable[[], np.ndarray], nominal_scale: float, res: float,
                   cfg: SearchConfig, hints: Hints = Hints(), sensor_wall_xy: np.ndarray | None = None,
                   sensor_wall_sides: np.ndarray | None = None,
                   layout_sided: Callable[[], np.ndarray] | None = None,
@@ -61,7 +62,8 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     cells (those within its own walls: :func:`walled_in`), ``sensor_wall_xy`` the occupied cells next
     to its free space (the walls it saw, fitted by the last refinement; default and when empty: all
     occupied cells);
-    ``layout_distance`` is the layout's distance M_d (px) to its wall faces. With ``layout_sided``, giving
+    ``layout_distance`` gives the layout's distance M_d (px) to its wall faces (called when the refinements need
+    it: the coarse search does not, and it may be computed meanwhile). With ``layout_sided``, giving
     the distance to the faces looking along each of :data:`~meshmap.align.fitness.SIDES`
     (:func:`~meshmap.align.fitness.sided_face_distance`; called when the last refinement needs it, so that it
     may be computed meanwhile), and ``sensor_wall_sides``, unit vectors from
@@ -92,16 +94,21 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     walls = subsample(sensor_wall_xy, cfg.max_points) if seen else pts
     sides = None if not seen or sensor_wall_sides is None or layout_sided is None else \
         subsample(sensor_wall_sides, cfg.max_points)  # (the same choice of points as the walls')
+    M_d = layout_distance()
     for k, sigma in enumerate(cfg.refine_sigmas):
         last, step = k == len(cfg.refine_sigmas) - 1, (sigma / res) ** 2
         # the last, finest fit only to the walls the sensor saw: clutter and the far side of thick walls pull it
         # off; each on the faces looking its way, where the sensor says that
         fit, normals = (walls, sides) if last else (pts, None)
-        M_f = fitness_map(layout_occupied, sigma / res, M_d=layout_distance) if normals is None else \
-            fitness_map(None, sigma / res, M_d=np.concatenate([layout_sided(), layout_distance[None]]))
+        M_f = fitness_map(layout_occupied, sigma / res, M_d=M_d) if normals is None else \
+            fitness_map(None, sigma / res, M_d=np.concatenate([layout_sided(), M_d[None]]))
         M_g = gradient_map(M_f) if normals is None else [gradient_map(m) for m in M_f]
-        hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight, normals)
-                for h in hyps]
+        # a blur k times the finest's is k times smoother: k times fewer points climb it as surely, and a motion k
+        # times as large is as small against it (the finer fits go on from there); each is scored on all points
+        coarser = sigma / cfg.refine_sigmas[-1]
+        climb = fit if normals is not None else subsample(fit, int(np.ceil(len(fit) / coarser)))
+        hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight, normals, climb,
+                        MIN_MOTION * coarser) for h in hyps]
         if near is not None:  # a refinement that slid out of the hint is no answer to it (unless none stays in:
             # then the hint's lower bars do not apply to them)
             hyps = [h for h in hyps if near(h.similarity)] or [dataclasses.replace(h, outside=True) for h in hyps]
@@ -409,8 +416,10 @@ def _peaks(corr: np.ndarray, count: int, spacing: float, close: float,
 
 def _refine(sim: Similarity, pts: np.ndarray, free_pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray,
             F: np.ndarray, step: float, scale_bounds: tuple[float, float], free_weight: float,
-            normals: np.ndarray | None = None) -> Hypothesis:
-    sim = similarity_ascent(sim, pts, M_g, step, scale_bounds, normals=normals)
+            normals: np.ndarray | None, climb: np.ndarray, min_motion: float) -> Hypothesis:
+    """The hypothesis of ``sim`` climbed on the points ``climb`` (``pts`` or some of them; with ``normals``,
+    ``pts``), scored on ``pts``."""
+    sim = similarity_ascent(sim, climb, M_g, step, scale_bounds, min_motion, normals=normals)
     walls = mean_fitness(M_f, sim(pts)) if normals is None else \
         float(sample_sided(M_f, sim(pts), side_of(normals, sim.rotation)).mean())
     free = mean_fitness(F, sim(free_pts))
@@ -418,7 +427,7 @@ def _refine(sim: Similarity, pts: np.ndarray, free_pts: np.ndarray, M_f: np.ndar
 
 
 def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: float,
-                      scale_bounds: tuple[float, float], min_motion: float = 0.05,
+                      scale_bounds: tuple[float, float], min_motion: float = MIN_MOTION,
                       max_iteration: int = 200, normals: np.ndarray | None = None) -> Similarity:
     """Gradient ascent of the mean fitness with every point's motion constrained to one similarity
     whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness).

@@ -157,13 +157,14 @@ def _align(scan: SensorSide, layout: OccupancyMap, faces: Future, cfg: AlignConf
     sensor, to_free, walls, sides, centre = scan.map, scan.to_free, scan.walls, scan.sides, scan.centre
     thin = round(layout.metres_to_pixels(cfg.search.thin_wall))
     sided = pool.submit(sided_face_distance, layout.occupied, layout.free, thin) if cfg.search.sided else None
-    M_d = faces.result()
-    inputs = pool.submit(_nonrigid_inputs, sensor, layout, M_d, to_free, cfg)  # of the maps alone
-    hypotheses = global_search(scan.cells, scan.free, layout.occupied, layout.free, M_d,  # no initial guess
+    # of the maps alone (after the face distances on the same thread: the coarse search needs neither)
+    inputs = pool.submit(lambda: _nonrigid_inputs(sensor, layout, faces.result(), to_free, cfg))
+    hypotheses = global_search(scan.cells, scan.free, layout.occupied, layout.free, faces.result,  # no initial guess
                                sensor.resolution / layout.resolution, layout.resolution, cfg.search, hints, walls,
                                None if sided is None else sides, None if sided is None else sided.result,
                                middle=centre)
     clock("global")
+    M_d = faces.result()
     top = hypotheses[0].score
     contenders = [h for h in hypotheses if h.score >= top - (1 - cfg.search.ambiguity) * abs(top)]
     sigma = layout.metres_to_pixels(cfg.search.refine_sigmas[-1])
