@@ -72,8 +72,9 @@ class SearchConfig:
     ambiguity: float = 0.9  # hypotheses scoring at least this fraction of the best also get the nonrigid stage
     keep: int = 3  # best refined hypotheses kept (listed in ALIGNMENT.json); see ambiguity
     max_keep: int = 12  # ... and up to this many in all when they score within 1 - `ambiguity` of the best
-    max_points: int = 2000  # occupied sensor cells used by the refinement (its coarser ascents climb on a share of
-    # them, the finest sigma over theirs, and are scored on all)
+    max_points: int = 2000  # occupied sensor cells used by the refinement
+    coarse_points: int = 1000  # ... of which the coarser refinements climb on a share, the finest sigma over theirs,
+    # but no fewer than this (all a room alone has; scored on all of them): smoother maps need fewer points
 
     def for_layout(self, scale_known: bool) -> "SearchConfig":
         """The search of a layout whose scale is known (``known_scale_range`` searched) or not (``scale_range``)."""

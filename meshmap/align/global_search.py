@@ -36,7 +36,6 @@ from meshmap.align.similarity import Similarity
 from meshmap.geometry import smooth_1d
 
 WORKERS = 2  # threads of the coarse correlations: on 2 cores they cut the coarse search by a quarter to a third (E5)
-MIN_MOTION = 0.05  # px (layout): the finest similarity ascent stops when no point moves farther in a step
 COVER = 0.5  # m (layout): --near's point lies within this of the cells the scan explored (beyond how far the scan's
 # middle lies from them): the user knows a point of the place scanned, so a placement in the next room is no answer
 
@@ -103,12 +102,13 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
         M_f = fitness_map(layout_occupied, sigma / res, M_d=M_d) if normals is None else \
             fitness_map(None, sigma / res, M_d=np.concatenate([layout_sided(), M_d[None]]))
         M_g = gradient_map(M_f) if normals is None else [gradient_map(m) for m in M_f]
-        # a blur k times the finest's is k times smoother: k times fewer points climb it as surely, and a motion k
-        # times as large is as small against it (the finer fits go on from there); each is scored on all points
+        # a blur k times the finest's is k times smoother: k times fewer points climb it as surely (the finer fits
+        # go on from there), though never fewer than ``coarse_points``; each is scored on all points
         coarser = sigma / cfg.refine_sigmas[-1]
-        climb = fit if normals is not None else subsample(fit, int(np.ceil(len(fit) / coarser)))
-        hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight, normals, climb,
-                        MIN_MOTION * coarser) for h in hyps]
+        climb = fit if normals is not None else \
+            subsample(fit, max(int(np.ceil(len(fit) / coarser)), cfg.coarse_points))
+        hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight, normals, climb)
+                for h in hyps]
         if near is not None:  # a refinement that slid out of the hint is no answer to it (unless none stays in:
             # then the hint's lower bars do not apply to them)
             hyps = [h for h in hyps if near(h.similarity)] or [dataclasses.replace(h, outside=True) for h in hyps]
@@ -416,10 +416,10 @@ def _peaks(corr: np.ndarray, count: int, spacing: float, close: float,
 
 def _refine(sim: Similarity, pts: np.ndarray, free_pts: np.ndarray, M_f: np.ndarray, M_g: np.ndarray,
             F: np.ndarray, step: float, scale_bounds: tuple[float, float], free_weight: float,
-            normals: np.ndarray | None, climb: np.ndarray, min_motion: float) -> Hypothesis:
+            normals: np.ndarray | None, climb: np.ndarray) -> Hypothesis:
     """The hypothesis of ``sim`` climbed on the points ``climb`` (``pts`` or some of them; with ``normals``,
     ``pts``), scored on ``pts``."""
-    sim = similarity_ascent(sim, climb, M_g, step, scale_bounds, min_motion, normals=normals)
+    sim = similarity_ascent(sim, climb, M_g, step, scale_bounds, normals=normals)
     walls = mean_fitness(M_f, sim(pts)) if normals is None else \
         float(sample_sided(M_f, sim(pts), side_of(normals, sim.rotation)).mean())
     free = mean_fitness(F, sim(free_pts))
@@ -427,7 +427,7 @@ def _refine(sim: Similarity, pts: np.ndarray, free_pts: np.ndarray, M_f: np.ndar
 
 
 def similarity_ascent(sim: Similarity, pts: np.ndarray, M_g: np.ndarray, step: float,
-                      scale_bounds: tuple[float, float], min_motion: float = MIN_MOTION,
+                      scale_bounds: tuple[float, float], min_motion: float = 0.05,
                       max_iteration: int = 200, normals: np.ndarray | None = None) -> Similarity:
     """Gradient ascent of the mean fitness with every point's motion constrained to one similarity
     whose scale stays within ``scale_bounds`` (shrinking a map onto a few walls also raises its fitness).
