@@ -279,6 +279,26 @@ def test_one_room_of_a_flat_with_look_alike_rooms_is_ambiguous_until_near_confir
     assert confirmed.status == "accepted" and rms_error(confirmed.forward, s) < 0.1
 
 
+def test_a_room_alone_climbs_on_all_its_points_and_a_floor_on_fewer_as_surely():
+    """The coarser refinements climb on a share of the scan's points (the finest sigma over theirs) but never on
+    fewer than ``coarse_points``: a room scanned alone, a few hundred wall cells, is refined on all of them (cut to
+    a fifth, rooms.py's rooms lost hinted answers), and a whole flat, cut, lands where all its points take it."""
+    plan = apartment_plan(1, width=12.0, depth=9.0)
+    flat = plan.layout_map()
+    bedroom = plan.rooms == next(r for r, name in plan.names.items() if name == "bedroom 1")
+    near = cv2.dilate(bedroom.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    room = scan(OccupancyMap.from_masks(flat.occupied & near, bedroom, RES), 35.0, 1.0, seed=8)
+    whole = scan(flat, 35.0, 1.0, seed=8)
+    cfg = AlignConfig()
+    uncut = dataclasses.replace(cfg, search=dataclasses.replace(cfg.search, coarse_points=10 ** 9))
+    assert np.count_nonzero(room.sensor.occupied) < cfg.search.coarse_points < np.count_nonzero(whole.sensor.occupied)
+    a, b = align(room.sensor, flat, cfg), align(room.sensor, flat, uncut)
+    assert a.status == b.status and np.array_equal(a.similarity, b.similarity)
+    a, b = align(whole.sensor, flat, cfg), align(whole.sensor, flat, uncut)
+    assert a.status == b.status == "accepted"
+    assert abs(rms_error(a.forward, whole) - rms_error(b.forward, whole)) < 0.005 and rms_error(a.forward, whole) < 0.1
+
+
 def test_an_answer_accepted_only_on_the_hint_says_so(tmp_path, capsys):
     """Part of a kitchen scanned alone (60 % of it along x), told where and which way round: the walls it saw fit
     there and it is accepted, right, but its score is under the bar an unhinted placement must pass, and the answer
