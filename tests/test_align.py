@@ -363,15 +363,13 @@ def test_the_answer_is_refined_on_sided_faces_cut_around_it_as_on_the_whole_layo
     """The sided faces of the answer's refinement are made only around where the contenders put the walls
     (``pipeline._window``, 6 sigma beyond): the refined similarity is that of the whole layout's, to 1e-3 px."""
     from meshmap.align.fitness import face_distance
-    from meshmap.align.pipeline import _on_own_faces, _sided_gradients, _window
+    from meshmap.align.pipeline import _on_own_faces, _shift, _sided_gradients, _window
 
     sensor, layout, src, dst, truth, centre = living_room_alone
     cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, sided_answer=False), nonrigid=False)
     a, scan = align(sensor, layout, cfg, Hints.from_user(layout, (*centre, 1.0))), prepare_sensor(sensor, cfg)
     # the answer in the cut sensor map's pixels, as the pipeline refines it
-    to_cut = np.eye(3)
-    to_cut[:2, 2] = scan.corner
-    judged = dataclasses.replace(a, similarity=a.similarity @ to_cut)
+    judged = dataclasses.replace(a, similarity=a.similarity @ _shift(scan.corner))
     sigma, M_d = layout.metres_to_pixels(0.1), face_distance(layout.occupied, layout.free)
     cut = _window([Similarity(judged.similarity)(scan.walls)], layout.shape, 6 * sigma)
     assert (cut[0].stop - cut[0].start) * (cut[1].stop - cut[1].start) < 0.5 * layout.occupied.size  # a room's

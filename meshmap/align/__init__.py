@@ -31,7 +31,8 @@ _LAZY = {
     "VerdictConfig": "meshmap.align.config",
 }
 
-__all__ = ["align", "prepare_sensor", "Alignment", "AlignConfig", "SearchConfig", "PointsConfig", "OptimizeConfig", "VerdictConfig"]
+__all__ = ["align", "prepare_sensor", "Alignment", "AlignConfig", "SearchConfig", "PointsConfig", "OptimizeConfig",
+           "VerdictConfig"]
 
 
 def __getattr__(name: str):

@@ -76,6 +76,10 @@ class SearchConfig:
     coarse_points: int = 1000  # ... of which the coarser refinements climb on a share, the finest sigma over theirs,
     # but no fewer than this (all a room alone has; scored on all of them): smoother maps need fewer points
 
+    def scale_bounds(self, nominal: float) -> tuple[float, float]:
+        """The scales searched (``scale_range``) of a map whose resolutions' ratio is ``nominal``."""
+        return nominal * self.scale_range[0], nominal * self.scale_range[1]
+
     def for_layout(self, scale_known: bool) -> "SearchConfig":
         """The search of a layout whose scale is known (``known_scale_range`` searched) or not (``scale_range``)."""
         return replace(self, scale_range=self.known_scale_range) if scale_known else self

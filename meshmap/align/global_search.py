@@ -87,7 +87,7 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
     lo, hi = np.log(cfg.known_scale_range) + [-1e-9, 1e-9]  # (the search's scales are these ends' exp(log))
     hyps = same.merge(hyps, same.drop([h for h in coarse if lo <= np.log(h.similarity.scale / nominal_scale) <= hi],
                                       cfg.likely))
-    bounds = (nominal_scale * cfg.scale_range[0], nominal_scale * cfg.scale_range[1])
+    bounds = cfg.scale_bounds(nominal_scale)
     F = layout_free.astype(np.float32)
     seen = sensor_wall_xy is not None and len(sensor_wall_xy)
     walls = subsample(sensor_wall_xy, cfg.max_points) if seen else pts
@@ -103,10 +103,9 @@ def global_search(sensor_xy: np.ndarray, sensor_free_xy: np.ndarray, layout_occu
             fitness_map(None, sigma / res, M_d=np.concatenate([layout_sided(), M_d[None]]))
         M_g = gradient_map(M_f) if normals is None else [gradient_map(m) for m in M_f]
         # a blur k times the finest's is k times smoother: k times fewer points climb it as surely (the finer fits
-        # go on from there), though never fewer than ``coarse_points``; each is scored on all points
-        coarser = sigma / cfg.refine_sigmas[-1]
-        climb = fit if normals is not None else \
-            subsample(fit, max(int(np.ceil(len(fit) / coarser)), cfg.coarse_points))
+        # go on from there), though never fewer than ``coarse_points``; each is scored on all points (the finest,
+        # the sided one among them, climbs on all)
+        climb = subsample(fit, max(int(np.ceil(len(fit) / (sigma / cfg.refine_sigmas[-1]))), cfg.coarse_points))
         hyps = [_refine(h.similarity, fit, free_pts, M_f, M_g, F, step, bounds, cfg.free_weight, normals, climb)
                 for h in hyps]
         if near is not None:  # a refinement that slid out of the hint is no answer to it (unless none stays in:

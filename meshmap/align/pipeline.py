@@ -239,8 +239,7 @@ def _on_own_faces(a: Alignment, walls: np.ndarray, sides: np.ndarray, M_g: list[
     from ``corner``, x y): across a partition a wall's band of cells fits either face as well, and a room scanned
     alone settles on the far ones, 1-6 % large. None when that moves the walls by less than a quarter of a layout
     pixel (RMS): the answer stands as judged."""
-    S, nominal = Similarity(a.similarity), sensor.resolution / layout.resolution
-    bounds = (nominal * cfg.search.scale_range[0], nominal * cfg.search.scale_range[1])
+    S, bounds = Similarity(a.similarity), cfg.search.scale_bounds(sensor.resolution / layout.resolution)
     refined = similarity_ascent(Similarity(_shift(-corner) @ S.matrix), walls, M_g, sigma ** 2, bounds, normals=sides)
     refined = Similarity(_shift(corner) @ refined.matrix)
     moved = np.sqrt(np.mean(np.sum((refined(walls) - S(walls)) ** 2, 1)))
