@@ -466,3 +466,14 @@ def test_a_saved_warp_splitting_cocircular_nodes_the_other_way_loads_and_maps_as
     flipped.save(tmp_path / "b.json")
     with pytest.raises(MeshmapError, match="not the Delaunay triangulation"):
         Alignment.load(tmp_path / "b.json")
+
+
+def test_squared_distances_are_the_summed_squares_to_the_bit():
+    """The coherency weights, the warp's anchors and the held-out check take point-to-point squared distances
+    by adding the two axes' squares (numpy's sum over an axis of two is 20 times slower): the same values."""
+    from meshmap.geometry import squared_distances
+
+    rng = np.random.default_rng(5)
+    for dtype in (np.float64, np.float32):
+        a, b = (rng.normal(0, 300, (n, 2)).astype(dtype) for n in (57, 31))
+        assert np.array_equal(squared_distances(a, b), ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))

@@ -7,12 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshmap.align.fitness import FAR, distance_map, sample
+from meshmap.geometry import squared_distances
 
 
 def coherency_weights(X: np.ndarray, sigma: float) -> np.ndarray:
     """W with w_ij = exp(-|x_i - x_j|^2 / 2 sigma_n^2), rows normalised to sum 1 (sigma in px)."""
-    d2 = ((X[:, None, :] - X[None, :, :]) ** 2).sum(-1)
-    W = np.exp(-d2 / (2.0 * sigma * sigma))
+    W = np.exp(-squared_distances(X, X) / (2.0 * sigma * sigma))
     return W / np.maximum(W.sum(-1, keepdims=True), 1e-300)
 
 
@@ -52,7 +52,7 @@ def coherent_ascent(X: np.ndarray, M_g: np.ndarray, W: np.ndarray, step: float, 
         dX = (W32 @ motion.transpose(1, 0, 2).reshape(K, 2 * B)).reshape(K, B, 2).transpose(1, 0, 2) / norm
         dX[converged] = 0.0  # stopped ascents stay where they stopped
         Xb += dX
-        done = ~converged & (np.sqrt((dX * dX).sum(-1).max(-1, initial=0.0)) < min_motion)
+        done = ~converged & (np.sqrt((dX[..., 0] ** 2 + dX[..., 1] ** 2).max(-1, initial=0.0)) < min_motion)
         iterations[done], converged[done] = iteration, True
         if converged.all():
             break
@@ -179,7 +179,7 @@ def warp_share(Y: np.ndarray, gain: np.ndarray, free_gain: np.ndarray, free_off:
         return np.full(len(nodes), float(wall > 0 and wall + free_gain.sum() / max(free_off.sum(), 1.0) > 0))
 
     def gaussian(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.exp(-((a[:, None, :] - b[None, :, :]) ** 2).sum(-1) / (2.0 * region * region))
+        return np.exp(-squared_distances(a, b) / (2.0 * region * region))
 
     G = gaussian(Y, Y)
     wall = G @ gain / G.sum(1)

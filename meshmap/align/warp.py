@@ -22,6 +22,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from meshmap.geometry import squared_distances
+
 
 class PiecewiseAffine:
     """Displacement field from ``nodes`` (M, 2) with ``displacements`` (M, 2), anchors included."""
@@ -49,7 +51,7 @@ class PiecewiseAffine:
         anchors = np.vstack(edges)
         disp = dst - src
         if len(src):
-            logw = -((anchors[:, None, :] - src[None, :, :]) ** 2).sum(-1) / (2.0 * sigma * sigma)
+            logw = -squared_distances(anchors, src) / (2.0 * sigma * sigma)
             w = np.exp(logw - logw.max(1, keepdims=True))
             anchor_disp = (w @ disp) / w.sum(1, keepdims=True)
         else:
