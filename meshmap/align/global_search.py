@@ -311,8 +311,8 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     th, tw = iy.max() + 1, ix.max() + 1
     half = len(angles) // 2 if turned else 0  # angles[half + j] = angles[j] + pi: template j turned round, its
     # cell (ix, iy) at (tw - 1 - ix, th - 1 - iy)
-    ix[half:2 * half], iy[half:2 * half] = tw - 1 - ix[:half], th - 1 - iy[:half]
-    x0[half:2 * half], y0[half:2 * half] = -x0[:half] - (tw - 1), -y0[:half] - (th - 1)
+    drawn = len(angles) - half
+    x0[drawn:], y0[drawn:] = -x0[:half] - (tw - 1), -y0[:half] - (th - 1)
     H, W = M_f.shape
     shape = (cv2.getOptimalDFTSize(H + th), cv2.getOptimalDFTSize(W + tw))
     # OpenCV's float32 DFTs (packed real spectra, only the template's rows transformed first): 1.5 times
@@ -324,14 +324,15 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     back = [cv2.dft(np.roll(_padded(m, shape), (1 - th, 1 - tw), axis=(0, 1))) for m in (M_f, F)] if half else []
     for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
         t = np.zeros((len(angles), th, tw), bool)
-        t[k, iy[:, part], ix[:, part]] = True
+        t[k[:drawn], iy[:drawn, part], ix[:drawn, part]] = True
+        t[drawn:] = t[:half, ::-1, ::-1]
         templates.append(t)  # each cell once, weighed by the count of its angle's cells in the spectra's sum
         weights.append(weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))
     corr = np.empty((len(angles), *shape), np.float32)
 
     def correlate(first: int) -> None:  # every WORKERS-th angle from ``first``: OpenCV's DFTs release the GIL
         padded = np.zeros(shape, np.float32)
-        for a in range(first, len(angles) - half, WORKERS):
+        for a in range(first, drawn, WORKERS):
             spectra = []
             for t in templates:
                 padded[:th, :tw] = t[a]
