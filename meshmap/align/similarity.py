@@ -45,7 +45,8 @@ class Similarity:
             b = dst - mu_d
             # complex form: dst ~ z * src with z = scale * exp(i angle), z = sum w conj(a) b / var
             z = complex(wa.ravel() @ b.ravel(), wa[:, 0] @ b[:, 1] - wa[:, 1] @ b[:, 0]) / var
-            z = z / abs(z) * np.clip(abs(z), *scale_bounds) if abs(z) > 0 else complex(scale_bounds[0], 0.0)
+            lo, hi = scale_bounds  # (min and max, not np.clip: ten times faster on one number, every ascent step)
+            z = z / abs(z) * min(max(abs(z), lo), hi) if abs(z) > 0 else complex(lo, 0.0)
             m = np.array([[z.real, -z.imag], [z.imag, z.real]])
             t = mu_d - m @ mu_s
             return cls(np.array([[m[0, 0], m[0, 1], t[0]], [m[1, 0], m[1, 1], t[1]], [0.0, 0.0, 1.0]]))
