@@ -84,8 +84,12 @@ def pieces_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def specks(mask: np.ndarray, extent: float) -> np.ndarray:
     """The cells of the 8-connected pieces of ``mask`` (bool) spanning less than ``extent`` cells along both axes."""
-    comp, size, _ = pieces_of(mask)
-    return size[comp] < extent
+    out = np.zeros(mask.shape, bool)
+    if mask.any():  # the pieces within the box around them (a scan fills a part of its map: HIH's a sixteenth)
+        rows, cols = bounding_box(mask)
+        comp, size, _ = pieces_of(np.ascontiguousarray(mask[rows, cols]))
+        out[rows, cols] = (size < extent)[comp]
+    return out
 
 
 def bounding_box(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice]:
