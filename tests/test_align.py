@@ -477,3 +477,17 @@ def test_squared_distances_are_the_summed_squares_to_the_bit():
     for dtype in (np.float64, np.float32):
         a, b = (rng.normal(0, 300, (n, 2)).astype(dtype) for n in (57, 31))
         assert np.array_equal(squared_distances(a, b), ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))
+
+
+def test_a_masks_centroid_and_specks_are_those_of_the_whole_image():
+    """The scan's middle by image moments, its specks found within the box round its occupied cells: the
+    values the whole image's cells give."""
+    from meshmap.geometry import centroid, pieces_of, specks
+
+    rng = np.random.default_rng(11)
+    mask = np.zeros((300, 420), bool)
+    mask[40:190, 210:400] = rng.random((150, 190)) < 0.2
+    assert np.array_equal(centroid(mask), np.argwhere(mask).mean(0)[::-1])
+    comp, size, _ = pieces_of(mask)
+    assert np.array_equal(specks(mask, 3), size[comp] < 3) and specks(mask, 3).any()
+    assert not specks(np.zeros((5, 5), bool), 3).any()

@@ -29,7 +29,7 @@ from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import Cells, distinct, judge, verdict_terms
 from meshmap.align.warp import PiecewiseAffine
 from meshmap.errors import MeshmapError
-from meshmap.geometry import bounding_box, specks
+from meshmap.geometry import bounding_box, centroid, specks
 from meshmap.occupancy import UNKNOWN, OccupancyMap
 from meshmap.progress import Clock
 
@@ -125,7 +125,7 @@ def prepare_sensor(sensor: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Se
     if search.wall_middle is not None:
         walls = wall_middle(walls, m.occupied, to_free, px(search.wall_middle))
     return SensorSide(m, corner, occupied - int(np.count_nonzero(sensor.occupied)), to_free, cells, free, walls,
-                      sides, np.argwhere(~m.unknown).mean(0)[::-1], time.perf_counter() - t, made_of)
+                      sides, centroid(~m.unknown), time.perf_counter() - t, made_of)
 
 
 def _made_of(sensor: OccupancyMap, cfg: AlignConfig) -> tuple:
