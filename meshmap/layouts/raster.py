@@ -151,7 +151,8 @@ def read_drawing(grey: np.ndarray, alpha: np.ndarray | None = None, resolution: 
     filled = paper & fills if fills is not None and fills.any() else None
     if filled is not None:  # read as if painted white: the threshold then lies where the grey plan's would
         grey = np.where(filled, np.uint8(255), grey)
-    hist = np.bincount(grey[paper], minlength=256).astype(float)
+    hist = cv2.calcHist([grey], [0], paper.view(np.uint8), [256], [0, 256]).ravel().astype(float)  # (np.bincount
+    # of grey[paper]: the same counts, in twice the time)
     threshold, bright = free_threshold(hist)
     shaded = None
     if (unshaded := without_shading(grey, paper, threshold, resolution)) is not None:
