@@ -250,29 +250,6 @@ def test_coarse_search_on_two_threads_finds_what_one_does(office, monkeypatch):
     assert np.allclose([h.similarity.matrix for h in two], [h.similarity.matrix for h in one])
 
 
-def test_the_angles_turned_round_correlate_as_their_own_templates_do():
-    """Each rotation is searched both ways round: the templates turned by 180 deg are correlated as convolutions
-    with the unturned ones' spectra. On cells where turning is exact (whole cells at scale 1), that finds the
-    hypotheses, scores and similarities that correlating their own templates finds."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    from meshmap.align import global_search
-    from meshmap.align.fitness import fitness_map
-
-    rng = np.random.default_rng(7)
-    occupied = rng.random((40, 56)) < 0.15
-    M_f, F = fitness_map(occupied, 1.5), (rng.random((40, 56)) * ~occupied).astype(np.float32)
-    occ = np.argwhere(rng.random((14, 18)) < 0.3)[:, ::-1].astype(float) + 5
-    free = np.argwhere(rng.random((14, 18)) < 0.5)[:, ::-1].astype(float) + 5
-    angles = np.array([0.0, np.pi / 2, np.pi, 3 * np.pi / 2])  # the second half: the first's turned round
-    with ThreadPoolExecutor(2) as pool:
-        found = [global_search._correlate(occ, free, angles, 1.0, M_f, F, np.ones(2), 0.7, None, occ.mean(0), pool,
-                                          peaks=4, spacing=2.0, close=0.2, turned=turned) for turned in (False, True)]
-    assert len(found[0]) == len(found[1]) > 4
-    assert np.allclose([h.score for h in found[0]], [h.score for h in found[1]], atol=1e-5)
-    assert np.allclose([h.similarity.matrix for h in found[0]], [h.similarity.matrix for h in found[1]], atol=1e-6)
-
-
 def test_overlay_shows_what_was_read_from_the_layout(tmp_path):
     """On a drawn house (200 mm walls as two lines, doors, a window): outside hatched, wall surfaces dark,
     wall mass mid grey, openings orange, inside light, every pixel where the drawing says; legend below."""

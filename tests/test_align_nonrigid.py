@@ -114,23 +114,17 @@ def test_warp_of_a_bent_generated_scan_beats_the_best_similarity(level):
     assert a.accepted and rms(a.forward) < 0.75 * rms(Similarity.fit(src, dst))
 
 
-def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped(monkeypatch):
-    """A generated office scanned with drift and given a very noisy sensor's faults (clutter, leaks), placed
-    where a former search put it, 2.7 m off (shrunk to 0.69, turned 90 deg: the search of session 40 without
-    hypotheses of the likeliest scales' own, ``SearchConfig.likely``, gave it; today's search places it right):
-    the ascent with every point drifts along the walls where the folds' ascents, each without a quarter of the
-    points, do not, and the held-out points, checked where their fold put them, spoke for a warp that put them
-    elsewhere (25 cm worse than its similarity; refused, as it should be). Counted as having lost their walls
-    there, they keep the similarity where the warp went unchecked, and the result is no worse than the
-    similarity. (With specks taken as walls, the scan of office 5003 showed this; without, its ascents agree.)"""
-    from meshmap.align import pipeline
-    from meshmap.align.global_search import Hypothesis
-
+def test_warp_drifting_where_the_held_out_ascents_did_not_is_dropped():
+    """A generated office scanned with drift and given a very noisy sensor's faults (clutter, leaks): the ascent
+    with every point drifts along the walls where the folds' ascents, each without a quarter of the points, do
+    not, and the held-out points, checked where their fold put them, spoke for a warp that put them elsewhere
+    (25 cm worse than its similarity; refused, as it should be). Counted as having lost their walls there, they
+    keep the similarity where the warp went unchecked, and the result is no worse than the similarity. (With
+    specks taken as walls, the scan of office 5003 showed this; without, its ascents agree.) The search is the one
+    without hypotheses of the likeliest scales' own (``SearchConfig.likely``), which left this scan 2.7 m off:
+    with them it is placed right (0.08 m), and its warp does not drift."""
     sensor, layout, _, _, rms = generated_office_scan(5001, 1.0, noise_seed=1)
-    placed = Similarity(np.array([[0.00487042, -0.69036931, 375.67728063], [0.69036931, 0.00487042, -0.0180096],
-                                  [0.0, 0.0, 1.0]]))  # (the cut maps' pixels)
-    monkeypatch.setattr(pipeline, "global_search", lambda *a, **k: [Hypothesis(placed, 0.309, 0.394, 0.915)])
-    cfg = AlignConfig()
+    cfg = AlignConfig(search=dataclasses.replace(AlignConfig().search, likely=0, free_core=None))
     unchecked = align(sensor, layout, dataclasses.replace(cfg, optimize=dataclasses.replace(cfg.optimize,
                                                                                            agreement=np.inf)))
     assert rms(unchecked.forward) > rms(Similarity(unchecked.similarity)) + 0.02  # the check was fooled

@@ -463,8 +463,7 @@ def test_a_search_list_full_of_shrunk_places_still_refines_the_likeliest_scale(t
 
     search = AlignConfig().search
     before = align(sensor, layout, AlignConfig(search=dataclasses.replace(search, likely=0, free_core=None)))
-    assert error(before) > 10  # what the search without either finds: the floor
-    # turned round (accepted when the test was written, refused since the turned angles share their spectra)
+    assert before.status == "accepted" and error(before) > 10  # what the search without either gave
     for remedy in (dict(free_core=None), dict(likely=0), {}):
         a = align(sensor, layout, AlignConfig(search=dataclasses.replace(search, **remedy)))
         assert a.status == "accepted" and error(a) < 0.1

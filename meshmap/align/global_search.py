@@ -260,7 +260,6 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
         base = np.array([hints.rotation])
         offsets = np.arange(-hints.tolerance, hints.tolerance + 1e-9, np.deg2rad(cfg.angle_step))
     angles = (base[:, None] + offsets[None, :]).ravel()
-    turned = hints.rotation is None  # the angles' second half is the first's turned round (each peak both ways)
     lo, hi = cfg.scale_range
     scales = nominal_scale * np.exp(np.arange(np.log(lo), np.log(hi) + 1e-9, np.log1p(cfg.scale_step)))
     cell = nominal_scale / factor
@@ -277,7 +276,7 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
     with ThreadPoolExecutor(WORKERS) as pool, _opencv_threads(1):  # the angles' DFTs side by side
         for scale in scales[np.argsort(np.abs(np.log(scales / nominal_scale)), kind="stable")]:  # the likeliest first
             found += _correlate(occ, free, angles, scale, M_f, F, ratio, cfg.free_weight, target, centre, pool,
-                                cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor, within, turned)
+                                cfg.peaks, cfg.distinct / cfg.coarse_cell, cfg.alike, floor, within)
             best = max((h.score for h in found), default=-np.inf) + cfg.free_weight  # in the correlation's units
             floor = best - cfg.alike * abs(best)  # lesser peaks below it are never kept: none is looked for
     return found
@@ -286,7 +285,7 @@ def _coarse_search(sensor_xy, sensor_free_xy, layout_occupied, layout_free, nomi
 def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: float, M_f: np.ndarray,
                F: np.ndarray, ratio: np.ndarray, free_weight: float, near: tuple[np.ndarray, float] | None,
                centre: np.ndarray, pool: ThreadPoolExecutor, peaks: int = 1, spacing: float = 1.0, close: float = 0.0,
-               floor: float = -np.inf, within: np.ndarray | None = None, turned: bool = False) -> list[Hypothesis]:
+               floor: float = -np.inf, within: np.ndarray | None = None) -> list[Hypothesis]:
     """For each angle, the translation maximising the coarse score of the sensor's cells and up to ``peaks`` - 1
     more that do locally, within ``close`` of it and above ``floor`` (:func:`_peaks`, ``spacing`` in coarse cells;
     one FFT each).
@@ -297,10 +296,7 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     a radius in coarse cells), when given, keeps only translations that put the sensor's
     ``centre`` (sensor px) within the radius of the point and whose explored cells (``occ`` and ``free``)
     cover it: the cell landing on the point lies within the reach (sensor px) of one of them; ``within`` (a mask
-    of coarse cells) instead keeps those putting the centre on one of its cells. ``turned``: the second half of
-    ``angles`` is the first half's plus 180 deg, whose templates are the first half's turned round: the
-    correlation with a template turned round is the convolution with it, so each template's spectrum serves
-    both (on maps shifted by its size), a third fewer DFTs.
+    of coarse cells) instead keeps those putting the centre on one of its cells.
     """
     pts = np.vstack([occ, free])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
@@ -309,39 +305,28 @@ def _correlate(occ: np.ndarray, free: np.ndarray, angles: np.ndarray, scale: flo
     x0, y0 = x.min(1, keepdims=True), y.min(1, keepdims=True)
     ix, iy = np.rint(x - x0).astype(int), np.rint(y - y0).astype(int)
     th, tw = iy.max() + 1, ix.max() + 1
-    half = len(angles) // 2 if turned else 0  # angles[half + j] = angles[j] + pi: template j turned round, its
-    # cell (ix, iy) at (tw - 1 - ix, th - 1 - iy)
-    drawn = len(angles) - half
-    x0[drawn:], y0[drawn:] = -x0[:half] - (tw - 1), -y0[:half] - (th - 1)
     H, W = M_f.shape
     shape = (cv2.getOptimalDFTSize(H + th), cv2.getOptimalDFTSize(W + tw))
     # OpenCV's float32 DFTs (packed real spectra, only the template's rows transformed first): 1.5 times
     # numpy's, which is slower in float32 than in float64
     k = np.arange(len(angles))[:, None]
     maps, templates, weights = [cv2.dft(_padded(m, shape), nonzeroRows=H) for m in (M_f, F)], [], []
-    # sum_x t(N - x) M(x + d) = sum_u t(u) M(N - u + d): the turned template's correlation is the convolution
-    # with the template of the map moved back by N = (th - 1, tw - 1)
-    back = [cv2.dft(np.roll(_padded(m, shape), (1 - th, 1 - tw), axis=(0, 1))) for m in (M_f, F)] if half else []
     for part, weight in ((slice(0, len(occ)), 1.0), (slice(len(occ), None), free_weight)):
         t = np.zeros((len(angles), th, tw), bool)
-        t[k[:drawn], iy[:drawn, part], ix[:drawn, part]] = True
-        t[drawn:] = t[:half, ::-1, ::-1]
+        t[k, iy[:, part], ix[:, part]] = True
         templates.append(t)  # each cell once, weighed by the count of its angle's cells in the spectra's sum
         weights.append(weight / np.maximum(np.count_nonzero(t.reshape(len(angles), -1), axis=1), 1))
     corr = np.empty((len(angles), *shape), np.float32)
 
     def correlate(first: int) -> None:  # every WORKERS-th angle from ``first``: OpenCV's DFTs release the GIL
         padded = np.zeros(shape, np.float32)
-        for a in range(first, drawn, WORKERS):
-            spectra = []
-            for t in templates:
+        for a in range(first, len(angles), WORKERS):
+            products = []
+            for m, t in zip(maps, templates):
                 padded[:th, :tw] = t[a]
-                spectra.append(cv2.dft(padded, nonzeroRows=th))
-            for b, on, conj in ((a, maps, True), (a + half, back, False))[:2 if half else 1]:  # correlation, and
-                # the turned template's as a convolution
-                products = [cv2.mulSpectrums(m, T, 0, conjB=conj) for m, T in zip(on, spectra)]
-                spectrum = cv2.addWeighted(products[0], weights[0][b], products[1], weights[1][b], 0.0)
-                corr[b] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
+                products.append(cv2.mulSpectrums(m, cv2.dft(padded, nonzeroRows=th), 0, conjB=True))
+            spectrum = cv2.addWeighted(products[0], weights[0][a], products[1], weights[1][a], 0.0)
+            corr[a] = cv2.idft(spectrum, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
 
     list(pool.map(correlate, range(WORKERS)))  # (list: a worker's exception is raised here)
     corr = corr.reshape(len(angles), -1)
