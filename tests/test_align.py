@@ -385,8 +385,8 @@ def test_a_sensor_map_prepared_before_aligns_as_align_prepares_it(living_room_al
     cfg = AlignConfig(nonrigid=False)
     prepared = prepare_sensor(sensor, cfg)
     a, b = align(sensor, layout, cfg), align(sensor, layout, cfg, prepared=prepared)
-    assert a.status == b.status and np.array_equal(a.similarity, b.similarity)
-    assert a.terms == pytest.approx(b.terms, abs=1e-9) and b.timings["sensor"] == round(prepared.seconds, 4) > 0
+    assert a.status == b.status and np.allclose(a.similarity, b.similarity, rtol=0, atol=1e-6)  # (threads: any order)
+    assert a.terms == pytest.approx(b.terms, abs=1e-6) and b.timings["sensor"] == round(prepared.seconds, 4) > 0
     assert b.inputs["sensor"] == a.inputs["sensor"]  # its specks counted
     with pytest.raises(ValueError, match="another sensor map or search"):  # prepared with other walls' band
         align(sensor, layout, cfg, prepared=prepare_sensor(sensor, dataclasses.replace(
