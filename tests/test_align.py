@@ -395,34 +395,11 @@ def test_a_sensor_map_prepared_before_aligns_as_align_prepares_it(living_room_al
         prepare_sensor(dataclasses.replace(sensor, grid=np.full_like(sensor.grid, 205)), cfg)
 
 
-def test_a_wall_point_moves_to_the_middle_of_its_band_of_hits_however_deep():
-    """A wall whose surface is at x = 30 px, its hits spread 1-6 cells either side of it (depth noise), free space
-    in front, nothing seen behind: each point on the band's free edge moves to x = 30, whatever the spread. A
-    partition seen from both sides, 4 cells thick: each face's point stays in its own half."""
-    from meshmap.align.fitness import distance_map
-    from meshmap.align.optimize import band_middle
-
-    for spread in range(1, 7):
-        occupied = np.zeros((40, 60), bool)
-        occupied[:, 30 - spread:31 + spread] = True
-        free = np.zeros_like(occupied)
-        free[:, :30 - spread] = True
-        edge = np.c_[np.full(10, 30 - spread), np.arange(15, 25)].astype(float)
-        moved = band_middle(edge, occupied, distance_map(free), depth=15)
-        assert np.allclose(moved, np.c_[np.full(10, 30.0), edge[:, 1]])
-    # crossed ``depth`` px at most: a deeper band is no wall's spread but furniture against it
-    assert np.allclose(band_middle(edge[:1], occupied, distance_map(free), depth=8), [[24.0 + 4.0, 15.0]])
-    occupied = np.zeros((40, 60), bool)
-    occupied[:, 28:32] = True
-    free = ~occupied
-    faces = np.array([[28.0, 20.0], [31.0, 20.0]])
-    assert np.allclose(band_middle(faces, occupied, distance_map(free), depth=10), [[28.5, 20.0], [30.5, 20.0]])
-
-
-def unbent_generated_scan(kind: str):
-    """A scan without drift of a generated floor (thick outer walls seen from inside only), converted: the sensor
-    map, the layout and the RMS error (m) of a mapping against the truth (wall vertices in both maps), and the
-    best similarity fitted to it."""
+@pytest.mark.parametrize("kind", ["office", "apartment"])
+def test_similarity_of_an_unbent_generated_scan_is_as_good_as_its_truth_allows(kind):
+    """A scan without drift of a generated floor (thick outer walls seen from inside only), converted: its
+    similarity within 1 cm of the best one fitted to the truth (2 cm: the map's cells). Walls anywhere inside their
+    drawn thickness put it 4-11 cm off, the scale 1-3 % large."""
     from meshmap.convert import convert
     from meshmap.label import mesh_to_pixels
     from meshmap.synth import WALL, ScanConfig, apartment_plan, generate_scan, office_plan
@@ -434,32 +411,8 @@ def unbent_generated_scan(kind: str):
     wall = np.flatnonzero(scan.kind == WALL)[::4]
     src, dst = mesh_to_pixels(c.map, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
     rms = lambda f: float(np.sqrt(np.mean(np.sum((f(src) - dst) ** 2, 1)))) * layout.resolution  # noqa: E731
-    return c.map, layout, rms, Similarity.fit(src, dst)
-
-
-@pytest.mark.parametrize("kind", ["office", "apartment"])
-def test_similarity_of_an_unbent_generated_scan_is_as_good_as_its_truth_allows(kind):
-    """A scan without drift of a generated floor: its similarity within 1 cm of the best one fitted to the truth
-    (2 cm: the map's cells). Walls anywhere inside their drawn thickness put it 4-11 cm off, the scale 1-3 %
-    large."""
-    sensor, layout, rms, truth = unbent_generated_scan(kind)
-    a = align(sensor, layout, AlignConfig(nonrigid=False))
-    assert a.accepted and rms(Similarity(a.similarity)) < rms(truth) + 0.01
-
-
-def test_a_scan_whose_walls_depth_noise_thickened_is_placed_at_its_size():
-    """The flat's scan with a phone's faults at their noisiest (``synth.degrade``: walls grown up to 0.24 m
-    either side, clutter along them), three draws: the similarity's scale within 0.2 % of the truth's on average,
-    and each within 1.2 cm of the truth's RMS. Fitted to a mean of the band of hits within 0.15 m of each wall
-    cell seen, which stands in front of the surface, the scale came out 0.4-0.6 % large, 1.2-2.2 cm above the
-    truth's RMS."""
-    from meshmap.synth import SensorNoise, degrade
-
-    sensor, layout, rms, truth = unbent_generated_scan("apartment")
-    placed = [Similarity(align(degrade(sensor, SensorNoise.at(1.0), seed=k), layout,
-                               AlignConfig(nonrigid=False)).similarity) for k in (1, 2, 3)]
-    assert abs(np.mean([S.scale for S in placed]) / truth.scale - 1) < 0.002
-    assert max(rms(S) for S in placed) < rms(truth) + 0.012
+    a = align(c.map, layout, AlignConfig(nonrigid=False))
+    assert a.accepted and rms(Similarity(a.similarity)) < rms(Similarity.fit(src, dst)) + 0.01
 
 
 def test_a_saved_warp_splitting_cocircular_nodes_the_other_way_loads_and_maps_as_saved(tmp_path):

@@ -68,9 +68,7 @@ def _bend(q: np.ndarray, amplitude: float, centre: float = 180.0, half: float = 
 def scan(layout: OccupancyMap, angle_deg: float, scale: float, bend: float = 0.0, keep_x: tuple = (0, 1),
          clutter: int = 0, seed: int = 0) -> Scan:
     """A sensor map of ``layout`` seen through a similarity (sensor px -> layout px) of ``scale`` and
-    ``angle_deg`` plus a bend, keeping only the part of the building with x in ``keep_x`` (fractions). Its walls
-    are the layout's faces, the occupied cells next to its free space, as a sensor sees them: the middle of a
-    drawn wall's whole mass lies behind the face the layout is matched by."""
+    ``angle_deg`` plus a bend, keeping only the part of the building with x in ``keep_x`` (fractions)."""
     h, w = layout.shape
     side = int(np.ceil(np.hypot(h, w) / scale)) + 10
     angle = np.deg2rad(angle_deg)
@@ -82,8 +80,7 @@ def scan(layout: OccupancyMap, angle_deg: float, scale: float, bend: float = 0.0
     p = np.c_[gx.ravel(), gy.ravel()]
     s = Scan(None, sim, bend)
     q = s.truth(p).reshape(side, side, 2).astype(np.float32)
-    faces = layout.occupied & (cv2.dilate(layout.free.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
-    occ = cv2.remap(faces.astype(np.float32), q[..., 0], q[..., 1], cv2.INTER_LINEAR, borderValue=0) > 0.25
+    occ = cv2.remap(layout.occupied.astype(np.float32), q[..., 0], q[..., 1], cv2.INTER_LINEAR, borderValue=0) > 0.25
     free = cv2.remap(layout.free.astype(np.uint8), q[..., 0], q[..., 1], cv2.INTER_NEAREST, borderValue=0) > 0
     inside = (q[..., 0] >= keep_x[0] * w) & (q[..., 0] <= keep_x[1] * w)
     rng = np.random.default_rng(seed)

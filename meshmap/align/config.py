@@ -47,11 +47,10 @@ class SearchConfig:
     # near a sensor wall's spread (0.25 m leaves generated floors 1-2 cm off where their truth is 2 cm)
     wall_band: float = 0.1  # m of the sensor map: the last refinement fits the occupied cells this close to its
     # free space (both cells straddling a wall's face at 0.05 m/px), not clutter or the far side of thick walls
-    wall_middle: float | None = 0.5  # m: ... each moved across its wall to the middle of its band of cells,
-    # crossed this deep at most (``optimize.band_middle``): depth noise spreads a wall's hits to either side of its
-    # surface, so the face next to free space stands in front of it and a room's faces make the room look small
-    # (degraded small scans came out 2-4 % large); None fits the faces. The noisiest maps of ``synth.degrade``
-    # grow walls 0.24 m either side: a band of cells deeper than this is no wall's spread but clutter against it
+    wall_middle: float | None = 0.15  # m: ... each moved to the middle of its wall's band of cells this close
+    # (``OptimizeConfig.wall_middle``): depth noise spreads a wall's hits to either side of its surface, so the
+    # face next to free space stands in front of it and a room's faces make the room look small (degraded small
+    # scans came out 2-4 % large); None fits the faces
     sided: bool = False  # True: the last refinement matches each wall cell the sensor saw to the layout's faces
     # looking its way only (``fitness.sided_face_distance``): a partition's two faces, 0.1 m apart, pull a wall's
     # band of cells onto its middle, and refined from the truth the 24 rooms of rooms.py's flats scanned alone came

@@ -64,8 +64,7 @@ def wall_middle(X: np.ndarray, occupied: np.ndarray, free_distance: np.ndarray, 
     free space on its side (the way away from free space, the gradient of ``free_distance``, the distance in
     px of every cell to the nearest free one, less than 90 degrees from its own): across a wall seen from one
     side, the middle of its band of cells; of a thin wall seen from both, the middle of this side's half;
-    along a wall, where it was. For corners, where there is no one way across (:func:`band_middle` for the
-    cells of straight walls)."""
+    along a wall, where it was."""
     if not len(X) or not (free_distance == 0).any():
         return X
     h, w = occupied.shape
@@ -79,36 +78,6 @@ def wall_middle(X: np.ndarray, occupied: np.ndarray, free_distance: np.ndarray, 
     n = on.sum(1)
     mean = np.c_[(on * cx).sum(1), (on * cy).sum(1)] / np.maximum(n, 1)[:, None]
     return np.where(n[:, None] > 0, mean, X)
-
-
-def band_middle(X: np.ndarray, occupied: np.ndarray, free_distance: np.ndarray, depth: float) -> np.ndarray:
-    """Each point (x, y) moved across its wall, away from the free space it faces (up the gradient of
-    ``free_distance``, the distance in px of every cell to the nearest free one), to the middle of the run of
-    occupied cells that starts at its cell: the middle of its wall's band of cells, where the surface is
-    (a sensor's hits spread to either side of it). The run stops at the first cell that is not occupied or that
-    faces other free space (a wall seen from both sides: the middle of this side's half), or after ``depth``
-    px; a point without free space near or off a wall stays where it was.
-
-    For the cells of straight walls, whose way across is clear; :func:`wall_middle`, the mean of the band's cells
-    round a point, reaches only as deep as its radius: on walls grown 0.2 m either side by depth noise it stood
-    3 cm in front of the surface, and small scans came out 1-2 % large.
-    """
-    if not len(X) or not (free_distance == 0).any():
-        return X
-    h, w = occupied.shape
-    x0, y0 = (np.clip(np.rint(X[:, k]).astype(int), 0, n - 1) for k, n in ((0, w), (1, h)))
-    away = _away_from_free(free_distance, x0, y0).astype(float)
-    length = np.linalg.norm(away, axis=1, keepdims=True)
-    n = np.divide(away, length, out=np.zeros_like(away), where=length > 0)
-    t = np.arange(int(np.ceil(depth)) + 1, dtype=float)  # px along the way across, one cell a step
-    x, y = np.rint(x0[:, None] + n[:, :1] * t).astype(int), np.rint(y0[:, None] + n[:, 1:] * t).astype(int)
-    inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)  # (beyond the image nothing was seen)
-    x, y = np.clip(x, 0, w - 1), np.clip(y, 0, h - 1)
-    facing = np.sum(_away_from_free(free_distance, x, y) * n[:, None], -1) > 0  # the same free space as its own
-    on = occupied[y, x] & inside & np.c_[np.ones(len(X), bool), facing[:, 1:]]
-    run = np.cumprod(on, axis=1).sum(1)  # the cells crossed, the point's own first
-    middle = np.c_[x0, y0] + n * (np.maximum(run - 1, 0) / 2.0)[:, None]
-    return np.where((length > 0) & (run[:, None] > 0), middle, X)
 
 
 def free_side(X: np.ndarray, free_distance: np.ndarray) -> np.ndarray:

@@ -23,7 +23,7 @@ from meshmap.align.fitness import distance_map, face_distance, fitness_map, grad
 from meshmap.align.global_search import Hypothesis, global_search, similarity_ascent, subsample, walled_in
 from meshmap.align.hints import Hints
 from meshmap.align.optimize import (Ascent, coherency_weights, coherent_ascent, cross_validation_folds,
-                                    band_middle, free_side, free_space_gain, held_out_gain, wall_middle, warp_share,
+                                    free_side, free_space_gain, held_out_gain, wall_middle, warp_share,
                                     with_counterpart)
 from meshmap.align.similarity import Similarity
 from meshmap.align.verdict import Cells, distinct, judge, verdict_terms
@@ -123,7 +123,7 @@ def prepare_sensor(sensor: OccupancyMap, cfg: AlignConfig = AlignConfig()) -> Se
     walls = subsample(walls, search.max_points)
     sides = free_side(walls, to_free)  # (before moving to the middle of its wall)
     if search.wall_middle is not None:
-        walls = band_middle(walls, m.occupied, to_free, px(search.wall_middle))
+        walls = wall_middle(walls, m.occupied, to_free, px(search.wall_middle))
     return SensorSide(m, corner, occupied - int(np.count_nonzero(sensor.occupied)), to_free, cells, free, walls,
                       sides, centroid(~m.unknown), time.perf_counter() - t, made_of)
 
