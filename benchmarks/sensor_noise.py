@@ -14,7 +14,9 @@ each (``SensorNoise.random``). Every map's terms are those of
 :func:`meshmap.align.verdict.verdict_terms` with the default VerdictConfig and the similarity
 as the warp (distortion is 0 and not printed). Image statistics: the share of the known
 cells occupied, the walls' mean thickness (occupied cells per skeleton cell), the median wall
-run (half of the skeleton's length lies in connected pieces at least this long), the share of
+run (half of the skeleton's length lies in connected pieces at least this long), the share of the
+walls' cells next to free space whose cell 0.1 m behind, across the wall, is occupied too (how deep a
+wall's band of hits stays solid: a sensor's spread thins out, walls grown evenly do not), the share of
 free cells more than 1 m from the layout's free space (outside the true building).
 
 Each cell prints min / median / max over the row's maps. The noise's amounts were chosen by
@@ -44,6 +46,7 @@ from meshmap.align import VerdictConfig  # noqa: E402
 from meshmap.align.config import PointsConfig  # noqa: E402
 from meshmap.align.control_points import control_points  # noqa: E402
 from meshmap.align.fitness import distance_map, face_distance  # noqa: E402
+from meshmap.align.optimize import free_side  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import Cells, verdict_terms  # noqa: E402
 from meshmap.fileio import write_image  # noqa: E402
@@ -51,9 +54,10 @@ from meshmap.occupancy import OccupancyMap  # noqa: E402
 from meshmap.synth import SensorNoise, degrade  # noqa: E402
 
 LEVELS = (0.25, 0.5, 0.75, 1.0)
-TERMS = ("forward", "reverse", "contradiction", "explained", "area", "evidence")
-STATS = ("occupied", "thickness m", "wall run m", "free out")
+TERMS = ("forward", "reverse", "contradiction", "explained", "area", "evidence", "bounds")
+STATS = ("occupied", "thickness m", "wall run m", "behind 0.1 m", "free out")
 OUTSIDE = 1.0  # m from the layout's free space: outside the building
+BEHIND = 0.1  # m behind a wall's face, across it: where a sensor's hits thin out
 TRUTH = 0.5  # m RMS: a scan whose truth fits no similarity better is left out (named)
 
 
@@ -76,7 +80,8 @@ def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictC
     px = sensor.metres_to_pixels
     known = ~sensor.unknown
     cells = Cells.sample(sensor.occupied, sensor.free, known, maps.layout.occupied, px(cfg.sigma), cfg)
-    t = verdict_terms(cells, distance_map(sensor.occupied), maps.walls, maps.free, S, S.inverse(), sigma_layout=px(cfg.sigma) * S.scale,
+    t = verdict_terms(cells, distance_map(sensor.occupied), distance_map(~sensor.free), maps.walls, maps.free, S,
+                      S.inverse(), sigma_layout=px(cfg.sigma) * S.scale,
                       sigma_sensor=px(cfg.sigma), tolerance_layout=px(cfg.tolerance) * S.scale,
                       distortion=float(np.log10(cfg.distortion_floor)),
                       area=float(np.log10(max(known.sum() * sensor.resolution ** 2, 1e-3))),
@@ -95,7 +100,23 @@ def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictC
             "occupied": sensor.occupied.sum() / max(known.sum(), 1),
             "thickness m": sensor.occupied.sum() / max(skeleton.sum(), 1) * sensor.resolution,
             "wall run m": _weighted_median(length, length) if len(length) else 0.0,
+            "behind 0.1 m": _behind(sensor),
             "free out": float(far.mean()) if len(far) else 0.0}
+
+
+def _behind(sensor: OccupancyMap, depth: float = BEHIND, band: float = 0.1) -> float:
+    """The share of the walls' cells next to free space (within ``band`` m of it) whose cell ``depth`` m behind,
+    across the wall away from the free space, is occupied too: how deep a wall's band of hits stays solid (a
+    sensor's hits thin out behind the face; walls grown evenly do not)."""
+    to_free = distance_map(sensor.free)
+    seen = np.argwhere(sensor.occupied & (to_free <= sensor.metres_to_pixels(band)))[:, ::-1].astype(float)
+    if not len(seen):
+        return 0.0
+    sides = free_side(seen, to_free)
+    q = np.rint(seen - sides * sensor.metres_to_pixels(depth)).astype(int)[sides.any(1)]
+    h, w = sensor.shape
+    q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
+    return float(sensor.occupied[q[:, 1], q[:, 0]].mean()) if len(q) else 0.0
 
 
 def _weighted_median(values: np.ndarray, weights: np.ndarray) -> float:
