@@ -67,7 +67,9 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from halmstad import ENVS, associations, keypoints, robust_similarity  # noqa: E402
 
 from meshmap.align import AlignConfig, VerdictConfig, align  # noqa: E402
+from meshmap.align.fitness import distance_map  # noqa: E402
 from meshmap.align.hints import Hints  # noqa: E402
+from meshmap.align.optimize import free_side  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.config import TERMS  # noqa: E402
 from meshmap.align.verdict import distinct, judge  # noqa: E402
@@ -90,6 +92,7 @@ HOME_AREA = 300.0  # m^2 of inside: a --plans plan smaller is paired with homes,
 SUCCESS = 1.0  # m RMS
 ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
+BEHIND = 0.1  # m behind a wall's face, across it: where a sensor's hits thin out (:func:`solidity`)
 # what each term means for a right placement: more fitness, walls explained, area seen and floor bounded speak for
 # it, more contradiction and distortion against it
 SIGNS = np.array([1, 1, -1, 1, -1, 1, 1, 1])
@@ -220,6 +223,22 @@ def wall_truth(scan, sensor: OccupancyMap, layout: OccupancyMap) -> tuple[np.nda
     wall = np.flatnonzero(scan.kind == WALL)
     wall = wall[np.random.default_rng(0).choice(len(wall), min(3000, len(wall)), replace=False)]
     return mesh_to_pixels(sensor, np.asarray(scan.mesh.vertices)[wall]), layout.world_to_pixel(scan.true_xy[wall])
+
+
+def solidity(sensor: OccupancyMap, depth: float = BEHIND, band: float = 0.1) -> float:
+    """The share of the walls' cells next to free space (within ``band`` m of it) whose cell ``depth`` m behind,
+    across the wall away from the free space, is occupied too: how deep a wall's band of hits stays solid. A
+    sensor's hits thin out behind the face (the Halmstad maps: 0.20-0.47); ``degrade`` grows walls evenly, above
+    level 0.5 solider than any real map's."""
+    to_free = distance_map(sensor.free)
+    seen = np.argwhere(sensor.occupied & (to_free <= sensor.metres_to_pixels(band)))[:, ::-1].astype(float)
+    if not len(seen):
+        return 0.0
+    sides = free_side(seen, to_free)
+    q = np.rint(seen - sides * sensor.metres_to_pixels(depth)).astype(int)[sides.any(1)]
+    h, w = sensor.shape
+    q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
+    return float(sensor.occupied[q[:, 1], q[:, 0]].mean()) if len(q) else 0.0
 
 
 def enclosed(plan, room: int) -> float:
@@ -652,10 +671,41 @@ def against(results: list[Result], other: Path, by: float = 0.002) -> None:
           + ("\n  crossing: " + ", ".join(crossed) if crossed else ""))
 
 
-def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = True) -> VerdictConfig:
-    """The buildings fitted on: each judged by the verdict fitted on the others, the fit on all of them, and
-    the shipped verdict on the same cases (``learn_weights`` False: the shipped weights kept, the bars fitted); returns
-    the fit on all of them."""
+def by_noise(results: list[Result], names: list[str], fitted: dict[str, VerdictConfig], solid: dict[str, float]
+             ) -> None:
+    """The generated and ipa buildings' cases (both kinds) by their sensor maps' noise: clean, degraded with walls
+    no solider than the real maps' (:func:`solidity` at most the Halmstad maps' highest), degraded solider than
+    any real map's; ``fitted`` judges each."""
+    real = [solid[r.case] for r in results if r.building in ENVS and r.case in solid]
+    if not real:
+        return
+    bar = max(real)
+    groups: dict[str, list[Result]] = {}
+    for r in results:
+        if r.building in names and r.building not in ENVS and r.case in solid:
+            kind = "clean" if not r.case.endswith("_noisy") else \
+                "degraded as real" if solid[r.case] <= bar else "solider walls"
+            groups.setdefault(kind, []).append(r)
+    print(f"\nBy the sensor maps' noise (walls solid 0.1 m behind their face: real maps {min(real):.2f}-{bar:.2f})")
+    print(f"{'maps':18s} {'cases':>5s} {'success':>7s} {'acc.wrong':>9s} {'ref.right':>9s} {'ambig':>5s} "
+          f"{'median m':>8s}")
+    for kind in ("clean", "degraded as real", "solider walls"):
+        mine = groups.get(kind, [])
+        if not mine:
+            continue
+        answers = [(r, *outcome(r, fitted[r.building])) for r in mine]
+        counts = np.sum([tallies(r, status, error) for r, status, error in answers], 0)
+        errors = [error for r, _, error in answers if r.right]
+        refused = [f"{r.case} ({solid[r.case]:.2f})" for r, status, error in answers if tallies(r, status, error)[2]]
+        print(f"{kind:18s} {len(mine):5d} {counts[0]:7d} {counts[1]:9d} {counts[2]:9d} {counts[3]:5d} "
+              f"{np.median(errors):8.3f}{'   refused right: ' + ', '.join(refused) if refused else ''}")
+
+
+def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = True,
+             solid: dict[str, float] | None = None) -> VerdictConfig:
+    """The buildings fitted on: each judged by the verdict fitted on the others (and, with ``solid``, the
+    cases by their maps' noise: :func:`by_noise`), the fit on all of them, and the shipped verdict on the same
+    cases (``learn_weights`` False: the shipped weights kept, the bars fitted); returns the fit on all of them."""
     names = list(dict.fromkeys(r.building for r in results))
     # a building is held out of every case it takes part in: its sensor maps and its layout
     others = {b: [r for r in results if b not in (r.building, r.layout)] for b in names}
@@ -665,6 +715,8 @@ def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = T
     print("\nLeave one building out: the verdict fitted on the others, judged on it "
           "(right-building and wrong-building cases of its sensor maps)")
     table(results, names, fitted)
+    if solid:
+        by_noise(results, names, fitted, solid)
     everything = fit(results, base, learn_weights=learn_weights)
     print(f"\nterms {', '.join(TERMS)}")
     print(f"fitted on all buildings: weights {everything.weights}, threshold {everything.threshold}, "
@@ -714,7 +766,8 @@ def main() -> None:
     unseen = [b.name for b in bs if not b.fitted_on and any(r.building == b.name for r in everywhere)]
     results = [r for r in everywhere if r.building not in unseen]  # (no other building is paired with theirs)
     base = VerdictConfig().for_layout(args.known_scale)
-    everything = held_out(results, base, learn_weights=not (args.known_scale or args.keep_weights)) \
+    solid = {c.name: solidity(c.sensor) for b in bs for c in b.cases}
+    everything = held_out(results, base, learn_weights=not (args.known_scale or args.keep_weights), solid=solid) \
         if results else base  # (--only a real plan)
     if unseen:
         judge_by, said = ((everything, "the bars fitted on all the buildings above") if args.known_scale else

@@ -40,13 +40,12 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from heldout import Building, buildings  # noqa: E402
+from heldout import Building, buildings, solidity  # noqa: E402
 
 from meshmap.align import VerdictConfig  # noqa: E402
 from meshmap.align.config import PointsConfig  # noqa: E402
 from meshmap.align.control_points import control_points  # noqa: E402
 from meshmap.align.fitness import distance_map, face_distance  # noqa: E402
-from meshmap.align.optimize import free_side  # noqa: E402
 from meshmap.align.similarity import Similarity  # noqa: E402
 from meshmap.align.verdict import Cells, verdict_terms  # noqa: E402
 from meshmap.fileio import write_image  # noqa: E402
@@ -57,7 +56,6 @@ LEVELS = (0.25, 0.5, 0.75, 1.0)
 TERMS = ("forward", "reverse", "contradiction", "explained", "area", "evidence", "bounds")
 STATS = ("occupied", "thickness m", "wall run m", "behind 0.1 m", "free out")
 OUTSIDE = 1.0  # m from the layout's free space: outside the building
-BEHIND = 0.1  # m behind a wall's face, across it: where a sensor's hits thin out
 TRUTH = 0.5  # m RMS: a scan whose truth fits no similarity better is left out (named)
 
 
@@ -100,23 +98,8 @@ def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictC
             "occupied": sensor.occupied.sum() / max(known.sum(), 1),
             "thickness m": sensor.occupied.sum() / max(skeleton.sum(), 1) * sensor.resolution,
             "wall run m": _weighted_median(length, length) if len(length) else 0.0,
-            "behind 0.1 m": _behind(sensor),
+            "behind 0.1 m": solidity(sensor),
             "free out": float(far.mean()) if len(far) else 0.0}
-
-
-def _behind(sensor: OccupancyMap, depth: float = BEHIND, band: float = 0.1) -> float:
-    """The share of the walls' cells next to free space (within ``band`` m of it) whose cell ``depth`` m behind,
-    across the wall away from the free space, is occupied too: how deep a wall's band of hits stays solid (a
-    sensor's hits thin out behind the face; walls grown evenly do not)."""
-    to_free = distance_map(sensor.free)
-    seen = np.argwhere(sensor.occupied & (to_free <= sensor.metres_to_pixels(band)))[:, ::-1].astype(float)
-    if not len(seen):
-        return 0.0
-    sides = free_side(seen, to_free)
-    q = np.rint(seen - sides * sensor.metres_to_pixels(depth)).astype(int)[sides.any(1)]
-    h, w = sensor.shape
-    q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
-    return float(sensor.occupied[q[:, 1], q[:, 0]].mean()) if len(q) else 0.0
 
 
 def _weighted_median(values: np.ndarray, weights: np.ndarray) -> float:
