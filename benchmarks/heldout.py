@@ -92,6 +92,7 @@ HOME_AREA = 300.0  # m^2 of inside: a --plans plan smaller is paired with homes,
 SUCCESS = 1.0  # m RMS
 ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
+WORSE = 0.002  # m: a warp this much worse than its similarity made the answer worse
 BEHIND = 0.1  # m behind a wall's face, across it: where a sensor's hits thin out (:func:`solidity`)
 # what each term means for a right placement: more fitness, walls explained, area seen and floor bounded speak for
 # it, more contradiction and distortion against it
@@ -629,7 +630,7 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
     warp_against_similarity(results, names)
 
 
-def warp_against_similarity(results: list[Result], names: list[str], worse: float = 0.002) -> None:
+def warp_against_similarity(results: list[Result], names: list[str], worse: float = WORSE) -> None:
     """What the nonrigid stage did to the right answers (the best placement within SUCCESS, whatever the verdict
     said of it): each building's median error against its similarity alone's, and the cases it made worse by
     more than ``worse`` m. The verdict does not enter: this is the warp's cross-validation judged by the truth."""
@@ -675,7 +676,8 @@ def by_noise(results: list[Result], names: list[str], fitted: dict[str, VerdictC
              ) -> None:
     """The generated and ipa buildings' cases (both kinds) by their sensor maps' noise: clean, degraded with walls
     no solider than the real maps' (:func:`solidity` at most the Halmstad maps' highest), degraded solider than
-    any real map's; ``fitted`` judges each."""
+    any real map's; ``fitted`` judges each. "warp worse": right answers whose warp is more than ``WORSE`` m worse
+    than their similarity (:func:`warp_against_similarity`)."""
     real = [solid[r.case] for r in results if r.building in ENVS and r.case in solid]
     if not real:
         return
@@ -688,7 +690,7 @@ def by_noise(results: list[Result], names: list[str], fitted: dict[str, VerdictC
             groups.setdefault(kind, []).append(r)
     print(f"\nBy the sensor maps' noise (walls solid 0.1 m behind their face: real maps {min(real):.2f}-{bar:.2f})")
     print(f"{'maps':18s} {'cases':>5s} {'success':>7s} {'acc.wrong':>9s} {'ref.right':>9s} {'ambig':>5s} "
-          f"{'median m':>8s}")
+          f"{'median m':>8s} {'warp worse':>10s}")
     for kind in ("clean", "degraded as real", "solider walls"):
         mine = groups.get(kind, [])
         if not mine:
@@ -697,8 +699,10 @@ def by_noise(results: list[Result], names: list[str], fitted: dict[str, VerdictC
         counts = np.sum([tallies(r, status, error) for r, status, error in answers], 0)
         errors = [error for r, _, error in answers if r.right]
         refused = [f"{r.case} ({solid[r.case]:.2f})" for r, status, error in answers if tallies(r, status, error)[2]]
+        worse = sum(r.right and r.similarity_error is not None and r.best_error < SUCCESS
+                    and r.best_error > r.similarity_error + WORSE for r in mine)  # as warp_against_similarity counts
         print(f"{kind:18s} {len(mine):5d} {counts[0]:7d} {counts[1]:9d} {counts[2]:9d} {counts[3]:5d} "
-              f"{np.median(errors):8.3f}{'   refused right: ' + ', '.join(refused) if refused else ''}")
+              f"{np.median(errors):8.3f} {worse:10d}{'   refused right: ' + ', '.join(refused) if refused else ''}")
 
 
 def held_out(results: list[Result], base: VerdictConfig, learn_weights: bool = True,
