@@ -1,0 +1,52 @@
+"""The benchmarks' own measures against constructed truth, on the aligner's current interfaces (CI runs no
+benchmark: ``sensor_noise.py`` stopped at its first map for sessions when the verdict's terms changed)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from meshmap.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
+from test_align_synthetic import office_layout, scan
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+import heldout  # noqa: E402
+import sensor_noise  # noqa: E402
+
+
+def room_with_shelves(share: float) -> OccupancyMap:
+    """A 6 m x 4 m room at 0.05 m, walls one cell thick, unknown beyond; along the left wall, ``share`` of its rows
+    grown 0.3 m solid behind it (6 cells, away from the room)."""
+    grid = np.full((120, 200), UNKNOWN, np.uint8)
+    cv2.rectangle(grid, (40, 20), (160, 100), FREE, -1)
+    cv2.rectangle(grid, (40, 20), (160, 100), OCCUPIED, 1)
+    rows = np.arange(21, 100)
+    grown = rows[: int(round(share * len(rows)))]
+    grid[grown, 34:40] = OCCUPIED
+    return OccupancyMap(grid, 0.05)
+
+
+def test_solidity_is_the_share_of_seen_wall_cells_occupied_a_tenth_of_a_metre_behind():
+    """Walls one cell thick: nothing is occupied 0.1 m (2 cells) behind them. Where the left wall is grown solid,
+    both of its cells within 0.1 m of the room (the face and the one behind) have an occupied cell 2 cells further
+    back; every other wall cell seen has none: the share is those cells over all seen."""
+    rim = 2 * 121 + 2 * 79  # the room's wall cells: 121 along the top and bottom, 79 more down either side
+    for share in (0.0, 0.25, 1.0):
+        grown = int(round(share * 79))  # rows of the left wall grown: their face and the cell behind it are seen
+        assert heldout.solidity(room_with_shelves(share)) == pytest.approx(2 * grown / (rim + grown), abs=1e-9)
+
+
+def test_sensor_noise_measures_a_scan_at_its_true_pose_as_fitting():
+    """``sensor_noise.measure`` with the verdict's current terms: a partial scan of the office at the similarity
+    that made it fits (forward and reverse fitness high, no free space contradicting the walls, none outside the
+    building); each term and statistic is printed, so each is there."""
+    layout = office_layout()
+    s = scan(layout, 30.0, scale=1.1, keep_x=(0.0, 0.7))
+    m = sensor_noise.measure(s.sensor, sensor_noise.LayoutMaps.of(layout), s.similarity)
+    assert set(sensor_noise.TERMS + sensor_noise.STATS) <= set(m)
+    assert m["forward"] > 0.8 and m["reverse"] > 0.6 and m["contradiction"] < 0.01 and m["free out"] == 0.0
