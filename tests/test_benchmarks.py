@@ -19,7 +19,7 @@ import heldout  # noqa: E402
 import sensor_noise  # noqa: E402
 
 
-def room_with_shelves(share: float) -> OccupancyMap:
+def room_with_a_thick_wall(share: float) -> OccupancyMap:
     """A 6 m x 4 m room at 0.05 m, walls one cell thick, unknown beyond; along the left wall, ``share`` of its rows
     grown 0.3 m solid behind it (6 cells, away from the room)."""
     grid = np.full((120, 200), UNKNOWN, np.uint8)
@@ -38,7 +38,7 @@ def test_solidity_is_the_share_of_seen_wall_cells_occupied_a_tenth_of_a_metre_be
     rim = 2 * 121 + 2 * 79  # the room's wall cells: 121 along the top and bottom, 79 more down either side
     for share in (0.0, 0.25, 1.0):
         grown = int(round(share * 79))  # rows of the left wall grown: their face and the cell behind it are seen
-        assert heldout.solidity(room_with_shelves(share)) == pytest.approx(2 * grown / (rim + grown), abs=1e-9)
+        assert heldout.solidity(room_with_a_thick_wall(share)) == pytest.approx(2 * grown / (rim + grown), abs=1e-9)
 
 
 def test_sensor_noise_measures_a_scan_at_its_true_pose_as_fitting():
