@@ -630,12 +630,22 @@ def table(results: list[Result], names: list[str], fitted: dict[str, VerdictConf
     warp_against_similarity(results, names)
 
 
+def warp_measured(r: Result) -> bool:
+    """A right answer (the best placement within SUCCESS, whatever the verdict said of it) whose similarity
+    alone's error was kept: what :func:`warp_worse` can judge."""
+    return r.right and r.similarity_error is not None and r.best_error < SUCCESS
+
+
+def warp_worse(r: Result, worse: float = WORSE) -> bool:
+    """The nonrigid stage made the answer ``r`` (:func:`warp_measured`) more than ``worse`` m worse."""
+    return r.best_error > r.similarity_error + worse
+
+
 def warp_against_similarity(results: list[Result], names: list[str], worse: float = WORSE) -> None:
-    """What the nonrigid stage did to the right answers (the best placement within SUCCESS, whatever the verdict
-    said of it): each building's median error against its similarity alone's, and the cases it made worse by
-    more than ``worse`` m. The verdict does not enter: this is the warp's cross-validation judged by the truth."""
-    mine = {name: [r for r in results if r.building == name and r.right and r.similarity_error is not None
-                   and r.best_error < SUCCESS] for name in names}
+    """What the nonrigid stage did to the right answers (:func:`warp_measured`): each building's median error
+    against its similarity alone's, and the cases it made worse by more than ``worse`` m. The verdict does not
+    enter: this is the warp's cross-validation judged by the truth."""
+    mine = {name: [r for r in results if r.building == name and warp_measured(r)] for name in names}
     measured = [name for name in names if mine[name]]
     if not measured:  # (alignments cached before the similarity's error was kept)
         return
@@ -643,8 +653,7 @@ def warp_against_similarity(results: list[Result], names: list[str], worse: floa
                       np.median([r.similarity_error for r in mine[name]])) for name in measured}
     above = [f"{name} {warp:.3f} > {alone:.3f}" for name, (warp, alone) in medians.items() if warp > alone]
     cases = [r for name in measured for r in mine[name]]
-    hurt = [f"{r.case} {r.best_error:.3f} > {r.similarity_error:.3f}" for r in cases
-            if r.best_error > r.similarity_error + worse]
+    hurt = [f"{r.case} {r.best_error:.3f} > {r.similarity_error:.3f}" for r in cases if warp_worse(r, worse)]
     print(f"the warp against the similarity alone (right answers): median error above it on {len(above)} of "
           f"{len(measured)} buildings{': ' + ', '.join(above) if above else ''}; {len(hurt)} of {len(cases)} "
           f"answers more than {1000 * worse:g} mm worse{': ' + ', '.join(hurt) if hurt else ''}")
@@ -676,8 +685,7 @@ def by_noise(results: list[Result], names: list[str], fitted: dict[str, VerdictC
              ) -> None:
     """The generated and ipa buildings' cases (both kinds) by their sensor maps' noise: clean, degraded with walls
     no solider than the real maps' (:func:`solidity` at most the Halmstad maps' highest), degraded solider than
-    any real map's; ``fitted`` judges each. "warp worse": right answers whose warp is more than ``WORSE`` m worse
-    than their similarity (:func:`warp_against_similarity`)."""
+    any real map's; ``fitted`` judges each. "warp worse": :func:`warp_worse` answers."""
     real = [solid[r.case] for r in results if r.building in ENVS and r.case in solid]
     if not real:
         return
@@ -695,12 +703,12 @@ def by_noise(results: list[Result], names: list[str], fitted: dict[str, VerdictC
         mine = groups.get(kind, [])
         if not mine:
             continue
-        answers = [(r, *outcome(r, fitted[r.building])) for r in mine]
-        counts = np.sum([tallies(r, status, error) for r, status, error in answers], 0)
-        errors = [error for r, _, error in answers if r.right]
-        refused = [f"{r.case} ({solid[r.case]:.2f})" for r, status, error in answers if tallies(r, status, error)[2]]
-        worse = sum(r.right and r.similarity_error is not None and r.best_error < SUCCESS
-                    and r.best_error > r.similarity_error + WORSE for r in mine)  # as warp_against_similarity counts
+        answers = [outcome(r, fitted[r.building]) for r in mine]
+        each = np.array([tallies(r, status, error) for r, (status, error) in zip(mine, answers)])
+        counts = each.sum(0)
+        errors = [error for r, (_, error) in zip(mine, answers) if r.right]
+        refused = [f"{r.case} ({solid[r.case]:.2f})" for r, t in zip(mine, each) if t[2]]
+        worse = sum(warp_measured(r) and warp_worse(r) for r in mine)
         print(f"{kind:18s} {len(mine):5d} {counts[0]:7d} {counts[1]:9d} {counts[2]:9d} {counts[3]:5d} "
               f"{np.median(errors):8.3f} {worse:10d}{'   refused right: ' + ', '.join(refused) if refused else ''}")
 

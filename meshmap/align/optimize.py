@@ -153,14 +153,8 @@ def free_space_gain(layout_free: np.ndarray, Y: np.ndarray, free_before: np.ndar
 def _nearest(points: np.ndarray, sites: np.ndarray, block: int = 4096) -> np.ndarray:
     """Index of the nearest of ``sites`` (K, 2) to each point (N, 2): all pairs, a block of points at a time
     (K is the control points, a few hundred; a k-d tree would load scipy for it)."""
-    def nearest(p: np.ndarray) -> np.ndarray:
-        d = np.subtract.outer(p[:, 0], sites[:, 0])
-        d *= d
-        e = np.subtract.outer(p[:, 1], sites[:, 1])
-        d += e * e
-        return d.argmin(1)
-
-    return np.concatenate([nearest(p) for p in np.array_split(points, max(1, -(-len(points) // block)))])
+    return np.concatenate([squared_distances(p, sites).argmin(1)
+                           for p in np.array_split(points, max(1, -(-len(points) // block)))])
 
 
 def warp_share(Y: np.ndarray, gain: np.ndarray, free_gain: np.ndarray, free_off: np.ndarray, nodes: np.ndarray,
