@@ -94,6 +94,8 @@ ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
 WORSE = 0.002  # m: a warp this much worse than its similarity made the answer worse
 BEHIND = 0.1  # m behind a wall's face, across it: where a sensor's hits thin out (:func:`solidity`)
+PROFILE = (0.02, 0.04, 0.06, 0.08, 0.1, 0.15, 0.2, 0.3)  # m behind the face: :func:`wall_profile`
+FACE = 1.5  # cells from free space: a wall's face (next to it, or diagonally)
 # what each term means for a right placement: more fitness, walls explained, area seen and floor bounded speak for
 # it, more contradiction and distortion against it
 SIGNS = np.array([1, 1, -1, 1, -1, 1, 1, 1])
@@ -231,15 +233,30 @@ def solidity(sensor: OccupancyMap, depth: float = BEHIND, band: float = 0.1) -> 
     across the wall away from the free space, is occupied too: how deep a wall's band of hits stays solid. A
     sensor's hits thin out behind the face (the Halmstad maps: 0.20-0.47); ``degrade`` grows walls evenly, above
     level 0.5 solider than any real map's."""
+    return float(behind(sensor, (depth,), band)[0])
+
+
+def wall_profile(sensor: OccupancyMap, depths: tuple[float, ...] = PROFILE) -> np.ndarray:
+    """:func:`behind` the wall cells on the face itself (a cell, or a diagonal one, from free space), at each of
+    ``depths`` m: how a wall's hits thin out behind its face."""
+    return behind(sensor, depths, FACE * sensor.resolution)
+
+
+def behind(sensor: OccupancyMap, depths: tuple[float, ...], band: float) -> np.ndarray:
+    """For each of ``depths`` (m), the share of the walls' cells within ``band`` m of free space whose cell that
+    far behind, across the wall away from the free space, is occupied too (0 where no cell is seen)."""
     to_free = distance_map(sensor.free)
     seen = np.argwhere(sensor.occupied & (to_free <= sensor.metres_to_pixels(band)))[:, ::-1].astype(float)
     if not len(seen):
-        return 0.0
+        return np.zeros(len(depths))
     sides = free_side(seen, to_free)
-    q = np.rint(seen - sides * sensor.metres_to_pixels(depth)).astype(int)[sides.any(1)]
     h, w = sensor.shape
-    q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
-    return float(sensor.occupied[q[:, 1], q[:, 0]].mean()) if len(q) else 0.0
+    out = []
+    for depth in depths:
+        q = np.rint(seen - sides * sensor.metres_to_pixels(depth)).astype(int)[sides.any(1)]
+        q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
+        out.append(float(sensor.occupied[q[:, 1], q[:, 0]].mean()) if len(q) else 0.0)
+    return np.array(out)
 
 
 def enclosed(plan, room: int) -> float:

@@ -17,7 +17,9 @@ cells occupied, the walls' mean thickness (occupied cells per skeleton cell), th
 run (half of the skeleton's length lies in connected pieces at least this long), the share of the
 walls' cells next to free space whose cell 0.1 m behind, across the wall, is occupied too (how deep a
 wall's band of hits stays solid: a sensor's spread thins out, walls grown evenly do not), the share of
-free cells more than 1 m from the layout's free space (outside the true building).
+free cells more than 1 m from the layout's free space (outside the true building). The wall profile: of
+the wall cells on a face (next to free space), the share whose cell 2 cm to 0.3 m behind, across the wall, is
+occupied (each row's median).
 
 Each cell prints min / median / max over the row's maps. The noise's amounts were chosen by
 eye, not fitted to these numbers; the last lines say where the degraded maps' range covers the
@@ -40,7 +42,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from heldout import Building, buildings, solidity  # noqa: E402
+from heldout import PROFILE, Building, buildings, solidity, wall_profile  # noqa: E402
 
 from meshmap.align import VerdictConfig  # noqa: E402
 from meshmap.align.config import PointsConfig  # noqa: E402
@@ -99,7 +101,8 @@ def measure(sensor: OccupancyMap, maps: LayoutMaps, S: Similarity, cfg: VerdictC
             "thickness m": sensor.occupied.sum() / max(skeleton.sum(), 1) * sensor.resolution,
             "wall run m": _weighted_median(length, length) if len(length) else 0.0,
             "behind 0.1 m": solidity(sensor),
-            "free out": float(far.mean()) if len(far) else 0.0}
+            "free out": float(far.mean()) if len(far) else 0.0,
+            "profile": wall_profile(sensor)}
 
 
 def _weighted_median(values: np.ndarray, weights: np.ndarray) -> float:
@@ -145,6 +148,13 @@ def table(out: dict[str, list[dict]], keys: tuple[str, ...]) -> None:
             v = np.array([m[k] for m in ms])
             cells.append(f"{v.min():6.3f} {np.median(v):6.3f} {v.max():6.3f}")
         print(f"{name:18s} {len(ms):4d} " + " ".join(f"{c:>20s}" for c in cells))
+
+
+def profile_table(out: dict[str, list[dict]]) -> None:
+    """The median over each row's maps of the share occupied at each depth behind a wall's face."""
+    print(f"{'maps':18s} {'n':>4s} " + " ".join(f"{d:6.2f}" for d in PROFILE))
+    for name, ms in out.items():
+        print(f"{name:18s} {len(ms):4d} " + " ".join(f"{v:6.2f}" for v in np.median([m['profile'] for m in ms], 0)))
 
 
 def coverage(out: dict[str, list[dict]], keys: tuple[str, ...]) -> None:
@@ -193,6 +203,9 @@ def main() -> None:
     table(out, TERMS)
     print("\nImage statistics (min median max)")
     table(out, STATS)
+    print("\nWall profile: the share of the wall cells on a face whose cell this far behind (m), across the wall, is "
+          "occupied (median)")
+    profile_table(out)
     print("\nWhere the degraded maps (every level and draw) cover the real ones")
     coverage(out, TERMS + STATS)
 

@@ -50,3 +50,17 @@ def test_sensor_noise_measures_a_scan_at_its_true_pose_as_fitting():
     m = sensor_noise.measure(s.sensor, sensor_noise.LayoutMaps.of(layout), s.similarity)
     assert set(sensor_noise.TERMS + sensor_noise.STATS) <= set(m)
     assert m["forward"] > 0.8 and m["reverse"] > 0.6 and m["contradiction"] < 0.01 and m["free out"] == 0.0
+
+
+def test_the_wall_profile_is_the_share_of_face_cells_occupied_at_each_depth_behind():
+    """The room's face is its 400 wall cells. Where the left wall is grown 0.3 m (6 cells) behind it, its face
+    cells have an occupied cell at every depth up to 0.3 m and none beyond; no other face cell has one. At 1-2
+    cells behind that is the grown rows' share of the face exactly; deeper, a grown row next to a corner looks
+    across the corner (its way to free space turns towards it) and drops out."""
+    depths = tuple(np.arange(1, 9) * 0.05)
+    for share in (0.0, 0.25, 1.0):
+        grown = int(round(share * 79))
+        p = heldout.wall_profile(room_with_a_thick_wall(share), depths)
+        assert p[:2] == pytest.approx(grown / 400, abs=1e-9)
+        assert np.all((p[2:6] >= max(grown - 2, 0) / 400 - 1e-9) & (p[2:6] <= grown / 400 + 1e-9))
+        assert np.all(p[6:] == 0.0)
