@@ -1,7 +1,7 @@
 """Held-out evaluation of ``meshmap align`` and its verdict, one building left out at a time.
 
     python benchmarks/heldout.py [--cache /tmp/meshmap-heldout2] [--only NAME[,NAME]] [--reuse] [--plans DIR]
-                                 [--keep-weights] [--known-scale] [--against DIGEST]
+                                 [--keep-weights] [--known-scale] [--against DIGEST] [--shift PX]
 
 Buildings: Halmstad E5 (office) and HIH (home) with their real sensor maps and
 hand-annotated keypoints; the 12 ipa plans (offices, labs) read as drawings by
@@ -75,7 +75,7 @@ from meshmap.align.config import TERMS  # noqa: E402
 from meshmap.align.verdict import distinct, judge  # noqa: E402
 from meshmap.errors import MeshmapError  # noqa: E402
 from meshmap.layouts import LayoutOptions, read_layout  # noqa: E402
-from meshmap.occupancy import OccupancyMap  # noqa: E402
+from meshmap.occupancy import UNKNOWN, OccupancyMap  # noqa: E402
 
 SHARED = REPO / ".." / "shared" / "data"
 IPA = ["office_a", "office_c", "office_d", "office_f", "office_g", "office_h", "office_i",
@@ -94,7 +94,7 @@ ONE_ROOM = "_room"  # in the name of a one-room scan's case
 TRUTH = 0.5  # m RMS: a synthetic scan whose truth no similarity fits better is not a case (its next seed is)
 WORSE = 0.002  # m: a warp this much worse than its similarity made the answer worse
 BEHIND = 0.1  # m behind a wall's face, across it: where a sensor's hits thin out (:func:`solidity`)
-PROFILE = (0.02, 0.04, 0.06, 0.08, 0.1, 0.15, 0.2, 0.3)  # m behind the face: :func:`wall_profile`
+PROFILE = (0.05, 0.1, 0.15, 0.2, 0.3)  # m behind the face (:func:`wall_profile`), a cell or more of every map
 FACE = 1.5  # cells from free space: a wall's face (next to it, or diagonally)
 # what each term means for a right placement: more fitness, walls explained, area seen and floor bounded speak for
 # it, more contradiction and distortion against it
@@ -257,6 +257,13 @@ def behind(sensor: OccupancyMap, depths: tuple[float, ...], band: float) -> np.n
         q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
         out.append(float(sensor.occupied[q[:, 1], q[:, 0]].mean()) if len(q) else 0.0)
     return np.array(out)
+
+
+def shifted(case: Case, px: int) -> Case:
+    """The case with its sensor map's cells moved ``px`` cells right and down (unknown cells added above and left)
+    and its truth with them: the same scan, its cells elsewhere on the search's grid."""
+    grid = np.pad(case.sensor.grid, ((px, 0), (px, 0)), constant_values=UNKNOWN)
+    return replace(case, sensor=replace(case.sensor, grid=grid, path=None), src=case.src + px)
 
 
 def enclosed(plan, room: int) -> float:
@@ -779,12 +786,19 @@ def main() -> None:
                         "out, and judge the real plans by the bars fitted on all of them (VerdictConfig.known_*)")
     parser.add_argument("--keep-weights", action="store_true",
                         help="fit only the verdict's bars leaving one building out, the shipped weights kept")
+    parser.add_argument("--shift", type=int, default=0, metavar="PX",
+                        help="move every sensor map's cells by PX cells right and down (unknown cells added above and "
+                        "left), so that they fall elsewhere on the coarse search's grid (0.32 m cells): with "
+                        "--against the unshifted run's digest, how many answers where the cells fall decides")
     args = parser.parse_args()
     args.cache.mkdir(parents=True, exist_ok=True)
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
     aligned = args.cache / f"aligned-{code_version()}"  # --reuse: alignments made by this very code
     other = None if args.against is None else args.cache / f"aligned-{args.against}"
     bs = buildings(args.cache, args.plans)
+    if args.shift:
+        bs = [replace(b, cases=[shifted(c, args.shift) for c in b.cases]) for b in bs]
+        aligned, other = aligned / f"shift-{args.shift}", other
     if args.known_scale:  # (the Halmstad layouts' scale is an estimate, 0.83 and 1.16 of their scans': not known)
         bs = [replace(b, scale_known=True) for b in bs if b.name not in ENVS]
         aligned, other = aligned / "known-scale", other and other / "known-scale"

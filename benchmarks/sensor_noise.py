@@ -18,7 +18,7 @@ run (half of the skeleton's length lies in connected pieces at least this long),
 walls' cells next to free space whose cell 0.1 m behind, across the wall, is occupied too (how deep a
 wall's band of hits stays solid: a sensor's spread thins out, walls grown evenly do not), the share of
 free cells more than 1 m from the layout's free space (outside the true building). The wall profile: of
-the wall cells on a face (next to free space), the share whose cell 2 cm to 0.3 m behind, across the wall, is
+the wall cells on a face (next to free space), the share whose cell 0.05 to 0.3 m behind, across the wall, is
 occupied (each row's median).
 
 Each cell prints min / median / max over the row's maps. The noise's amounts were chosen by

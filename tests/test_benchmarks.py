@@ -64,3 +64,16 @@ def test_the_wall_profile_is_the_share_of_face_cells_occupied_at_each_depth_behi
         assert p[:2] == pytest.approx(grown / 400, abs=1e-9)
         assert np.all((p[2:6] >= max(grown - 2, 0) / 400 - 1e-9) & (p[2:6] <= grown / 400 + 1e-9))
         assert np.all(p[6:] == 0.0)
+
+
+def test_a_shifted_case_is_the_same_scan_its_cells_and_truth_moved_together():
+    """``heldout.py --shift``: the sensor map's cells move right and down by the shift, unknown cells fill what
+    they left, and the truth's sensor points move with them, so each still lies on the cell it lay on."""
+    m = room_with_a_thick_wall(0.5)
+    src = np.argwhere(m.occupied)[::7, ::-1].astype(float)
+    case = heldout.Case("room", "room", m, src, src * 2.0)
+    moved = heldout.shifted(case, 3)
+    assert moved.sensor.shape == (m.shape[0] + 3, m.shape[1] + 3) and moved.sensor.resolution == m.resolution
+    assert np.array_equal(moved.sensor.grid[3:, 3:], m.grid) and (moved.sensor.grid[:3] == UNKNOWN).all()
+    x, y = moved.src.astype(int).T
+    assert moved.sensor.occupied[y, x].all() and np.array_equal(moved.dst, case.dst)
