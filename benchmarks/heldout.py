@@ -237,8 +237,8 @@ def solidity(sensor: OccupancyMap, depth: float = BEHIND, band: float = 0.1) -> 
 
 
 def wall_profile(sensor: OccupancyMap, depths: tuple[float, ...] = PROFILE) -> np.ndarray:
-    """:func:`behind` the wall cells on the face itself (a cell, or a diagonal one, from free space), at each of
-    ``depths`` m: how a wall's hits thin out behind its face."""
+    """The share of the wall cells on a face (a cell, or a diagonal one, from free space) whose cell each of
+    ``depths`` m behind, across the wall, is occupied too (:func:`behind`): how a wall's hits thin out behind it."""
     return behind(sensor, depths, FACE * sensor.resolution)
 
 
@@ -798,7 +798,7 @@ def main() -> None:
     bs = buildings(args.cache, args.plans)
     if args.shift:
         bs = [replace(b, cases=[shifted(c, args.shift) for c in b.cases]) for b in bs]
-        aligned, other = aligned / f"shift-{args.shift}", other
+        aligned = aligned / f"shift-{args.shift}"  # (--against: the other code's unshifted alignments)
     if args.known_scale:  # (the Halmstad layouts' scale is an estimate, 0.83 and 1.16 of their scans': not known)
         bs = [replace(b, scale_known=True) for b in bs if b.name not in ENVS]
         aligned, other = aligned / "known-scale", other and other / "known-scale"
