@@ -250,10 +250,12 @@ def behind(sensor: OccupancyMap, depths: tuple[float, ...], band: float) -> np.n
     if not len(seen):
         return np.zeros(len(depths))
     sides = free_side(seen, to_free)
+    facing = sides.any(1)  # (a cell with free space either way has no way behind it)
+    seen, sides = seen[facing], sides[facing]
     h, w = sensor.shape
     out = []
     for depth in depths:
-        q = np.rint(seen - sides * sensor.metres_to_pixels(depth)).astype(int)[sides.any(1)]
+        q = np.rint(seen - sides * sensor.metres_to_pixels(depth)).astype(int)
         q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
         out.append(float(sensor.occupied[q[:, 1], q[:, 0]].mean()) if len(q) else 0.0)
     return np.array(out)
