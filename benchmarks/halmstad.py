@@ -1,7 +1,7 @@
 """Benchmark ``meshmap align`` on the Halmstad maps (E5 office, HIH apartment), paper Table I style.
 
     python benchmarks/halmstad.py [--data ../shared/data/halmstad] [--cross] [--only E5_0] [--repeat 3]
-                                  [--baseline ../main]
+                                  [--baseline ../main] [--cold]
 
 Every sensor map is aligned to its building's layout by the whole command
 (``meshmap align``, timed as a subprocess) and scored with the hand-annotated keypoints
@@ -17,6 +17,9 @@ the ROC AUC of the verdict's fitness and the threshold that separates best. Last
 median seconds per alignment: the whole command (wall and CPU, each map's median of
 ``--repeat`` runs) and align() by stage, with the load average (the machine is shared);
 ``--baseline DIR`` also times another checkout's command, interleaved, and prints the ratio.
+Each checkout keeps the plans it reads in a cache of its own, made empty for the run (``meshmap.layouts.cache``,
+as a user's commands on one building do): the first command on each plan reads it, and its seconds are printed
+apart; ``--cold`` turns the cache off, every command reading its plan.
 Each checkout's meshmap is compiled to bytecode before it is timed (``compileall``), as pip installs it: the
 commands do not pay for compiling its modules, which a machine setting PYTHONDONTWRITEBYTECODE (this one
 does) would otherwise make them do on every run, 0.08-0.1 s.
@@ -102,12 +105,13 @@ def rms(e: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(e)))) if len(e) else float("nan")
 
 
-def run_command(sensor: Path, layout: Path, out: Path, code: Path = REPO) -> tuple[float, float]:
-    """Wall and CPU seconds (user + system) of one ``meshmap align`` process, of the meshmap in ``code``."""
+def run_command(sensor: Path, layout: Path, out: Path, code: Path = REPO, cache: str = "off") -> tuple[float, float]:
+    """Wall and CPU seconds (user + system) of one ``meshmap align`` process, of the meshmap in ``code``, keeping
+    the plans it reads in ``cache`` (a folder, or off)."""
     t, cpu = time.perf_counter(), _children_cpu()
     proc = subprocess.run([sys.executable, "-m", "meshmap.cli", "align", str(sensor), str(layout), "-o", str(out),
                            "--src-resolution", str(RES), "--dst-resolution", str(RES)],
-                          capture_output=True, text=True, cwd=code, env=_environment(code))
+                          capture_output=True, text=True, cwd=code, env={**_environment(code), "MESHMAP_CACHE": cache})
     if proc.returncode:
         raise SystemExit(f"meshmap align {sensor.name} failed: {proc.stderr.strip()}")
     return time.perf_counter() - t, _children_cpu() - cpu
@@ -129,10 +133,14 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def align_all(data: Path, only: str, tmp: Path, repeat: int = 1, baseline: Path | None = None) -> list[MapResult]:
-    results = []
+def align_all(data: Path, only: str, tmp: Path, repeat: int = 1, baseline: Path | None = None,
+              cold: bool = False) -> tuple[list[MapResult], dict[str, float]]:
+    """Every map aligned (``repeat`` times, the median seconds kept) and scored; and the seconds of the first
+    command on each building's plan, which read it (the others read it from the cache unless ``cold``)."""
+    results, first = [], {}
     for code in filter(None, (REPO, baseline)):
         compile_code(code)
+    caches = ["off"] * 2 if cold else [str(tmp / "cache"), str(tmp / "baseline-cache")]
     for env, n in ENVS.items():
         layout_path = data / "maps" / env / "layout" / f"{env}_layout.png"
         layout_h = OccupancyMap.load(layout_path, RES).shape[0]
@@ -142,9 +150,11 @@ def align_all(data: Path, only: str, tmp: Path, repeat: int = 1, baseline: Path 
             if only not in name:
                 continue
             sensor_path = data / "maps" / env / "pseudo_occupancy" / f"{name}.png"
-            runs = [[run_command(sensor_path, layout_path, tmp / f"{name}.json")]
-                    + ([run_command(sensor_path, layout_path, tmp / "baseline.json", baseline)] if baseline else [])
+            runs = [[run_command(sensor_path, layout_path, tmp / f"{name}.json", REPO, caches[0])]
+                    + ([run_command(sensor_path, layout_path, tmp / "baseline.json", baseline, caches[1])]
+                       if baseline else [])
                     for _ in range(repeat)]  # interleaved with the baseline: both see the same load
+            first.setdefault(env, runs[0][0][0])
             (seconds, cpu), *before = np.median(runs, axis=0)
             A = Alignment.load(tmp / f"{name}.json")
             ks = keypoints(data, name, A.src_shape[0])
@@ -158,6 +168,7 @@ def align_all(data: Path, only: str, tmp: Path, repeat: int = 1, baseline: Path 
             print(f"  {name}: {rms(r.errors['global stage']):.3f} m -> {rms(r.errors['nonrigid stage']):.3f} m "
                   f"(reference {rms(r.errors['rigid reference']):.3f}), {seconds:.2f} s, "
                   f"{A.status if A.accepted else A.status.upper()}, {A.nonrigid.get('summary', '')[:40]}", flush=True)
+    return results, first
     return results
 
 
@@ -183,7 +194,7 @@ def pair_errors(data: Path, results: list[MapResult], row: str) -> list[np.ndarr
     return out
 
 
-def print_table(data: Path, results: list[MapResult]) -> None:
+def print_table(data: Path, results: list[MapResult], first: dict[str, float], cold: bool = False) -> None:
     print("\nPer map: RMS keypoint error (m); fitness forward / reverse; verdict; seconds (whole command)")
     print(f"{'map':8s} {'keypts':>6s} {'reference':>9s} {'global':>8s} {'nonrigid':>8s} {'fwd':>6s} {'rev':>6s} "
           f"{'verdict':>9s} {'s':>6s}")
@@ -212,11 +223,12 @@ def print_table(data: Path, results: list[MapResult]) -> None:
               f"{_pct(pair_ok):>8s} {rms(np.concatenate(pairs)) if pairs else float('nan'):8.3f} "
               f"{secs[0]:>8s} {secs[1]:>7s}")
     print("(global-stage seconds: the global search inside the command; nonrigid: the whole command)")
-    print_seconds(results)
+    print_seconds(results, first, cold)
 
 
-def print_seconds(results: list[MapResult]) -> None:
-    """Median seconds per alignment: the whole command (wall, CPU) and align() by stage (wall, in the command)."""
+def print_seconds(results: list[MapResult], first: dict[str, float], cold: bool = False) -> None:
+    """Median seconds per alignment: the whole command (wall, CPU) and align() by stage (wall, in the command);
+    the first command on each plan (``first``, wall), which read it."""
     stages = list(results[0].alignment.timings)
     rows = {"command, wall": [r.seconds for r in results], "command, CPU": [r.cpu for r in results],
             "align(), wall": [sum(r.alignment.timings.values()) for r in results]}
@@ -231,6 +243,8 @@ def print_seconds(results: list[MapResult]) -> None:
             ratio = np.median([(r.seconds, r.cpu)[k] / b for r, b in zip(results, base)])
             print(f"{'baseline, ' + what:22s} {np.median(base):7.2f} {min(base):6.2f} {max(base):6.2f}   "
                   f"(this / baseline, median per map: {ratio:.2f})")
+    print("every command read its plan (--cold)" if cold else "the plan read from the cache but by the first "
+          "command on it: " + ", ".join(f"{env}'s first {s:.2f} s" for env, s in first.items()))
 
 
 def cross_check(data: Path, results: list[MapResult]) -> None:
@@ -269,13 +283,15 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="run each command this often, keep the median seconds")
     parser.add_argument("--baseline", type=Path, help="another meshmap checkout (e.g. main) timed in the same run")
     parser.add_argument("--cross", action="store_true", help="also align to the other building (ROC AUC of the verdict)")
+    parser.add_argument("--cold", action="store_true", help="keep no plan read (MESHMAP_CACHE=off): every command "
+                        "reads its plan")
     args = parser.parse_args()
     if not (args.data / "maps").is_dir():
         raise SystemExit(f"no Halmstad data at {args.data}")
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory() as tmp:
-        results = align_all(args.data, args.only, Path(tmp), args.repeat, args.baseline)
-    print_table(args.data, results)
+        results, first = align_all(args.data, args.only, Path(tmp), args.repeat, args.baseline, args.cold)
+    print_table(args.data, results, first, args.cold)
     if args.cross:
         cross_check(args.data, results)
     print(f"load average after {os.getloadavg()[0]:.2f} (1 min)")

@@ -11,10 +11,27 @@ Coordinate conventions, used throughout the package:
 * Heights (z) are metres above the detected floor.
 """
 
+import functools
+
 from meshmap.errors import MeshmapError
 
 __all__ = ["MeshmapError", "OccupancyMap"]
 __version__ = "0.1.0"
+
+
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """SHA-256 over meshmap's own sources: what other code made (a fix between releases, an edited checkout) is
+    made again, not reused (a batch's results, the plans read and kept: the version alone stayed 0.1.0 while
+    --room changed its meaning)."""
+    import hashlib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def __getattr__(name: str):

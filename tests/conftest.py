@@ -1,12 +1,19 @@
-"""Shared fixtures: the bundled sample labelled once per session (report page, GLB, PLY readers, browser)."""
+"""Shared fixtures: the bundled sample labelled once per session (report page, GLB, PLY readers, browser).
+
+The plans read are not kept (``MESHMAP_CACHE=off``, also for the commands tests run): a test reads what the reader
+makes of its plan now, and leaves nothing in the user's cache; ``tests/test_layout_cache.py`` turns it on.
+"""
 
 from __future__ import annotations
 
+import os
 from importlib.resources import files
 
 import pytest
 
 from meshmap.cli import main
+
+os.environ["MESHMAP_CACHE"] = "off"
 
 
 @pytest.fixture(scope="session")

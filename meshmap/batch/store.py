@@ -11,7 +11,6 @@ whose folder holds a final record with the same key; any other scan, and the
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import json
 import os
@@ -19,6 +18,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from meshmap import code_digest
 from meshmap.batch.manifest import ScanJob
 from meshmap.fileio import atomic_path, chmod_as_created, write_json
 
@@ -30,17 +30,9 @@ HASHES = ".hashes.json"  # content hashes by (path, size, mtime): a resumed run 
 
 def input_files(job: ScanJob) -> list[Path]:
     """Every file the scan's result depends on: mesh, layout (and the image a layout YAML names), rooms, names."""
-    files = [job.mesh, job.layout, *(p for p in (job.rooms, job.names) if p is not None)]
-    if job.layout.suffix.lower() in {".yaml", ".yml"} and job.layout.is_file():
-        import yaml
+    from meshmap.layouts.cache import layout_files
 
-        try:
-            image = yaml.safe_load(job.layout.read_text()).get("image")
-        except (yaml.YAMLError, AttributeError, UnicodeDecodeError):
-            image = None  # the layout reader will say what is wrong
-        if isinstance(image, str):
-            files.append(job.layout.parent / image)
-    return files
+    return [job.mesh, *layout_files(job.layout), *(p for p in (job.rooms, job.names) if p is not None)]
 
 
 class Hasher:
@@ -86,17 +78,6 @@ def input_key(job: ScanJob, hasher: Hasher) -> str:
                  "layout_options": dataclasses.asdict(job.layout_options), "options": job.options,
                  "meshmap": __version__, "code": code_digest()}
     return hashlib.sha256(json.dumps(described, sort_keys=True).encode()).hexdigest()
-
-
-@functools.lru_cache(maxsize=1)
-def code_digest() -> str:
-    """SHA-256 over meshmap's own sources: a result made by other code (a fix between releases, an edited
-    checkout) is made again, not resumed (the version alone stayed 0.1.0 while --room changed its meaning)."""
-    root = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
 
 
 def finished(out_dir: Path, job: ScanJob, key: str) -> dict | None:

@@ -79,8 +79,9 @@ def _config(job: ScanJob):
 
 def _layout(job: ScanJob):
     """The scan's layout, read once per worker process while its files stay the same."""
-    layout_files = [p for p in store.input_files(job) if p not in (job.mesh, job.rooms, job.names)]
-    stamp = tuple((s.st_size, s.st_mtime_ns) for s in (p.stat() for p in layout_files if p.is_file()))
+    from meshmap.layouts.cache import layout_files
+
+    stamp = tuple((s.st_size, s.st_mtime_ns) for s in (p.stat() for p in layout_files(job.layout) if p.is_file()))
     return _read_layout(job.layout, job.layout_options, stamp)
 
 

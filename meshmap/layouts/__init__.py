@@ -237,6 +237,19 @@ def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> L
     suffix = path.suffix.lower()
     if suffix in UNREAD:
         raise MeshmapError(path, UNREAD[suffix])
+    from meshmap.layouts.cache import Entry
+
+    entry = Entry.of(path, options)
+    layout = None if entry is None else entry.load()
+    if layout is None:
+        layout = _read(path, suffix, options)
+        if entry is not None:
+            entry.save(layout)
+    return layout
+
+
+def _read(path: Path, suffix: str, options: LayoutOptions) -> Layout:
+    """:func:`read_layout` by the plan's format, and the check that it shows a building."""
     if suffix == ".svg":
         from meshmap.layouts.svg import read_svg
 
