@@ -169,7 +169,6 @@ def align_all(data: Path, only: str, tmp: Path, repeat: int = 1, baseline: Path 
                   f"(reference {rms(r.errors['rigid reference']):.3f}), {seconds:.2f} s, "
                   f"{A.status if A.accepted else A.status.upper()}, {A.nonrigid.get('summary', '')[:40]}", flush=True)
     return results, first
-    return results
 
 
 def pair_errors(data: Path, results: list[MapResult], row: str) -> list[np.ndarray]:

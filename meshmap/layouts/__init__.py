@@ -229,7 +229,8 @@ UNREAD = {".dwg": "a DWG drawing is not read: save it as DXF from the CAD progra
 
 
 def read_layout(path: str | Path, options: LayoutOptions = LayoutOptions()) -> Layout:
-    """Read a floor plan (ROS YAML, image, SVG or DXF) into a :class:`Layout`."""
+    """Read a floor plan (ROS YAML, image, SVG or DXF) into a :class:`Layout`: from the cache when this plan was
+    read so before (:mod:`meshmap.layouts.cache`, the same to the bit), else read and kept there."""
     path = Path(path)
     if options.resolution is not None and not 0 < options.resolution < np.inf:  # NaN too
         raise MeshmapError(path, "the layout resolution must be a positive number of metres per pixel, "
