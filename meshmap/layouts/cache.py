@@ -85,8 +85,7 @@ class Entry:
 
         try:
             with np.load(self.file, allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                shape = tuple(meta["shape"])
+                meta, shape = json.loads(str(z["meta"])), z["grid"].shape
                 masks = {m: np.unpackbits(z[m], count=int(np.prod(shape))).reshape(shape).view(bool) for m in MASKS}
                 rooms = [Room(z[f"room{i}"], tuple(z[f"room{i}_hole{j}"] for j in range(holes)), name, number, kind)
                          for i, (name, number, kind, holes) in enumerate(meta["rooms"])]
@@ -117,7 +116,7 @@ class Entry:
             arrays.update({f"room{i}_hole{j}": hole for j, hole in enumerate(room.holes)})
         try:
             arrays["meta"] = np.array(json.dumps({
-                "shape": list(m.shape), "resolution": m.resolution, "origin": list(m.origin), "extra": m.extra,
+                "resolution": m.resolution, "origin": list(m.origin), "extra": m.extra,
                 "rooms": [(r.name, r.number, r.kind, len(r.holes)) for r in layout.rooms],
                 "texts": [(k, list(v)) for k, v in layout.texts.items()],
                 "text_anchors": [(t, list(xy)) for t, xy in layout.text_anchors],
